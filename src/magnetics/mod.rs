@@ -1,0 +1,13 @@
+//! Magnetic kernels: pure functions over node arrays.
+//!
+//! - [`kernel`]: exact field of a straight current segment (the Biot-Savart building block).
+//! - [`mutual`]: field of coils at points; force and torque of one coil on another.
+//! - [`self_force`]: self-force of one coil with the physical cutoff (or legacy neighbour exclusion).
+//! - [`dipole`]: point-dipole force and torque (seed §3.4.1, §3.4.5).
+//! - [`exact`]: closed-form references (elliptic integrals, on-axis field, hoop tension).
+
+pub mod dipole;
+pub mod exact;
+pub mod kernel;
+pub mod mutual;
+pub mod self_force;

@@ -1,0 +1,317 @@
+//! The scenario file: the TOML contract every mode shares (seed Table 5 baselines as defaults).
+//!
+//! ```toml
+//! mode = "expand"              # expand | separate | unfold | free
+//! force_law = "biot-savart"    # or "dipole" (rigid coils)
+//! [[coil]]
+//! shape = "circle"             # or a fold from the library, or mesh = "meshes/half_fold.txt"
+//! radius = 0.5                 # m, for shape = "circle"
+//! nodes = 17                   # discretisation
+//! center = [0.0, 0.0, 0.0]     # m
+//! normal = [0.0, 0.0, 1.0]     # unit axis; the current circulates about it
+//! current = 100.0              # A per turn; sign = sense about the normal
+//! turns = 90
+//! wire_radius = 0.002          # m, radius of the winding bundle
+//! exclusion = "cutoff"         # or "neighbours:2" (legacy)
+//! ```
+//!
+//! Coil geometry is given in the coil's own frame (centre at the origin, axis +z) and placed by
+//! rotating +z onto `normal` and translating by `center`. A mesh file's nodes are taken in that
+//! frame too (as written by `hoop mesh`).
+
+use crate::error::{HoopError, Result};
+use crate::geometry::{folds, mesh, Polyline};
+use crate::magnetics::self_force::Exclusion;
+use crate::Vec3;
+use nalgebra::{Rotation3, Unit};
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// Which deployment configuration a scenario describes (seed §1, Figure 15).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum Mode {
+    /// A flexible coil opens under its own force (seed §3.4.6).
+    #[default]
+    Expand,
+    /// Two rigid coils pushed apart against tethers (seed §3.2.1).
+    Separate,
+    /// Two coils on hinged panels (seed §3.2.2).
+    Unfold,
+    /// Rigid coils free in six degrees of freedom (seed §3.1.2).
+    Free,
+}
+
+/// The force model between coils.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum ForceLaw {
+    /// Exact Biot-Savart on the node loops (default).
+    #[default]
+    BiotSavart,
+    /// Point dipoles (seed §3.4.1), rigid coils only.
+    Dipole,
+}
+
+/// One coil as written in the scenario file.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct CoilSpec {
+    /// Name used in outputs (default `coil<i>`).
+    pub name: Option<String>,
+    /// Built-in shape: `circle` or a fold of the library (`half_fold`, `accordion3`,
+    /// `accordion5`, `peanut`, `asymmetric`, `pop_up_tent`), scaled to perimeter 2π·radius.
+    pub shape: Option<String>,
+    /// Mesh file (see `meshes/README.md`); relative paths are taken from the scenario's folder.
+    pub mesh: Option<PathBuf>,
+    /// Radius of the deployed circle (m): the circle's radius, or perimeter / 2π of a fold.
+    pub radius: f64,
+    /// Number of nodes for a built-in shape.
+    pub nodes: usize,
+    /// Centre (m).
+    pub center: [f64; 3],
+    /// Axis (unit vector after normalisation).
+    pub normal: [f64; 3],
+    /// Current per turn (A); its sign is the sense about `normal`.
+    pub current: f64,
+    /// Number of turns; the effective current is `turns × current`.
+    pub turns: f64,
+    /// Radius of the winding bundle `a` (m).
+    pub wire_radius: f64,
+    /// `cutoff` (physical) or `neighbours:K` (legacy).
+    pub exclusion: String,
+    /// Gauss points per target segment for forces.
+    pub quadrature: usize,
+}
+
+impl Default for CoilSpec {
+    fn default() -> Self {
+        CoilSpec {
+            name: None,
+            shape: None,
+            mesh: None,
+            radius: 0.5,
+            nodes: 17,
+            center: [0.0; 3],
+            normal: [0.0, 0.0, 1.0],
+            current: 100.0,
+            turns: 90.0,
+            wire_radius: 0.002,
+            exclusion: "cutoff".into(),
+            quadrature: 2,
+        }
+    }
+}
+
+/// A scenario file.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Scenario {
+    /// Deployment configuration.
+    pub mode: Mode,
+    /// Force law between coils.
+    pub force_law: ForceLaw,
+    /// The coils.
+    pub coil: Vec<CoilSpec>,
+}
+
+impl Default for Scenario {
+    fn default() -> Self {
+        Scenario {
+            mode: Mode::Expand,
+            force_law: ForceLaw::BiotSavart,
+            coil: vec![CoilSpec::default()],
+        }
+    }
+}
+
+/// A coil ready for computation: geometry placed in space and electrical parameters.
+#[derive(Debug, Clone)]
+pub struct Coil {
+    /// Name.
+    pub name: String,
+    /// Centre-line (m).
+    pub geometry: Polyline,
+    /// Effective current `n I` (A), positive along the node order.
+    pub current_eff_a: f64,
+    /// Winding bundle radius (m).
+    pub wire_radius_m: f64,
+    /// Self-force exclusion rule.
+    pub exclusion: Exclusion,
+    /// Gauss points per target segment.
+    pub quadrature: usize,
+    /// The coil's centre as specified (m).
+    pub center: Vec3,
+}
+
+impl Scenario {
+    /// Parse a scenario from TOML text; `path` names the file in messages and anchors
+    /// relative mesh paths.
+    pub fn from_toml(text: &str, path: &Path) -> Result<Scenario> {
+        toml::from_str(text).map_err(|e| HoopError::Scenario {
+            path: path.to_path_buf(),
+            reason: toml_message(text, &e),
+        })
+    }
+
+    /// Read a scenario file.
+    pub fn read(path: &Path) -> Result<Scenario> {
+        let text = std::fs::read_to_string(path).map_err(|source| HoopError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        Self::from_toml(&text, path)
+    }
+
+    /// Build the coils, validating every value (`path` names the scenario in messages).
+    pub fn build_coils(&self, path: &Path) -> Result<Vec<Coil>> {
+        if self.coil.is_empty() {
+            return Err(scen(path, "no [[coil]] given"));
+        }
+        let base = path.parent().unwrap_or(Path::new("."));
+        self.coil
+            .iter()
+            .enumerate()
+            .map(|(i, c)| c.build(i, path, base))
+            .collect()
+    }
+}
+
+fn scen(path: &Path, reason: impl Into<String>) -> HoopError {
+    HoopError::Scenario {
+        path: path.to_path_buf(),
+        reason: reason.into(),
+    }
+}
+
+fn toml_message(text: &str, e: &toml::de::Error) -> String {
+    let msg = e.message().trim().to_string();
+    match e.span() {
+        Some(span) => {
+            let line = text[..span.start.min(text.len())].matches('\n').count() + 1;
+            format!("line {line}: {msg}")
+        }
+        None => msg,
+    }
+}
+
+impl CoilSpec {
+    fn build(&self, i: usize, path: &Path, base: &Path) -> Result<Coil> {
+        let key = |k: &str| format!("coil[{i}].{k}");
+        let bad = |k: &str, why: String| scen(path, format!("`{}`: {why}", key(k)));
+        let finite_pos = |k: &str, v: f64| -> Result<()> {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(bad(k, format!("must be a positive finite number, got {v}")));
+            }
+            Ok(())
+        };
+        finite_pos("radius", self.radius)?;
+        finite_pos("turns", self.turns)?;
+        finite_pos("wire_radius", self.wire_radius)?;
+        if !self.current.is_finite() {
+            return Err(bad(
+                "current",
+                format!("must be finite, got {}", self.current),
+            ));
+        }
+        if self.center.iter().any(|v| !v.is_finite()) {
+            return Err(bad("center", "must be finite".into()));
+        }
+        let nrm = Vec3::from(self.normal);
+        if !(nrm.iter().all(|v| v.is_finite()) && nrm.norm() > 0.0) {
+            return Err(bad("normal", "must be a finite non-zero vector".into()));
+        }
+        if self.quadrature == 0 || self.quadrature > 32 {
+            return Err(bad(
+                "quadrature",
+                format!("must be 1..=32 Gauss points, got {}", self.quadrature),
+            ));
+        }
+        let exclusion: Exclusion = self.exclusion.parse().map_err(|e| bad("exclusion", e))?;
+        let name = self.name.clone().unwrap_or_else(|| format!("coil{i}"));
+        let local: Vec<Vec3> = match (&self.shape, &self.mesh) {
+            (Some(_), Some(_)) => {
+                return Err(bad(
+                    "mesh",
+                    "give either `shape` or `mesh`, not both".into(),
+                ))
+            }
+            (None, Some(m)) => {
+                let p = if m.is_absolute() {
+                    m.clone()
+                } else {
+                    base.join(m)
+                };
+                mesh::read_mesh(&p)?.nodes
+            }
+            (shape, None) => {
+                let shape = shape.as_deref().unwrap_or("circle");
+                if self.nodes < 3 {
+                    return Err(bad(
+                        "nodes",
+                        format!("a coil needs at least 3 nodes, got {}", self.nodes),
+                    ));
+                }
+                builtin_shape(shape, self.radius, self.nodes).map_err(|e| match e {
+                    HoopError::Parameter { key: k, reason } => bad(&k, reason),
+                    other => other,
+                })?
+            }
+        };
+        let rot = rotation_z_to(nrm);
+        let c = Vec3::from(self.center);
+        let nodes: Vec<Vec3> = local.iter().map(|r| rot * r + c).collect();
+        let geometry = Polyline::new_named(nodes, &name)?;
+        Ok(Coil {
+            name,
+            geometry,
+            current_eff_a: self.current * self.turns,
+            wire_radius_m: self.wire_radius,
+            exclusion,
+            quadrature: self.quadrature,
+            center: c,
+        })
+    }
+}
+
+/// The names accepted by `shape`.
+pub const SHAPES: [&str; 7] = [
+    "circle",
+    "half_fold",
+    "accordion3",
+    "accordion5",
+    "peanut",
+    "asymmetric",
+    "pop_up_tent",
+];
+
+/// A built-in shape in the coil frame, with perimeter `2π radius` (a circle of that radius).
+pub fn builtin_shape(shape: &str, radius: f64, nodes: usize) -> Result<Vec<Vec3>> {
+    let len = 2.0 * std::f64::consts::PI * radius;
+    let gap = 0.02 * radius;
+    match shape {
+        "circle" => folds::circle(radius, nodes),
+        "half_fold" => folds::half_fold(len, gap, nodes),
+        "accordion3" => folds::accordion_fold(len, 3, gap, nodes),
+        "accordion5" => folds::accordion_fold(len, 5, gap, nodes),
+        "peanut" => folds::peanut(len, nodes, 0.35),
+        "asymmetric" => folds::asymmetric(len, nodes),
+        "pop_up_tent" => folds::pop_up_tent(len, 3, gap, nodes),
+        other => Err(HoopError::param(
+            "shape",
+            format!(
+                "unknown shape `{other}`; expected one of {}",
+                SHAPES.join(", ")
+            ),
+        )),
+    }
+}
+
+/// The rotation taking +z onto `n` (normalised); a half turn about x when `n` is −z.
+pub fn rotation_z_to(n: Vec3) -> Rotation3<f64> {
+    let z = Vec3::z();
+    let n = n.normalize();
+    Rotation3::rotation_between(&z, &n).unwrap_or_else(|| {
+        Rotation3::from_axis_angle(&Unit::new_normalize(Vec3::x()), std::f64::consts::PI)
+    })
+}

@@ -1,0 +1,313 @@
+//! `hoop validate`: every model against an exact or independent result.
+//!
+//! Cases: seed Table 4 (dipole vs Biot-Savart, seed §3.4.2), coaxial force vs Maxwell's
+//! elliptic-integral formula, the on-axis loop field (seed §3.1.1), ring hoop tension vs node
+//! count for cutoff and legacy neighbour exclusion, and the offset between inflection points
+//! and force zeros (seed §3.4.6) as the wire radius varies.
+
+use crate::geometry::{folds, Polyline};
+use crate::magnetics::{dipole, exact, mutual, self_force};
+use crate::report::inflection_offset;
+use crate::{Vec3, MU0};
+use serde::Serialize;
+
+/// One row of the validation table.
+#[derive(Debug, Clone, Serialize)]
+pub struct Row {
+    /// Group of the case (e.g. `table4`).
+    pub group: String,
+    /// Case description.
+    pub case: String,
+    /// The value hoop computes.
+    pub computed: f64,
+    /// The reference value.
+    pub reference: f64,
+    /// `|computed − reference| / |reference|` (or the absolute difference, see `note`).
+    pub rel_error: f64,
+    /// Tolerance the row is judged by.
+    pub tolerance: f64,
+    /// Whether the row passes.
+    pub pass: bool,
+    /// What the numbers are.
+    pub note: String,
+}
+
+fn row(group: &str, case: String, computed: f64, reference: f64, tol: f64, note: &str) -> Row {
+    let rel = ((computed - reference) / reference).abs();
+    Row {
+        group: group.into(),
+        case,
+        computed,
+        reference,
+        rel_error: rel,
+        tolerance: tol,
+        pass: rel <= tol,
+        note: note.into(),
+    }
+}
+
+/// Nodes of a circle of radius `r` in the plane z = `z`, counter-clockwise about +z.
+pub fn circle_nodes(r: f64, n: usize, z: f64) -> Vec<Vec3> {
+    (0..n)
+        .map(|i| {
+            let t = 2.0 * std::f64::consts::PI * i as f64 / n as f64;
+            Vec3::new(r * t.cos(), r * t.sin(), z)
+        })
+        .collect()
+}
+
+fn circle(r: f64, n: usize, z: f64) -> Polyline {
+    Polyline::new(circle_nodes(r, n, z)).expect("circle nodes are valid")
+}
+
+/// Axial force (N) on a coaxial loop of radius `r2` at height `d` from a loop of radius `r1`
+/// at the origin, both `n` nodes, Biot-Savart with `order` Gauss points, currents `i1`, `i2`.
+pub fn coaxial_biot_savart(r1: f64, r2: f64, d: f64, n: usize, i1: f64, i2: f64) -> f64 {
+    let a = circle(r1, n, 0.0);
+    let b = circle(r2, n, d);
+    mutual::mutual_force(&b, i2, &a, i1, 3, Vec3::zeros())
+        .force
+        .z
+}
+
+/// Seed Table 4: distance in coil radii and the seed's dipole error (%).
+pub const SEED_TABLE4: [(f64, f64); 7] = [
+    (1.0, 87.4),
+    (5.021, 16.5),
+    (10.05, 4.7),
+    (15.07, 2.2),
+    (15.98, 2.0),
+    (16.98, 1.8),
+    (20.0, 1.3),
+];
+
+/// Seed Table 4 rows: the dipole error `(F_dip − F_BS)/F_dip` in percent for coils of 1 m and
+/// 0.98 m diameter, with `n` nodes per coil, beside the seed's value (pass within 0.3 points).
+pub fn table4(n: usize) -> Vec<Row> {
+    let (r1, r2, i) = (0.5, 0.49, 9000.0);
+    SEED_TABLE4
+        .iter()
+        .map(|&(dr, seed)| {
+            let d = dr * r1;
+            let fbs = coaxial_biot_savart(r1, r2, d, n, i, i);
+            let m1 = dipole::dipole_moment(i, Vec3::new(0.0, 0.0, std::f64::consts::PI * r1 * r1));
+            let m2 = dipole::dipole_moment(i, Vec3::new(0.0, 0.0, std::f64::consts::PI * r2 * r2));
+            let fd = dipole::dipole_force(m1, m2, Vec3::new(0.0, 0.0, d)).z;
+            let err = 100.0 * (fd - fbs) / fd;
+            let mut r = row(
+                "table4",
+                format!("d = {dr} R, N = {n}"),
+                err,
+                seed,
+                0.0,
+                "dipole error (F_dip - F_BS)/F_dip in %; pass within 0.3 points of the seed",
+            );
+            r.rel_error = (err - seed).abs();
+            r.tolerance = 0.3;
+            r.pass = r.rel_error <= 0.3;
+            r
+        })
+        .collect()
+}
+
+/// Coaxial loops R = 0.5 m and 0.49 m: Biot-Savart vs the elliptic-integral force.
+pub fn coaxial(n: usize, distances: &[f64]) -> Vec<Row> {
+    distances
+        .iter()
+        .map(|&d| {
+            let fbs = coaxial_biot_savart(0.5, 0.49, d, n, 1.0, 1.0);
+            let fex = exact::coaxial_force(0.5, 0.49, d, 1.0, 1.0);
+            row(
+                "coaxial",
+                format!("d = {d} m, N = {n}"),
+                fbs,
+                fex,
+                1e-5,
+                "axial force per A^2 (N/A^2) vs Maxwell's elliptic-integral formula",
+            )
+        })
+        .collect()
+}
+
+/// Field on the axis of a loop vs `μ0 I R² / (2 (R² + x²)^{3/2})`.
+pub fn on_axis(n: usize) -> Vec<Row> {
+    let c = circle(0.5, n, 0.0);
+    [0.0, 0.25, 1.0, 5.0]
+        .iter()
+        .map(|&x| {
+            let b = mutual::field_at(&c, 9000.0, Vec3::new(0.0, 0.0, x)).z;
+            // the inscribed polygon's field: reference for the circle, tolerance O(1/N²)
+            let r = exact::loop_on_axis_field(0.5, 9000.0, x);
+            row(
+                "on-axis",
+                format!("x = {x} m, N = {n}"),
+                b,
+                r,
+                2.0 * (std::f64::consts::PI / n as f64).powi(2),
+                "axial field (T); polygon vs circle differs at O((pi/N)^2)",
+            )
+        })
+        .collect()
+}
+
+/// Mean hoop tension of a ring of radius 0.5 m (I = 1 A) for `r_over_a` and `n` nodes.
+pub fn ring_tension(r_over_a: f64, n: usize, exclusion: self_force::Exclusion) -> f64 {
+    let r = 0.5;
+    let c = circle(r, n, 0.0);
+    let mut p = self_force::SelfForceParams::new(1.0, r / r_over_a);
+    p.exclusion = exclusion;
+    let f = self_force::self_force(&c, &p);
+    self_force::mean_tension(&c, &f)
+}
+
+/// Ring hoop tension rows vs `μ0 I²/4π (ln(8R/a) − 3/4)`.
+pub fn hoop_tension(ratios: &[f64], nodes: &[usize]) -> Vec<Row> {
+    let mut rows = Vec::new();
+    for &ra in ratios {
+        let t_ex = exact::ring_hoop_tension(0.5, 0.5 / ra, 1.0);
+        for &n in nodes {
+            let t = ring_tension(ra, n, self_force::Exclusion::Cutoff);
+            rows.push(row(
+                "hoop-cutoff",
+                format!("R/a = {ra}, N = {n}"),
+                t,
+                t_ex,
+                5e-3,
+                "cutoff exclusion: mean tension (N at 1 A) vs mu0 I^2/4pi (ln(8R/a) - 3/4)",
+            ));
+        }
+        let legacy: Vec<f64> = nodes
+            .iter()
+            .map(|&n| ring_tension(ra, n, self_force::Exclusion::Neighbours(1)))
+            .collect();
+        for (&n, &t) in nodes.iter().zip(&legacy) {
+            let mut r = row(
+                "hoop-neighbours",
+                format!("R/a = {ra}, N = {n}"),
+                t,
+                t_ex,
+                f64::INFINITY,
+                "legacy neighbours:1 exclusion (for comparison; not expected to match)",
+            );
+            r.pass = true;
+            rows.push(r);
+        }
+        let (lo, hi) = legacy
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &t| {
+                (a.min(t), b.max(t))
+            });
+        let mut r = row(
+            "hoop-neighbours",
+            format!("R/a = {ra}, drift over N = {}..{}", nodes[0], nodes[nodes.len() - 1]),
+            (hi - lo) / t_ex,
+            0.1,
+            0.0,
+            "spread of the legacy tension over the N range / exact; must exceed 10% (it does not converge)",
+        );
+        r.rel_error = r.computed;
+        r.pass = r.computed > 0.1;
+        rows.push(r);
+    }
+    rows
+}
+
+/// Offset between inflection points and zeros of the normal self-force (m) for a planar shape.
+pub fn inflection_offset_of(nodes: &[Vec3], wire_radius: f64) -> Option<f64> {
+    let c = Polyline::new(nodes.to_vec()).ok()?;
+    let p = self_force::SelfForceParams::new(1.0, wire_radius);
+    let f = self_force::self_force(&c, &p);
+    let s = c.arc_length();
+    let fnorm = self_force::normal_force_density(&c, &f);
+    let zeros: Vec<f64> = crate::geometry::sign_changes(&fnorm, &s)
+        .iter()
+        .map(|z| z.s)
+        .collect();
+    let infl: Vec<f64> = c.inflections().iter().map(|z| z.s).collect();
+    inflection_offset(&infl, &zeros, s[c.len()])
+}
+
+/// Inflection-offset rows: for each shape and R/a, the offset at `n` and `2n` nodes
+/// (pass when the two agree within 2% or 1e-4 of the perimeter: converged in N).
+pub fn inflections(ratios: &[f64], n: usize) -> Vec<Row> {
+    let mut rows = Vec::new();
+    let len = std::f64::consts::PI;
+    for shape in ["peanut", "asymmetric"] {
+        for &ra in ratios {
+            let a = 0.5 / ra;
+            let gen = |n: usize| match shape {
+                "peanut" => folds::peanut(len, n, 0.35),
+                _ => folds::asymmetric(len, n),
+            };
+            let (Ok(c1), Ok(c2)) = (gen(n), gen(2 * n)) else {
+                continue;
+            };
+            let o1 = inflection_offset_of(&c1, a).unwrap_or(f64::NAN);
+            let o2 = inflection_offset_of(&c2, a).unwrap_or(f64::NAN);
+            let mut r = row(
+                "inflection",
+                format!("{shape}, R/a = {ra}, N = {}", 2 * n),
+                o2,
+                o1,
+                0.02,
+                "max |s_inflection - s_force_zero| (m) at 2N vs N: converged in N",
+            );
+            let tol_abs = 1e-4 * len;
+            r.pass = (o2 - o1).abs() <= (0.02 * o1.abs()).max(tol_abs);
+            rows.push(r);
+        }
+    }
+    rows
+}
+
+/// Dipole far field of a loop vs Biot-Savart at 20 radii on and off axis (relative O((R/r)²)).
+pub fn dipole_far_field(n: usize) -> Vec<Row> {
+    let c = circle(0.5, n, 0.0);
+    let m = dipole::dipole_moment(9000.0, c.area_vector());
+    [
+        Vec3::new(0.0, 0.0, 10.0),
+        Vec3::new(10.0, 0.0, 0.0),
+        Vec3::new(6.0, 0.0, 8.0),
+    ]
+    .iter()
+    .map(|&p| {
+        let b = mutual::field_at(&c, 9000.0, p);
+        let bd = dipole::dipole_field(m, p);
+        let mut r = row(
+            "dipole-field",
+            format!("r = ({}, {}, {}) m, N = {n}", p.x, p.y, p.z),
+            b.norm(),
+            bd.norm(),
+            0.0,
+            "|B| Biot-Savart vs point dipole of the polygon's area; O((R/r)^2) = 2.5e-3 apart",
+        );
+        r.rel_error = (b - bd).norm() / bd.norm();
+        r.tolerance = 3.0 * (0.5f64 / p.norm()).powi(2);
+        r.pass = r.rel_error <= r.tolerance;
+        r
+    })
+    .collect()
+}
+
+/// The full validation table. `quick` uses smaller node counts (for tests).
+pub fn run_all(quick: bool) -> Vec<Row> {
+    let mut rows = Vec::new();
+    let n4 = if quick { 360 } else { 1000 };
+    rows.extend(table4(n4));
+    let nc = 2000;
+    rows.extend(coaxial(nc, &[0.05, 0.1, 0.3, 1.0, 3.0, 10.0]));
+    rows.extend(on_axis(if quick { 256 } else { 2000 }));
+    rows.extend(dipole_far_field(256));
+    let nodes: &[usize] = if quick {
+        &[64, 256, 1024]
+    } else {
+        &[64, 128, 256, 512, 1024, 2048, 4096]
+    };
+    rows.extend(hoop_tension(&[50.0, 500.0, 5000.0], nodes));
+    rows.extend(inflections(
+        &[50.0, 500.0, 5000.0],
+        if quick { 256 } else { 512 },
+    ));
+    let _ = MU0;
+    rows
+}
