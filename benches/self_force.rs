@@ -20,8 +20,9 @@
 //! - `self_force_cutoff/order{1,2}/N`: the full `self_force` call (rayon, all cores).
 //! - `self_force_neighbours1/order2/4096`: the legacy neighbour-exclusion path (filament kernel
 //!   only, no near-field quadrature) as a same-run baseline.
-//! - `far_field_par/{thin,thick}/N`: only the far-field sums of the cutoff path (N midpoints × all
-//!   N segments, rayon), to separate kernel cost from near-field/spline overhead.
+//! - `far_field_par/{thin,thick}/N`: only the far-field sums (N midpoints × all N segments,
+//!   rayon; `thick` = `field_thick` as in the cutoff path, `thin` = `field_sum`, N = 4096 only),
+//!   to separate kernel cost from near-field/spline overhead.
 //! - `kernel_single_thread/{field_sum,field_thick}/N`: one target, all N segments, one thread:
 //!   the per-pair cost of `SegmentSoA`.
 
@@ -141,13 +142,16 @@ fn bench_far_field(c: &mut Criterion) {
             .map(|k| 0.5 * (nodes[k] + nodes[(k + 1) % n]))
             .collect();
         g.throughput(Throughput::Elements((n * n) as u64));
-        g.bench_with_input(BenchmarkId::new("thin", n), &n, |b, &n| {
-            b.iter(|| {
-                mids.par_iter()
-                    .map(|&p| soa.field_sum(0..n, black_box(p)))
-                    .reduce(Vec3::zeros, |a, b| a + b)
-            })
-        });
+        if n <= 4096 {
+            // thin vs thick ratio; the large-N thin case is left out to keep the run short
+            g.bench_with_input(BenchmarkId::new("thin", n), &n, |b, &n| {
+                b.iter(|| {
+                    mids.par_iter()
+                        .map(|&p| soa.field_sum(0..n, black_box(p)))
+                        .reduce(Vec3::zeros, |a, b| a + b)
+                })
+            });
+        }
         g.bench_with_input(BenchmarkId::new("thick", n), &n, |b, &n| {
             b.iter(|| {
                 mids.par_iter()

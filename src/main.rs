@@ -100,7 +100,7 @@ fn load(file: Option<&Path>) -> Result<(Scenario, PathBuf)> {
             .name
             .clone()
             .or_else(|| path.file_stem().map(|s| s.to_string_lossy().into_owned())),
-        mesh: Some(path.to_path_buf()),
+        mesh: path.file_name().map(PathBuf::from),
         ..CoilSpec::default()
     };
     if let Some(a) = m.header.get("wire_radius_m") {
@@ -115,7 +115,7 @@ fn load(file: Option<&Path>) -> Result<(Scenario, PathBuf)> {
         coil: vec![spec],
         ..Scenario::default()
     };
-    Ok((scen, PathBuf::from("")))
+    Ok((scen, path.to_path_buf()))
 }
 
 fn cmd_force(file: Option<&Path>, json: bool) -> Result<ExitCode> {

@@ -20,7 +20,7 @@
 //! frame too (as written by `hoop mesh`).
 
 use crate::error::{HoopError, Result};
-use crate::geometry::{folds, mesh, Polyline};
+use crate::geometry::{folds, mesh, min_clearance, Polyline};
 use crate::magnetics::self_force::Exclusion;
 use crate::Vec3;
 use nalgebra::{Rotation3, Unit};
@@ -172,7 +172,12 @@ impl Scenario {
         self.coil
             .iter()
             .enumerate()
-            .map(|(i, c)| c.build(i, path, base))
+            .map(|(i, c)| {
+                c.build(i, path, base).map_err(|e| match e {
+                    HoopError::Geometry { .. } => scen(path, e.to_string()),
+                    other => other,
+                })
+            })
             .collect()
     }
 }
@@ -262,6 +267,22 @@ impl CoilSpec {
         let c = Vec3::from(self.center);
         let nodes: Vec<Vec3> = local.iter().map(|r| rot * r + c).collect();
         let geometry = Polyline::new_named(nodes, &name)?;
+        let a = self.wire_radius;
+        if let Some(c) = min_clearance(&geometry, std::f64::consts::PI * a, 2.0 * a) {
+            if c.distance_m < 2.0 * a {
+                return Err(HoopError::geometry(
+                    &name,
+                    format!(
+                        "segments {} and {} are {:.3e} m apart, closer than twice the wire radius \
+                         (2a = {:.3e} m): the wire would cross or penetrate itself",
+                        c.segments.0,
+                        c.segments.1,
+                        c.distance_m,
+                        2.0 * a
+                    ),
+                ));
+            }
+        }
         Ok(Coil {
             name,
             geometry,

@@ -132,7 +132,11 @@ impl SegmentSoA {
             // |r1||r2| + r1·r2 cancels when P lies beside a long segment (r1·r2 < 0); there use
             // the equal form |r1 × r2|² / (|r1||r2| − r1·r2). One divide either way.
             let beside = dot < 0.0;
-            let num = if beside { (n1 + n2) * (n12 - dot) } else { n1 + n2 };
+            let num = if beside {
+                (n1 + n2) * (n12 - dot)
+            } else {
+                n1 + n2
+            };
             let den = if beside { n12 * c2 } else { n12 * (n12 + dot) };
             let mut f = num / den.max(1e-300);
             if THICK {

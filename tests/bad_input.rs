@@ -1,0 +1,139 @@
+//! Bad input gets a one-line error naming the file, line or key, exit code 2, and no panic.
+use std::path::Path;
+use std::process::Command;
+
+fn hoop(args: &[&str], dir: &Path) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_hoop"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .expect("run hoop");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn expect_error(dir: &Path, file: &str, text: &str, needles: &[&str]) {
+    std::fs::write(dir.join(file), text).unwrap();
+    let (code, _, err) = hoop(&["force", file], dir);
+    assert_eq!(code, 2, "{file}: exit code {code}, stderr: {err}");
+    assert!(!err.contains("panicked"), "{file}: panic: {err}");
+    assert_eq!(err.trim().lines().count(), 1, "{file}: not one line: {err}");
+    for n in needles {
+        assert!(err.contains(n), "{file}: message lacks `{n}`: {err}");
+    }
+}
+
+const SQUARE: &str = "0 0 0\n1 0 0\n1 1 0\n0 1 0\n";
+
+#[test]
+fn mesh_errors_name_file_and_line() {
+    let d = tempfile::tempdir().unwrap();
+    let p = d.path();
+    expect_error(p, "num.txt", "0 0 0\n1 x 0\n1 1 0\n", &["num.txt:2", "x"]);
+    expect_error(p, "few.txt", "0 0 0\n1 0 0\n", &["few.txt", "3 nodes"]);
+    expect_error(p, "dup.txt", "0 0 0\n1 0 0\n1 0 0\n0 1 0\n", &["dup.txt:3"]);
+    expect_error(p, "nan.txt", "0 0 0\n1 NaN 0\n1 1 0\n", &["nan.txt:2"]);
+    expect_error(p, "inf.txt", "0 0 0\n1 inf 0\n1 1 0\n", &["inf.txt:2"]);
+    expect_error(
+        p,
+        "two.txt",
+        "0 0 0\n1 0\n1 1 0\n",
+        &["two.txt:2", "3 numbers"],
+    );
+    // the wire of a figure-eight crosses itself: closer than 2a
+    expect_error(
+        p,
+        "cross.txt",
+        "0 0 0\n1 1 0\n1 0 0\n0 1 0\n",
+        &["closer than twice the wire radius"],
+    );
+    let (code, _, err) = hoop(&["force", "missing.txt"], p);
+    assert_eq!(code, 2);
+    assert!(err.contains("missing.txt"), "{err}");
+    // a valid square works
+    std::fs::write(p.join("sq.txt"), SQUARE).unwrap();
+    let (code, out, err) = hoop(&["force", "sq.txt", "--json"], p);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("\"mean_tension_n\""));
+}
+
+#[test]
+fn scenario_errors_name_the_key() {
+    let d = tempfile::tempdir().unwrap();
+    let p = d.path();
+    expect_error(
+        p,
+        "unk.toml",
+        "mode = \"expand\"\n[[coil]]\nradiuss = 0.5\n",
+        &["unk.toml", "radiuss", "line 3"],
+    );
+    expect_error(
+        p,
+        "mode.toml",
+        "mode = \"inflate\"\n",
+        &["mode.toml", "inflate"],
+    );
+    expect_error(p, "nodes.toml", "[[coil]]\nnodes = 2\n", &["coil[0].nodes"]);
+    expect_error(
+        p,
+        "rad.toml",
+        "[[coil]]\nradius = -0.5\n",
+        &["coil[0].radius"],
+    );
+    expect_error(p, "turns.toml", "[[coil]]\nturns = 0\n", &["coil[0].turns"]);
+    expect_error(
+        p,
+        "wr.toml",
+        "[[coil]]\nwire_radius = 0.0\n",
+        &["coil[0].wire_radius"],
+    );
+    expect_error(
+        p,
+        "excl.toml",
+        "[[coil]]\nexclusion = \"nearest\"\n",
+        &["coil[0].exclusion"],
+    );
+    expect_error(
+        p,
+        "shape.toml",
+        "[[coil]]\nshape = \"blob\"\n",
+        &["coil[0].shape", "blob"],
+    );
+    expect_error(
+        p,
+        "num.toml",
+        "[[coil]]\nradius = 0.5.1\n",
+        &["num.toml", "line 2"],
+    );
+    expect_error(
+        p,
+        "mesh.toml",
+        "[[coil]]\nmesh = \"nowhere.txt\"\n",
+        &["nowhere.txt"],
+    );
+    let (code, _, err) = hoop(&["force", "absent.toml"], p);
+    assert_eq!(code, 2);
+    assert!(err.contains("absent.toml"), "{err}");
+}
+
+#[test]
+fn scenario_with_two_coils_reports_mutual_force() {
+    let d = tempfile::tempdir().unwrap();
+    let p = d.path();
+    let text = "mode = \"separate\"\n[[coil]]\nnodes = 64\n[[coil]]\nnodes = 64\ncenter = [0.0, 0.0, 1.0]\n";
+    std::fs::write(p.join("two.toml"), text).unwrap();
+    let (code, out, err) = hoop(&["force", "two.toml", "--json"], p);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let fz0 = v["coils"][0]["force"][2].as_f64().unwrap();
+    let fz1 = v["coils"][1]["force"][2].as_f64().unwrap();
+    // same-sense currents attract; Newton's third law
+    assert!(fz0 > 0.0 && fz1 < 0.0);
+    assert!((fz0 + fz1).abs() < 1e-6 * fz0.abs());
+    let exact = hoop::magnetics::exact::coaxial_force(0.5, 0.5, 1.0, 9000.0, 9000.0);
+    // 64-node inscribed polygons: O((pi/N)^2) below the circle
+    assert!(((fz1 - exact) / exact).abs() < 0.01, "{fz1} vs {exact}");
+}
