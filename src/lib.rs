@@ -20,8 +20,12 @@
 
 pub mod error;
 pub mod geometry;
+pub mod integrate;
 pub mod magnetics;
+pub mod mechanics;
+pub mod output;
 pub mod report;
+pub mod run;
 pub mod scenario;
 pub mod validate;
 

@@ -21,6 +21,19 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Cmd {
+    /// Simulate a deployment (Expand: a flexible coil opening under its own force). Without
+    /// SCENARIO: the half fold of a 1 m coil (128 nodes, 100 A x 90 turns). Writes
+    /// DIR/summary.json, timeseries.csv, positions.npy (frames x nodes x 3) and coil.pvd + .vtp.
+    Run {
+        /// Scenario file (.toml).
+        scenario: Option<PathBuf>,
+        /// Output folder.
+        #[arg(long, default_value = "out")]
+        out: PathBuf,
+        /// Continue the run in DIR from its last checkpoint.
+        #[arg(long, value_name = "DIR")]
+        resume: Option<PathBuf>,
+    },
     /// Magnetic forces on the coils of a scenario (.toml) or a mesh file: totals, node forces,
     /// curvature, inflections, force zeros and hoop tension. Without FILE: the built-in half fold
     /// of a 1 m coil (256 nodes, 100 A x 90 turns, wire radius 2 mm).
@@ -71,6 +84,11 @@ fn main() -> ExitCode {
 
 fn run(cli: Cli) -> Result<ExitCode> {
     match cli.cmd {
+        Cmd::Run {
+            scenario,
+            out,
+            resume,
+        } => cmd_run(scenario.as_deref(), &out, resume.as_deref()),
         Cmd::Force { file, json } => cmd_force(file.as_deref(), json),
         Cmd::Validate { json, quick } => cmd_validate(json, quick),
         Cmd::Mesh { out, nodes } => cmd_mesh(&out, nodes),
@@ -226,4 +244,101 @@ fn cmd_mesh(out: &Path, nodes: usize) -> Result<ExitCode> {
         println!("wrote {}", path.display());
     }
     Ok(ExitCode::SUCCESS)
+}
+
+fn cmd_run(scenario: Option<&Path>, out: &Path, resume: Option<&Path>) -> Result<ExitCode> {
+    use std::io::IsTerminal;
+    use std::sync::atomic::{AtomicBool, Ordering};
+    use std::sync::Arc;
+    let (scen, path, dir, resuming) = match (resume, scenario) {
+        (Some(_), Some(_)) => anyhow::bail!("give either SCENARIO or --resume DIR, not both"),
+        (Some(d), None) => {
+            let (s, p) = hoop::run::saved_scenario(d)?;
+            (s, p, d.to_path_buf(), true)
+        }
+        (None, Some(p)) => (
+            Scenario::read(p)?,
+            p.to_path_buf(),
+            out.to_path_buf(),
+            false,
+        ),
+        (None, None) => (
+            hoop::run::default_scenario(),
+            PathBuf::from("<built-in half fold>"),
+            out.to_path_buf(),
+            false,
+        ),
+    };
+    let stop = Arc::new(AtomicBool::new(false));
+    {
+        let stop = stop.clone();
+        // a second Ctrl-C while stopping kills the process as usual
+        let _ = ctrlc::set_handler(move || {
+            if stop.swap(true, Ordering::Relaxed) {
+                std::process::exit(130);
+            }
+        });
+    }
+    let tty = std::io::stderr().is_terminal();
+    let bar = indicatif::ProgressBar::new(1000);
+    if tty {
+        bar.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{bar:40} t = {msg} s  [{elapsed_precise} elapsed, ETA {eta}]",
+            )
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+    } else {
+        bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
+    }
+    let started = std::time::Instant::now();
+    let mut last_log = 0.0;
+    let outcome = hoop::run::run(&scen, &path, &dir, resuming, &stop, |t, t_end| {
+        if tty {
+            bar.set_position((1000.0 * t / t_end) as u64);
+            bar.set_message(format!("{t:.4}"));
+        } else {
+            let w = started.elapsed().as_secs_f64();
+            if w - last_log >= 5.0 {
+                last_log = w;
+                eprintln!("hoop run: t = {t:.4} s of {t_end} s, {w:.0} s wall");
+            }
+        }
+    })?;
+    bar.finish_and_clear();
+    let s = &outcome.summary;
+    println!(
+        "{}: status {}, t = {:.4} s, {} steps, steady {}, deployment time {}, circularity {:.6}, radius {:.6} m (L/2pi = {:.6} m), energy balance error {:.2e}, wall {:.1} s",
+        dir.display(),
+        s["status"].as_str().unwrap_or("?"),
+        s["t_end_s"].as_f64().unwrap_or(f64::NAN),
+        s["steps"],
+        s["steady"],
+        s["deployment_time_s"].as_f64().map_or("-".to_string(), |t| format!("{t:.4} s")),
+        s["final"]["circularity"].as_f64().unwrap_or(f64::NAN),
+        s["final"]["radius_m"].as_f64().unwrap_or(f64::NAN),
+        s["final"]["radius_expected_m"].as_f64().unwrap_or(f64::NAN),
+        s["energy_balance_error_rel"].as_f64().unwrap_or(f64::NAN),
+        s["wall_s"].as_f64().unwrap_or(f64::NAN),
+    );
+    match outcome.status {
+        hoop::run::Status::Finished => Ok(ExitCode::SUCCESS),
+        hoop::run::Status::Interrupted => {
+            eprintln!(
+                "{}; every frame written so far is kept in {} (continue with --resume {})",
+                outcome.message.unwrap_or_default(),
+                dir.display(),
+                dir.display()
+            );
+            Ok(ExitCode::from(130))
+        }
+        hoop::run::Status::Diverged => {
+            eprintln!(
+                "error: {}; frames up to then are kept in {}",
+                outcome.message.unwrap_or_default(),
+                dir.display()
+            );
+            Ok(ExitCode::from(3))
+        }
+    }
 }

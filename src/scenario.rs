@@ -82,6 +82,21 @@ pub struct CoilSpec {
     pub exclusion: String,
     /// Gauss points per target segment for forces.
     pub quadrature: usize,
+    /// Linear density of the whole winding (kg/m); default 90 turns × 4e-7 m² × 8940 kg/m³.
+    pub linear_density: f64,
+    /// Distributed payload carried by the wire, a membrane or cryostat (kg/m).
+    pub payload_density: f64,
+    /// Inextensible segments (tension a Lagrange multiplier) or elastic (`youngs_modulus`).
+    pub inextensible: bool,
+    /// Young's modulus of the winding (Pa), for elastic segments.
+    pub youngs_modulus: f64,
+    /// Load-bearing cross-section of the whole winding (m²): EA and the stress diagnostic.
+    pub cross_section: f64,
+    /// Bending stiffness EI of the winding (N m²); one HTS tape is about 5e-5.
+    pub bending_stiffness: f64,
+    /// Bending viscosity `c_b` (N m² s): dissipation `½ c_b ∫ (∂κ/∂t)² ds`, acting on
+    /// deformation only.
+    pub damping: f64,
 }
 
 impl Default for CoilSpec {
@@ -99,6 +114,13 @@ impl Default for CoilSpec {
             wire_radius: 0.002,
             exclusion: "cutoff".into(),
             quadrature: 2,
+            linear_density: 90.0 * 4e-7 * 8940.0,
+            payload_density: 0.0,
+            inextensible: true,
+            youngs_modulus: 1.0e11,
+            cross_section: 90.0 * 4e-7,
+            bending_stiffness: 90.0 * 5e-5,
+            damping: 0.1,
         }
     }
 }
@@ -111,8 +133,84 @@ pub struct Scenario {
     pub mode: Mode,
     /// Force law between coils.
     pub force_law: ForceLaw,
+    /// Current law during the motion.
+    pub current_mode: crate::integrate::CurrentMode,
     /// The coils.
     pub coil: Vec<CoilSpec>,
+    /// Integrator settings.
+    pub solver: SolverSpec,
+}
+
+/// Integrator settings (`[solver]`).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SolverSpec {
+    /// End time (s).
+    pub t_end: f64,
+    /// Local error tolerance per step, relative to the coil radius R = P/2π.
+    pub tolerance: f64,
+    /// Interval between output frames (s).
+    pub output_every: f64,
+    /// Steady-state threshold ε in the seed's units (seed §4.3.2.1): max node speed · T/R and
+    /// max node acceleration · T²/R below ε, T = 1 s.
+    pub steady_eps: f64,
+    /// How long the state must stay below `steady_eps` before the run stops (s).
+    pub steady_hold: f64,
+    /// Largest step (s).
+    pub dt_max: f64,
+}
+
+impl Default for SolverSpec {
+    fn default() -> Self {
+        SolverSpec {
+            t_end: 10.0,
+            tolerance: 1e-5,
+            output_every: 0.02,
+            steady_eps: 2e-6,
+            steady_hold: 0.2,
+            dt_max: 0.01,
+        }
+    }
+}
+
+impl SolverSpec {
+    /// Check every setting (`path` names the scenario in messages).
+    pub fn validate(&self, path: &Path) -> Result<()> {
+        let pos = |k: &str, v: f64| -> Result<()> {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(scen(
+                    path,
+                    format!("`solver.{k}`: must be a positive finite number, got {v}"),
+                ))
+            }
+        };
+        pos("t_end", self.t_end)?;
+        pos("tolerance", self.tolerance)?;
+        pos("output_every", self.output_every)?;
+        pos("steady_eps", self.steady_eps)?;
+        pos("dt_max", self.dt_max)?;
+        if !(self.steady_hold.is_finite() && self.steady_hold >= 0.0) {
+            return Err(scen(
+                path,
+                format!(
+                    "`solver.steady_hold`: must be >= 0, got {}",
+                    self.steady_hold
+                ),
+            ));
+        }
+        if self.tolerance >= 1.0 {
+            return Err(scen(
+                path,
+                format!(
+                    "`solver.tolerance`: {} is not a relative tolerance (must be < 1)",
+                    self.tolerance
+                ),
+            ));
+        }
+        Ok(())
+    }
 }
 
 impl Default for Scenario {
@@ -120,7 +218,9 @@ impl Default for Scenario {
         Scenario {
             mode: Mode::Expand,
             force_law: ForceLaw::BiotSavart,
+            current_mode: Default::default(),
             coil: vec![CoilSpec::default()],
+            solver: SolverSpec::default(),
         }
     }
 }
@@ -142,6 +242,8 @@ pub struct Coil {
     pub quadrature: usize,
     /// The coil's centre as specified (m).
     pub center: Vec3,
+    /// The specification it was built from (mechanical keys).
+    pub spec: CoilSpec,
 }
 
 impl Scenario {
@@ -213,6 +315,18 @@ impl CoilSpec {
         finite_pos("radius", self.radius)?;
         finite_pos("turns", self.turns)?;
         finite_pos("wire_radius", self.wire_radius)?;
+        finite_pos("linear_density", self.linear_density)?;
+        finite_pos("youngs_modulus", self.youngs_modulus)?;
+        finite_pos("cross_section", self.cross_section)?;
+        let non_neg = |k: &str, v: f64| -> Result<()> {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(bad(k, format!("must be a finite number >= 0, got {v}")));
+            }
+            Ok(())
+        };
+        non_neg("payload_density", self.payload_density)?;
+        non_neg("bending_stiffness", self.bending_stiffness)?;
+        non_neg("damping", self.damping)?;
         if !self.current.is_finite() {
             return Err(bad(
                 "current",
@@ -291,6 +405,7 @@ impl CoilSpec {
             exclusion,
             quadrature: self.quadrature,
             center: c,
+            spec: self.clone(),
         })
     }
 }

@@ -111,23 +111,99 @@ fn cyclic_ranges(start: usize, len: usize, n: usize) -> [std::ops::Range<usize>;
     }
 }
 
+/// The near-window layout shared by the self-force and the self-inductance.
+pub(crate) struct Window {
+    pub(crate) spline: PeriodicSpline,
+    pub(crate) h: Vec<f64>,
+    pub(crate) wl: usize,
+    pub(crate) wr: usize,
+    pub(crate) far_len: usize,
+    pub(crate) nx: Vec<f64>,
+    pub(crate) nw: Vec<f64>,
+}
+
+impl Window {
+    /// A window covering the excluded half-arc `cut` plus `near_pieces` pieces on each side.
+    pub(crate) fn new(coil: &Polyline, cut: f64, near_pieces: usize, near_order: usize) -> Self {
+        let n = coil.len();
+        let h = coil.segment_lengths();
+        let hmin = h.iter().cloned().fold(f64::INFINITY, f64::min);
+        let w = near_pieces.max(1) + (1.05 * cut / hmin).ceil() as usize;
+        let (wl, wr) = if n > 2 * w + 1 {
+            (w, w)
+        } else {
+            ((n - 1) / 2, n - 1 - (n - 1) / 2)
+        };
+        let (nx, nw) = gauss_legendre_01(near_order);
+        Window {
+            spline: PeriodicSpline::new(coil),
+            h,
+            wl,
+            wr,
+            far_len: n - (wl + wr + 1),
+            nx,
+            nw,
+        }
+    }
+
+    /// Visit the quadrature points of the near field of the target at `t` on piece `j`,
+    /// excluding `|σ' − σ| < lsig`: `f(r', dr'/dσ', weight)` with `weight` the `dσ'` measure.
+    pub(crate) fn near(&self, j: usize, t: f64, lsig: f64, mut f: impl FnMut(Vec3, Vec3, f64)) {
+        let n = self.h.len();
+        let h = &self.h;
+        let mut integrate = |k: usize, u0: f64, u1: f64, sign: f64, ustart: f64| {
+            let a = u0.max(lsig);
+            if u1 <= a {
+                return;
+            }
+            if u1 > 3.0 * a {
+                // near the cut: |u| = e^v makes the 1/|u| integrand smooth
+                let (la, lb) = (a.ln(), u1.ln());
+                for (&x, &wq) in self.nx.iter().zip(&self.nw) {
+                    let au = (la + x * (lb - la)).exp();
+                    let u = sign * au;
+                    let tt = ((u - ustart) / h[k]).clamp(0.0, 1.0);
+                    let (r, dr) = self.spline.eval(k, tt);
+                    f(r, dr, wq * (lb - la) * au);
+                }
+            } else {
+                for (&x, &wq) in self.nx.iter().zip(&self.nw) {
+                    let au = a + x * (u1 - a);
+                    let u = sign * au;
+                    let tt = ((u - ustart) / h[k]).clamp(0.0, 1.0);
+                    let (r, dr) = self.spline.eval(k, tt);
+                    f(r, dr, wq * (u1 - a));
+                }
+            }
+        };
+        integrate(j, 0.0, (1.0 - t) * h[j], 1.0, -t * h[j]);
+        integrate(j, 0.0, t * h[j], -1.0, -t * h[j]);
+        let mut off = (1.0 - t) * h[j];
+        for m in 1..=self.wr {
+            let k = (j + m) % n;
+            integrate(k, off, off + h[k], 1.0, off);
+            off += h[k];
+        }
+        let mut off = t * h[j];
+        for m in 1..=self.wl {
+            let k = (j + n - m) % n;
+            integrate(k, off, off + h[k], -1.0, -(off + h[k]));
+            off += h[k];
+        }
+    }
+
+    /// The far-field segment index ranges for target piece `j`.
+    pub(crate) fn far(&self, j: usize) -> [std::ops::Range<usize>; 2] {
+        cyclic_ranges(j + self.wr + 1, self.far_len, self.h.len())
+    }
+}
+
 fn cutoff_force(coil: &Polyline, p: &SelfForceParams) -> Vec<Vec3> {
     let n = coil.len();
-    let spline = PeriodicSpline::new(coil);
-    let soa = SegmentSoA::new(coil.nodes(), p.wire_radius_m);
-    let h = coil.segment_lengths();
-    let (gx, gw) = gauss_legendre_01(p.order);
-    let (nx, nw) = gauss_legendre_01(p.near_order);
     let l = p.cutoff_m();
-    // the near window covers the excluded arc plus `near_pieces` pieces on each side
-    let hmin = h.iter().cloned().fold(f64::INFINITY, f64::min);
-    let w = p.near_pieces.max(1) + (1.05 * l / hmin).ceil() as usize;
-    let (wl, wr) = if n > 2 * w + 1 {
-        (w, w)
-    } else {
-        ((n - 1) / 2, n - 1 - (n - 1) / 2)
-    };
-    let far_len = n - (wl + wr + 1);
+    let win = Window::new(coil, l, p.near_pieces, p.near_order);
+    let soa = SegmentSoA::new(coil.nodes(), p.wire_radius_m);
+    let (gx, gw) = gauss_legendre_01(p.order);
     let scale = MU0 / (4.0 * std::f64::consts::PI) * p.current_a * p.current_a;
 
     let per_segment: Vec<(Vec3, Vec3)> = (0..n)
@@ -136,52 +212,21 @@ fn cutoff_force(coil: &Polyline, p: &SelfForceParams) -> Vec<Vec3> {
             let mut f0 = Vec3::zeros();
             let mut f1 = Vec3::zeros();
             for (&t, &wt) in gx.iter().zip(&gw) {
-                let (pt, dp) = spline.eval(j, t);
+                let (pt, dp) = win.spline.eval(j, t);
                 let speed = dp.norm();
                 let tan = dp / speed;
-                let lsig = l / speed;
                 let mut b = Vec3::zeros();
-                // near field on the spline, piece offsets m = -wl ..= wr
-                let mut integrate = |k: usize, u0: f64, u1: f64, sign: f64, ustart: f64| {
-                    // |u| from u0 to u1 (u0 < u1), u = sign*|u| measured from the target;
-                    // the piece starts at parameter offset `ustart` (signed) from the target
-                    let a = u0.max(lsig);
-                    if u1 <= a {
-                        return;
-                    }
-                    let (la, lb) = (a.ln(), u1.ln());
-                    let hk = h[k];
-                    for (&x, &wq) in nx.iter().zip(&nw) {
-                        let au = (la + x * (lb - la)).exp();
-                        let u = sign * au;
-                        let tt = ((u - ustart) / hk).clamp(0.0, 1.0);
-                        let (r, dr) = spline.eval(k, tt);
-                        let d = pt - r;
-                        let dn = d.norm();
-                        b += dr.cross(&d) * (wq * (lb - la) * au / (dn * dn * dn));
-                    }
-                };
-                // target piece itself
-                integrate(j, 0.0, (1.0 - t) * h[j], 1.0, -t * h[j]);
-                integrate(j, 0.0, t * h[j], -1.0, -t * h[j]);
-                let mut off = (1.0 - t) * h[j];
-                for m in 1..=wr {
-                    let k = (j + m) % n;
-                    integrate(k, off, off + h[k], 1.0, off);
-                    off += h[k];
-                }
-                let mut off = t * h[j];
-                for m in 1..=wl {
-                    let k = (j + n - m) % n;
-                    integrate(k, off, off + h[k], -1.0, -(off + h[k]));
-                    off += h[k];
-                }
-                if far_len > 0 {
-                    for r in cyclic_ranges(j + wr + 1, far_len, n) {
+                win.near(j, t, l / speed, |r, dr, w| {
+                    let d = pt - r;
+                    let dn = d.norm();
+                    b += dr.cross(&d) * (w / (dn * dn * dn));
+                });
+                if win.far_len > 0 {
+                    for r in win.far(j) {
                         b += soa.field_thick(r, pt);
                     }
                 }
-                let df = tan.cross(&b) * (scale * wt * h[j] * speed);
+                let df = tan.cross(&b) * (scale * wt * win.h[j] * speed);
                 f0 += df * (1.0 - t);
                 f1 += df * t;
             }
@@ -189,6 +234,48 @@ fn cutoff_force(coil: &Polyline, p: &SelfForceParams) -> Vec<Vec3> {
         })
         .collect();
     distribute(&per_segment)
+}
+
+/// Self-inductance of a coil (H) with the same regularised discretisation as the self-force:
+/// the Neumann integral `L = μ0/4π ∮∮_{|s'−s| > l_L} t·t' / |r − r'| ds ds'` with
+/// `l_L = (a/2) e^{−1/4}`, which gives the ring `L = μ0 R (ln(8R/a) − 7/4)` (uniform current
+/// over a bundle of radius `a`). Near field on the spline, far field by the exact potential of
+/// each chord, `∫ dl'/|P − r'| = ê ln((R1 + R2 + h)/(R1 + R2 − h))`.
+pub fn self_inductance(coil: &Polyline, p: &SelfForceParams) -> f64 {
+    let n = coil.len();
+    let l = 0.5 * p.wire_radius_m * (-0.25f64).exp();
+    let win = Window::new(coil, l, p.near_pieces, p.near_order);
+    let nodes = coil.nodes();
+    let (gx, gw) = gauss_legendre_01(p.order.max(2));
+    let total: f64 = (0..n)
+        .into_par_iter()
+        .map(|j| {
+            let mut acc = 0.0;
+            for (&t, &wt) in gx.iter().zip(&gw) {
+                let (pt, dp) = win.spline.eval(j, t);
+                let speed = dp.norm();
+                let tan = dp / speed;
+                let mut a = 0.0;
+                win.near(j, t, l / speed, |r, dr, w| {
+                    a += tan.dot(&dr) * w / (pt - r).norm();
+                });
+                if win.far_len > 0 {
+                    for rg in win.far(j) {
+                        for k in rg {
+                            let (p0, p1) = (nodes[k], nodes[(k + 1) % n]);
+                            let e = p1 - p0;
+                            let hk = e.norm();
+                            let s = (p0 - pt).norm() + (p1 - pt).norm();
+                            a += tan.dot(&e) / hk * ((s + hk) / (s - hk).max(1e-300)).ln();
+                        }
+                    }
+                }
+                acc += a * wt * win.h[j] * speed;
+            }
+            acc
+        })
+        .sum();
+    MU0 / (4.0 * std::f64::consts::PI) * total
 }
 
 fn distribute(per_segment: &[(Vec3, Vec3)]) -> Vec<Vec3> {
@@ -264,4 +351,51 @@ pub fn mean_tension(coil: &Polyline, node_force: &[Vec3]) -> f64 {
         .map(|i| f[i] * 0.5 * (h[(i + n - 1) % n] + h[i]))
         .sum();
     total / (2.0 * std::f64::consts::PI)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn ring(n: usize) -> Polyline {
+        Polyline::new(crate::validate::circle_nodes(0.5, n, 0.0)).unwrap()
+    }
+
+    #[test]
+    fn ring_inductance_matches_closed_form() {
+        for ra in [50.0, 5000.0] {
+            for n in [64usize, 512] {
+                let p = SelfForceParams::new(1.0, 0.5 / ra);
+                let l = self_inductance(&ring(n), &p);
+                let ex = crate::magnetics::exact::ring_self_inductance(0.5, 0.5 / ra);
+                assert!((l / ex - 1.0).abs() < 2e-3, "R/a {ra} N {n}: {l} vs {ex}");
+            }
+        }
+    }
+
+    #[test]
+    fn force_is_the_gradient_of_the_inductance_for_a_ring() {
+        // F_radial total = (I^2/2) dL/dR for a uniformly scaled ring
+        let n = 256;
+        let a = 0.002;
+        let p = SelfForceParams::new(1.0, a);
+        let c = ring(n);
+        let f = self_force(&c, &p);
+        let fr: f64 = f
+            .iter()
+            .zip(c.nodes())
+            .map(|(f, r)| f.dot(&r.normalize()))
+            .sum();
+        let dr = 1e-5;
+        let lp = self_inductance(
+            &Polyline::new(crate::validate::circle_nodes(0.5 + dr, n, 0.0)).unwrap(),
+            &p,
+        );
+        let lm = self_inductance(
+            &Polyline::new(crate::validate::circle_nodes(0.5 - dr, n, 0.0)).unwrap(),
+            &p,
+        );
+        let dl = (lp - lm) / (2.0 * dr);
+        assert!((fr / (0.5 * dl) - 1.0).abs() < 2e-3, "{fr} vs {}", 0.5 * dl);
+    }
 }

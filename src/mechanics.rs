@@ -1,0 +1,432 @@
+//! Internal mechanics of a flexible coil (seed §3.4.6, PHYSICS.md §3): segment constraints
+//! (inextensible or elastic), bending, deformation-only damping, contact.
+//!
+//! Nodes `x_i` carry lumped masses; segment `j` joins `x_j` and `x_{j+1}` with rest length `L_j`.
+//! - Constraint `c_j = |x_{j+1} − x_j| − L_j`, gradient rows `G = ∂c/∂x`; the tension `σ_j` acts as
+//!   `F = −Gᵀσ`. Inextensible: `c = 0` (σ a Lagrange multiplier). Elastic: `σ = EA c / L`.
+//! - Bending: `U_b = Σ_i (EI / ℓ̄_i)(1 − t̂_{i−1}·t̂_i) = Σ_i ½ (EI/ℓ̄_i) |t̂_i − t̂_{i−1}|²`,
+//!   `ℓ̄_i = (L_{i−1} + L_i)/2`; equal to `½ EI ∫ κ² ds` to second order in the turning angle.
+//! - Damping: a Rayleigh dissipation `R = ½ Σ_i (6 c_b / ℓ̄_i³) |(I − P_i) v_{i−1,i,i+1}|²`, where
+//!   `P_i` projects the velocities of the node triple onto rigid motions of that triple. It is
+//!   `½ c_b ∫ (∂κ/∂t)² ds` for bending and vanishes for every rigid motion, so the damping force
+//!   `−D v` conserves linear and angular momentum exactly.
+//! - Contact: non-adjacent parts of the wire (arc gap above `max(πa, 1.5 h)`) closer than
+//!   `d̂ = 3a` repel with the barrier `U = κ_c (d − d̂)² ln((d̂ − 2a)/(d − 2a))`, infinite at the
+//!   solid-wire distance `2a`; the integrator rejects any step that would bring them closer.
+
+use crate::geometry::{segment_segment_distance, Polyline};
+use crate::Vec3;
+
+/// Constant parameters of the internal mechanics.
+#[derive(Debug, Clone)]
+pub struct Mechanics {
+    /// Rest length of each segment (m).
+    pub rest: Vec<f64>,
+    /// Lumped node masses (kg).
+    pub mass: Vec<f64>,
+    /// Compliance `L_j/(EA)` of each segment (m/N); 0 when inextensible.
+    pub compliance: Vec<f64>,
+    /// Bending stiffness EI (N m²).
+    pub ei: f64,
+    /// Bending viscosity `c_b` (N m² s).
+    pub damping: f64,
+    /// Wire (bundle) radius a (m).
+    pub wire_radius: f64,
+    /// Contact barrier scale κ_c (N).
+    pub contact_scale: f64,
+}
+
+impl Mechanics {
+    /// Number of nodes.
+    pub fn len(&self) -> usize {
+        self.mass.len()
+    }
+
+    /// True when there are no nodes.
+    pub fn is_empty(&self) -> bool {
+        self.mass.is_empty()
+    }
+
+    /// Mean segment length around node `i`, `ℓ̄_i` (m).
+    pub fn node_length(&self, i: usize) -> f64 {
+        let n = self.len();
+        0.5 * (self.rest[(i + n - 1) % n] + self.rest[i])
+    }
+
+    /// Constraint values `c_j = |e_j| − L_j` (m).
+    pub fn constraint(&self, x: &[Vec3]) -> Vec<f64> {
+        let n = x.len();
+        (0..n)
+            .map(|j| (x[(j + 1) % n] - x[j]).norm() - self.rest[j])
+            .collect()
+    }
+
+    /// Unit segment directions `ê_j` (the nonzero block of row j of G: −ê at node j, +ê at j+1).
+    pub fn directions(x: &[Vec3]) -> Vec<Vec3> {
+        let n = x.len();
+        (0..n)
+            .map(|j| (x[(j + 1) % n] - x[j]).normalize())
+            .collect()
+    }
+
+    /// Elastic energy of the segments (J): `Σ c_j² / (2 α_j)` over elastic segments.
+    pub fn elastic_energy(&self, x: &[Vec3]) -> f64 {
+        self.constraint(x)
+            .iter()
+            .zip(&self.compliance)
+            .filter(|(_, &a)| a > 0.0)
+            .map(|(c, a)| c * c / (2.0 * a))
+            .sum()
+    }
+
+    /// Bending energy (J).
+    pub fn bending_energy(&self, x: &[Vec3]) -> f64 {
+        if self.ei == 0.0 {
+            return 0.0;
+        }
+        let n = x.len();
+        let t = Self::directions(x);
+        (0..n)
+            .map(|i| self.ei / self.node_length(i) * (1.0 - t[(i + n - 1) % n].dot(&t[i])))
+            .sum()
+    }
+
+    /// Add the bending force `−∂U_b/∂x` to `f`.
+    pub fn add_bending_force(&self, x: &[Vec3], f: &mut [Vec3]) {
+        if self.ei == 0.0 {
+            return;
+        }
+        let n = x.len();
+        let t = Self::directions(x);
+        let len: Vec<f64> = (0..n).map(|j| (x[(j + 1) % n] - x[j]).norm()).collect();
+        for i in 0..n {
+            let a = (i + n - 1) % n;
+            let k = self.ei / self.node_length(i);
+            // U = k (1 - t_a . t_i); d(t)/d(e) = P/|e|
+            let (ta, ti) = (t[a], t[i]);
+            // dU/de_i = -k P_i t_a / |e_i| ; dU/de_a = -k P_a t_i / |e_a|
+            let gi = -(ta - ti * ti.dot(&ta)) * (k / len[i]);
+            let ga = -(ti - ta * ta.dot(&ti)) * (k / len[a]);
+            // e_i = x_{i+1} - x_i ; e_a = x_i - x_{i-1}
+            f[(i + 1) % n] -= gi;
+            f[i] += gi;
+            f[i] -= ga;
+            f[a] += ga;
+        }
+    }
+
+    /// Gauss-Newton bending stiffness `Σ k_i J_iᵀ J_i` (`J_i = ∂(t̂_i − t̂_{i−1})/∂x`) as 3x3
+    /// blocks `(row node, col node, block)`.
+    pub fn bending_blocks(&self, x: &[Vec3]) -> Vec<(usize, usize, nalgebra::Matrix3<f64>)> {
+        let mut out = Vec::new();
+        if self.ei == 0.0 {
+            return out;
+        }
+        let n = x.len();
+        for i in 0..n {
+            let a = (i + n - 1) % n;
+            let b = (i + 1) % n;
+            let k = self.ei / self.node_length(i);
+            let ei = x[b] - x[i];
+            let ea = x[i] - x[a];
+            let (li, la) = (ei.norm(), ea.norm());
+            let (ti, ta) = (ei / li, ea / la);
+            let pi = (nalgebra::Matrix3::identity() - ti * ti.transpose()) / li;
+            let pa = (nalgebra::Matrix3::identity() - ta * ta.transpose()) / la;
+            // r = t_i - t_a ; dr/dx_b = P_i ; dr/dx_i = -P_i - P_a ; dr/dx_a = P_a
+            let jac = [(a, pa), (i, -pi - pa), (b, pi)];
+            for &(r, jr) in &jac {
+                for &(c, jc) in &jac {
+                    out.push((r, c, jr.transpose() * jc * k));
+                }
+            }
+        }
+        out
+    }
+
+    /// Damping matrix blocks `D = Σ_i (6 c_b/ℓ̄_i³)(I − P_i)` over node triples.
+    pub fn damping_blocks(&self, x: &[Vec3]) -> Vec<(usize, usize, nalgebra::Matrix3<f64>)> {
+        let mut out = Vec::new();
+        if self.damping == 0.0 {
+            return out;
+        }
+        let n = x.len();
+        for i in 0..n {
+            let idx = [(i + n - 1) % n, i, (i + 1) % n];
+            let w = 6.0 * self.damping / self.node_length(i).powi(3);
+            let proj = rigid_projector(&[x[idx[0]], x[idx[1]], x[idx[2]]]);
+            let q = nalgebra::SMatrix::<f64, 9, 9>::identity() - proj;
+            for (ri, &r) in idx.iter().enumerate() {
+                for (ci, &c) in idx.iter().enumerate() {
+                    let blk: nalgebra::Matrix3<f64> =
+                        q.fixed_view::<3, 3>(3 * ri, 3 * ci).into_owned() * w;
+                    out.push((r, c, blk));
+                }
+            }
+        }
+        out
+    }
+
+    /// Contact pairs closer than the barrier range `3a`: (segment i, segment j, distance,
+    /// closest-point parameters). Non-adjacent means an arc gap above `max(πa, 1.5 h_max)`.
+    pub fn contact_pairs(&self, x: &[Vec3]) -> Vec<(usize, usize, f64, f64, f64)> {
+        let a = self.wire_radius;
+        let dhat = 3.0 * a;
+        let coil = match Polyline::new(x.to_vec()) {
+            Ok(c) => c,
+            Err(_) => return Vec::new(),
+        };
+        let hmax = self.rest.iter().cloned().fold(0.0, f64::max);
+        let gap = (std::f64::consts::PI * a).max(1.5 * hmax);
+        pairs_within(&coil, gap, dhat)
+            .into_iter()
+            .filter_map(|(i, j)| {
+                let n = x.len();
+                let (d, u, v) =
+                    segment_segment_distance(x[i], x[(i + 1) % n], x[j], x[(j + 1) % n]);
+                (d < dhat).then_some((i, j, d, u, v))
+            })
+            .collect()
+    }
+
+    /// Contact barrier energy (J) and force added to `f`; returns the energy.
+    pub fn add_contact_force(&self, x: &[Vec3], f: &mut [Vec3]) -> f64 {
+        let a = self.wire_radius;
+        let (d0, dhat) = (2.0 * a, 3.0 * a);
+        let n = x.len();
+        let mut energy = 0.0;
+        for (i, j, d, u, v) in self.contact_pairs(x) {
+            if d <= d0 {
+                energy = f64::INFINITY;
+                continue;
+            }
+            let k = self.contact_scale;
+            let s = d - dhat;
+            let lg = ((dhat - d0) / (d - d0)).ln();
+            energy += k * s * s * lg;
+            // dU/dd = k (2 s lg - s^2/(d - d0))
+            let du = k * (2.0 * s * lg - s * s / (d - d0));
+            let pi = x[i] + (x[(i + 1) % n] - x[i]) * u;
+            let pj = x[j] + (x[(j + 1) % n] - x[j]) * v;
+            let dir = (pi - pj) / d;
+            let fi = -dir * du; // force on the i side, away from j when du < 0
+            f[i] += fi * (1.0 - u);
+            f[(i + 1) % n] += fi * u;
+            f[j] -= fi * (1.0 - v);
+            f[(j + 1) % n] -= fi * v;
+        }
+        energy
+    }
+}
+
+/// Pairs of segments with arc gap above `arc_gap` whose midpoints lie within reach of each other
+/// (grid search, O(N) for well-spread coils).
+fn pairs_within(coil: &Polyline, arc_gap: f64, reach: f64) -> Vec<(usize, usize)> {
+    use std::collections::HashMap;
+    let n = coil.len();
+    let s = coil.arc_length();
+    let p = s[n];
+    let hmax = coil.segment_lengths().iter().cloned().fold(0.0, f64::max);
+    let cell = hmax + reach;
+    let key = |r: Vec3| {
+        (
+            (r.x / cell).floor() as i64,
+            (r.y / cell).floor() as i64,
+            (r.z / cell).floor() as i64,
+        )
+    };
+    let mut grid: HashMap<(i64, i64, i64), Vec<usize>> = HashMap::new();
+    let mids: Vec<Vec3> = (0..n)
+        .map(|i| (coil.node(i) + coil.node(i + 1)) * 0.5)
+        .collect();
+    for (i, m) in mids.iter().enumerate() {
+        grid.entry(key(*m)).or_default().push(i);
+    }
+    let mut out = Vec::new();
+    for (i, m) in mids.iter().enumerate() {
+        let (kx, ky, kz) = key(*m);
+        for dx in -1..=1 {
+            for dy in -1..=1 {
+                for dz in -1..=1 {
+                    if let Some(list) = grid.get(&(kx + dx, ky + dy, kz + dz)) {
+                        for &j in list {
+                            if j <= i {
+                                continue;
+                            }
+                            let g1 = s[j] - s[i + 1];
+                            let g2 = p - s[j + 1] + s[i];
+                            if g1.min(g2) > arc_gap {
+                                out.push((i, j));
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+    out
+}
+
+/// The 9x9 orthogonal projector onto the rigid velocity fields (translation and rotation) of
+/// three points.
+pub fn rigid_projector(p: &[Vec3; 3]) -> nalgebra::SMatrix<f64, 9, 9> {
+    let c = (p[0] + p[1] + p[2]) / 3.0;
+    let scale = (p[0] - c)
+        .norm()
+        .max((p[1] - c).norm())
+        .max((p[2] - c).norm());
+    let mut basis: Vec<nalgebra::SVector<f64, 9>> = Vec::with_capacity(6);
+    let mut push = |v: nalgebra::SVector<f64, 9>| {
+        let mut w = v;
+        for b in basis.iter() {
+            w -= b * b.dot(&w);
+        }
+        let nw = w.norm();
+        if nw > 1e-9 * v.norm().max(1e-300) {
+            basis.push(w / nw);
+        }
+    };
+    for axis in 0..3 {
+        let mut v = nalgebra::SVector::<f64, 9>::zeros();
+        for k in 0..3 {
+            v[3 * k + axis] = 1.0;
+        }
+        push(v);
+    }
+    for axis in 0..3 {
+        let mut om = Vec3::zeros();
+        om[axis] = 1.0;
+        let mut v = nalgebra::SVector::<f64, 9>::zeros();
+        for k in 0..3 {
+            let r = om.cross(&(p[k] - c)) / scale;
+            v[3 * k] = r.x;
+            v[3 * k + 1] = r.y;
+            v[3 * k + 2] = r.z;
+        }
+        push(v);
+    }
+    let mut proj = nalgebra::SMatrix::<f64, 9, 9>::zeros();
+    for b in &basis {
+        proj += b * b.transpose();
+    }
+    proj
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn mech(n: usize, ei: f64) -> (Mechanics, Vec<Vec3>) {
+        let x: Vec<Vec3> = (0..n)
+            .map(|i| {
+                let t = 2.0 * std::f64::consts::PI * i as f64 / n as f64;
+                Vec3::new(
+                    0.5 * t.cos() * (1.0 + 0.1 * (2.0 * t).cos()),
+                    0.4 * t.sin(),
+                    0.05 * (3.0 * t).sin(),
+                )
+            })
+            .collect();
+        let rest = (0..n).map(|j| (x[(j + 1) % n] - x[j]).norm()).collect();
+        (
+            Mechanics {
+                rest,
+                mass: vec![0.01; n],
+                compliance: vec![0.0; n],
+                ei,
+                damping: 0.01,
+                wire_radius: 0.002,
+                contact_scale: 1.0,
+            },
+            x,
+        )
+    }
+
+    #[test]
+    fn bending_force_is_minus_gradient() {
+        let (m, x) = mech(24, 0.3);
+        let mut f = vec![Vec3::zeros(); x.len()];
+        m.add_bending_force(&x, &mut f);
+        let h = 1e-6;
+        for i in [0usize, 5, 17] {
+            for c in 0..3 {
+                let mut xp = x.clone();
+                let mut xm = x.clone();
+                xp[i][c] += h;
+                xm[i][c] -= h;
+                let g = (m.bending_energy(&xp) - m.bending_energy(&xm)) / (2.0 * h);
+                assert!(
+                    (f[i][c] + g).abs() < 1e-6 * (1.0 + g.abs()),
+                    "{i} {c}: {} vs {}",
+                    f[i][c],
+                    -g
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn damping_annihilates_rigid_motion() {
+        let (m, x) = mech(16, 0.0);
+        let blocks = m.damping_blocks(&x);
+        let om = Vec3::new(0.3, -1.2, 0.7);
+        let vt = Vec3::new(1.0, 2.0, -0.5);
+        let v: Vec<Vec3> = x.iter().map(|r| vt + om.cross(r)).collect();
+        let mut dv = vec![Vec3::zeros(); x.len()];
+        for (r, c, b) in &blocks {
+            dv[*r] += b * v[*c];
+        }
+        let scale: f64 = blocks.iter().map(|(_, _, b)| b.norm()).fold(0.0, f64::max);
+        for d in dv {
+            assert!(d.norm() < 1e-9 * scale, "{}", d.norm());
+        }
+    }
+
+    #[test]
+    fn contact_force_is_minus_gradient() {
+        // two parallel straight runs 2.5a apart, joined far away
+        let a = 0.002;
+        let mut x = Vec::new();
+        for k in 0..20 {
+            x.push(Vec3::new(0.01 * k as f64, 0.0, 0.0));
+        }
+        for k in (0..20).rev() {
+            x.push(Vec3::new(
+                0.01 * k as f64 + 0.003,
+                2.5 * a,
+                0.0001 * k as f64,
+            ));
+        }
+        let rest = (0..x.len())
+            .map(|j| (x[(j + 1) % x.len()] - x[j]).norm())
+            .collect();
+        let m = Mechanics {
+            rest,
+            mass: vec![0.01; x.len()],
+            compliance: vec![0.0; x.len()],
+            ei: 0.0,
+            damping: 0.0,
+            wire_radius: a,
+            contact_scale: 1.0,
+        };
+        let mut f = vec![Vec3::zeros(); x.len()];
+        let e0 = m.add_contact_force(&x, &mut f);
+        assert!(e0 > 0.0 && e0.is_finite());
+        let h = 1e-8;
+        let i = 10;
+        let mut xp = x.clone();
+        xp[i].y += h;
+        let mut xm = x.clone();
+        xm[i].y -= h;
+        let mut tmp = vec![Vec3::zeros(); x.len()];
+        let g =
+            (m.add_contact_force(&xp, &mut tmp) - m.add_contact_force(&xm, &mut tmp)) / (2.0 * h);
+        assert!(
+            (f[i].y + g).abs() < 1e-4 * g.abs().max(1e-9),
+            "{} vs {}",
+            f[i].y,
+            -g
+        );
+        assert!(f[i].y < 0.0, "the lower run is pushed away from the upper");
+    }
+}

@@ -1,0 +1,588 @@
+//! `hoop run` for the Expand configuration (seed §3.4.6): a folded flexible coil opens under its
+//! own magnetic force. Builds the model from a scenario, integrates with
+//! [`crate::integrate`], writes diagnostics and frames as it goes, checkpoints at every output,
+//! detects the steady state (seed §4.3.2.1) and can resume.
+
+use crate::error::{HoopError, Result};
+use crate::geometry::{min_clearance, Polyline};
+use crate::integrate::{ExpandModel, State, Workspace};
+use crate::magnetics::self_force::SelfForceParams;
+use crate::mechanics::Mechanics;
+use crate::output::{write_json, write_pvd, write_vtp, Csv, NpyFrames};
+use crate::scenario::{Mode, Scenario, SolverSpec};
+use crate::{Vec3, MU0};
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// HTS tape limits (SuperPower SCS4050, PHYSICS.md §5): minimum bend diameter at operating
+/// temperature (m) and the hoop stress before irreversible degradation (Pa).
+pub const HTS_MIN_BEND_DIAMETER_M: f64 = 0.0254;
+/// See [`HTS_MIN_BEND_DIAMETER_M`].
+pub const HTS_STRESS_LIMIT_PA: f64 = 7.0e8;
+
+/// Column names of `timeseries.csv`, units in the names.
+pub const COLUMNS: [&str; 33] = [
+    "t",
+    "kinetic_j",
+    "magnetic_j",
+    "elastic_j",
+    "bending_j",
+    "contact_j",
+    "supply_work_j",
+    "dissipated_j",
+    "energy_balance_error_rel",
+    "current_a",
+    "inductance_h",
+    "area_m2",
+    "circularity",
+    "radius_m",
+    "tension_min_n",
+    "tension_mean_n",
+    "tension_max_n",
+    "peak_curvature_per_m",
+    "peak_stress_pa",
+    "min_clearance_m",
+    "momentum_x_kg_m_s",
+    "momentum_y_kg_m_s",
+    "momentum_z_kg_m_s",
+    "angular_momentum_x_kg_m2_s",
+    "angular_momentum_y_kg_m2_s",
+    "angular_momentum_z_kg_m2_s",
+    "max_speed_m_s",
+    "max_accel_m_s2",
+    "length_error_max_rel",
+    "work_balance_error_rel",
+    "steps",
+    "dt_s",
+    "rejected_steps",
+];
+
+/// One row of diagnostics.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, Default)]
+pub struct Diagnostics {
+    /// Time (s).
+    pub t: f64,
+    /// Kinetic energy (J).
+    pub kinetic_j: f64,
+    /// Magnetic energy ½ L I² or Φ²/2L (J).
+    pub magnetic_j: f64,
+    /// Elastic energy (J).
+    pub elastic_j: f64,
+    /// Bending energy (J).
+    pub bending_j: f64,
+    /// Contact barrier energy (J).
+    pub contact_j: f64,
+    /// Work done by the supply (J).
+    pub supply_work_j: f64,
+    /// Energy dissipated (J).
+    pub dissipated_j: f64,
+    /// |KE + U + W_mag + W_diss − W_supply − E0| / max(released, 1e-3 W_mag0).
+    pub energy_balance_error_rel: f64,
+    /// Effective current (A).
+    pub current_a: f64,
+    /// Inductance (H).
+    pub inductance_h: f64,
+    /// Enclosed (vector) area (m²).
+    pub area_m2: f64,
+    /// 4πA/P².
+    pub circularity: f64,
+    /// Radius of the best-fit circle in the best-fit plane (m).
+    pub radius_m: f64,
+    /// Minimum segment tension (N).
+    pub tension_min_n: f64,
+    /// Mean segment tension (N).
+    pub tension_mean_n: f64,
+    /// Maximum segment tension (N).
+    pub tension_max_n: f64,
+    /// Peak curvature (1/m).
+    pub peak_curvature_per_m: f64,
+    /// Peak axial stress: max tension / cross-section (Pa).
+    pub peak_stress_pa: f64,
+    /// Minimum clearance between non-adjacent parts (m); +inf when none within 10a.
+    pub min_clearance_m: f64,
+    /// Linear momentum (kg m/s).
+    pub momentum: [f64; 3],
+    /// Angular momentum about the origin (kg m²/s).
+    pub angular_momentum: [f64; 3],
+    /// Largest node speed (m/s).
+    pub max_speed_m_s: f64,
+    /// Largest node acceleration over the last step (m/s²).
+    pub max_accel_m_s2: f64,
+    /// Largest |segment length − rest length| / rest length.
+    pub length_error_max_rel: f64,
+    /// Integrator-only balance |KE + U_el + W_diss − W_forces − KE0 − U_el0| / max(W_forces, ·).
+    pub work_balance_error_rel: f64,
+    /// Accepted steps so far.
+    pub steps: f64,
+    /// Next step size (s).
+    pub dt_s: f64,
+    /// Rejected steps so far.
+    pub rejected_steps: f64,
+}
+
+impl Diagnostics {
+    fn values(&self) -> Vec<f64> {
+        let mut v = vec![
+            self.t,
+            self.kinetic_j,
+            self.magnetic_j,
+            self.elastic_j,
+            self.bending_j,
+            self.contact_j,
+            self.supply_work_j,
+            self.dissipated_j,
+            self.energy_balance_error_rel,
+            self.current_a,
+            self.inductance_h,
+            self.area_m2,
+            self.circularity,
+            self.radius_m,
+            self.tension_min_n,
+            self.tension_mean_n,
+            self.tension_max_n,
+            self.peak_curvature_per_m,
+            self.peak_stress_pa,
+            self.min_clearance_m,
+        ];
+        v.extend(self.momentum);
+        v.extend(self.angular_momentum);
+        v.extend([
+            self.max_speed_m_s,
+            self.max_accel_m_s2,
+            self.length_error_max_rel,
+            self.work_balance_error_rel,
+            self.steps,
+            self.dt_s,
+            self.rejected_steps,
+        ]);
+        v
+    }
+}
+
+/// A built Expand problem.
+pub struct ExpandProblem {
+    /// The model.
+    pub model: ExpandModel,
+    /// Initial node positions (m).
+    pub x0: Vec<Vec3>,
+    /// Solver settings.
+    pub solver: SolverSpec,
+    /// Cross-section for the stress diagnostic (m²).
+    pub cross_section: f64,
+}
+
+/// Build the Expand problem of a scenario (`path` names it in messages).
+pub fn build(scen: &Scenario, path: &Path) -> Result<ExpandProblem> {
+    let bad = |reason: String| HoopError::Scenario {
+        path: path.to_path_buf(),
+        reason,
+    };
+    if scen.mode != Mode::Expand {
+        return Err(bad(format!(
+            "`mode`: hoop run supports mode = \"expand\" so far; {:?} (rigid coils) is open work",
+            scen.mode
+        )));
+    }
+    if scen.coil.len() != 1 {
+        return Err(bad(format!(
+            "`coil`: expand takes exactly one [[coil]], found {}",
+            scen.coil.len()
+        )));
+    }
+    scen.solver.validate(path)?;
+    let coils = scen.build_coils(path)?;
+    let c = &coils[0];
+    let s = &c.spec;
+    let x0 = c.geometry.nodes().to_vec();
+    let n = x0.len();
+    let rest = c.geometry.segment_lengths();
+    let rho = s.linear_density + s.payload_density;
+    let mass: Vec<f64> = (0..n)
+        .map(|i| rho * 0.5 * (rest[(i + n - 1) % n] + rest[i]))
+        .collect();
+    let ea = s.youngs_modulus * s.cross_section;
+    let compliance = rest
+        .iter()
+        .map(|l| if s.inextensible { 0.0 } else { l / ea })
+        .collect();
+    let perimeter: f64 = rest.iter().sum();
+    let mut magnetic = SelfForceParams::new(c.current_eff_a, c.wire_radius_m);
+    magnetic.exclusion = c.exclusion;
+    magnetic.order = c.quadrature;
+    let i = c.current_eff_a;
+    let model = ExpandModel {
+        mech: Mechanics {
+            rest,
+            mass,
+            compliance,
+            ei: s.bending_stiffness,
+            damping: s.damping,
+            wire_radius: c.wire_radius_m,
+            // barrier scale: 1e4 × the magnetic force scale μ0 I²/4π (N)
+            contact_scale: 1e4 * MU0 / (4.0 * std::f64::consts::PI) * i * i,
+        },
+        magnetic,
+        mode: scen.current_mode,
+        radius: perimeter / (2.0 * std::f64::consts::PI),
+        tolerance: scen.solver.tolerance,
+        dt_max: scen.solver.dt_max,
+    };
+    Ok(ExpandProblem {
+        model,
+        x0,
+        solver: scen.solver.clone(),
+        cross_section: s.cross_section,
+    })
+}
+
+/// Radius of the best-fit circle of points in the plane normal to `n` (algebraic fit), m.
+pub fn best_fit_radius(x: &[Vec3], n: Vec3) -> f64 {
+    let c: Vec3 = x.iter().sum::<Vec3>() / x.len() as f64;
+    let u = if n.x.abs() < 0.9 {
+        Vec3::x()
+    } else {
+        Vec3::y()
+    };
+    let e1 = (u - n * n.dot(&u)).normalize();
+    let e2 = n.cross(&e1);
+    let mut a = nalgebra::Matrix3::<f64>::zeros();
+    let mut b = nalgebra::Vector3::<f64>::zeros();
+    for p in x {
+        let d = p - c;
+        let (px, py) = (d.dot(&e1), d.dot(&e2));
+        let row = nalgebra::Vector3::new(px, py, 1.0);
+        let rhs = -(px * px + py * py);
+        a += row * row.transpose();
+        b += row * rhs;
+    }
+    match a.lu().solve(&b) {
+        Some(s) => (0.25 * (s[0] * s[0] + s[1] * s[1]) - s[2]).max(0.0).sqrt(),
+        None => f64::NAN,
+    }
+}
+
+/// Diagnostics of a state.
+pub fn diagnostics(p: &ExpandProblem, st: &State) -> Diagnostics {
+    let m = &p.model;
+    let x: Vec<Vec3> = st.x.iter().map(|r| Vec3::from(*r)).collect();
+    let v: Vec<Vec3> = st.v.iter().map(|r| Vec3::from(*r)).collect();
+    let mut scratch = vec![Vec3::zeros(); x.len()];
+    let contact = m.mech.add_contact_force(&x, &mut scratch);
+    let e = m.energy(st, contact);
+    let released = match m.mode {
+        crate::integrate::CurrentMode::Constant => {
+            0.5 * st.current * st.current * (st.inductance - st.inductance0)
+        }
+        crate::integrate::CurrentMode::Persistent => {
+            st.flux * st.flux / (2.0 * st.inductance0) - e.magnetic
+        }
+    };
+    let e_mag0 = 0.5 * st.flux * st.flux / st.inductance0;
+    let bal = (e.total - st.energy0).abs() / released.abs().max(1e-3 * e_mag0);
+    let (geom, a_vec, perim) = match Polyline::new(x.clone()) {
+        Ok(g) => {
+            let a = g.area_vector();
+            let p = g.perimeter();
+            (Some(g), a, p)
+        }
+        Err(_) => (None, Vec3::zeros(), f64::NAN),
+    };
+    let area = a_vec.norm();
+    let normal = if area > 0.0 { a_vec / area } else { Vec3::z() };
+    let (tmin, tmax, tsum) = st
+        .tension
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY, 0.0), |(a, b, s), &t| {
+            (a.min(t), b.max(t), s + t)
+        });
+    let kpeak = geom
+        .as_ref()
+        .map(|g| g.curvature().kappa.iter().cloned().fold(0.0, f64::max))
+        .unwrap_or(f64::NAN);
+    let a = m.mech.wire_radius;
+    let clearance = geom
+        .as_ref()
+        .and_then(|g| {
+            let hmax = m.mech.rest.iter().cloned().fold(0.0, f64::max);
+            min_clearance(g, (std::f64::consts::PI * a).max(1.5 * hmax), 10.0 * a)
+        })
+        .map_or(f64::INFINITY, |c| c.distance_m);
+    let mut mom = Vec3::zeros();
+    let mut ang = Vec3::zeros();
+    for ((xi, vi), mi) in x.iter().zip(&v).zip(&m.mech.mass) {
+        mom += vi * *mi;
+        ang += xi.cross(&(vi * *mi));
+    }
+    let n = x.len();
+    let mech_now = e.kinetic + e.elastic + st.dissipated - st.work_forces;
+    let wb = (mech_now - st.energy0_mech).abs() / st.work_forces.abs().max(1e-3 * e_mag0);
+    let lerr = (0..n)
+        .map(|j| ((x[(j + 1) % n] - x[j]).norm() / m.mech.rest[j] - 1.0).abs())
+        .fold(0.0, f64::max);
+    Diagnostics {
+        t: st.t,
+        kinetic_j: e.kinetic,
+        magnetic_j: e.magnetic,
+        elastic_j: e.elastic,
+        bending_j: e.bending,
+        contact_j: e.contact,
+        supply_work_j: st.supply_work,
+        dissipated_j: st.dissipated,
+        energy_balance_error_rel: bal,
+        current_a: st.current,
+        inductance_h: st.inductance,
+        area_m2: area,
+        circularity: 4.0 * std::f64::consts::PI * area / (perim * perim),
+        radius_m: best_fit_radius(&x, normal),
+        tension_min_n: tmin,
+        tension_mean_n: tsum / n as f64,
+        tension_max_n: tmax,
+        peak_curvature_per_m: kpeak,
+        peak_stress_pa: tmax.max(0.0) / p.cross_section,
+        min_clearance_m: clearance,
+        momentum: mom.into(),
+        angular_momentum: ang.into(),
+        max_speed_m_s: v.iter().map(|v| v.norm()).fold(0.0, f64::max),
+        max_accel_m_s2: st.max_accel,
+        length_error_max_rel: lerr,
+        work_balance_error_rel: wb,
+        steps: st.steps as f64,
+        dt_s: st.dt,
+        rejected_steps: st.rejected as f64,
+    }
+}
+
+/// What a run keeps between outputs (and in `checkpoint.json`).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Checkpoint {
+    /// The state.
+    pub state: State,
+    /// Frames written (npy and vtp).
+    pub frames: Vec<(f64, String)>,
+    /// Next output time (s).
+    pub next_output: f64,
+    /// Last time the steady-state criterion failed (s).
+    pub last_unsteady: f64,
+    /// Largest energy-balance error so far.
+    pub max_balance: f64,
+    /// Smallest clearance so far (m).
+    pub min_clearance: f64,
+    /// Largest curvature so far (1/m).
+    pub peak_curvature: f64,
+    /// Largest stress so far (Pa).
+    pub peak_stress: f64,
+    /// Wall time used so far (s).
+    pub wall_s: f64,
+}
+
+/// How a run ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Status {
+    /// Reached t_end or the steady state.
+    Finished,
+    /// Stopped by the user (Ctrl-C).
+    Interrupted,
+    /// NaN, energy blow-up, step-size collapse or contact failure.
+    Diverged,
+}
+
+/// The outcome of [`run`].
+#[derive(Debug, Clone)]
+pub struct Outcome {
+    /// How it ended.
+    pub status: Status,
+    /// The reason when it did not finish.
+    pub message: Option<String>,
+    /// The summary written to `summary.json`.
+    pub summary: serde_json::Value,
+}
+
+/// Run (or resume) an Expand scenario into `dir`. `progress(t)` is called after every step;
+/// `stop` is polled to interrupt.
+pub fn run(
+    scen: &Scenario,
+    scen_path: &Path,
+    dir: &Path,
+    resume: bool,
+    stop: &AtomicBool,
+    mut progress: impl FnMut(f64, f64),
+) -> Result<Outcome> {
+    let prob = build(scen, scen_path)?;
+    let io = |p: &Path| {
+        let p = p.to_path_buf();
+        move |source| HoopError::Io {
+            path: p.clone(),
+            source,
+        }
+    };
+    std::fs::create_dir_all(dir).map_err(io(dir))?;
+    let started = std::time::Instant::now();
+    let m = &prob.model;
+    let mut ws = Workspace::default();
+    let ck_path = dir.join("checkpoint.json");
+    let mut ck = if resume {
+        let text = std::fs::read_to_string(&ck_path).map_err(io(&ck_path))?;
+        serde_json::from_str::<Checkpoint>(&text).map_err(|e| HoopError::Scenario {
+            path: ck_path.clone(),
+            reason: format!("not a hoop checkpoint: {e}"),
+        })?
+    } else {
+        let text = toml::to_string(scen).map_err(|e| HoopError::Scenario {
+            path: scen_path.to_path_buf(),
+            reason: format!("cannot serialise the scenario: {e}"),
+        })?;
+        let sp = dir.join("scenario.toml");
+        std::fs::write(&sp, text).map_err(io(&sp))?;
+        let state = m.initial_state(&prob.x0, &mut ws)?;
+        Checkpoint {
+            state,
+            frames: Vec::new(),
+            next_output: 0.0,
+            last_unsteady: 0.0,
+            max_balance: 0.0,
+            min_clearance: f64::INFINITY,
+            peak_curvature: 0.0,
+            peak_stress: 0.0,
+            wall_s: 0.0,
+        }
+    };
+    let n = prob.x0.len();
+    let mut csv = Csv::open(&dir.join("timeseries.csv"), &COLUMNS, resume)?;
+    let mut npy = NpyFrames::open(&dir.join("positions.npy"), n, ck.frames.len())?;
+    let wall0 = ck.wall_s;
+    let sv = &prob.solver;
+    let eps = sv.steady_eps;
+    let mut status = Status::Finished;
+    let mut message = None;
+    let mut steady = false;
+    let mut last = diagnostics(&prob, &ck.state);
+    loop {
+        let st = &ck.state;
+        // output
+        if st.t + 1e-12 >= ck.next_output {
+            let d = diagnostics(&prob, st);
+            csv.row(&d.values())?;
+            let x: Vec<Vec3> = st.x.iter().map(|r| Vec3::from(*r)).collect();
+            npy.push(&x)?;
+            let name = format!("frame_{:05}.vtp", ck.frames.len());
+            write_vtp(&dir.join(&name), &x, &[("velocity_m_s", st.v.clone())])?;
+            ck.frames.push((st.t, name));
+            write_pvd(&dir.join("coil.pvd"), &ck.frames)?;
+            ck.next_output += sv.output_every;
+            ck.wall_s = wall0 + started.elapsed().as_secs_f64();
+            ck.max_balance = ck.max_balance.max(d.energy_balance_error_rel);
+            ck.min_clearance = ck.min_clearance.min(d.min_clearance_m);
+            ck.peak_curvature = ck.peak_curvature.max(d.peak_curvature_per_m);
+            ck.peak_stress = ck.peak_stress.max(d.peak_stress_pa);
+            let value = serde_json::to_value(&ck).map_err(|e| HoopError::Io {
+                path: ck_path.clone(),
+                source: std::io::Error::other(e),
+            })?;
+            write_json(&ck_path, &value)?;
+            last = d;
+            if !d.energy_balance_error_rel.is_finite() || d.energy_balance_error_rel > 0.5 {
+                status = Status::Diverged;
+                message = Some(format!(
+                    "diverged at t = {:.6} s: energy balance error {:.3e} (energy blow-up)",
+                    st.t, d.energy_balance_error_rel
+                ));
+                break;
+            }
+        }
+        let st = &ck.state;
+        if steady || st.t >= sv.t_end - 1e-12 {
+            break;
+        }
+        if stop.load(Ordering::Relaxed) {
+            status = Status::Interrupted;
+            message = Some(format!("interrupted at t = {:.6} s", st.t));
+            break;
+        }
+        let mut next = ck.state.clone();
+        next.dt = next.dt.min(ck.next_output - next.t).max(1e-12);
+        if let Err(e) = m.step(&mut next, &mut ws) {
+            status = Status::Diverged;
+            message = Some(format!("diverged at t = {:.6} s: {e}", ck.state.t));
+            break;
+        }
+        if next.dt < 1e-12 {
+            next.dt = m.dt_max.min(1e-4);
+        }
+        ck.state = next;
+        let st = &ck.state;
+        let r = m.radius;
+        let vmax =
+            st.v.iter()
+                .map(|v| Vec3::from(*v).norm())
+                .fold(0.0, f64::max);
+        if vmax / r >= eps || st.max_accel / r >= eps {
+            ck.last_unsteady = st.t;
+        } else if st.t - ck.last_unsteady >= sv.steady_hold {
+            steady = true;
+            ck.next_output = st.t; // write the final frame
+        }
+        progress(st.t, sv.t_end);
+    }
+    let st = &ck.state;
+    let wall = wall0 + started.elapsed().as_secs_f64();
+    let steady_now = steady;
+    let summary = serde_json::json!({
+        "mode": "expand",
+        "status": status,
+        "message": message,
+        "steady": steady_now,
+        "deployment_time_s": if steady_now { Some(ck.last_unsteady) } else { None },
+        "t_end_s": st.t,
+        "steps": st.steps,
+        "rejected_steps": st.rejected,
+        "wall_s": wall,
+        "frames": ck.frames.len(),
+        "nodes": n,
+        "current_mode": m.mode,
+        "final": {
+            "circularity": last.circularity,
+            "radius_m": last.radius_m,
+            "radius_expected_m": m.radius,
+            "tension_mean_n": last.tension_mean_n,
+            "tension_max_n": last.tension_max_n,
+            "area_m2": last.area_m2,
+        },
+        "energy_balance_error_rel": ck.max_balance,
+        "work_balance_error_rel": last.work_balance_error_rel,
+        "min_clearance_m": if ck.min_clearance.is_finite() { Some(ck.min_clearance) } else { None },
+        "wire_radius_m": m.mech.wire_radius,
+        "peak_curvature_per_m": ck.peak_curvature,
+        "peak_stress_pa": ck.peak_stress,
+        "current_final_a": st.current,
+        "hts_limits": {
+            "min_bend_diameter_m": HTS_MIN_BEND_DIAMETER_M,
+            "curvature_limit_per_m": 2.0 / HTS_MIN_BEND_DIAMETER_M,
+            "curvature_exceeded": ck.peak_curvature > 2.0 / HTS_MIN_BEND_DIAMETER_M,
+            "stress_limit_pa": HTS_STRESS_LIMIT_PA,
+            "stress_exceeded": ck.peak_stress > HTS_STRESS_LIMIT_PA,
+        },
+    });
+    write_json(&dir.join("summary.json"), &summary)?;
+    Ok(Outcome {
+        status,
+        message,
+        summary,
+    })
+}
+
+/// The default scenario of `hoop run`: the half fold of a 1 m coil.
+pub fn default_scenario() -> Scenario {
+    let mut s = Scenario::default();
+    s.coil[0].shape = Some("half_fold".into());
+    s.coil[0].nodes = 128;
+    s.coil[0].name = Some("half_fold".into());
+    s
+}
+
+/// Read the scenario saved in a run folder (for `--resume`).
+pub fn saved_scenario(dir: &Path) -> Result<(Scenario, PathBuf)> {
+    let p = dir.join("scenario.toml");
+    Ok((Scenario::read(&p)?, p))
+}
