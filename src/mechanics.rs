@@ -134,10 +134,19 @@ impl Mechanics {
             let pi = (nalgebra::Matrix3::identity() - ti * ti.transpose()) / li;
             let pa = (nalgebra::Matrix3::identity() - ta * ta.transpose()) / la;
             // r = t_i - t_a ; dr/dx_b = P_i ; dr/dx_i = -P_i - P_a ; dr/dx_a = P_a
-            let jac = [(a, pa), (i, -pi - pa), (b, pi)];
-            for &(r, jr) in &jac {
-                for &(c, jc) in &jac {
-                    out.push((r, c, jr.transpose() * jc * k));
+            let mut jm = nalgebra::SMatrix::<f64, 3, 9>::zeros();
+            jm.fixed_view_mut::<3, 3>(0, 0).copy_from(&pa);
+            jm.fixed_view_mut::<3, 3>(0, 3).copy_from(&(-pi - pa));
+            jm.fixed_view_mut::<3, 3>(0, 6).copy_from(&pi);
+            // restricted to deformations of the triple, (I - P) JᵀJ (I - P), so that the
+            // implicit bending term never acts on a rigid rotation (angular momentum)
+            let q =
+                nalgebra::SMatrix::<f64, 9, 9>::identity() - rigid_projector(&[x[a], x[i], x[b]]);
+            let kk = q * (jm.transpose() * jm) * q * k;
+            let idx = [a, i, b];
+            for (ri, &r) in idx.iter().enumerate() {
+                for (ci, &c) in idx.iter().enumerate() {
+                    out.push((r, c, kk.fixed_view::<3, 3>(3 * ri, 3 * ci).into_owned()));
                 }
             }
         }
@@ -278,8 +287,12 @@ pub fn rigid_projector(p: &[Vec3; 3]) -> nalgebra::SMatrix<f64, 9, 9> {
     let mut basis: Vec<nalgebra::SVector<f64, 9>> = Vec::with_capacity(6);
     let mut push = |v: nalgebra::SVector<f64, 9>| {
         let mut w = v;
-        for b in basis.iter() {
-            w -= b * b.dot(&w);
+        // modified Gram-Schmidt, twice: the projector must annihilate rigid motions to
+        // round-off, or the damping would leak angular momentum
+        for _ in 0..2 {
+            for b in basis.iter() {
+                w -= b * b.dot(&w);
+            }
         }
         let nw = w.norm();
         if nw > 1e-9 * v.norm().max(1e-300) {
