@@ -9,12 +9,14 @@ use std::path::Path;
 use std::sync::atomic::AtomicBool;
 
 fn scenario(shape: &str, nodes: usize, t_end: f64) -> Scenario {
-    let mut s = Scenario::default();
-    s.coil = vec![CoilSpec {
-        shape: Some(shape.into()),
-        nodes,
-        ..CoilSpec::default()
-    }];
+    let mut s = Scenario {
+        coil: vec![CoilSpec {
+            shape: Some(shape.into()),
+            nodes,
+            ..CoilSpec::default()
+        }],
+        ..Scenario::default()
+    };
     s.solver.t_end = t_end;
     s.solver.output_every = t_end / 20.0;
     s
