@@ -85,7 +85,7 @@ pub struct State {
     pub supply_work: f64,
     /// Energy dissipated by damping (J).
     pub dissipated: f64,
-    /// Largest node acceleration of the last step (m/s²).
+    /// Largest node acceleration over the last step, `|v₁ − v₀| / h` (m/s²).
     pub max_accel: f64,
     /// Energy balance reference: total energy at the start (J).
     pub energy0: f64,
@@ -489,7 +489,9 @@ impl ExpandModel {
             let a0 = (vhalf[i] - va[i]) * (2.0 / h);
             let a1 = (vb[i] - vhalf[i]) * (2.0 / h);
             err = err.max((a1 - a0).norm());
-            amax = amax.max(a1.norm());
+            // the acceleration over the whole step (net force and torque are zero, so there is
+            // no rigid part to remove)
+            amax = amax.max(((v1[i] - v0[i]) / h).norm());
         }
         let err = h * h / 6.0 * err;
         let mut new = st.clone();

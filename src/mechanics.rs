@@ -6,10 +6,10 @@
 //!   `F = −Gᵀσ`. Inextensible: `c = 0` (σ a Lagrange multiplier). Elastic: `σ = EA c / L`.
 //! - Bending: `U_b = Σ_i (EI / ℓ̄_i)(1 − t̂_{i−1}·t̂_i) = Σ_i ½ (EI/ℓ̄_i) |t̂_i − t̂_{i−1}|²`,
 //!   `ℓ̄_i = (L_{i−1} + L_i)/2`; equal to `½ EI ∫ κ² ds` to second order in the turning angle.
-//! - Damping: a Rayleigh dissipation `R = ½ Σ_i (6 c_b / ℓ̄_i³) |(I − P_i) v_{i−1,i,i+1}|²`, where
-//!   `P_i` projects the velocities of the node triple onto rigid motions of that triple. It is
-//!   `½ c_b ∫ (∂κ/∂t)² ds` for bending and vanishes for every rigid motion, so the damping force
-//!   `−D v` conserves linear and angular momentum exactly.
+//! - Damping: a Rayleigh dissipation `R = ½ Σ_i (c_b / 3.5 ℓ̄_i³) |(I − P_i) v_{i−2..i+2}|²`, where
+//!   `P_i` projects the velocities of the node quintuple onto rigid motions of those five nodes.
+//!   It is `½ c_b ∫ (∂κ/∂t)² ds` for bending, in and out of plane, and vanishes for every rigid
+//!   motion, so the damping force `−D v` conserves linear and angular momentum exactly.
 //! - Contact: non-adjacent parts of the wire (arc gap above `max(πa, 1.5 h)`) closer than
 //!   `d̂ = 3a` repel with the barrier `U = κ_c (d − d̂)² ln((d̂ − 2a)/(d − 2a))`, infinite at the
 //!   solid-wire distance `2a`; the integrator rejects any step that would bring them closer.
@@ -115,60 +115,56 @@ impl Mechanics {
         }
     }
 
-    /// Gauss-Newton bending stiffness `Σ k_i J_iᵀ J_i` (`J_i = ∂(t̂_i − t̂_{i−1})/∂x`) as 3x3
-    /// blocks `(row node, col node, block)`.
+    /// Stabilising bending stiffness for the implicit step: `Σ_i (EI/3.5 ℓ̄_i³)(I − P_i)` over node
+    /// quintuples (see [`Mechanics::damping_blocks`]): it has the bending stiffness of a straight
+    /// run, in and out of plane, and never acts on rigid motion.
     pub fn bending_blocks(&self, x: &[Vec3]) -> Vec<(usize, usize, nalgebra::Matrix3<f64>)> {
-        let mut out = Vec::new();
         if self.ei == 0.0 {
-            return out;
+            return Vec::new();
         }
-        let n = x.len();
-        for i in 0..n {
-            let a = (i + n - 1) % n;
-            let b = (i + 1) % n;
-            let k = self.ei / self.node_length(i);
-            let ei = x[b] - x[i];
-            let ea = x[i] - x[a];
-            let (li, la) = (ei.norm(), ea.norm());
-            let (ti, ta) = (ei / li, ea / la);
-            let pi = (nalgebra::Matrix3::identity() - ti * ti.transpose()) / li;
-            let pa = (nalgebra::Matrix3::identity() - ta * ta.transpose()) / la;
-            // r = t_i - t_a ; dr/dx_b = P_i ; dr/dx_i = -P_i - P_a ; dr/dx_a = P_a
-            let mut jm = nalgebra::SMatrix::<f64, 3, 9>::zeros();
-            jm.fixed_view_mut::<3, 3>(0, 0).copy_from(&pa);
-            jm.fixed_view_mut::<3, 3>(0, 3).copy_from(&(-pi - pa));
-            jm.fixed_view_mut::<3, 3>(0, 6).copy_from(&pi);
-            // restricted to deformations of the triple, (I - P) JᵀJ (I - P), so that the
-            // implicit bending term never acts on a rigid rotation (angular momentum)
-            let q =
-                nalgebra::SMatrix::<f64, 9, 9>::identity() - rigid_projector(&[x[a], x[i], x[b]]);
-            let kk = q * (jm.transpose() * jm) * q * k;
-            let idx = [a, i, b];
-            for (ri, &r) in idx.iter().enumerate() {
-                for (ci, &c) in idx.iter().enumerate() {
-                    out.push((r, c, kk.fixed_view::<3, 3>(3 * ri, 3 * ci).into_owned()));
-                }
-            }
-        }
-        out
+        self.quad_blocks(x, |l| self.ei / (3.5 * l * l * l))
     }
 
-    /// Damping matrix blocks `D = Σ_i (6 c_b/ℓ̄_i³)(I − P_i)` over node triples.
+    /// Damping matrix blocks `D = Σ_i (c_b / 3.5 ℓ̄_i³)(I − P_i)` over node quintuples
+    /// `(i−2 .. i+2)`. Triples see no out-of-plane motion of a planar curve (three points are
+    /// always rigidly coplanar) and quadruples confuse out-of-plane bending of a curved run with
+    /// a rotation about its chord; five points see it, through the torsion. For a bending rate κ̇
+    /// of a straight run the residual is `|(I − P)v|² = 3.5 κ̇² ℓ⁴`, so the dissipation is
+    /// `½ c_b ∫ κ̇² ds`.
     pub fn damping_blocks(&self, x: &[Vec3]) -> Vec<(usize, usize, nalgebra::Matrix3<f64>)> {
-        let mut out = Vec::new();
         if self.damping == 0.0 {
-            return out;
+            return Vec::new();
         }
+        self.quad_blocks(x, |l| self.damping / (3.5 * l * l * l))
+    }
+
+    /// Blocks of `Σ_i w(ℓ̄_i) (I − P_i)` over the node quintuples `(i−2 .. i+2)`, `ℓ̄_i` the
+    /// mean of their four segment lengths.
+    fn quad_blocks(
+        &self,
+        x: &[Vec3],
+        w: impl Fn(f64) -> f64,
+    ) -> Vec<(usize, usize, nalgebra::Matrix3<f64>)> {
         let n = x.len();
+        let mut out = Vec::with_capacity(25 * n);
         for i in 0..n {
-            let idx = [(i + n - 1) % n, i, (i + 1) % n];
-            let w = 6.0 * self.damping / self.node_length(i).powi(3);
-            let proj = rigid_projector(&[x[idx[0]], x[idx[1]], x[idx[2]]]);
-            let q = nalgebra::SMatrix::<f64, 9, 9>::identity() - proj;
+            let idx = [
+                (i + n - 2) % n,
+                (i + n - 1) % n,
+                i,
+                (i + 1) % n,
+                (i + 2) % n,
+            ];
+            let lbar =
+                (self.rest[idx[0]] + self.rest[idx[1]] + self.rest[idx[2]] + self.rest[idx[3]])
+                    / 4.0;
+            let wi = w(lbar);
+            let pts = idx.map(|k| x[k]);
+            let q = nalgebra::SMatrix::<f64, 15, 15>::identity() - rigid_projector::<15>(&pts);
             for (ri, &r) in idx.iter().enumerate() {
                 for (ci, &c) in idx.iter().enumerate() {
                     let blk: nalgebra::Matrix3<f64> =
-                        q.fixed_view::<3, 3>(3 * ri, 3 * ci).into_owned() * w;
+                        q.fixed_view::<3, 3>(3 * ri, 3 * ci).into_owned() * wi;
                     out.push((r, c, blk));
                 }
             }
@@ -276,19 +272,21 @@ fn pairs_within(coil: &Polyline, arc_gap: f64, reach: f64) -> Vec<(usize, usize)
     out
 }
 
-/// The 9x9 orthogonal projector onto the rigid velocity fields (translation and rotation) of
-/// three points.
-pub fn rigid_projector(p: &[Vec3; 3]) -> nalgebra::SMatrix<f64, 9, 9> {
-    let c = (p[0] + p[1] + p[2]) / 3.0;
-    let scale = (p[0] - c)
-        .norm()
-        .max((p[1] - c).norm())
-        .max((p[2] - c).norm());
-    let mut basis: Vec<nalgebra::SVector<f64, 9>> = Vec::with_capacity(6);
-    let mut push = |v: nalgebra::SVector<f64, 9>| {
+/// The `3K x 3K` orthogonal projector onto the rigid velocity fields (translation and rotation)
+/// of `K` points, by modified Gram-Schmidt applied twice (so that it annihilates rigid motions
+/// to round-off).
+pub fn rigid_projector<const D: usize>(p: &[Vec3]) -> nalgebra::SMatrix<f64, D, D> {
+    let k = p.len();
+    debug_assert_eq!(3 * k, D);
+    let c = p.iter().sum::<Vec3>() / k as f64;
+    let scale = p
+        .iter()
+        .map(|q| (q - c).norm())
+        .fold(0.0, f64::max)
+        .max(1e-300);
+    let mut basis: Vec<nalgebra::SVector<f64, D>> = Vec::with_capacity(6);
+    let mut push = |v: nalgebra::SVector<f64, D>| {
         let mut w = v;
-        // modified Gram-Schmidt, twice: the projector must annihilate rigid motions to
-        // round-off, or the damping would leak angular momentum
         for _ in 0..2 {
             for b in basis.iter() {
                 w -= b * b.dot(&w);
@@ -300,25 +298,25 @@ pub fn rigid_projector(p: &[Vec3; 3]) -> nalgebra::SMatrix<f64, 9, 9> {
         }
     };
     for axis in 0..3 {
-        let mut v = nalgebra::SVector::<f64, 9>::zeros();
-        for k in 0..3 {
-            v[3 * k + axis] = 1.0;
+        let mut v = nalgebra::SVector::<f64, D>::zeros();
+        for q in 0..k {
+            v[3 * q + axis] = 1.0;
         }
         push(v);
     }
     for axis in 0..3 {
         let mut om = Vec3::zeros();
         om[axis] = 1.0;
-        let mut v = nalgebra::SVector::<f64, 9>::zeros();
-        for k in 0..3 {
-            let r = om.cross(&(p[k] - c)) / scale;
-            v[3 * k] = r.x;
-            v[3 * k + 1] = r.y;
-            v[3 * k + 2] = r.z;
+        let mut v = nalgebra::SVector::<f64, D>::zeros();
+        for (q, pq) in p.iter().enumerate() {
+            let r = om.cross(&(pq - c)) / scale;
+            v[3 * q] = r.x;
+            v[3 * q + 1] = r.y;
+            v[3 * q + 2] = r.z;
         }
         push(v);
     }
-    let mut proj = nalgebra::SMatrix::<f64, 9, 9>::zeros();
+    let mut proj = nalgebra::SMatrix::<f64, D, D>::zeros();
     for b in &basis {
         proj += b * b.transpose();
     }

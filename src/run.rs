@@ -362,8 +362,12 @@ pub struct Checkpoint {
     pub frames: Vec<(f64, String)>,
     /// Next output time (s).
     pub next_output: f64,
-    /// Last time the steady-state criterion failed (s).
+    /// Last output time at which the steady-state criterion failed (s).
     pub last_unsteady: f64,
+    /// Velocities at the previous output, for the output-interval mean acceleration (m/s).
+    pub v_prev_output: Vec<[f64; 3]>,
+    /// Time of the previous output (s).
+    pub t_prev_output: f64,
     /// Largest energy-balance error so far.
     pub max_balance: f64,
     /// Smallest clearance so far (m).
@@ -441,8 +445,10 @@ pub fn run(
             frames: Vec::new(),
             next_output: 0.0,
             last_unsteady: 0.0,
+            v_prev_output: Vec::new(),
+            t_prev_output: 0.0,
             max_balance: 0.0,
-            min_clearance: f64::INFINITY,
+            min_clearance: f64::MAX,
             peak_curvature: 0.0,
             peak_stress: 0.0,
             wall_s: 0.0,
@@ -471,9 +477,29 @@ pub fn run(
             ck.frames.push((st.t, name));
             write_pvd(&dir.join("coil.pvd"), &ck.frames)?;
             ck.next_output += sv.output_every;
+            // steady state (seed §4.3.2.1): deformation speed · T/R and the mean acceleration
+            // over the output interval · T²/R below ε (T = 1 s); the interval mean filters
+            // grid-scale jitter that a per-step acceleration would report
+            if !ck.v_prev_output.is_empty() && st.t > ck.t_prev_output {
+                let dt_out = st.t - ck.t_prev_output;
+                let a_mean =
+                    st.v.iter()
+                        .zip(&ck.v_prev_output)
+                        .map(|(a, b)| (Vec3::from(*a) - Vec3::from(*b)).norm() / dt_out)
+                        .fold(0.0, f64::max);
+                let r = m.radius;
+                let vdef = deformation_speed(st, &m.mech.mass);
+                if vdef / r >= eps || a_mean / r >= eps {
+                    ck.last_unsteady = st.t;
+                } else if st.t - ck.last_unsteady >= sv.steady_hold {
+                    steady = true;
+                }
+            }
+            ck.v_prev_output = st.v.clone();
+            ck.t_prev_output = st.t;
             ck.wall_s = wall0 + started.elapsed().as_secs_f64();
             ck.max_balance = ck.max_balance.max(d.energy_balance_error_rel);
-            ck.min_clearance = ck.min_clearance.min(d.min_clearance_m);
+            ck.min_clearance = ck.min_clearance.min(d.min_clearance_m.min(f64::MAX));
             ck.peak_curvature = ck.peak_curvature.max(d.peak_curvature_per_m);
             ck.peak_stress = ck.peak_stress.max(d.peak_stress_pa);
             let value = serde_json::to_value(&ck).map_err(|e| HoopError::Io {
@@ -501,29 +527,21 @@ pub fn run(
             break;
         }
         let mut next = ck.state.clone();
-        next.dt = next.dt.min(ck.next_output - next.t).max(1e-12);
+        let proposed = next.dt;
+        let to_output = ck.next_output - next.t;
+        let truncated = to_output < proposed;
+        next.dt = proposed.min(to_output).max(1e-12);
         if let Err(e) = m.step(&mut next, &mut ws) {
             status = Status::Diverged;
             message = Some(format!("diverged at t = {:.6} s: {e}", ck.state.t));
             break;
         }
-        if next.dt < 1e-12 {
-            next.dt = m.dt_max.min(1e-4);
+        if truncated {
+            // landing on an output time must not shrink the controller's step
+            next.dt = next.dt.max(proposed);
         }
         ck.state = next;
-        let st = &ck.state;
-        let r = m.radius;
-        let vmax =
-            st.v.iter()
-                .map(|v| Vec3::from(*v).norm())
-                .fold(0.0, f64::max);
-        if vmax / r >= eps || st.max_accel / r >= eps {
-            ck.last_unsteady = st.t;
-        } else if st.t - ck.last_unsteady >= sv.steady_hold {
-            steady = true;
-            ck.next_output = st.t; // write the final frame
-        }
-        progress(st.t, sv.t_end);
+        progress(ck.state.t, sv.t_end);
     }
     let st = &ck.state;
     let wall = wall0 + started.elapsed().as_secs_f64();
@@ -551,7 +569,7 @@ pub fn run(
         },
         "energy_balance_error_rel": ck.max_balance,
         "work_balance_error_rel": last.work_balance_error_rel,
-        "min_clearance_m": if ck.min_clearance.is_finite() { Some(ck.min_clearance) } else { None },
+        "min_clearance_m": (ck.min_clearance < f64::MAX).then_some(ck.min_clearance),
         "wire_radius_m": m.mech.wire_radius,
         "peak_curvature_per_m": ck.peak_curvature,
         "peak_stress_pa": ck.peak_stress,
@@ -570,6 +588,32 @@ pub fn run(
         message,
         summary,
     })
+}
+
+/// Largest node speed relative to the best rigid motion of the whole coil (m/s): a free
+/// coil may drift or tumble with the momentum it started with; deployment is over when its
+/// shape stops changing (seed §4.3.2.1 uses the relative velocity).
+pub fn deformation_speed(st: &State, m: &[f64]) -> f64 {
+    let x: Vec<Vec3> = st.x.iter().map(|r| Vec3::from(*r)).collect();
+    let v: Vec<Vec3> = st.v.iter().map(|r| Vec3::from(*r)).collect();
+    let mt: f64 = m.iter().sum();
+    let xc: Vec3 = x.iter().zip(m).map(|(x, m)| x * *m).sum::<Vec3>() / mt;
+    let vc: Vec3 = v.iter().zip(m).map(|(v, m)| v * *m).sum::<Vec3>() / mt;
+    let mut j = nalgebra::Matrix3::zeros();
+    let mut l = Vec3::zeros();
+    for ((xi, vi), mi) in x.iter().zip(&v).zip(m) {
+        let r = xi - xc;
+        j += (nalgebra::Matrix3::identity() * r.norm_squared() - r * r.transpose()) * *mi;
+        l += r.cross(&((vi - vc) * *mi));
+    }
+    let om = j
+        .svd(true, true)
+        .solve(&l, 1e-12 * j.norm())
+        .unwrap_or_else(|_| Vec3::zeros());
+    x.iter()
+        .zip(&v)
+        .map(|(xi, vi)| (vi - vc - om.cross(&(xi - xc))).norm())
+        .fold(0.0, f64::max)
 }
 
 /// The default scenario of `hoop run`: the half fold of a 1 m coil.

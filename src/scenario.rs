@@ -151,8 +151,11 @@ pub struct SolverSpec {
     pub tolerance: f64,
     /// Interval between output frames (s).
     pub output_every: f64,
-    /// Steady-state threshold ε in the seed's units (seed §4.3.2.1): max node speed · T/R and
-    /// max node acceleration · T²/R below ε, T = 1 s.
+    /// Steady-state threshold ε in the seed's units (seed §4.3.2.1): max node speed relative
+    /// to the rigid motion · T/R and the output-interval mean acceleration · T²/R below ε,
+    /// T = 1 s. The seed's 2e-6 is for rigid coils; a flexible coil's grid-scale jitter sits
+    /// near 1e-5 in speed and 2e-4 in acceleration at the default tolerance, so the Expand
+    /// default is 1e-3 (0.5 mm/s on a 1 m coil).
     pub steady_eps: f64,
     /// How long the state must stay below `steady_eps` before the run stops (s).
     pub steady_hold: f64,
@@ -166,8 +169,8 @@ impl Default for SolverSpec {
             t_end: 10.0,
             tolerance: 1e-5,
             output_every: 0.02,
-            steady_eps: 2e-6,
-            steady_hold: 0.2,
+            steady_eps: 1e-3,
+            steady_hold: 0.5,
             dt_max: 0.01,
         }
     }

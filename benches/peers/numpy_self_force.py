@@ -98,7 +98,8 @@ def main():
     for n in ns:
         nodes = circle(n)
         pairs = n * (n - (2 * WINDOW + 1))
-        t, reps = time_it(lambda: far_field(nodes), min_time=1.0 if n <= 4096 else 0.0,
+        # best of >= 1 s of repeats (at most 10); 2 repeats for N > 4096
+        t, reps = time_it(lambda: far_field(nodes), min_time=1.0 if n <= 4096 else 1e9,
                           max_reps=10 if n <= 4096 else 2)
         tension = check(nodes) if n <= 4096 else float("nan")
         print(f"{n:>7} {1:>5} {pairs:>12d} {t:>9.4f} {pairs / t:>12.3e}  {reps:>4}  {tension:.1f}")

@@ -247,7 +247,7 @@ pub fn self_inductance(coil: &Polyline, p: &SelfForceParams) -> f64 {
     let win = Window::new(coil, l, p.near_pieces, p.near_order);
     let nodes = coil.nodes();
     let (gx, gw) = gauss_legendre_01(p.order.max(2));
-    let total: f64 = (0..n)
+    let parts: Vec<f64> = (0..n)
         .into_par_iter()
         .map(|j| {
             let mut acc = 0.0;
@@ -274,7 +274,9 @@ pub fn self_inductance(coil: &Polyline, p: &SelfForceParams) -> f64 {
             }
             acc
         })
-        .sum();
+        .collect();
+    // summed in order: a run must be reproducible bit for bit (resume)
+    let total: f64 = parts.iter().sum();
     MU0 / (4.0 * std::f64::consts::PI) * total
 }
 

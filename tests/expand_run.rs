@@ -1,0 +1,160 @@
+//! `hoop run` (Expand): outputs open in the usual tools, an interrupted run keeps its frames and
+//! resumes to the same result as an uninterrupted one, a folded peanut opens into a circle of
+//! radius L/2π and reaches steady state, and bad input is refused with exit code 2.
+use hoop::run::{run, Status};
+use hoop::scenario::{CoilSpec, Scenario};
+use std::path::Path;
+use std::process::Command;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+fn peanut(nodes: usize, t_end: f64) -> Scenario {
+    let mut s = Scenario {
+        coil: vec![CoilSpec {
+            shape: Some("peanut".into()),
+            nodes,
+            ..CoilSpec::default()
+        }],
+        ..Scenario::default()
+    };
+    s.solver.t_end = t_end;
+    s.solver.output_every = 0.05;
+    s
+}
+
+fn last_row(dir: &Path) -> String {
+    let t = std::fs::read_to_string(dir.join("timeseries.csv")).unwrap();
+    t.lines().last().unwrap().to_string()
+}
+
+#[test]
+fn interrupted_run_keeps_frames_and_resumes_to_the_same_state() {
+    let s = peanut(48, 0.3);
+    let full = tempfile::tempdir().unwrap();
+    let never = AtomicBool::new(false);
+    let a = run(&s, Path::new("<t>"), full.path(), false, &never, |_, _| {}).unwrap();
+    assert_eq!(a.status, Status::Finished);
+
+    let part = tempfile::tempdir().unwrap();
+    let stop = AtomicBool::new(false);
+    let b = run(&s, Path::new("<t>"), part.path(), false, &stop, |t, _| {
+        if t > 0.12 {
+            stop.store(true, Ordering::Relaxed);
+        }
+    })
+    .unwrap();
+    assert_eq!(b.status, Status::Interrupted);
+    let sum: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(part.path().join("summary.json")).unwrap())
+            .unwrap();
+    assert_eq!(sum["status"], "interrupted");
+    let frames = sum["frames"].as_u64().unwrap();
+    assert!(frames >= 3);
+    assert!(part
+        .path()
+        .join(format!("frame_{:05}.vtp", frames - 1))
+        .exists());
+    // resume from the checkpoint
+    let never = AtomicBool::new(false);
+    let (s2, p2) = hoop::run::saved_scenario(part.path()).unwrap();
+    let c = run(&s2, &p2, part.path(), true, &never, |_, _| {}).unwrap();
+    assert_eq!(c.status, Status::Finished);
+    let parse = |r: String| -> Vec<f64> { r.split(',').map(|v| v.parse().unwrap()).collect() };
+    let (ra, rb) = (parse(last_row(full.path())), parse(last_row(part.path())));
+    for (x, y) in ra.iter().zip(&rb) {
+        // equal to round-off (the sparse LU and the parallel sums may reorder additions)
+        assert!(
+            x == y || (x - y).abs() <= 1e-8 * x.abs().max(y.abs()) + 1e-12,
+            "{ra:?}\n{rb:?}"
+        );
+    }
+    let rows = |d: &Path| {
+        std::fs::read_to_string(d.join("timeseries.csv"))
+            .unwrap()
+            .lines()
+            .count()
+    };
+    assert_eq!(rows(full.path()), rows(part.path()));
+    // positions.npy: (frames, nodes, 3) float64
+    let npy = std::fs::read(part.path().join("positions.npy")).unwrap();
+    let hl = u16::from_le_bytes([npy[8], npy[9]]) as usize;
+    let header = std::str::from_utf8(&npy[10..10 + hl]).unwrap();
+    let nf = a.summary["frames"].as_u64().unwrap();
+    assert!(header.contains(&format!("({nf}, 48, 3)")), "{header}");
+    assert_eq!(npy.len(), 10 + hl + nf as usize * 48 * 3 * 8);
+    let pvd = std::fs::read_to_string(part.path().join("coil.pvd")).unwrap();
+    assert_eq!(pvd.matches("<DataSet").count() as u64, nf);
+}
+
+#[test]
+fn peanut_opens_into_a_circle_and_settles() {
+    let mut s = peanut(64, 6.0);
+    s.solver.output_every = 0.1;
+    let d = tempfile::tempdir().unwrap();
+    let never = AtomicBool::new(false);
+    let o = run(&s, Path::new("<t>"), d.path(), false, &never, |_, _| {}).unwrap();
+    let f = &o.summary["final"];
+    let circ = f["circularity"].as_f64().unwrap();
+    // a regular 64-gon has circularity (pi/N) cot(pi/N) = 0.999197
+    assert!(circ > 0.999, "circularity {circ}");
+    let r = f["radius_m"].as_f64().unwrap();
+    let l_over_2pi = std::f64::consts::PI / (2.0 * std::f64::consts::PI);
+    assert!((r / l_over_2pi - 1.0).abs() < 5e-3, "radius {r}");
+    assert_eq!(o.summary["steady"], true, "{}", o.summary);
+    let td = o.summary["deployment_time_s"].as_f64().unwrap();
+    assert!(td > 0.1 && td < 6.0, "{td}");
+    let tension = f["tension_mean_n"].as_f64().unwrap();
+    let exact = hoop::magnetics::exact::ring_hoop_tension(0.5, 0.002, 9000.0);
+    assert!((tension / exact - 1.0).abs() < 0.01, "{tension} vs {exact}");
+}
+
+fn hoop(args: &[&str], dir: &Path) -> (i32, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_hoop"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn bad_run_input_is_refused() {
+    let d = tempfile::tempdir().unwrap();
+    let p = d.path();
+    let cases = [
+        (
+            "[[coil]]\nlinear_density = -1.0\n",
+            "coil[0].linear_density",
+        ),
+        ("[[coil]]\nlinear_density = 0.0\n", "coil[0].linear_density"),
+        ("[[coil]]\nradius = 0.0\n", "coil[0].radius"),
+        ("[[coil]]\nturns = -3\n", "coil[0].turns"),
+        ("[[coil]]\ndamping = -0.1\n", "coil[0].damping"),
+        ("[solver]\nt_end = -1.0\n", "solver.t_end"),
+        ("[solver]\ntolerance = 2.0\n", "solver.tolerance"),
+        ("[solver]\noutput_every = 0.0\n", "solver.output_every"),
+        ("[solver]\nt_ned = 1.0\n", "t_ned"),
+        ("current_mode = \"pulsed\"\n", "pulsed"),
+        ("mode = \"separate\"\n", "expand"),
+    ];
+    for (i, (text, needle)) in cases.iter().enumerate() {
+        let f = format!("c{i}.toml");
+        std::fs::write(p.join(&f), text).unwrap();
+        let (code, err) = hoop(&["run", &f, "--out", "o"], p);
+        assert_eq!(code, 2, "{text}: exit {code}: {err}");
+        assert!(err.contains(needle), "{text}: {err}");
+        assert!(!err.contains("panicked"), "{err}");
+    }
+    // a mesh whose header length does not match its nodes
+    std::fs::write(
+        p.join("m.txt"),
+        "# length_m: 5.0\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n",
+    )
+    .unwrap();
+    std::fs::write(p.join("m.toml"), "[[coil]]\nmesh = \"m.txt\"\n").unwrap();
+    let (code, err) = hoop(&["run", "m.toml", "--out", "o"], p);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("m.txt") && err.contains("length"), "{err}");
+}
