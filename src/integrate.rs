@@ -107,8 +107,8 @@ enum StepFail {
 /// Reusable scratch: symbolic factorisations (the sparsity never changes during a run).
 #[derive(Default)]
 pub struct Workspace {
-    kkt_damp: Option<SymbolicLu<usize>>,
-    kkt_kick: Option<SymbolicLu<usize>>,
+    kkt_damp: Option<SparseCache>,
+    kkt_kick: Option<SparseCache>,
     f_cons: Option<Vec<Vec3>>,
 }
 
@@ -122,20 +122,53 @@ fn to_a(a: &[Vec3]) -> Vec<[f64; 3]> {
     a.iter().map(|p| [p.x, p.y, p.z]).collect()
 }
 
+/// A sparse pattern fixed for the run: its symbolic matrix, the permutation that sorts the
+/// assembly order into it, and the symbolic LU.
+pub struct SparseCache {
+    pattern: faer::sparse::SymbolicSparseColMat<usize>,
+    order: faer::sparse::Argsort<usize>,
+    lu: SymbolicLu<usize>,
+    nnz_in: usize,
+    dim: usize,
+}
+
+/// Solve `A x = rhs` with `A` given as triplets in an assembly order that is the same at every
+/// call; the pattern, its sort and the symbolic LU are computed once.
 fn lu_solve(
-    sym: &mut Option<SymbolicLu<usize>>,
+    cache: &mut Option<SparseCache>,
     n: usize,
     trip: &[Triplet<usize, usize, f64>],
     rhs: &[f64],
 ) -> Result<Vec<f64>> {
     let err = |what: &str| HoopError::param("solver", format!("sparse {what} failed"));
-    let a = SparseColMat::<usize, f64>::try_new_from_triplets(n, n, trip)
-        .map_err(|_| err("assembly"))?;
-    if sym.is_none() {
-        *sym = Some(SymbolicLu::try_new(a.symbolic()).map_err(|_| err("symbolic LU"))?);
+    let stale = cache
+        .as_ref()
+        .is_none_or(|c| c.nnz_in != trip.len() || c.dim != n);
+    if stale {
+        let idx: Vec<faer::sparse::Pair<usize, usize>> = trip
+            .iter()
+            .map(|t| faer::sparse::Pair {
+                row: t.row,
+                col: t.col,
+            })
+            .collect();
+        let (pattern, order) =
+            faer::sparse::SymbolicSparseColMat::<usize>::try_new_from_indices(n, n, &idx)
+                .map_err(|_| err("pattern"))?;
+        let lu = SymbolicLu::try_new(pattern.as_ref()).map_err(|_| err("symbolic LU"))?;
+        *cache = Some(SparseCache {
+            pattern,
+            order,
+            lu,
+            nnz_in: trip.len(),
+            dim: n,
+        });
     }
-    let s = sym.as_ref().ok_or_else(|| err("symbolic LU"))?.clone();
-    let lu = Lu::try_new_with_symbolic(s, a.as_ref()).map_err(|_| err("LU"))?;
+    let c = cache.as_ref().ok_or_else(|| err("symbolic LU"))?;
+    let vals: Vec<f64> = trip.iter().map(|t| t.val).collect();
+    let a = SparseColMat::<usize, f64>::new_from_argsort(c.pattern.clone(), &c.order, &vals)
+        .map_err(|_| err("assembly"))?;
+    let lu = Lu::try_new_with_symbolic(c.lu.clone(), a.as_ref()).map_err(|_| err("LU"))?;
     let b = Mat::<f64>::from_fn(n, 1, |i, _| rhs[i]);
     let x = lu.solve(&b);
     let out: Vec<f64> = (0..n).map(|i| x[(i, 0)]).collect();
@@ -289,7 +322,7 @@ impl ExpandModel {
         tau: f64,
         stiff: Option<(&Blocks, f64)>,
         extra_rhs: Option<&[Vec3]>,
-        cache: &mut Option<SymbolicLu<usize>>,
+        cache: &mut Option<SparseCache>,
     ) -> Result<Vec<Vec3>> {
         let n = x.len();
         let rows = self.rows();
@@ -428,9 +461,10 @@ impl ExpandModel {
                 .sum()
         };
         // 1. damping half-step
-        let va = self
+        let mut va = self
             .damp_project(&x0, &v0, 0.5 * h, None, None, &mut ws.kkt_damp)
             .map_err(StepFail::Fatal)?;
+        shape_damp(&x0, &mut va, m, self.mech.shape_damping * 0.5 * h);
         let mut dissipated = ke(&v0) - ke(&va);
         // 2. kick + constrained drift
         let vk: Vec<Vec3> = (0..n).map(|i| va[i] + f0[i] * (0.5 * h / m[i])).collect();
@@ -475,9 +509,10 @@ impl ExpandModel {
             .damp_project(&x1, &vhalf, 0.0, stiff, Some(&rhs), &mut ws.kkt_kick)
             .map_err(StepFail::Fatal)?;
         // 4. damping half-step
-        let v1 = self
+        let mut v1 = self
             .damp_project(&x1, &vb, 0.5 * h, None, None, &mut ws.kkt_damp)
             .map_err(StepFail::Fatal)?;
+        shape_damp(&x1, &mut v1, m, self.mech.shape_damping * 0.5 * h);
         dissipated += ke(&vb) - ke(&v1);
         if v1.iter().any(|v| !v.norm().is_finite()) {
             return Err(StepFail::Reject);
@@ -529,6 +564,35 @@ pub struct Energy {
     pub magnetic: f64,
     /// Kinetic + elastic + bending + contact + magnetic + dissipated − supply work: conserved.
     pub total: f64,
+}
+
+/// Rayleigh mass-proportional damping of the velocity relative to the coil's rigid motion,
+/// integrated exactly over `c h`: `v ← v_rigid + e^{−c h} (v − v_rigid)`, `v_rigid` the
+/// mass-weighted best rigid motion. Momentum and angular momentum are unchanged (the rigid part
+/// carries all of both), and the constraints `G v = 0` still hold (both parts satisfy them).
+pub fn shape_damp(x: &[Vec3], v: &mut [Vec3], m: &[f64], ch: f64) {
+    if ch <= 0.0 {
+        return;
+    }
+    let mt: f64 = m.iter().sum();
+    let xc: Vec3 = x.iter().zip(m).map(|(x, m)| x * *m).sum::<Vec3>() / mt;
+    let vc: Vec3 = v.iter().zip(m).map(|(v, m)| v * *m).sum::<Vec3>() / mt;
+    let mut j = Matrix3::zeros();
+    let mut l = Vec3::zeros();
+    for ((xi, vi), mi) in x.iter().zip(v.iter()).zip(m) {
+        let r = xi - xc;
+        j += (Matrix3::identity() * r.norm_squared() - r * r.transpose()) * *mi;
+        l += r.cross(&((vi - vc) * *mi));
+    }
+    let om = j
+        .svd(true, true)
+        .solve(&l, 1e-12 * j.norm())
+        .unwrap_or_else(|_| Vec3::zeros());
+    let f = (-ch).exp();
+    for (xi, vi) in x.iter().zip(v.iter_mut()) {
+        let vr = vc + om.cross(&(xi - xc));
+        *vi = vr + (*vi - vr) * f;
+    }
 }
 
 /// Remove the net force and net torque (about the centre of mass) from a nodal force field by

@@ -30,6 +30,8 @@ pub struct Mechanics {
     pub ei: f64,
     /// Bending viscosity `c_b` (N m² s).
     pub damping: f64,
+    /// Rate of the mass-proportional damping of the velocity relative to rigid motion (1/s).
+    pub shape_damping: f64,
     /// Wire (bundle) radius a (m).
     pub wire_radius: f64,
     /// Contact barrier scale κ_c (N).
@@ -346,6 +348,7 @@ mod tests {
                 compliance: vec![0.0; n],
                 ei,
                 damping: 0.01,
+                shape_damping: 0.0,
                 wire_radius: 0.002,
                 contact_scale: 1.0,
             },
@@ -417,6 +420,7 @@ mod tests {
             compliance: vec![0.0; x.len()],
             ei: 0.0,
             damping: 0.0,
+            shape_damping: 0.0,
             wire_radius: a,
             contact_scale: 1.0,
         };

@@ -218,6 +218,7 @@ pub fn build(scen: &Scenario, path: &Path) -> Result<ExpandProblem> {
             compliance,
             ei: s.bending_stiffness,
             damping: s.damping,
+            shape_damping: s.shape_damping,
             wire_radius: c.wire_radius_m,
             // barrier scale: 1e4 × the magnetic force scale μ0 I²/4π (N)
             contact_scale: 1e4 * MU0 / (4.0 * std::f64::consts::PI) * i * i,
@@ -622,6 +623,8 @@ pub fn default_scenario() -> Scenario {
     s.coil[0].shape = Some("half_fold".into());
     s.coil[0].nodes = 128;
     s.coil[0].name = Some("half_fold".into());
+    s.solver.t_end = 4.0;
+    s.solver.output_every = 0.05;
     s
 }
 

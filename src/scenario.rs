@@ -97,6 +97,11 @@ pub struct CoilSpec {
     /// Bending viscosity `c_b` (N m² s): dissipation `½ c_b ∫ (∂κ/∂t)² ds`, acting on
     /// deformation only.
     pub damping: f64,
+    /// Rate (1/s) of a Rayleigh mass-proportional damping of the velocity relative to the
+    /// coil's rigid motion: the structural damping of the low modes, chiefly the out-of-plane
+    /// wobble of a ring, that a centre-line without twist cannot damp through bending rates.
+    /// Conserves momentum and angular momentum.
+    pub shape_damping: f64,
 }
 
 impl Default for CoilSpec {
@@ -121,6 +126,7 @@ impl Default for CoilSpec {
             cross_section: 90.0 * 4e-7,
             bending_stiffness: 90.0 * 5e-5,
             damping: 0.1,
+            shape_damping: 2.0,
         }
     }
 }
@@ -330,6 +336,7 @@ impl CoilSpec {
         non_neg("payload_density", self.payload_density)?;
         non_neg("bending_stiffness", self.bending_stiffness)?;
         non_neg("damping", self.damping)?;
+        non_neg("shape_damping", self.shape_damping)?;
         if !self.current.is_finite() {
             return Err(bad(
                 "current",

@@ -107,6 +107,7 @@ fn integrator_energy_error_falls_with_the_tolerance() {
             let mut s = scenario("peanut", 48, 0.15);
             s.current_mode = mode;
             s.coil[0].damping = 0.0;
+            s.coil[0].shape_damping = 0.0;
             s.coil[0].bending_stiffness = 0.0;
             s.solver.tolerance = tol;
             let (d, _) = go(&s);
