@@ -566,6 +566,28 @@ pub struct Energy {
     pub total: f64,
 }
 
+/// The rigid-body field carrying the totals of a mass-weighted nodal field `p_i` (momenta
+/// `m_i v_i`, or forces): the centre of mass `x_c`, the mean `ū = Σ p / Σ m` and the angular
+/// rate `ω = J⁻¹ Σ (x_i − x_c) × p_i` (`J` the inertia tensor about `x_c`; pseudo-inverse, so a
+/// collinear set is handled). The rigid field per unit mass at node i is `ū + ω × (x_i − x_c)`.
+pub fn rigid_fit(x: &[Vec3], p: &[Vec3], m: &[f64]) -> (Vec3, Vec3, Vec3) {
+    let mt: f64 = m.iter().sum();
+    let xc: Vec3 = x.iter().zip(m).map(|(x, m)| x * *m).sum::<Vec3>() / mt;
+    let mean: Vec3 = p.iter().sum::<Vec3>() / mt;
+    let mut j = Matrix3::zeros();
+    let mut l = Vec3::zeros();
+    for ((xi, pi), mi) in x.iter().zip(p).zip(m) {
+        let r = xi - xc;
+        j += (Matrix3::identity() * r.norm_squared() - r * r.transpose()) * *mi;
+        l += r.cross(&(pi - mean * *mi));
+    }
+    let om = j
+        .svd(true, true)
+        .solve(&l, 1e-12 * j.norm())
+        .unwrap_or_else(|_| Vec3::zeros());
+    (xc, mean, om)
+}
+
 /// Rayleigh mass-proportional damping of the velocity relative to the coil's rigid motion,
 /// integrated exactly over `c h`: `v ← v_rigid + e^{−c h} (v − v_rigid)`, `v_rigid` the
 /// mass-weighted best rigid motion. Momentum and angular momentum are unchanged (the rigid part
@@ -574,20 +596,8 @@ pub fn shape_damp(x: &[Vec3], v: &mut [Vec3], m: &[f64], ch: f64) {
     if ch <= 0.0 {
         return;
     }
-    let mt: f64 = m.iter().sum();
-    let xc: Vec3 = x.iter().zip(m).map(|(x, m)| x * *m).sum::<Vec3>() / mt;
-    let vc: Vec3 = v.iter().zip(m).map(|(v, m)| v * *m).sum::<Vec3>() / mt;
-    let mut j = Matrix3::zeros();
-    let mut l = Vec3::zeros();
-    for ((xi, vi), mi) in x.iter().zip(v.iter()).zip(m) {
-        let r = xi - xc;
-        j += (Matrix3::identity() * r.norm_squared() - r * r.transpose()) * *mi;
-        l += r.cross(&((vi - vc) * *mi));
-    }
-    let om = j
-        .svd(true, true)
-        .solve(&l, 1e-12 * j.norm())
-        .unwrap_or_else(|_| Vec3::zeros());
+    let p: Vec<Vec3> = v.iter().zip(m).map(|(v, m)| v * *m).collect();
+    let (xc, vc, om) = rigid_fit(x, &p, m);
     let f = (-ch).exp();
     for (xi, vi) in x.iter().zip(v.iter_mut()) {
         let vr = vc + om.cross(&(xi - xc));
@@ -598,26 +608,61 @@ pub fn shape_damp(x: &[Vec3], v: &mut [Vec3], m: &[f64], ch: f64) {
 /// Remove the net force and net torque (about the centre of mass) from a nodal force field by
 /// subtracting `m_i (a + α × (x_i − x_c))`, the rigid-body field that carries them.
 pub fn remove_rigid(f: &mut [Vec3], x: &[Vec3], m: &[f64]) {
-    let mt: f64 = m.iter().sum();
-    let xc: Vec3 = x.iter().zip(m).map(|(x, m)| x * *m).sum::<Vec3>() / mt;
-    let fnet: Vec3 = f.iter().sum();
-    let a = fnet / mt;
-    for (fi, mi) in f.iter_mut().zip(m) {
-        *fi -= a * *mi;
-    }
-    let mut j = Matrix3::zeros();
-    let mut tq = Vec3::zeros();
-    for ((xi, fi), mi) in x.iter().zip(f.iter()).zip(m) {
-        let r = xi - xc;
-        j += (Matrix3::identity() * r.norm_squared() - r * r.transpose()) * *mi;
-        tq += r.cross(fi);
-    }
-    // pseudo-inverse: a planar or collinear body has a degenerate direction
-    let svd = j.svd(true, true);
-    let alpha = svd
-        .solve(&tq, 1e-12 * j.norm())
-        .unwrap_or_else(|_| Vec3::zeros());
+    let (xc, a, alpha) = rigid_fit(x, f, m);
     for ((fi, xi), mi) in f.iter_mut().zip(x).zip(m) {
-        *fi -= alpha.cross(&(xi - xc)) * *mi;
+        *fi -= (a + alpha.cross(&(xi - xc))) * *mi;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn cloud() -> (Vec<Vec3>, Vec<Vec3>, Vec<f64>) {
+        let x: Vec<Vec3> = (0..9)
+            .map(|i| {
+                let t = i as f64;
+                Vec3::new(t.cos(), (1.3 * t).sin(), 0.2 * t)
+            })
+            .collect();
+        let v: Vec<Vec3> = (0..9)
+            .map(|i| Vec3::new((i as f64).sin(), 0.5, -(i as f64) * 0.1))
+            .collect();
+        let m: Vec<f64> = (0..9).map(|i| 1.0 + 0.1 * i as f64).collect();
+        (x, v, m)
+    }
+
+    #[test]
+    fn remove_rigid_leaves_no_net_force_or_torque() {
+        let (x, mut f, m) = cloud();
+        remove_rigid(&mut f, &x, &m);
+        let net: Vec3 = f.iter().sum();
+        let tq: Vec3 = x.iter().zip(&f).map(|(x, f)| x.cross(f)).sum();
+        assert!(net.norm() < 1e-13 && tq.norm() < 1e-13, "{net} {tq}");
+    }
+
+    #[test]
+    fn shape_damping_keeps_momentum_and_damps_deformation() {
+        let (x, mut v, m) = cloud();
+        let mom = |v: &[Vec3]| -> (Vec3, Vec3) {
+            (
+                v.iter().zip(&m).map(|(v, m)| v * *m).sum(),
+                x.iter()
+                    .zip(v)
+                    .zip(&m)
+                    .map(|((x, v), m)| x.cross(&(v * *m)))
+                    .sum(),
+            )
+        };
+        let (p0, l0) = mom(&v);
+        let before = crate::run::deformation_speed_of(&x, &v, &m);
+        shape_damp(&x, &mut v, &m, 0.7);
+        let (p1, l1) = mom(&v);
+        assert!((p1 - p0).norm() < 1e-13 && (l1 - l0).norm() < 1e-13);
+        let after = crate::run::deformation_speed_of(&x, &v, &m);
+        assert!(
+            (after / before - (-0.7f64).exp()).abs() < 1e-12,
+            "{before} {after}"
+        );
     }
 }

@@ -597,22 +597,15 @@ pub fn run(
 pub fn deformation_speed(st: &State, m: &[f64]) -> f64 {
     let x: Vec<Vec3> = st.x.iter().map(|r| Vec3::from(*r)).collect();
     let v: Vec<Vec3> = st.v.iter().map(|r| Vec3::from(*r)).collect();
-    let mt: f64 = m.iter().sum();
-    let xc: Vec3 = x.iter().zip(m).map(|(x, m)| x * *m).sum::<Vec3>() / mt;
-    let vc: Vec3 = v.iter().zip(m).map(|(v, m)| v * *m).sum::<Vec3>() / mt;
-    let mut j = nalgebra::Matrix3::zeros();
-    let mut l = Vec3::zeros();
-    for ((xi, vi), mi) in x.iter().zip(&v).zip(m) {
-        let r = xi - xc;
-        j += (nalgebra::Matrix3::identity() * r.norm_squared() - r * r.transpose()) * *mi;
-        l += r.cross(&((vi - vc) * *mi));
-    }
-    let om = j
-        .svd(true, true)
-        .solve(&l, 1e-12 * j.norm())
-        .unwrap_or_else(|_| Vec3::zeros());
+    deformation_speed_of(&x, &v, m)
+}
+
+/// [`deformation_speed`] of positions `x` (m), velocities `v` (m/s) and masses `m` (kg).
+pub fn deformation_speed_of(x: &[Vec3], v: &[Vec3], m: &[f64]) -> f64 {
+    let p: Vec<Vec3> = v.iter().zip(m).map(|(v, m)| v * *m).collect();
+    let (xc, vc, om) = crate::integrate::rigid_fit(x, &p, m);
     x.iter()
-        .zip(&v)
+        .zip(v)
         .map(|(xi, vi)| (vi - vc - om.cross(&(xi - xc))).norm())
         .fold(0.0, f64::max)
 }
