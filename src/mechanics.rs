@@ -14,7 +14,7 @@
 //!   `d̂ = 3a` repel with the barrier `U = κ_c (d − d̂)² ln((d̂ − 2a)/(d − 2a))`, infinite at the
 //!   solid-wire distance `2a`; the integrator rejects any step that would bring them closer.
 
-use crate::geometry::{segment_segment_distance, Polyline};
+use crate::geometry::{near_pairs, segment_segment_distance, Polyline};
 use crate::Vec3;
 
 /// Constant parameters of the internal mechanics.
@@ -185,7 +185,7 @@ impl Mechanics {
         };
         let hmax = self.rest.iter().cloned().fold(0.0, f64::max);
         let gap = (std::f64::consts::PI * a).max(1.5 * hmax);
-        pairs_within(&coil, gap, dhat)
+        near_pairs(&coil, gap, dhat)
             .into_iter()
             .filter_map(|(i, j)| {
                 let n = x.len();
@@ -224,54 +224,6 @@ impl Mechanics {
         }
         energy
     }
-}
-
-/// Pairs of segments with arc gap above `arc_gap` whose midpoints lie within reach of each other
-/// (grid search, O(N) for well-spread coils).
-fn pairs_within(coil: &Polyline, arc_gap: f64, reach: f64) -> Vec<(usize, usize)> {
-    use std::collections::HashMap;
-    let n = coil.len();
-    let s = coil.arc_length();
-    let p = s[n];
-    let hmax = coil.segment_lengths().iter().cloned().fold(0.0, f64::max);
-    let cell = hmax + reach;
-    let key = |r: Vec3| {
-        (
-            (r.x / cell).floor() as i64,
-            (r.y / cell).floor() as i64,
-            (r.z / cell).floor() as i64,
-        )
-    };
-    let mut grid: HashMap<(i64, i64, i64), Vec<usize>> = HashMap::new();
-    let mids: Vec<Vec3> = (0..n)
-        .map(|i| (coil.node(i) + coil.node(i + 1)) * 0.5)
-        .collect();
-    for (i, m) in mids.iter().enumerate() {
-        grid.entry(key(*m)).or_default().push(i);
-    }
-    let mut out = Vec::new();
-    for (i, m) in mids.iter().enumerate() {
-        let (kx, ky, kz) = key(*m);
-        for dx in -1..=1 {
-            for dy in -1..=1 {
-                for dz in -1..=1 {
-                    if let Some(list) = grid.get(&(kx + dx, ky + dy, kz + dz)) {
-                        for &j in list {
-                            if j <= i {
-                                continue;
-                            }
-                            let g1 = s[j] - s[i + 1];
-                            let g2 = p - s[j + 1] + s[i];
-                            if g1.min(g2) > arc_gap {
-                                out.push((i, j));
-                            }
-                        }
-                    }
-                }
-            }
-        }
-    }
-    out
 }
 
 /// The `3K x 3K` orthogonal projector onto the rigid velocity fields (translation and rotation)

@@ -288,17 +288,16 @@ pub struct Clearance {
     pub segments: (usize, usize),
 }
 
-/// Minimum centre-line distance between parts of a coil that are more than `arc_gap_m` apart
-/// along the wire (segments whose arc-length intervals are separated by more than that).
-/// A uniform grid makes this O(N) for well-spread coils. Returns `None` if no pair qualifies
-/// within `search_radius_m` (pairs farther apart than that are not examined).
-pub fn min_clearance(coil: &Polyline, arc_gap_m: f64, search_radius_m: f64) -> Option<Clearance> {
+/// Pairs of segments `(i, j)`, `i < j`, whose arc-length intervals are more than `arc_gap_m`
+/// apart along the wire and whose midpoints share or neighbour a grid cell of size
+/// `h_max + reach_m`: every pair closer than `reach_m` is among them. O(N) for a well-spread coil.
+pub fn near_pairs(coil: &Polyline, arc_gap_m: f64, reach_m: f64) -> Vec<(usize, usize)> {
     use std::collections::HashMap;
     let n = coil.len();
     let s = coil.arc_length();
     let p = s[n];
     let hmax = coil.segment_lengths().iter().cloned().fold(0.0, f64::max);
-    let cell = (hmax + search_radius_m).max(1e-12);
+    let cell = (hmax + reach_m).max(1e-12);
     let key = |r: Vec3| -> (i64, i64, i64) {
         (
             (r.x / cell).floor() as i64,
@@ -306,15 +305,16 @@ pub fn min_clearance(coil: &Polyline, arc_gap_m: f64, search_radius_m: f64) -> O
             (r.z / cell).floor() as i64,
         )
     };
+    let mids: Vec<Vec3> = (0..n)
+        .map(|i| (coil.node(i) + coil.node(i + 1)) * 0.5)
+        .collect();
     let mut grid: HashMap<(i64, i64, i64), Vec<usize>> = HashMap::new();
-    for i in 0..n {
-        let m = (coil.node(i) + coil.node(i + 1)) * 0.5;
-        grid.entry(key(m)).or_default().push(i);
+    for (i, m) in mids.iter().enumerate() {
+        grid.entry(key(*m)).or_default().push(i);
     }
-    let mut best: Option<Clearance> = None;
-    for i in 0..n {
-        let m = (coil.node(i) + coil.node(i + 1)) * 0.5;
-        let (kx, ky, kz) = key(m);
+    let mut out = Vec::new();
+    for (i, m) in mids.iter().enumerate() {
+        let (kx, ky, kz) = key(*m);
         for dx in -1..=1 {
             for dy in -1..=1 {
                 for dz in -1..=1 {
@@ -325,27 +325,38 @@ pub fn min_clearance(coil: &Polyline, arc_gap_m: f64, search_radius_m: f64) -> O
                         if j <= i {
                             continue;
                         }
-                        // arc gap between intervals [s_i, s_i+1] and [s_j, s_j+1]
                         let gap1 = s[j] - s[i + 1];
                         let gap2 = p - s[j + 1] + s[i];
-                        if gap1.min(gap2) <= arc_gap_m {
-                            continue;
-                        }
-                        let (d, _, _) = segment_segment_distance(
-                            coil.node(i),
-                            coil.node(i + 1),
-                            coil.node(j),
-                            coil.node(j + 1),
-                        );
-                        if d <= search_radius_m && best.is_none_or(|b| d < b.distance_m) {
-                            best = Some(Clearance {
-                                distance_m: d,
-                                segments: (i, j),
-                            });
+                        if gap1.min(gap2) > arc_gap_m {
+                            out.push((i, j));
                         }
                     }
                 }
             }
+        }
+    }
+    // a fixed order: the grid's hash order must not change results from run to run
+    out.sort_unstable();
+    out
+}
+
+/// Minimum centre-line distance between parts of a coil that are more than `arc_gap_m` apart
+/// along the wire (segments whose arc-length intervals are separated by more than that).
+/// Returns `None` if no pair qualifies within `search_radius_m`.
+pub fn min_clearance(coil: &Polyline, arc_gap_m: f64, search_radius_m: f64) -> Option<Clearance> {
+    let mut best: Option<Clearance> = None;
+    for (i, j) in near_pairs(coil, arc_gap_m, search_radius_m) {
+        let (d, _, _) = segment_segment_distance(
+            coil.node(i),
+            coil.node(i + 1),
+            coil.node(j),
+            coil.node(j + 1),
+        );
+        if d <= search_radius_m && best.is_none_or(|b| d < b.distance_m) {
+            best = Some(Clearance {
+                distance_m: d,
+                segments: (i, j),
+            });
         }
     }
     best
