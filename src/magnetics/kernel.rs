@@ -117,12 +117,27 @@ impl SegmentSoA {
         let zb = &self.z[lo + 1..hi + 1];
         let w = &self.inv_h2a2[lo..hi];
         let (px, py, pz) = (p.x, p.y, p.z);
-        let (mut bx, mut by, mut bz) = (0.0, 0.0, 0.0);
-        for k in 0..xa.len() {
-            let (x1, y1, z1) = (xa[k] - px, ya[k] - py, za[k] - pz);
-            let (x2, y2, z2) = (xb[k] - px, yb[k] - py, zb[k] - pz);
-            let n1 = (x1 * x1 + y1 * y1 + z1 * z1).sqrt();
-            let n2 = (x2 * x2 + y2 * y2 + z2 * z2).sqrt();
+        // one pair: the field contribution (without μ0/4π) of segment k
+        #[inline(always)]
+        #[allow(clippy::too_many_arguments)]
+        fn pair<const THICK: bool>(
+            xa: f64,
+            ya: f64,
+            za: f64,
+            xb: f64,
+            yb: f64,
+            zb: f64,
+            w: f64,
+            px: f64,
+            py: f64,
+            pz: f64,
+        ) -> (f64, f64, f64) {
+            let (x1, y1, z1) = (xa - px, ya - py, za - pz);
+            let (x2, y2, z2) = (xb - px, yb - py, zb - pz);
+            let r1sq = x1 * x1 + y1 * y1 + z1 * z1;
+            let r2sq = x2 * x2 + y2 * y2 + z2 * z2;
+            let n1 = r1sq.sqrt();
+            let n2 = r2sq.sqrt();
             let cx = y1 * z2 - z1 * y2;
             let cy = z1 * x2 - x1 * z2;
             let cz = x1 * y2 - y1 * x2;
@@ -140,28 +155,56 @@ impl SegmentSoA {
             let den = if beside { n12 * c2 } else { n12 * (n12 + dot) };
             let mut f = num / den.max(1e-300);
             if THICK {
-                // squared distance from p to the segment, over a²: the perpendicular distance
-                // where p projects inside, the distance to the nearer end otherwise
-                let h2a2 = w[k];
-                let lam_h2 = n1 * n1 - dot; // λ h², λ the projection parameter of p
-                let inside = c2 * h2a2;
-                let r1sq = n1 * n1;
-                let r2sq = n2 * n2;
-                // a² / h² a² ... h2a2 = 1/(h² a²); h² = |e|² = r1² + r2² - 2 dot
+                // squared distance from p to the segment over a²: perpendicular where p
+                // projects inside, to the nearer end otherwise (w = 1/(h² a²))
+                let lam_h2 = r1sq - dot; // λ h², λ the projection parameter of p
                 let h2 = r1sq + r2sq - 2.0 * dot;
-                let ia2 = h2a2 * h2;
+                let ia2 = w * h2;
                 let d2a2 = if lam_h2 < 0.0 {
                     r1sq * ia2
                 } else if lam_h2 > h2 {
                     r2sq * ia2
                 } else {
-                    inside
+                    c2 * w
                 };
                 f *= d2a2.min(1.0);
             }
-            bx += cx * f;
-            by += cy * f;
-            bz += cz * f;
+            (cx * f, cy * f, cz * f)
+        }
+        // LANES independent accumulators: floating-point sums are not reassociated by the
+        // compiler, so a single accumulator would serialise the loop; lanes let it vectorise
+        const LANES: usize = 8;
+        let len = xa.len();
+        let chunks = len / LANES;
+        let mut ax = [0.0f64; LANES];
+        let mut ay = [0.0f64; LANES];
+        let mut az = [0.0f64; LANES];
+        for c in 0..chunks {
+            let o = c * LANES;
+            let (xa8, ya8, za8) = (&xa[o..o + LANES], &ya[o..o + LANES], &za[o..o + LANES]);
+            let (xb8, yb8, zb8) = (&xb[o..o + LANES], &yb[o..o + LANES], &zb[o..o + LANES]);
+            let w8 = &w[o..o + LANES];
+            for l in 0..LANES {
+                let (dx, dy, dz) = pair::<THICK>(
+                    xa8[l], ya8[l], za8[l], xb8[l], yb8[l], zb8[l], w8[l], px, py, pz,
+                );
+                ax[l] += dx;
+                ay[l] += dy;
+                az[l] += dz;
+            }
+        }
+        let (mut bx, mut by, mut bz) = (0.0, 0.0, 0.0);
+        for k in chunks * LANES..len {
+            let (dx, dy, dz) =
+                pair::<THICK>(xa[k], ya[k], za[k], xb[k], yb[k], zb[k], w[k], px, py, pz);
+            bx += dx;
+            by += dy;
+            bz += dz;
+        }
+        for l in 0..LANES {
+            bx += ax[l];
+            by += ay[l];
+            bz += az[l];
         }
         Vec3::new(bx, by, bz)
     }
