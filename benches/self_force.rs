@@ -13,8 +13,8 @@
 //! where `W` is the near window on each side used by `self_force` (for `Exclusion::Cutoff`,
 //! `W = max(near_pieces, 1) + ceil(1.05 l / h_min)`, `l = (a/2) e^{3/4}`; for
 //! `Exclusion::Neighbours(k)`, `W = k`). The near-field spline quadrature (a few hundred extra
-//! point evaluations per target) is not counted, so pairs/s is slightly pessimistic for the
-//! far-field kernel itself at small N.
+//! point evaluations per target) is not counted, so pairs/s understates the far-field kernel
+//! rate, by ~17 % at N = 16k and by a factor ~3 at N = 1024 (see docs/performance.md).
 //!
 //! Groups:
 //! - `self_force_cutoff/order{1,2}/N`: the full `self_force` call (rayon, all cores).

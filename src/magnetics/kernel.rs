@@ -91,7 +91,8 @@ impl SegmentSoA {
     }
 
     /// Sum of the filament fields of segments `range` at `p`, per unit current, **without** the
-    /// factor μ0/4π (T·4π/(μ0·A)). This is the hot loop; it auto-vectorises.
+    /// factor μ0/4π (T·4π/(μ0·A)). This is the hot loop: eight independent accumulators let
+    /// LLVM vectorise it (to zmm with AVX-512 under `target-cpu=native`, xmm otherwise).
     #[inline]
     pub fn field_sum(&self, range: std::ops::Range<usize>, p: Vec3) -> Vec3 {
         self.sum_impl::<false>(range, p)
