@@ -365,10 +365,8 @@ pub struct Checkpoint {
     pub next_output: f64,
     /// Last output time at which the steady-state criterion failed (s).
     pub last_unsteady: f64,
-    /// Velocities at the previous output, for the output-interval mean acceleration (m/s).
-    pub v_prev_output: Vec<[f64; 3]>,
-    /// Time of the previous output (s).
-    pub t_prev_output: f64,
+    /// Outputs of the current quiet period within the steady-state window: (t, velocities).
+    pub window: Vec<(f64, Vec<[f64; 3]>)>,
     /// Largest energy-balance error so far.
     pub max_balance: f64,
     /// Smallest clearance so far (m).
@@ -446,8 +444,7 @@ pub fn run(
             frames: Vec::new(),
             next_output: 0.0,
             last_unsteady: 0.0,
-            v_prev_output: Vec::new(),
-            t_prev_output: 0.0,
+            window: Vec::new(),
             max_balance: 0.0,
             min_clearance: f64::MAX,
             peak_curvature: 0.0,
@@ -478,26 +475,37 @@ pub fn run(
             ck.frames.push((st.t, name));
             write_pvd(&dir.join("coil.pvd"), &ck.frames)?;
             ck.next_output += sv.output_every;
-            // steady state (seed §4.3.2.1): deformation speed · T/R and the mean acceleration
-            // over the output interval · T²/R below ε (T = 1 s); the interval mean filters
-            // grid-scale jitter that a per-step acceleration would report
-            if !ck.v_prev_output.is_empty() && st.t > ck.t_prev_output {
-                let dt_out = st.t - ck.t_prev_output;
-                let a_mean =
-                    st.v.iter()
-                        .zip(&ck.v_prev_output)
-                        .map(|(a, b)| (Vec3::from(*a) - Vec3::from(*b)).norm() / dt_out)
-                        .fold(0.0, f64::max);
+            // steady state (seed §4.3.2.1), over a sliding window of `steady_hold` seconds:
+            // the deformation speed · T/R below ε at every output in the window, and the mean
+            // acceleration across the window |v(t) − v(t − hold)| / hold · T²/R below ε
+            // (T = 1 s; the window mean filters grid-scale jitter). The deployment time is the
+            // start of the first window that passes.
+            {
                 let r = m.radius;
-                let vdef = deformation_speed(st, &m.mech.mass);
-                if vdef / r >= eps || a_mean / r >= eps {
+                let quiet = deformation_speed(st, &m.mech.mass) / r < eps;
+                if !quiet {
+                    ck.window.clear();
                     ck.last_unsteady = st.t;
-                } else if st.t - ck.last_unsteady >= sv.steady_hold {
-                    steady = true;
+                } else {
+                    ck.window.push((st.t, st.v.clone()));
+                    while ck.window.len() > 1 && st.t - ck.window[1].0 >= sv.steady_hold - 1e-12 {
+                        ck.window.remove(0);
+                    }
+                    let (t0, v0) = &ck.window[0];
+                    let span = st.t - t0;
+                    if span >= sv.steady_hold - 1e-12 {
+                        let a_mean =
+                            st.v.iter()
+                                .zip(v0)
+                                .map(|(a, b)| (Vec3::from(*a) - Vec3::from(*b)).norm() / span)
+                                .fold(0.0, f64::max);
+                        if a_mean / r < eps {
+                            steady = true;
+                            ck.last_unsteady = *t0;
+                        }
+                    }
                 }
             }
-            ck.v_prev_output = st.v.clone();
-            ck.t_prev_output = st.t;
             ck.wall_s = wall0 + started.elapsed().as_secs_f64();
             ck.max_balance = ck.max_balance.max(d.energy_balance_error_rel);
             ck.min_clearance = ck.min_clearance.min(d.min_clearance_m.min(f64::MAX));
