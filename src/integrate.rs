@@ -288,6 +288,13 @@ impl ExpandModel {
                 ));
             }
             match self.try_step(st, ws, h) {
+                Ok((_, _, err)) if !err.is_finite() => {
+                    if std::env::var_os("HOOP_DEBUG").is_some() {
+                        eprintln!("non-finite error estimate at h = {h:e}");
+                    }
+                    st.rejected += 1;
+                    h *= 0.25;
+                }
                 Ok((new, f_new, err)) => {
                     let tol = self.tolerance * self.radius;
                     if err <= tol {
@@ -303,9 +310,15 @@ impl ExpandModel {
                         return Ok(());
                     }
                     st.rejected += 1;
+                    if std::env::var_os("HOOP_DEBUG").is_some() {
+                        eprintln!("reject: h = {h:e}, error {err:e} > tolerance {tol:e}");
+                    }
                     h *= (0.9 * (tol / err).powf(1.0 / 3.0)).clamp(0.1, 0.7);
                 }
                 Err(StepFail::Reject) => {
+                    if std::env::var_os("HOOP_DEBUG").is_some() {
+                        eprintln!("reject: h = {h:e} (contact, Newton or a non-finite state)");
+                    }
                     st.rejected += 1;
                     h *= 0.25;
                 }
@@ -396,7 +409,11 @@ impl ExpandModel {
             }
             x1
         };
-        let lscale = self.mech.rest.iter().cloned().fold(0.0, f64::max);
+        // converged when every length is within 1e-12 of its rest length, or within the
+        // round-off of lengths computed from coordinates of size |x|
+        let lmin = self.mech.rest.iter().cloned().fold(f64::INFINITY, f64::min);
+        let xscale = y.iter().map(|p| p.amax()).fold(0.0, f64::max);
+        let thresh = 1e-12 * lmin + 8.0 * f64::EPSILON * xscale;
         for _ in 0..30 {
             let x1 = pos(&sigma);
             let c = self.mech.constraint(&x1);
@@ -405,7 +422,7 @@ impl ExpandModel {
             if !rmax.is_finite() {
                 return Err(StepFail::Reject);
             }
-            if rmax <= 1e-14 * lscale {
+            if rmax <= thresh {
                 return Ok((x1, sigma));
             }
             // dr_j/dsigma_l = G1_j . d x1/dsigma_l - alpha_j delta_jl

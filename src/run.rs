@@ -432,7 +432,18 @@ pub fn run(
             reason: format!("not a hoop checkpoint: {e}"),
         })?
     } else {
-        let text = toml::to_string(scen).map_err(|e| HoopError::Scenario {
+        // mesh paths become absolute, so that `--resume DIR` finds them from DIR
+        let mut saved = scen.clone();
+        let base = scen_path.parent().unwrap_or(Path::new("."));
+        for c in saved.coil.iter_mut() {
+            if let Some(m) = &c.mesh {
+                if m.is_relative() {
+                    let p = base.join(m);
+                    c.mesh = Some(p.canonicalize().unwrap_or(p));
+                }
+            }
+        }
+        let text = toml::to_string(&saved).map_err(|e| HoopError::Scenario {
             path: scen_path.to_path_buf(),
             reason: format!("cannot serialise the scenario: {e}"),
         })?;

@@ -155,3 +155,15 @@ fn stiff_elastic_string_steps_far_beyond_cfl() {
     let circ = series(d.path(), "circularity");
     assert!(circ.iter().all(|&x| x > 0.99999 * circ[0]));
 }
+
+#[test]
+fn fine_meshes_take_steps() {
+    // regression: the tension Newton once demanded a residual below the round-off of lengths
+    // computed from metre-sized coordinates, so every step of a 256-node coil was rejected
+    let s = scenario("peanut", 256, 0.01);
+    let (d, sum) = go(&s);
+    assert!(sum["steps"].as_u64().unwrap() >= 5, "{sum}");
+    for l in series(d.path(), "length_error_max_rel") {
+        assert!(l < 1e-9, "segment length error {l}");
+    }
+}
