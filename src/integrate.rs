@@ -71,7 +71,8 @@ pub struct State {
     pub current: f64,
     /// Flux `L I` (Wb), conserved in persistent mode.
     pub flux: f64,
-    /// Inductance at `x` (H).
+    /// Inductance at `x` (H); at constant current refreshed at outputs only
+    /// ([`ExpandModel::refresh`]).
     pub inductance: f64,
     /// Inductance at the start (H).
     pub inductance0: f64,
@@ -81,7 +82,8 @@ pub struct State {
     pub steps: u64,
     /// Rejected steps.
     pub rejected: u64,
-    /// Work done by the supply (J).
+    /// Work done by the supply, `I² (L − L0)` at constant current (J); refreshed with
+    /// `inductance`.
     pub supply_work: f64,
     /// Energy dissipated by damping (J).
     pub dissipated: f64,
@@ -248,6 +250,17 @@ impl ExpandModel {
         st.energy0 = e.total;
         st.energy0_mech = e.kinetic + e.elastic;
         Ok(st)
+    }
+
+    /// Bring the inductance and the supply work of a state up to date (constant current keeps
+    /// them lazily; see [`ExpandModel::step`]).
+    pub fn refresh(&self, st: &mut State) -> Result<()> {
+        if self.mode == CurrentMode::Constant {
+            let x = to_v(&st.x);
+            st.inductance = self.inductance(&x)?;
+            st.supply_work = st.current * st.current * (st.inductance - st.inductance0);
+        }
+        Ok(())
     }
 
     /// Energies of a state; `contact` the contact barrier energy (J).
@@ -499,7 +512,12 @@ impl ExpandModel {
             }
         }
         // 3. forces at x1, current law
-        let l1 = self.inductance(&x1).map_err(StepFail::Fatal)?;
+        // the inductance (O(N²)) is needed every step only when it sets the current; at constant
+        // current the supply work I²(L − L0) is a function of state, evaluated at outputs
+        let l1 = match self.mode {
+            CurrentMode::Persistent => self.inductance(&x1).map_err(StepFail::Fatal)?,
+            CurrentMode::Constant => st.inductance,
+        };
         let i1 = self.current_for(st, l1);
         let (f1, uc) = self.forces(&x1, i1).map_err(StepFail::Fatal)?;
         if !uc.is_finite() {
@@ -551,10 +569,6 @@ impl ExpandModel {
         new.x = to_a(&x1);
         new.v = to_a(&v1);
         new.tension = tension;
-        new.supply_work += match self.mode {
-            CurrentMode::Constant => i1 * i1 * (l1 - st.inductance),
-            CurrentMode::Persistent => 0.0,
-        };
         new.current = i1;
         new.inductance = l1;
         new.dissipated += dissipated;

@@ -474,9 +474,10 @@ pub fn run(
     let mut steady = false;
     let mut last = diagnostics(&prob, &ck.state);
     loop {
-        let st = &ck.state;
         // output
-        if st.t + 1e-12 >= ck.next_output {
+        if ck.state.t + 1e-12 >= ck.next_output {
+            m.refresh(&mut ck.state)?;
+            let st = &ck.state;
             let d = diagnostics(&prob, st);
             csv.row(&d.values())?;
             let x: Vec<Vec3> = st.x.iter().map(|r| Vec3::from(*r)).collect();
