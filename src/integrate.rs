@@ -214,10 +214,19 @@ impl ExpandModel {
 
     /// Conservative forces (magnetic + bending + contact) and the contact energy.
     fn forces(&self, x: &[Vec3], i_eff: f64) -> Result<(Vec<Vec3>, f64)> {
-        let mut f = self.magnetic_force(x, i_eff)?;
-        self.mech.add_bending_force(x, &mut f);
+        let mut f = vec![Vec3::zeros(); x.len()];
         let uc = self.mech.add_contact_force(x, &mut f);
+        self.add_smooth_forces(x, i_eff, &mut f)?;
         Ok((f, uc))
+    }
+
+    /// Add the magnetic and bending forces at `x` to `f`.
+    fn add_smooth_forces(&self, x: &[Vec3], i_eff: f64, f: &mut [Vec3]) -> Result<()> {
+        for (a, b) in f.iter_mut().zip(self.magnetic_force(x, i_eff)?) {
+            *a += b;
+        }
+        self.mech.add_bending_force(x, f);
+        Ok(())
     }
 
     /// A state at rest at `x` (m).
@@ -501,15 +510,18 @@ impl ExpandModel {
         let y: Vec<Vec3> = (0..n).map(|i| x0[i] + vk[i] * h).collect();
         let (x1, sigma) = self.drift(&x0, &y, h, &st.tension)?;
         let vhalf: Vec<Vec3> = (0..n).map(|i| (x1[i] - x0[i]) / h).collect();
-        // contact: never closer than 2a
-        let a = self.mech.wire_radius;
-        let coil1 = crate::geometry::Polyline::new(x1.clone()).map_err(|_| StepFail::Reject)?;
-        let hmax = self.mech.rest.iter().cloned().fold(0.0, f64::max);
-        let gap = (std::f64::consts::PI * a).max(1.5 * hmax);
-        if let Some(c) = crate::geometry::min_clearance(&coil1, gap, 2.0 * a) {
-            if c.distance_m <= 2.0 * a {
-                return Err(StepFail::Reject);
-            }
+        if x1
+            .iter()
+            .any(|p| !(p.x.is_finite() && p.y.is_finite() && p.z.is_finite()))
+        {
+            return Err(StepFail::Reject);
+        }
+        // contact first: a step that brings non-adjacent wire to 2a (infinite barrier energy)
+        // is rejected before any O(N²) work
+        let mut f1 = vec![Vec3::zeros(); n];
+        let uc = self.mech.add_contact_force(&x1, &mut f1);
+        if !uc.is_finite() {
+            return Err(StepFail::Reject);
         }
         // 3. forces at x1, current law
         // the inductance (O(N²)) is needed every step only when it sets the current; at constant
@@ -519,10 +531,8 @@ impl ExpandModel {
             CurrentMode::Constant => st.inductance,
         };
         let i1 = self.current_for(st, l1);
-        let (f1, uc) = self.forces(&x1, i1).map_err(StepFail::Fatal)?;
-        if !uc.is_finite() {
-            return Err(StepFail::Reject);
-        }
+        self.add_smooth_forces(&x1, i1, &mut f1)
+            .map_err(StepFail::Fatal)?;
         let mut rhs: Vec<Vec3> = f1.iter().map(|f| f * (0.5 * h)).collect();
         // elastic rows: tension at x1 as a force
         let dirs1 = Mechanics::directions(&x1);

@@ -174,6 +174,13 @@ impl Mechanics {
         out
     }
 
+    /// The arc-length gap beyond which two parts of the wire are non-adjacent (m):
+    /// `max(πa, 1.5 h_max)` (a hairpin of radius a, or more than one segment between them).
+    pub fn contact_gap(&self) -> f64 {
+        let hmax = self.rest.iter().cloned().fold(0.0, f64::max);
+        (std::f64::consts::PI * self.wire_radius).max(1.5 * hmax)
+    }
+
     /// Contact pairs closer than the barrier range `3a`: (segment i, segment j, distance,
     /// closest-point parameters). Non-adjacent means an arc gap above `max(πa, 1.5 h_max)`.
     pub fn contact_pairs(&self, x: &[Vec3]) -> Vec<(usize, usize, f64, f64, f64)> {
@@ -183,9 +190,7 @@ impl Mechanics {
             Ok(c) => c,
             Err(_) => return Vec::new(),
         };
-        let hmax = self.rest.iter().cloned().fold(0.0, f64::max);
-        let gap = (std::f64::consts::PI * a).max(1.5 * hmax);
-        near_pairs(&coil, gap, dhat)
+        near_pairs(&coil, self.contact_gap(), dhat)
             .into_iter()
             .filter_map(|(i, j)| {
                 let n = x.len();

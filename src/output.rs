@@ -7,7 +7,8 @@ use std::fs::{File, OpenOptions};
 use std::io::{Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
 
-fn io(path: &Path) -> impl Fn(std::io::Error) -> HoopError + '_ {
+/// Map an I/O error to [`HoopError::Io`] naming `path`.
+pub(crate) fn io(path: &Path) -> impl Fn(std::io::Error) -> HoopError + '_ {
     move |source| HoopError::Io {
         path: path.to_path_buf(),
         source,

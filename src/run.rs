@@ -8,7 +8,7 @@ use crate::geometry::{min_clearance, Polyline};
 use crate::integrate::{ExpandModel, State, Workspace};
 use crate::magnetics::self_force::SelfForceParams;
 use crate::mechanics::Mechanics;
-use crate::output::{write_json, write_pvd, write_vtp, Csv, NpyFrames};
+use crate::output::{io, write_json, write_pvd, write_vtp, Csv, NpyFrames};
 use crate::scenario::{Mode, Scenario, SolverSpec};
 use crate::{Vec3, MU0};
 use serde::{Deserialize, Serialize};
@@ -304,10 +304,7 @@ pub fn diagnostics(p: &ExpandProblem, st: &State) -> Diagnostics {
     let a = m.mech.wire_radius;
     let clearance = geom
         .as_ref()
-        .and_then(|g| {
-            let hmax = m.mech.rest.iter().cloned().fold(0.0, f64::max);
-            min_clearance(g, (std::f64::consts::PI * a).max(1.5 * hmax), 10.0 * a)
-        })
+        .and_then(|g| min_clearance(g, m.mech.contact_gap(), 10.0 * a))
         .map_or(f64::INFINITY, |c| c.distance_m);
     let mut mom = Vec3::zeros();
     let mut ang = Vec3::zeros();
@@ -413,13 +410,7 @@ pub fn run(
     mut progress: impl FnMut(f64, f64),
 ) -> Result<Outcome> {
     let prob = build(scen, scen_path)?;
-    let io = |p: &Path| {
-        let p = p.to_path_buf();
-        move |source| HoopError::Io {
-            path: p.clone(),
-            source,
-        }
-    };
+
     std::fs::create_dir_all(dir).map_err(io(dir))?;
     let started = std::time::Instant::now();
     let m = &prob.model;

@@ -156,24 +156,19 @@ impl Window {
             if u1 <= a {
                 return;
             }
-            if u1 > 3.0 * a {
-                // near the cut: |u| = e^v makes the 1/|u| integrand smooth
-                let (la, lb) = (a.ln(), u1.ln());
-                for (&x, &wq) in self.nx.iter().zip(&self.nw) {
+            // near the cut, |u| = e^v makes the 1/|u| integrand smooth; farther, plain Gauss
+            let log = u1 > 3.0 * a;
+            let (la, lb) = (a.ln(), u1.ln());
+            for (&x, &wq) in self.nx.iter().zip(&self.nw) {
+                let (au, w) = if log {
                     let au = (la + x * (lb - la)).exp();
-                    let u = sign * au;
-                    let tt = ((u - ustart) / h[k]).clamp(0.0, 1.0);
-                    let (r, dr) = self.spline.eval(k, tt);
-                    f(r, dr, wq * (lb - la) * au);
-                }
-            } else {
-                for (&x, &wq) in self.nx.iter().zip(&self.nw) {
-                    let au = a + x * (u1 - a);
-                    let u = sign * au;
-                    let tt = ((u - ustart) / h[k]).clamp(0.0, 1.0);
-                    let (r, dr) = self.spline.eval(k, tt);
-                    f(r, dr, wq * (u1 - a));
-                }
+                    (au, wq * (lb - la) * au)
+                } else {
+                    (a + x * (u1 - a), wq * (u1 - a))
+                };
+                let tt = ((sign * au - ustart) / h[k]).clamp(0.0, 1.0);
+                let (r, dr) = self.spline.eval(k, tt);
+                f(r, dr, w);
             }
         };
         integrate(j, 0.0, (1.0 - t) * h[j], 1.0, -t * h[j]);
