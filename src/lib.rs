@@ -24,8 +24,12 @@ pub mod integrate;
 pub mod magnetics;
 pub mod mechanics;
 pub mod output;
+pub mod overrides;
+pub mod presets;
 pub mod report;
+pub mod rigid;
 pub mod run;
+pub mod run_rigid;
 pub mod scenario;
 pub mod validate;
 

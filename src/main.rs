@@ -27,6 +27,14 @@ enum Cmd {
     Run {
         /// Scenario file (.toml).
         scenario: Option<PathBuf>,
+        /// A built-in scenario instead of a file: separate-baseline, unfold-baseline,
+        /// free-baseline (seed Table 5).
+        #[arg(long)]
+        preset: Option<String>,
+        /// Override a scenario key, TOML value syntax: `--set tethers.stiffness=1.0`,
+        /// `--set force_law=dipole`, `--set coil.nodes=33` (every coil), `--set coil[1].current=-50`.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        sets: Vec<String>,
         /// Output folder.
         #[arg(long, default_value = "out")]
         out: PathBuf,
@@ -40,6 +48,12 @@ enum Cmd {
     Force {
         /// Scenario (.toml) or mesh file (x y z per line).
         file: Option<PathBuf>,
+        /// A built-in scenario instead of a file (see `hoop run --preset`).
+        #[arg(long)]
+        preset: Option<String>,
+        /// Override a scenario key (see `hoop run --set`).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        sets: Vec<String>,
         /// JSON on stdout instead of a table.
         #[arg(long)]
         json: bool,
@@ -86,12 +100,52 @@ fn run(cli: Cli) -> Result<ExitCode> {
     match cli.cmd {
         Cmd::Run {
             scenario,
+            preset,
+            sets,
             out,
             resume,
-        } => cmd_run(scenario.as_deref(), &out, resume.as_deref()),
-        Cmd::Force { file, json } => cmd_force(file.as_deref(), json),
+        } => cmd_run(
+            scenario.as_deref(),
+            preset.as_deref(),
+            &sets,
+            &out,
+            resume.as_deref(),
+        ),
+        Cmd::Force {
+            file,
+            preset,
+            sets,
+            json,
+        } => cmd_force(file.as_deref(), preset.as_deref(), &sets, json),
         Cmd::Validate { json, quick } => cmd_validate(json, quick),
         Cmd::Mesh { out, nodes } => cmd_mesh(&out, nodes),
+    }
+}
+
+/// A scenario from a preset or a file (or `default`), with `--set` overrides.
+fn load_scenario(
+    file: Option<&Path>,
+    preset: Option<&str>,
+    sets: &[String],
+    default: impl FnOnce() -> Scenario,
+) -> Result<(Scenario, PathBuf)> {
+    match (file, preset) {
+        (Some(_), Some(_)) => anyhow::bail!("give either a scenario file or --preset, not both"),
+        (None, Some(name)) => {
+            let text = hoop::presets::preset(name)?;
+            let label = PathBuf::from(format!("<preset {name}>"));
+            Ok((Scenario::from_toml_with(text, &label, sets)?, label))
+        }
+        (Some(p), None) => Ok((Scenario::read_with(p, sets)?, p.to_path_buf())),
+        (None, None) => {
+            let label = PathBuf::from("<built-in half fold>");
+            let scen = default();
+            if sets.is_empty() {
+                return Ok((scen, label));
+            }
+            let text = toml::to_string(&scen)?;
+            Ok((Scenario::from_toml_with(&text, &label, sets)?, label))
+        }
     }
 }
 
@@ -136,20 +190,31 @@ fn load(file: Option<&Path>) -> Result<(Scenario, PathBuf)> {
     Ok((scen, path.to_path_buf()))
 }
 
-fn cmd_force(file: Option<&Path>, json: bool) -> Result<ExitCode> {
-    let (scen, path) = load(file)?;
-    let coils = scen.build_coils(&path)?;
+fn cmd_force(
+    file: Option<&Path>,
+    preset: Option<&str>,
+    sets: &[String],
+    json: bool,
+) -> Result<ExitCode> {
+    let (scen, path) = match (file, preset) {
+        (Some(f), None) if f.extension().is_none_or(|e| e != "toml") => {
+            if !sets.is_empty() {
+                anyhow::bail!("--set needs a scenario (.toml) or a preset, not a mesh file");
+            }
+            load(Some(f))?
+        }
+        (None, None) if sets.is_empty() => load(None)?,
+        _ => load_scenario(file, preset, sets, || {
+            load(None).map(|s| s.0).unwrap_or_default()
+        })?,
+    };
+    let coils = hoop::run_rigid::placed_coils(&scen, &path)?;
     let rep = force_report(&coils, scen.force_law);
     if json {
         println!("{}", serde_json::to_string_pretty(&rep)?);
         return Ok(ExitCode::SUCCESS);
     }
-    println!(
-        "source: {}",
-        file.map_or("<built-in half fold>".to_string(), |p| p
-            .display()
-            .to_string())
-    );
+    println!("source: {}", path.display());
     for c in &rep.coils {
         println!(
             "coil {:<14} nodes {:>6}  perimeter {:.6} m  n*I {:.1} A",
@@ -246,28 +311,28 @@ fn cmd_mesh(out: &Path, nodes: usize) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-fn cmd_run(scenario: Option<&Path>, out: &Path, resume: Option<&Path>) -> Result<ExitCode> {
+fn cmd_run(
+    scenario: Option<&Path>,
+    preset: Option<&str>,
+    sets: &[String],
+    out: &Path,
+    resume: Option<&Path>,
+) -> Result<ExitCode> {
     use std::io::IsTerminal;
     use std::sync::atomic::{AtomicBool, Ordering};
     use std::sync::Arc;
-    let (scen, path, dir, resuming) = match (resume, scenario) {
-        (Some(_), Some(_)) => anyhow::bail!("give either SCENARIO or --resume DIR, not both"),
-        (Some(d), None) => {
+    let (scen, path, dir, resuming) = match resume {
+        Some(d) => {
+            if scenario.is_some() || preset.is_some() || !sets.is_empty() {
+                anyhow::bail!("--resume DIR continues the saved scenario; give no SCENARIO, --preset or --set");
+            }
             let (s, p) = hoop::run::saved_scenario(d)?;
             (s, p, d.to_path_buf(), true)
         }
-        (None, Some(p)) => (
-            Scenario::read(p)?,
-            p.to_path_buf(),
-            out.to_path_buf(),
-            false,
-        ),
-        (None, None) => (
-            hoop::run::default_scenario(),
-            PathBuf::from("<built-in half fold>"),
-            out.to_path_buf(),
-            false,
-        ),
+        None => {
+            let (s, p) = load_scenario(scenario, preset, sets, hoop::run::default_scenario)?;
+            (s, p, out.to_path_buf(), false)
+        }
     };
     let stop = Arc::new(AtomicBool::new(false));
     {
@@ -307,20 +372,42 @@ fn cmd_run(scenario: Option<&Path>, out: &Path, resume: Option<&Path>) -> Result
     })?;
     bar.finish_and_clear();
     let s = &outcome.summary;
-    println!(
-        "{}: status {}, t = {:.4} s, {} steps, steady {}, deployment time {}, circularity {:.6}, radius {:.6} m (L/2pi = {:.6} m), energy balance error {:.2e}, wall {:.1} s",
+    let num = |v: &serde_json::Value| v.as_f64().unwrap_or(f64::NAN);
+    let dep = s["deployment_time_s"]
+        .as_f64()
+        .map_or("-".to_string(), |t| format!("{t:.4} s"));
+    let head = format!(
+        "{}: status {}, t = {:.4} s, {} steps, steady {}, deployment time {dep}",
         dir.display(),
         s["status"].as_str().unwrap_or("?"),
-        s["t_end_s"].as_f64().unwrap_or(f64::NAN),
+        num(&s["t_end_s"]),
         s["steps"],
         s["steady"],
-        s["deployment_time_s"].as_f64().map_or("-".to_string(), |t| format!("{t:.4} s")),
-        s["final"]["circularity"].as_f64().unwrap_or(f64::NAN),
-        s["final"]["radius_m"].as_f64().unwrap_or(f64::NAN),
-        s["final"]["radius_expected_m"].as_f64().unwrap_or(f64::NAN),
-        s["energy_balance_error_rel"].as_f64().unwrap_or(f64::NAN),
-        s["wall_s"].as_f64().unwrap_or(f64::NAN),
     );
+    match s["mode"].as_str() {
+        Some("expand") => println!(
+            "{head}, circularity {:.6}, radius {:.6} m (L/2pi = {:.6} m), energy balance error {:.2e}, wall {:.1} s",
+            num(&s["final"]["circularity"]),
+            num(&s["final"]["radius_m"]),
+            num(&s["final"]["radius_expected_m"]),
+            num(&s["energy_balance_error_rel"]),
+            num(&s["wall_s"]),
+        ),
+        Some("unfold") => println!(
+            "{head}, hinge angle {:.6} deg (peak {:.6}), energy balance error {:.2e}, wall {:.2} s",
+            num(&s["final"]["hinge_angle_deg"]),
+            num(&s["peak"]["hinge_angle_deg"]),
+            num(&s["energy_balance_error_rel"]),
+            num(&s["wall_s"]),
+        ),
+        _ => println!(
+            "{head}, separation {:.6} m (peak {:.6} m), energy balance error {:.2e}, wall {:.2} s",
+            num(&s["final"]["separation_m"]),
+            num(&s["peak"]["separation_m"]),
+            num(&s["energy_balance_error_rel"]),
+            num(&s["wall_s"]),
+        ),
+    }
     match outcome.status {
         hoop::run::Status::Finished => Ok(ExitCode::SUCCESS),
         hoop::run::Status::Interrupted => {

@@ -126,14 +126,25 @@ impl NpyFrames {
 
 /// Write one ParaView PolyData frame: the closed coil as a polyline, with point data.
 pub fn write_vtp(path: &Path, x: &[Vec3], point_data: &[(&str, Vec<[f64; 3]>)]) -> Result<()> {
+    write_vtp_loops(path, &[x], point_data)
+}
+
+/// Write one ParaView PolyData frame of several closed coils (one polyline each), with point
+/// data over all their points in order.
+pub fn write_vtp_loops(
+    path: &Path,
+    loops: &[&[Vec3]],
+    point_data: &[(&str, Vec<[f64; 3]>)],
+) -> Result<()> {
     let mut s = String::new();
-    let n = x.len();
+    let n: usize = loops.iter().map(|l| l.len()).sum();
     s.push_str("<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"0.1\" byte_order=\"LittleEndian\">\n<PolyData>\n");
     s.push_str(&format!(
-        "<Piece NumberOfPoints=\"{n}\" NumberOfVerts=\"0\" NumberOfLines=\"1\" NumberOfStrips=\"0\" NumberOfPolys=\"0\">\n"
+        "<Piece NumberOfPoints=\"{n}\" NumberOfVerts=\"0\" NumberOfLines=\"{}\" NumberOfStrips=\"0\" NumberOfPolys=\"0\">\n",
+        loops.len()
     ));
     s.push_str("<Points><DataArray type=\"Float64\" NumberOfComponents=\"3\" format=\"ascii\">\n");
-    for r in x {
+    for r in loops.iter().flat_map(|l| l.iter()) {
         s.push_str(&format!("{:.9e} {:.9e} {:.9e}\n", r.x, r.y, r.z));
     }
     s.push_str("</DataArray></Points>\n<PointData>\n");
@@ -147,12 +158,21 @@ pub fn write_vtp(path: &Path, x: &[Vec3], point_data: &[(&str, Vec<[f64; 3]>)]) 
         s.push_str("</DataArray>\n");
     }
     s.push_str("</PointData>\n<Lines>\n<DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">\n");
-    for i in 0..=n {
-        s.push_str(&format!("{} ", i % n));
+    let mut start = 0;
+    let mut offsets = Vec::new();
+    let mut total = 0;
+    for l in loops {
+        let m = l.len();
+        for i in 0..=m {
+            s.push_str(&format!("{} ", start + i % m));
+        }
+        start += m;
+        total += m + 1;
+        offsets.push(total.to_string());
     }
     s.push_str(&format!(
         "\n</DataArray>\n<DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\">{}</DataArray>\n</Lines>\n</Piece>\n</PolyData>\n</VTKFile>\n",
-        n + 1
+        offsets.join(" ")
     ));
     std::fs::write(path, s).map_err(io(path))
 }

@@ -108,12 +108,14 @@ pub fn force_report(coils: &[Coil], law: ForceLaw) -> ForceReport {
                         force += m.force;
                         torque += m.torque;
                     }
-                    ForceLaw::Dipole => {
+                    ForceLaw::Dipole | ForceLaw::DipoleSeed => {
                         let mi = dipole::dipole_moment(c.current_eff_a, g.area_vector());
                         let mj = dipole::dipole_moment(o.current_eff_a, o.geometry.area_vector());
                         let r = centroid - o.geometry.centroid();
                         force += dipole::dipole_force(mj, mi, r);
-                        torque += dipole::dipole_torque(mi, dipole::dipole_field(mj, r));
+                        if law == ForceLaw::Dipole {
+                            torque += dipole::dipole_torque(mi, dipole::dipole_field(mj, r));
+                        }
                     }
                 }
             }

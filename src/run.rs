@@ -9,7 +9,7 @@ use crate::integrate::{ExpandModel, State, Workspace};
 use crate::magnetics::self_force::SelfForceParams;
 use crate::mechanics::Mechanics;
 use crate::output::{io, write_json, write_pvd, write_vtp, Csv, NpyFrames};
-use crate::scenario::{Mode, Scenario, SolverSpec};
+use crate::scenario::{Mode, Scenario, Solver};
 use crate::{Vec3, MU0};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -167,7 +167,7 @@ pub struct ExpandProblem {
     /// Initial node positions (m).
     pub x0: Vec<Vec3>,
     /// Solver settings.
-    pub solver: SolverSpec,
+    pub solver: Solver,
     /// Cross-section for the stress diagnostic (m²).
     pub cross_section: f64,
 }
@@ -180,7 +180,7 @@ pub fn build(scen: &Scenario, path: &Path) -> Result<ExpandProblem> {
     };
     if scen.mode != Mode::Expand {
         return Err(bad(format!(
-            "`mode`: hoop run supports mode = \"expand\" so far; {:?} (rigid coils) is open work",
+            "`mode`: {:?} is a rigid-coil mode; build it with hoop::run_rigid",
             scen.mode
         )));
     }
@@ -190,7 +190,7 @@ pub fn build(scen: &Scenario, path: &Path) -> Result<ExpandProblem> {
             scen.coil.len()
         )));
     }
-    scen.solver.validate(path)?;
+    let solver = scen.solver.resolve(Mode::Expand, path)?;
     let coils = scen.build_coils(path)?;
     let c = &coils[0];
     let s = &c.spec;
@@ -226,13 +226,13 @@ pub fn build(scen: &Scenario, path: &Path) -> Result<ExpandProblem> {
         magnetic,
         mode: scen.current_mode,
         radius: perimeter / (2.0 * std::f64::consts::PI),
-        tolerance: scen.solver.tolerance,
-        dt_max: scen.solver.dt_max,
+        tolerance: solver.tolerance,
+        dt_max: solver.dt_max,
     };
     Ok(ExpandProblem {
         model,
         x0,
-        solver: scen.solver.clone(),
+        solver,
         cross_section: s.cross_section,
     })
 }
@@ -399,9 +399,47 @@ pub struct Outcome {
     pub summary: serde_json::Value,
 }
 
-/// Run (or resume) an Expand scenario into `dir`. `progress(t)` is called after every step;
-/// `stop` is polled to interrupt.
+/// Run (or resume) a scenario of any mode into `dir`: Expand here, the rigid modes in
+/// [`crate::run_rigid`]. `progress(t, t_end)` is called after every step; `stop` is polled to
+/// interrupt.
 pub fn run(
+    scen: &Scenario,
+    scen_path: &Path,
+    dir: &Path,
+    resume: bool,
+    stop: &AtomicBool,
+    progress: impl FnMut(f64, f64),
+) -> Result<Outcome> {
+    if scen.mode == Mode::Expand {
+        run_expand(scen, scen_path, dir, resume, stop, progress)
+    } else {
+        crate::run_rigid::run(scen, scen_path, dir, resume, stop, progress)
+    }
+}
+
+/// Write the scenario into a run folder (`scenario.toml`, mesh paths made absolute so that
+/// `--resume DIR` finds them from DIR).
+pub fn save_scenario(scen: &Scenario, scen_path: &Path, dir: &Path) -> Result<()> {
+    let mut saved = scen.clone();
+    let base = scen_path.parent().unwrap_or(Path::new("."));
+    for c in saved.coil.iter_mut() {
+        if let Some(m) = &c.mesh {
+            if m.is_relative() {
+                let p = base.join(m);
+                c.mesh = Some(p.canonicalize().unwrap_or(p));
+            }
+        }
+    }
+    let text = toml::to_string(&saved).map_err(|e| HoopError::Scenario {
+        path: scen_path.to_path_buf(),
+        reason: format!("cannot serialise the scenario: {e}"),
+    })?;
+    let sp = dir.join("scenario.toml");
+    std::fs::write(&sp, text).map_err(io(&sp))
+}
+
+/// Run (or resume) an Expand scenario into `dir`.
+pub fn run_expand(
     scen: &Scenario,
     scen_path: &Path,
     dir: &Path,
@@ -423,23 +461,7 @@ pub fn run(
             reason: format!("not a hoop checkpoint: {e}"),
         })?
     } else {
-        // mesh paths become absolute, so that `--resume DIR` finds them from DIR
-        let mut saved = scen.clone();
-        let base = scen_path.parent().unwrap_or(Path::new("."));
-        for c in saved.coil.iter_mut() {
-            if let Some(m) = &c.mesh {
-                if m.is_relative() {
-                    let p = base.join(m);
-                    c.mesh = Some(p.canonicalize().unwrap_or(p));
-                }
-            }
-        }
-        let text = toml::to_string(&saved).map_err(|e| HoopError::Scenario {
-            path: scen_path.to_path_buf(),
-            reason: format!("cannot serialise the scenario: {e}"),
-        })?;
-        let sp = dir.join("scenario.toml");
-        std::fs::write(&sp, text).map_err(io(&sp))?;
+        save_scenario(scen, scen_path, dir)?;
         let state = m.initial_state(&prob.x0, &mut ws)?;
         Checkpoint {
             state,
@@ -627,8 +649,8 @@ pub fn default_scenario() -> Scenario {
     s.coil[0].shape = Some("half_fold".into());
     s.coil[0].nodes = 128;
     s.coil[0].name = Some("half_fold".into());
-    s.solver.t_end = 4.0;
-    s.solver.output_every = 0.05;
+    s.solver.t_end = Some(4.0);
+    s.solver.output_every = Some(0.05);
     s
 }
 

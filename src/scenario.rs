@@ -49,8 +49,11 @@ pub enum ForceLaw {
     /// Exact Biot-Savart on the node loops (default).
     #[default]
     BiotSavart,
-    /// Point dipoles (seed §3.4.1), rigid coils only.
+    /// Point dipoles (seed §3.4.1), rigid coils only: Schweighart's force and the couple
+    /// `m × B`, so the moment about a hinge includes the couple (PHYSICS.md §4).
     Dipole,
+    /// The seed's dipole form (§3.4.5): the dipole force and its moment `r × F` only, no couple.
+    DipoleSeed,
 }
 
 /// One coil as written in the scenario file.
@@ -102,6 +105,90 @@ pub struct CoilSpec {
     /// wobble of a ring, that a centre-line without twist cannot damp through bending rates.
     /// Conserves momentum and angular momentum.
     pub shape_damping: f64,
+    /// Mass of a rigid coil including its payload (kg). Default: `(linear_density +
+    /// payload_density) × perimeter`. Seed Table 5: 10.2 kg (Separate); Table 8's I_Hinge
+    /// implies about 0.1 kg (Unfold, PHYSICS.md §4).
+    pub mass: Option<f64>,
+    /// Initial velocity of a rigid coil's centre (m/s).
+    pub initial_velocity: [f64; 3],
+    /// Initial angular velocity of a free rigid coil (rad/s, world axes).
+    pub initial_angular_velocity: [f64; 3],
+}
+
+/// Tethers between consecutive coils in `mode = "separate"` (seed §3.2.1).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TetherSpec {
+    /// Number of tethers, attached at equal angles round each coil's rim.
+    pub count: usize,
+    /// Natural length L_t (m).
+    pub length: f64,
+    /// Stiffness of each tether (N/m).
+    pub stiffness: f64,
+    /// Damping coefficient of each tether (kg/s).
+    pub damping: f64,
+    /// `dashpot` (physical, along the tether: `−b (V·P̂) P̂`) or `seed` (the seed's literal
+    /// `−b |V| [sign(V)/√3 · P̂] P̂`, for reproducing its figures). Both act only when taut.
+    pub damping_model: String,
+    /// Radius of the attachment circle (m); default the coil radius.
+    pub attach_radius: Option<f64>,
+}
+
+impl Default for TetherSpec {
+    fn default() -> Self {
+        TetherSpec {
+            count: 3,
+            length: 6.0,
+            stiffness: 0.1,
+            damping: 2.0 / 3.0,
+            damping_model: "dashpot".into(),
+            attach_radius: None,
+        }
+    }
+}
+
+/// Two hinged panels carrying one coil each, `mode = "unfold"` (seed §3.2.2). The hinge is the
+/// y axis through the origin; each coil lies in its panel's plane, centre at `arm` from the
+/// hinge. The panels open symmetrically from `initial_angle_deg` apart, or (`start =
+/// "asymmetric"`) panel 0 is held fixed (mounted on the spacecraft) and panel 1 moves.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct HingeSpec {
+    /// Moment arm L_m from the hinge to each coil's centre (m).
+    pub arm: f64,
+    /// Panel mass (kg), a uniform plate hinged at one edge: inertia m h² / 3.
+    pub panel_mass: f64,
+    /// Panel length h perpendicular to the hinge (m).
+    pub panel_length: f64,
+    /// Torsion spring κ (N m/rad) acting on the angle between the panels.
+    pub stiffness: f64,
+    /// Unstretched spring angle θ_0 (degrees).
+    pub natural_angle_deg: f64,
+    /// Initial angle between the panels θ_init (degrees).
+    pub initial_angle_deg: f64,
+    /// Hinge damping β (N m s/rad).
+    pub damping: f64,
+    /// `separate` (each panel `−β θ̇_i`, the seed's form) or `connected` (one damper on the
+    /// relative rate, `∓β (θ̇_2 − θ̇_1)`).
+    pub damping_model: String,
+    /// `symmetric` or `asymmetric` (panel 0 fixed).
+    pub start: String,
+}
+
+impl Default for HingeSpec {
+    fn default() -> Self {
+        HingeSpec {
+            arm: 10.0,
+            panel_mass: 10.0,
+            panel_length: 20.0,
+            stiffness: 1.0,
+            natural_angle_deg: 45.0,
+            initial_angle_deg: 45.0,
+            damping: 60.0,
+            damping_model: "separate".into(),
+            start: "symmetric".into(),
+        }
+    }
 }
 
 impl Default for CoilSpec {
@@ -127,6 +214,9 @@ impl Default for CoilSpec {
             bending_stiffness: 90.0 * 5e-5,
             damping: 0.1,
             shape_damping: 2.0,
+            mass: None,
+            initial_velocity: [0.0; 3],
+            initial_angular_velocity: [0.0; 3],
         }
     }
 }
@@ -145,46 +235,79 @@ pub struct Scenario {
     pub coil: Vec<CoilSpec>,
     /// Integrator settings.
     pub solver: SolverSpec,
+    /// Tethers (`mode = "separate"`); Table 5 values when absent.
+    pub tethers: Option<TetherSpec>,
+    /// Hinged panels (`mode = "unfold"`); Table 5 values when absent.
+    pub hinge: Option<HingeSpec>,
 }
 
-/// Integrator settings (`[solver]`).
-#[derive(Debug, Clone, Serialize, Deserialize)]
+/// Integrator settings (`[solver]`). Every key is optional; the defaults depend on the mode
+/// (see [`SolverSpec::resolve`]).
+#[derive(Debug, Clone, Serialize, Deserialize, Default)]
 #[serde(deny_unknown_fields, default)]
 pub struct SolverSpec {
+    /// End time (s). Default 10 (expand), 400 (separate, free), 600 (unfold).
+    pub t_end: Option<f64>,
+    /// Local error tolerance per step, relative to the coil radius R (lengths) and R / 1 s
+    /// (velocities). Default 1e-5 (expand), 1e-7 (rigid modes).
+    pub tolerance: Option<f64>,
+    /// Interval between output frames (s). Default 0.02 (expand), 1 (rigid modes).
+    pub output_every: Option<f64>,
+    /// Steady-state threshold ε in the seed's units (seed §4.3.2.1, T = 1 s, lengths in R,
+    /// hinge angles in rad). Default 2e-6 for rigid coils, the seed's value. For a flexible coil,
+    /// max node speed relative to the rigid motion · T/R and the window-mean acceleration ·
+    /// T²/R; its grid-scale jitter sits near 1e-5 in speed and 2e-4 in acceleration at the
+    /// default tolerance, so the Expand default is 1e-3 (0.5 mm/s on a 1 m coil).
+    pub steady_eps: Option<f64>,
+    /// How long the state must stay below `steady_eps` before the run stops (s). Default 0.5
+    /// (expand), 100 (rigid modes: several periods of the slowest tether or hinge mode).
+    pub steady_hold: Option<f64>,
+    /// Largest step (s). Default 0.01 (expand), 5 (rigid modes).
+    pub dt_max: Option<f64>,
+    /// Free flight: stop when the centre distance of the first two coils reaches this (m); the
+    /// time is `separation_time_s` in summary.json (seed Figure 26 uses 20 × d_start).
+    pub stop_separation: Option<f64>,
+}
+
+/// Integrator settings with the mode's defaults filled in.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
+pub struct Solver {
     /// End time (s).
     pub t_end: f64,
-    /// Local error tolerance per step, relative to the coil radius R = P/2π.
+    /// Relative local error tolerance.
     pub tolerance: f64,
-    /// Interval between output frames (s).
+    /// Output interval (s).
     pub output_every: f64,
-    /// Steady-state threshold ε in the seed's units (seed §4.3.2.1): max node speed relative
-    /// to the rigid motion · T/R and the output-interval mean acceleration · T²/R below ε,
-    /// T = 1 s. The seed's 2e-6 is for rigid coils; a flexible coil's grid-scale jitter sits
-    /// near 1e-5 in speed and 2e-4 in acceleration at the default tolerance, so the Expand
-    /// default is 1e-3 (0.5 mm/s on a 1 m coil).
+    /// Steady-state threshold (seed units).
     pub steady_eps: f64,
-    /// How long the state must stay below `steady_eps` before the run stops (s).
+    /// Steady-state hold time (s).
     pub steady_hold: f64,
     /// Largest step (s).
     pub dt_max: f64,
-}
-
-impl Default for SolverSpec {
-    fn default() -> Self {
-        SolverSpec {
-            t_end: 10.0,
-            tolerance: 1e-5,
-            output_every: 0.02,
-            steady_eps: 1e-3,
-            steady_hold: 0.5,
-            dt_max: 0.01,
-        }
-    }
+    /// Stop distance for free flight (m), if any.
+    pub stop_separation: Option<f64>,
 }
 
 impl SolverSpec {
-    /// Check every setting (`path` names the scenario in messages).
-    pub fn validate(&self, path: &Path) -> Result<()> {
+    /// The settings for `mode`, defaults filled in and every value checked (`path` names the
+    /// scenario in messages).
+    pub fn resolve(&self, mode: Mode, path: &Path) -> Result<Solver> {
+        let expand = mode == Mode::Expand;
+        let t_end_default = match mode {
+            Mode::Expand => 10.0,
+            Mode::Unfold => 600.0,
+            Mode::Separate | Mode::Free => 400.0,
+        };
+        let pick = |v: Option<f64>, e: f64, r: f64| v.unwrap_or(if expand { e } else { r });
+        let s = Solver {
+            t_end: self.t_end.unwrap_or(t_end_default),
+            tolerance: pick(self.tolerance, 1e-5, 1e-7),
+            output_every: pick(self.output_every, 0.02, 1.0),
+            steady_eps: pick(self.steady_eps, 1e-3, 2e-6),
+            steady_hold: pick(self.steady_hold, 0.5, 100.0),
+            dt_max: pick(self.dt_max, 0.01, 5.0),
+            stop_separation: self.stop_separation,
+        };
         let pos = |k: &str, v: f64| -> Result<()> {
             if v.is_finite() && v > 0.0 {
                 Ok(())
@@ -195,30 +318,30 @@ impl SolverSpec {
                 ))
             }
         };
-        pos("t_end", self.t_end)?;
-        pos("tolerance", self.tolerance)?;
-        pos("output_every", self.output_every)?;
-        pos("steady_eps", self.steady_eps)?;
-        pos("dt_max", self.dt_max)?;
-        if !(self.steady_hold.is_finite() && self.steady_hold >= 0.0) {
+        pos("t_end", s.t_end)?;
+        pos("tolerance", s.tolerance)?;
+        pos("output_every", s.output_every)?;
+        pos("steady_eps", s.steady_eps)?;
+        pos("dt_max", s.dt_max)?;
+        if let Some(d) = s.stop_separation {
+            pos("stop_separation", d)?;
+        }
+        if !(s.steady_hold.is_finite() && s.steady_hold >= 0.0) {
             return Err(scen(
                 path,
-                format!(
-                    "`solver.steady_hold`: must be >= 0, got {}",
-                    self.steady_hold
-                ),
+                format!("`solver.steady_hold`: must be >= 0, got {}", s.steady_hold),
             ));
         }
-        if self.tolerance >= 1.0 {
+        if s.tolerance >= 1.0 {
             return Err(scen(
                 path,
                 format!(
                     "`solver.tolerance`: {} is not a relative tolerance (must be < 1)",
-                    self.tolerance
+                    s.tolerance
                 ),
             ));
         }
-        Ok(())
+        Ok(s)
     }
 }
 
@@ -230,6 +353,8 @@ impl Default for Scenario {
             current_mode: Default::default(),
             coil: vec![CoilSpec::default()],
             solver: SolverSpec::default(),
+            tethers: None,
+            hinge: None,
         }
     }
 }
@@ -263,6 +388,33 @@ impl Scenario {
             path: path.to_path_buf(),
             reason: toml_message(text, &e),
         })
+    }
+
+    /// Parse a scenario with `--set KEY=VALUE` overrides (see [`crate::overrides`]) applied to
+    /// the document first.
+    pub fn from_toml_with(text: &str, path: &Path, sets: &[String]) -> Result<Scenario> {
+        if sets.is_empty() {
+            return Self::from_toml(text, path);
+        }
+        let mut doc: toml::Table = toml::from_str(text).map_err(|e| HoopError::Scenario {
+            path: path.to_path_buf(),
+            reason: toml_message(text, &e),
+        })?;
+        crate::overrides::apply_all(&mut doc, sets)?;
+        toml::Value::Table(doc)
+            .try_into()
+            .map_err(|e: toml::de::Error| {
+                scen(path, format!("(after --set) {}", e.message().trim()))
+            })
+    }
+
+    /// Read a scenario file with `--set` overrides.
+    pub fn read_with(path: &Path, sets: &[String]) -> Result<Scenario> {
+        let text = std::fs::read_to_string(path).map_err(|source| HoopError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        Self::from_toml_with(&text, path, sets)
     }
 
     /// Read a scenario file.

@@ -17,8 +17,8 @@ fn scenario(shape: &str, nodes: usize, t_end: f64) -> Scenario {
         }],
         ..Scenario::default()
     };
-    s.solver.t_end = t_end;
-    s.solver.output_every = t_end / 20.0;
+    s.solver.t_end = Some(t_end);
+    s.solver.output_every = Some(t_end / 20.0);
     s
 }
 
@@ -109,7 +109,7 @@ fn integrator_energy_error_falls_with_the_tolerance() {
             s.coil[0].damping = 0.0;
             s.coil[0].shape_damping = 0.0;
             s.coil[0].bending_stiffness = 0.0;
-            s.solver.tolerance = tol;
+            s.solver.tolerance = Some(tol);
             let (d, _) = go(&s);
             let wb = series(d.path(), "work_balance_error_rel");
             errs.push(wb.iter().cloned().fold(0.0, f64::max));
@@ -130,9 +130,9 @@ fn stiff_elastic_string_steps_far_beyond_cfl() {
     let mut s = scenario("circle", 64, 2.0);
     s.coil[0].inextensible = false;
     s.coil[0].youngs_modulus = 1.5e11;
-    s.solver.dt_max = 0.05;
-    s.solver.tolerance = 1e-4;
-    s.solver.output_every = 0.5;
+    s.solver.dt_max = Some(0.05);
+    s.solver.tolerance = Some(1e-4);
+    s.solver.output_every = Some(0.5);
     let (d, sum) = go(&s);
     let _ = &sum;
     // explicit CFL limit h / c with c = sqrt(EA / rho)

@@ -16,8 +16,8 @@ fn peanut(nodes: usize, t_end: f64) -> Scenario {
         }],
         ..Scenario::default()
     };
-    s.solver.t_end = t_end;
-    s.solver.output_every = 0.05;
+    s.solver.t_end = Some(t_end);
+    s.solver.output_every = Some(0.05);
     s
 }
 
@@ -88,7 +88,7 @@ fn interrupted_run_keeps_frames_and_resumes_to_the_same_state() {
 #[test]
 fn peanut_opens_into_a_circle_and_settles() {
     let mut s = peanut(64, 6.0);
-    s.solver.output_every = 0.1;
+    s.solver.output_every = Some(0.1);
     let d = tempfile::tempdir().unwrap();
     let never = AtomicBool::new(false);
     let o = run(&s, Path::new("<t>"), d.path(), false, &never, |_, _| {}).unwrap();

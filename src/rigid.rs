@@ -1,0 +1,1145 @@
+//! Rigid coils: Separate, Unfold and free flight (seed §3.1–3.4) as reduced cases of the node
+//! model. A rigid coil is the Core node loop moved by fewer coordinates: a free body by its
+//! centre and a unit quaternion (6 DoF, seed §3.1.2), a hinged panel by one angle about a fixed
+//! axis (seed §3.2.2), a fixed body by none. Node forces come from the same Biot-Savart engine
+//! ([`crate::magnetics::mutual`]) and reduce to generalised forces by virtual work: the force
+//! and the moment about the body's reference point, or the moment about the hinge axis.
+//!
+//! Time stepping (docs/rigid.md): the implicit midpoint rule in the generalised velocities,
+//! with the rotation advanced on the group, `q₁ = exp(h ω_m) q₀`, so `|q| = 1` to round-off.
+//! The spin angular momentum `π = R I_b Rᵀ ω` is the momentum variable, `π₁ = π₀ + h τ_m`, and
+//! every pair interaction is applied with its exact reaction, so the total linear and angular
+//! momentum of a free system change only by round-off. Tethers are unilateral: each step runs
+//! in a fixed slack/taut mode and a slack↔taut switch is located as an event (the step is cut
+//! to land on `ℓ = L_t`). The local error (Simpson's rule against the midpoint rule on the
+//! accelerations at the start, middle and end of the step) sets the step size.
+
+use crate::error::{HoopError, Result};
+use crate::geometry::Polyline;
+use crate::magnetics::dipole::{dipole_field, dipole_force};
+use crate::magnetics::mutual::{mutual_force, mutual_inductance};
+use crate::scenario::ForceLaw;
+use crate::Vec3;
+use nalgebra::{DMatrix, DVector, Matrix3, Quaternion, Unit, UnitQuaternion};
+use serde::{Deserialize, Serialize};
+
+/// How a body moves.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Joint {
+    /// Six degrees of freedom; reference point = centre of mass.
+    Free,
+    /// One angle about the axis through `pivot` (m) along the unit `axis`; reference point =
+    /// pivot.
+    Hinge {
+        /// A point of the hinge axis (m).
+        pivot: Vec3,
+        /// Unit axis; the angle is positive about it.
+        axis: Vec3,
+    },
+    /// Held in place.
+    Fixed,
+}
+
+/// One rigid coil.
+#[derive(Debug, Clone)]
+pub struct Body {
+    /// Name in outputs.
+    pub name: String,
+    /// Nodes relative to the reference point, in the reference pose (m).
+    pub local: Vec<Vec3>,
+    /// Coil centroid relative to the reference point, reference pose (m).
+    pub centroid_local: Vec3,
+    /// Vector area `½ ∮ r × dl` (m²), reference pose.
+    pub area_local: Vec3,
+    /// Effective current `n I` (A).
+    pub current_eff_a: f64,
+    /// Gauss points per segment for forces.
+    pub quadrature: usize,
+    /// Winding bundle radius (m): coils closer than 2a have collided.
+    pub wire_radius_m: f64,
+    /// Mass (kg).
+    pub mass_kg: f64,
+    /// Inertia about the reference point in the reference pose (kg m²), free bodies.
+    pub inertia_local: Matrix3<f64>,
+    /// Moment of inertia about the hinge axis (kg m²), hinged bodies.
+    pub inertia_hinge: f64,
+    /// Largest node distance from the reference point (m): the lever that turns an angle
+    /// error into a length error.
+    pub reach_m: f64,
+    /// Motion.
+    pub joint: Joint,
+    /// Reference point at t = 0 (m): centroid (free, fixed) or pivot (hinge).
+    pub rho0: Vec3,
+}
+
+impl Body {
+    /// A body from world nodes at t = 0 (m), mass (kg) lumped at the nodes in proportion to the
+    /// adjacent segment lengths, extra inertia about a hinge (kg m², a panel), and its joint.
+    /// The reference pose is the given one (orientation identity, angle 0).
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        name: &str,
+        nodes: &[Vec3],
+        current_eff_a: f64,
+        quadrature: usize,
+        wire_radius_m: f64,
+        mass_kg: f64,
+        extra_hinge_inertia: f64,
+        joint: Joint,
+    ) -> Result<Body> {
+        let poly = Polyline::new_named(nodes.to_vec(), name)?;
+        let n = nodes.len();
+        let len = poly.perimeter();
+        let w: Vec<f64> = (0..n)
+            .map(|i| 0.5 * (poly.edge(i).norm() + poly.edge((i + n - 1) % n).norm()) / len)
+            .collect();
+        let centroid: Vec3 = nodes.iter().zip(&w).map(|(p, wi)| p * *wi).sum();
+        let rho = match joint {
+            Joint::Free | Joint::Fixed => centroid,
+            Joint::Hinge { pivot, .. } => pivot,
+        };
+        let local: Vec<Vec3> = nodes.iter().map(|p| p - rho).collect();
+        let mut inertia = Matrix3::zeros();
+        for (r, wi) in local.iter().zip(&w) {
+            inertia +=
+                (Matrix3::identity() * r.norm_squared() - r * r.transpose()) * (wi * mass_kg);
+        }
+        let inertia_hinge = match joint {
+            Joint::Hinge { axis, .. } => {
+                let u = axis.normalize();
+                (u.transpose() * inertia * u)[0] + extra_hinge_inertia
+            }
+            _ => 0.0,
+        };
+        let area_local = (0..n)
+            .map(|i| 0.5 * nodes[i].cross(&nodes[(i + 1) % n]))
+            .sum();
+        let reach_m = local.iter().map(|r| r.norm()).fold(0.0, f64::max);
+        Ok(Body {
+            name: name.to_string(),
+            centroid_local: centroid - rho,
+            local,
+            area_local,
+            current_eff_a,
+            quadrature,
+            wire_radius_m,
+            mass_kg,
+            inertia_local: inertia,
+            inertia_hinge,
+            reach_m,
+            joint: match joint {
+                Joint::Hinge { pivot, axis } => Joint::Hinge {
+                    pivot,
+                    axis: axis.normalize(),
+                },
+                j => j,
+            },
+            rho0: rho,
+        })
+    }
+
+    fn dofs(&self) -> usize {
+        match self.joint {
+            Joint::Free => 6,
+            Joint::Hinge { .. } => 1,
+            Joint::Fixed => 0,
+        }
+    }
+}
+
+/// How tether damping is modelled (seed §3.2.1, PHYSICS.md §4).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum TetherDamping {
+    /// A dashpot along the tether, `−b (V·P̂) P̂` (default).
+    Dashpot,
+    /// The seed's literal `−b |V| [sign(V)/√3 · P̂] P̂`.
+    Seed,
+}
+
+/// A unilateral spring-damper between points of two bodies (seed §3.2.1).
+#[derive(Debug, Clone)]
+pub struct Tether {
+    /// Body indices (force on `b` along `P̂` from `a` to `b` is `−T P̂`).
+    pub a: usize,
+    /// See `a`.
+    pub b: usize,
+    /// Attachment on `a`, relative to its reference point, reference pose (m).
+    pub pa: Vec3,
+    /// Attachment on `b` (m).
+    pub pb: Vec3,
+    /// Natural length (m).
+    pub length_m: f64,
+    /// Stiffness (N/m).
+    pub stiffness_n_m: f64,
+    /// Damping (kg/s).
+    pub damping_kg_s: f64,
+    /// Damping model.
+    pub model: TetherDamping,
+}
+
+/// A torsion spring on the angle between two hinged bodies: `U = ½ κ (θ_b − θ_a − θ_0)²`.
+#[derive(Debug, Clone)]
+pub struct HingeSpring {
+    /// Bodies (both hinged or fixed about the same axis).
+    pub a: usize,
+    /// See `a`.
+    pub b: usize,
+    /// κ (N m/rad).
+    pub stiffness_n_m_rad: f64,
+    /// θ_0 (rad).
+    pub natural_rad: f64,
+}
+
+/// Hinge damping: on one body `−β θ̇` (`other = None`), or between two `−β (θ̇ − θ̇_other)`.
+#[derive(Debug, Clone)]
+pub struct HingeDamper {
+    /// The damped body.
+    pub body: usize,
+    /// The other body of a connected damper.
+    pub other: Option<usize>,
+    /// β (N m s/rad).
+    pub damping: f64,
+}
+
+/// A system of rigid coils.
+#[derive(Debug, Clone)]
+pub struct RigidSystem {
+    /// Bodies.
+    pub bodies: Vec<Body>,
+    /// Tethers.
+    pub tethers: Vec<Tether>,
+    /// Torsion springs.
+    pub springs: Vec<HingeSpring>,
+    /// Hinge dampers.
+    pub dampers: Vec<HingeDamper>,
+    /// Force law between coils.
+    pub law: ForceLaw,
+    /// Length scale R of the error norm and of the steady-state test (m).
+    pub length_scale_m: f64,
+    /// Local error tolerance (relative to R, and R / 1 s for velocities).
+    pub tolerance: f64,
+    /// Largest step (s).
+    pub dt_max: f64,
+}
+
+/// State of one body. Unused fields stay zero.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+pub struct BodyState {
+    /// Reference point (m), free bodies.
+    pub c: [f64; 3],
+    /// Its velocity (m/s).
+    pub v: [f64; 3],
+    /// Orientation, unit quaternion (w, x, y, z), free bodies.
+    pub q: [f64; 4],
+    /// Spin angular momentum about the reference point, world axes (kg m²/s).
+    pub spin: [f64; 3],
+    /// Hinge angle (rad).
+    pub theta: f64,
+    /// Hinge rate (rad/s).
+    pub theta_dot: f64,
+}
+
+/// State of the system.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct RigidState {
+    /// Time (s).
+    pub t: f64,
+    /// Next step (s).
+    pub dt: f64,
+    /// Bodies.
+    pub bodies: Vec<BodyState>,
+    /// Tether modes (taut = true) for the next step.
+    pub taut: Vec<bool>,
+    /// Generalised accelerations at `t` (DoF layout).
+    pub accel: Vec<f64>,
+    /// Energy dissipated so far (J).
+    pub dissipated_j: f64,
+    /// Accepted steps.
+    pub steps: u64,
+    /// Rejected steps.
+    pub rejected: u64,
+    /// Slack/taut events located.
+    pub events: u64,
+}
+
+/// Pose of a body: reference point, rotation, and their rates.
+#[derive(Debug, Clone, Copy)]
+pub struct Pose {
+    /// Reference point (m).
+    pub rho: Vec3,
+    /// Rotation from the reference pose.
+    pub rot: UnitQuaternion<f64>,
+    /// Velocity of the reference point (m/s).
+    pub vel: Vec3,
+    /// Angular velocity, world axes (rad/s).
+    pub omega: Vec3,
+}
+
+impl Pose {
+    /// World position of a point given in the reference pose relative to the reference point.
+    pub fn point(&self, local: &Vec3) -> Vec3 {
+        self.rho + self.rot * local
+    }
+    /// Velocity (m/s) of the body point at world position `p`.
+    pub fn velocity(&self, p: &Vec3) -> Vec3 {
+        self.vel + self.omega.cross(&(p - self.rho))
+    }
+}
+
+/// Generalised loads on one body: force and moment about its reference point.
+#[derive(Debug, Clone, Copy, Default)]
+struct Load {
+    f: Vec3,
+    tau: Vec3,
+}
+
+/// Forces evaluated at one configuration.
+struct Eval {
+    loads: Vec<Load>,
+    /// Power dissipated by dampers (W).
+    dissipation_w: f64,
+    /// Tether tensions (N), zero when slack.
+    tensions: Vec<f64>,
+}
+
+/// Energies (J) of a state.
+#[derive(Debug, Clone, Copy, Serialize, Default)]
+pub struct RigidEnergy {
+    /// Kinetic energy, translation and rotation.
+    pub kinetic_j: f64,
+    /// Magnetic potential at constant currents, `−Σ I_i I_j M_ij` (or `−Σ m_j · B_i`).
+    pub magnetic_j: f64,
+    /// Tether strain energy.
+    pub tether_j: f64,
+    /// Torsion-spring energy.
+    pub spring_j: f64,
+}
+
+fn quat(q: &[f64; 4]) -> UnitQuaternion<f64> {
+    UnitQuaternion::new_normalize(Quaternion::new(q[0], q[1], q[2], q[3]))
+}
+
+fn quat_arr(q: &UnitQuaternion<f64>) -> [f64; 4] {
+    [q.w, q.i, q.j, q.k]
+}
+
+impl RigidSystem {
+    /// Number of generalised coordinates.
+    pub fn dofs(&self) -> usize {
+        self.bodies.iter().map(|b| b.dofs()).sum()
+    }
+
+    /// Offset of body `i`'s coordinates in the DoF layout.
+    pub fn dof_offset(&self, i: usize) -> usize {
+        self.bodies[..i].iter().map(|b| b.dofs()).sum()
+    }
+
+    /// Velocity (m/s) and acceleration (m/s²) of body `i`'s coil centroid.
+    pub fn centroid_motion(&self, st: &RigidState, i: usize) -> (Vec3, Vec3) {
+        let poses = self.poses(st);
+        let b = &self.bodies[i];
+        let p = &poses[i];
+        let r = p.rot * b.centroid_local;
+        let k = self.dof_offset(i);
+        match b.joint {
+            Joint::Free => {
+                let al = Vec3::new(st.accel[k + 3], st.accel[k + 4], st.accel[k + 5]);
+                let a = Vec3::new(st.accel[k], st.accel[k + 1], st.accel[k + 2])
+                    + al.cross(&r)
+                    + p.omega.cross(&p.omega.cross(&r));
+                (p.vel + p.omega.cross(&r), a)
+            }
+            Joint::Hinge { axis, .. } => {
+                let al = axis * st.accel[k];
+                (
+                    p.omega.cross(&r),
+                    al.cross(&r) + p.omega.cross(&p.omega.cross(&r)),
+                )
+            }
+            Joint::Fixed => (Vec3::zeros(), Vec3::zeros()),
+        }
+    }
+
+    /// Hinge rate (rad/s) and angular acceleration (rad/s²) of body `i` (zero unless hinged).
+    pub fn hinge_motion(&self, st: &RigidState, i: usize) -> (f64, f64) {
+        match self.bodies[i].joint {
+            Joint::Hinge { .. } => (st.bodies[i].theta_dot, st.accel[self.dof_offset(i)]),
+            _ => (0.0, 0.0),
+        }
+    }
+
+    /// The state at t = 0 from the reference pose, initial velocities (m/s), angular velocities
+    /// (rad/s) of free bodies and hinge angles/rates (rad, rad/s).
+    pub fn initial_state(
+        &self,
+        velocity: &[Vec3],
+        omega: &[Vec3],
+        theta: &[f64],
+        theta_dot: &[f64],
+    ) -> Result<RigidState> {
+        let mut bodies = Vec::new();
+        for (i, b) in self.bodies.iter().enumerate() {
+            let mut s = BodyState {
+                c: [0.0; 3],
+                v: [0.0; 3],
+                q: [1.0, 0.0, 0.0, 0.0],
+                spin: [0.0; 3],
+                theta: 0.0,
+                theta_dot: 0.0,
+            };
+            match b.joint {
+                Joint::Free => {
+                    s.c = b.rho0.into();
+                    s.v = velocity.get(i).copied().unwrap_or_default().into();
+                    let w = omega.get(i).copied().unwrap_or_default();
+                    s.spin = (b.inertia_local * w).into();
+                }
+                Joint::Hinge { .. } => {
+                    s.theta = theta.get(i).copied().unwrap_or(0.0);
+                    s.theta_dot = theta_dot.get(i).copied().unwrap_or(0.0);
+                }
+                Joint::Fixed => s.c = b.rho0.into(),
+            }
+            bodies.push(s);
+        }
+        let st = RigidState {
+            t: 0.0,
+            dt: 0.0,
+            bodies,
+            taut: vec![false; self.tethers.len()],
+            accel: vec![0.0; self.dofs()],
+            dissipated_j: 0.0,
+            steps: 0,
+            rejected: 0,
+            events: 0,
+        };
+        let mut st = st;
+        st.dt = self.dt_max.min(1e-2);
+        self.set_modes(&mut st, false);
+        let poses = self.poses(&st);
+        st.accel = self.accelerations(&poses, &st.taut);
+        Ok(st)
+    }
+
+    /// Poses of all bodies.
+    pub fn poses(&self, st: &RigidState) -> Vec<Pose> {
+        self.bodies
+            .iter()
+            .zip(&st.bodies)
+            .map(|(b, s)| match b.joint {
+                Joint::Free => {
+                    let rot = quat(&s.q);
+                    let iw = self.inertia_world(b, &rot);
+                    let omega = iw
+                        .try_inverse()
+                        .map(|m| m * Vec3::from(s.spin))
+                        .unwrap_or_default();
+                    Pose {
+                        rho: s.c.into(),
+                        rot,
+                        vel: s.v.into(),
+                        omega,
+                    }
+                }
+                Joint::Hinge { pivot, axis } => Pose {
+                    rho: pivot,
+                    rot: UnitQuaternion::from_axis_angle(&Unit::new_unchecked(axis), s.theta),
+                    vel: Vec3::zeros(),
+                    omega: axis * s.theta_dot,
+                },
+                Joint::Fixed => Pose {
+                    rho: b.rho0,
+                    rot: UnitQuaternion::identity(),
+                    vel: Vec3::zeros(),
+                    omega: Vec3::zeros(),
+                },
+            })
+            .collect()
+    }
+
+    fn inertia_world(&self, b: &Body, rot: &UnitQuaternion<f64>) -> Matrix3<f64> {
+        let r = rot.to_rotation_matrix();
+        r.matrix() * b.inertia_local * r.matrix().transpose()
+    }
+
+    /// World node positions of body `i` (m).
+    pub fn nodes(&self, i: usize, pose: &Pose) -> Vec<Vec3> {
+        self.bodies[i].local.iter().map(|l| pose.point(l)).collect()
+    }
+
+    /// World centroid of body `i`'s coil (m).
+    pub fn centroid(&self, i: usize, pose: &Pose) -> Vec3 {
+        pose.point(&self.bodies[i].centroid_local)
+    }
+
+    /// Tether length (m) and its rate (m/s).
+    fn tether_geometry(&self, t: &Tether, poses: &[Pose]) -> (f64, f64, Vec3, Vec3, Vec3) {
+        let pa = poses[t.a].point(&t.pa);
+        let pb = poses[t.b].point(&t.pb);
+        let d = pb - pa;
+        let l = d.norm();
+        let u = if l > 0.0 { d / l } else { Vec3::z() };
+        let vrel = poses[t.b].velocity(&pb) - poses[t.a].velocity(&pa);
+        (l, vrel.dot(&u), u, pa, pb)
+    }
+
+    /// Set the tether modes from the geometry; `at_event`: a tether at its natural length
+    /// (within round-off) is taut when it is lengthening.
+    fn set_modes(&self, st: &mut RigidState, at_event: bool) {
+        let poses = self.poses(st);
+        for (k, t) in self.tethers.iter().enumerate() {
+            let (l, ldot, ..) = self.tether_geometry(t, &poses);
+            let g = l - t.length_m;
+            st.taut[k] = if at_event && g.abs() <= 1e-9 * t.length_m {
+                ldot > 0.0
+            } else {
+                g > 0.0
+            };
+        }
+    }
+
+    /// Magnetic loads on every body (force, moment about its reference point).
+    fn magnetic(&self, poses: &[Pose], loads: &mut [Load]) {
+        let nb = self.bodies.len();
+        let polys: Vec<Option<Polyline>> = if self.law == ForceLaw::BiotSavart {
+            (0..nb)
+                .map(|i| Polyline::new(self.nodes(i, &poses[i])).ok())
+                .collect()
+        } else {
+            vec![None; nb]
+        };
+        for j in 0..nb {
+            for i in 0..j {
+                let (bi, bj) = (&self.bodies[i], &self.bodies[j]);
+                match self.law {
+                    ForceLaw::BiotSavart => {
+                        let (Some(pi), Some(pj)) = (&polys[i], &polys[j]) else {
+                            continue;
+                        };
+                        let mf = mutual_force(
+                            pj,
+                            bj.current_eff_a,
+                            pi,
+                            bi.current_eff_a,
+                            bj.quadrature.max(bi.quadrature),
+                            poses[j].rho,
+                        );
+                        // exact reaction: total force and moment about any point vanish
+                        loads[j].f += mf.force;
+                        loads[j].tau += mf.torque;
+                        loads[i].f -= mf.force;
+                        loads[i].tau -= mf.torque + (poses[j].rho - poses[i].rho).cross(&mf.force);
+                    }
+                    ForceLaw::Dipole | ForceLaw::DipoleSeed => {
+                        let ci = self.centroid(i, &poses[i]);
+                        let cj = self.centroid(j, &poses[j]);
+                        let mi = poses[i].rot * bi.area_local * bi.current_eff_a;
+                        let mj = poses[j].rot * bj.area_local * bj.current_eff_a;
+                        let r = cj - ci;
+                        let fj = dipole_force(mi, mj, r);
+                        loads[j].f += fj;
+                        loads[i].f -= fj;
+                        loads[j].tau += (cj - poses[j].rho).cross(&fj);
+                        loads[i].tau -= (ci - poses[i].rho).cross(&fj);
+                        if self.law == ForceLaw::Dipole {
+                            loads[j].tau += mj.cross(&dipole_field(mi, r));
+                            loads[i].tau += mi.cross(&dipole_field(mj, -r));
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    fn eval(&self, poses: &[Pose], taut: &[bool], thetas: &[f64], rates: &[f64]) -> Eval {
+        let mut loads = vec![Load::default(); self.bodies.len()];
+        self.magnetic(poses, &mut loads);
+        let mut diss = 0.0;
+        let mut tensions = vec![0.0; self.tethers.len()];
+        for (k, t) in self.tethers.iter().enumerate() {
+            if !taut[k] {
+                continue;
+            }
+            let (l, ldot, u, pa, pb) = self.tether_geometry(t, poses);
+            let vrel = poses[t.b].velocity(&pb) - poses[t.a].velocity(&pa);
+            let damp =
+                match t.model {
+                    TetherDamping::Dashpot => t.damping_kg_s * ldot,
+                    TetherDamping::Seed => {
+                        let s = Vec3::new(vrel.x.signum(), vrel.y.signum(), vrel.z.signum())
+                            .map(|v| if v == 0.0 { 0.0 } else { v });
+                        t.damping_kg_s * vrel.norm() * s.dot(&u) / 3f64.sqrt()
+                    }
+                };
+            let tension = t.stiffness_n_m * (l - t.length_m) + damp;
+            tensions[k] = tension;
+            diss += damp * ldot;
+            let fb = -u * tension;
+            loads[t.b].f += fb;
+            loads[t.b].tau += (pb - poses[t.b].rho).cross(&fb);
+            loads[t.a].f -= fb;
+            loads[t.a].tau -= (pa - poses[t.a].rho).cross(&fb);
+        }
+        for s in &self.springs {
+            let m = s.stiffness_n_m_rad * (thetas[s.b] - thetas[s.a] - s.natural_rad);
+            if let Joint::Hinge { axis, .. } = self.bodies[s.b].joint {
+                loads[s.b].tau -= axis * m;
+            }
+            if let Joint::Hinge { axis, .. } = self.bodies[s.a].joint {
+                loads[s.a].tau += axis * m;
+            }
+        }
+        for d in &self.dampers {
+            let rel = rates[d.body] - d.other.map_or(0.0, |o| rates[o]);
+            if let Joint::Hinge { axis, .. } = self.bodies[d.body].joint {
+                loads[d.body].tau -= axis * (d.damping * rel);
+            }
+            diss += d.damping
+                * rel
+                * if d.other.is_some() {
+                    rates[d.body]
+                } else {
+                    rel
+                };
+        }
+        Eval {
+            loads,
+            dissipation_w: diss,
+            tensions,
+        }
+    }
+
+    fn angles(st: &RigidState) -> (Vec<f64>, Vec<f64>) {
+        (
+            st.bodies.iter().map(|b| b.theta).collect(),
+            st.bodies.iter().map(|b| b.theta_dot).collect(),
+        )
+    }
+
+    /// Generalised accelerations (DoF layout): `F/m` and `I_w⁻¹ τ` for free bodies, `Q/I` for
+    /// hinged ones.
+    fn accelerations(&self, poses: &[Pose], taut: &[bool]) -> Vec<f64> {
+        let thetas: Vec<f64> = self.thetas_of(poses);
+        let rates: Vec<f64> = self.rates_of(poses);
+        let e = self.eval(poses, taut, &thetas, &rates);
+        let mut a = Vec::with_capacity(self.dofs());
+        for (i, b) in self.bodies.iter().enumerate() {
+            match b.joint {
+                Joint::Free => {
+                    let f = e.loads[i].f / b.mass_kg;
+                    let iw = self.inertia_world(b, &poses[i].rot);
+                    let al = iw.try_inverse().unwrap_or_default() * e.loads[i].tau;
+                    a.extend_from_slice(&[f.x, f.y, f.z, al.x, al.y, al.z]);
+                }
+                Joint::Hinge { axis, .. } => a.push(e.loads[i].tau.dot(&axis) / b.inertia_hinge),
+                Joint::Fixed => {}
+            }
+        }
+        a
+    }
+
+    fn thetas_of(&self, poses: &[Pose]) -> Vec<f64> {
+        self.bodies
+            .iter()
+            .zip(poses)
+            .map(|(b, p)| match b.joint {
+                Joint::Hinge { axis, .. } => {
+                    let (ax, ang) = p
+                        .rot
+                        .axis_angle()
+                        .unwrap_or((Unit::new_unchecked(axis), 0.0));
+                    if ax.dot(&axis) < 0.0 {
+                        -ang
+                    } else {
+                        ang
+                    }
+                }
+                _ => 0.0,
+            })
+            .collect()
+    }
+
+    fn rates_of(&self, poses: &[Pose]) -> Vec<f64> {
+        self.bodies
+            .iter()
+            .zip(poses)
+            .map(|(b, p)| match b.joint {
+                Joint::Hinge { axis, .. } => p.omega.dot(&axis),
+                _ => 0.0,
+            })
+            .collect()
+    }
+
+    /// The trial end state and midpoint poses for the velocity unknowns `u` over a step `h`.
+    fn trial(
+        &self,
+        s0: &RigidState,
+        u: &[f64],
+        h: f64,
+    ) -> (RigidState, Vec<Pose>, Vec<f64>, Vec<f64>) {
+        let mut s1 = s0.clone();
+        let mut mid = Vec::with_capacity(self.bodies.len());
+        let mut th_mid = vec![0.0; self.bodies.len()];
+        let mut rate_mid = vec![0.0; self.bodies.len()];
+        let mut k = 0;
+        for (i, b) in self.bodies.iter().enumerate() {
+            let b0 = &s0.bodies[i];
+            match b.joint {
+                Joint::Free => {
+                    let v0 = Vec3::from(b0.v);
+                    let v1 = Vec3::new(u[k], u[k + 1], u[k + 2]);
+                    let w = Vec3::new(u[k + 3], u[k + 4], u[k + 5]);
+                    k += 6;
+                    let c0 = Vec3::from(b0.c);
+                    let c1 = c0 + (v0 + v1) * (0.5 * h);
+                    let q0 = quat(&b0.q);
+                    let qm = UnitQuaternion::from_scaled_axis(w * (0.5 * h)) * q0;
+                    let q1 = UnitQuaternion::from_scaled_axis(w * h) * q0;
+                    let iwm = self.inertia_world(b, &qm);
+                    let spin1 = (iwm * w) * 2.0 - Vec3::from(b0.spin);
+                    mid.push(Pose {
+                        rho: (c0 + c1) * 0.5,
+                        rot: qm,
+                        vel: (v0 + v1) * 0.5,
+                        omega: w,
+                    });
+                    let bs = &mut s1.bodies[i];
+                    bs.c = c1.into();
+                    bs.v = v1.into();
+                    bs.q = quat_arr(&q1);
+                    bs.spin = spin1.into();
+                }
+                Joint::Hinge { pivot, axis } => {
+                    let r1 = u[k];
+                    k += 1;
+                    let t1 = b0.theta + 0.5 * h * (b0.theta_dot + r1);
+                    let tm = 0.5 * (b0.theta + t1);
+                    let rm = 0.5 * (b0.theta_dot + r1);
+                    th_mid[i] = tm;
+                    rate_mid[i] = rm;
+                    mid.push(Pose {
+                        rho: pivot,
+                        rot: UnitQuaternion::from_axis_angle(&Unit::new_unchecked(axis), tm),
+                        vel: Vec3::zeros(),
+                        omega: axis * rm,
+                    });
+                    s1.bodies[i].theta = t1;
+                    s1.bodies[i].theta_dot = r1;
+                }
+                Joint::Fixed => {
+                    mid.push(Pose {
+                        rho: b0.c.into(),
+                        rot: UnitQuaternion::identity(),
+                        vel: Vec3::zeros(),
+                        omega: Vec3::zeros(),
+                    });
+                }
+            }
+        }
+        (s1, mid, th_mid, rate_mid)
+    }
+
+    /// Residual of the midpoint equations, scaled to velocity units (m/s, rad/s).
+    fn residual(&self, s0: &RigidState, u: &[f64], h: f64) -> (Vec<f64>, RigidState, f64) {
+        let (s1, mid, th, rate) = self.trial(s0, u, h);
+        let e = self.eval(&mid, &s0.taut, &th, &rate);
+        let mut r = Vec::with_capacity(u.len());
+        for (i, b) in self.bodies.iter().enumerate() {
+            let (b0, b1) = (&s0.bodies[i], &s1.bodies[i]);
+            match b.joint {
+                Joint::Free => {
+                    let dv = Vec3::from(b1.v) - Vec3::from(b0.v) - e.loads[i].f * (h / b.mass_kg);
+                    let iwm = self.inertia_world(b, &mid[i].rot);
+                    let inv = iwm.try_inverse().unwrap_or_default();
+                    let dw = inv * (Vec3::from(b1.spin) - Vec3::from(b0.spin) - e.loads[i].tau * h);
+                    r.extend_from_slice(&[dv.x, dv.y, dv.z, dw.x, dw.y, dw.z]);
+                }
+                Joint::Hinge { axis, .. } => r.push(
+                    b1.theta_dot - b0.theta_dot - h * e.loads[i].tau.dot(&axis) / b.inertia_hinge,
+                ),
+                Joint::Fixed => {}
+            }
+        }
+        (r, s1, e.dissipation_w * h)
+    }
+
+    /// Weights turning generalised velocity errors into the dimensionless error norm
+    /// (R/T units for velocities; angles times the body's reach).
+    fn weights(&self) -> Vec<f64> {
+        let r = self.length_scale_m;
+        let mut w = Vec::with_capacity(self.dofs());
+        for b in &self.bodies {
+            match b.joint {
+                Joint::Free => {
+                    w.extend_from_slice(&[1.0 / r; 3]);
+                    w.extend_from_slice(&[b.reach_m.max(r) / r; 3]);
+                }
+                Joint::Hinge { .. } => w.push(b.reach_m.max(r) / r),
+                Joint::Fixed => {}
+            }
+        }
+        w
+    }
+
+    fn initial_guess(&self, s0: &RigidState, h: f64) -> Vec<f64> {
+        let poses = self.poses(s0);
+        let mut u = Vec::with_capacity(self.dofs());
+        let mut k = 0;
+        for (i, b) in self.bodies.iter().enumerate() {
+            match b.joint {
+                Joint::Free => {
+                    for d in 0..3 {
+                        u.push(s0.bodies[i].v[d] + h * s0.accel[k + d]);
+                    }
+                    for d in 0..3 {
+                        u.push(poses[i].omega[d] + 0.5 * h * s0.accel[k + 3 + d]);
+                    }
+                    k += 6;
+                }
+                Joint::Hinge { .. } => {
+                    u.push(s0.bodies[i].theta_dot + h * s0.accel[k]);
+                    k += 1;
+                }
+                Joint::Fixed => {}
+            }
+        }
+        u
+    }
+
+    /// Solve one midpoint step of size `h` from `s0` (Newton with a finite-difference
+    /// Jacobian). Returns the end state (accelerations not yet set) and the dissipated work.
+    fn solve_step(&self, s0: &RigidState, h: f64) -> Option<(RigidState, f64)> {
+        let n = self.dofs();
+        let w = self.weights();
+        let mut u = self.initial_guess(s0, h);
+        if n == 0 {
+            let (_, s1, diss) = self.residual(s0, &u, h);
+            return Some((s1, diss));
+        }
+        let tol_u = 1e-4 * self.tolerance;
+        let mut jac: Option<nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>> = None;
+        for it in 0..24 {
+            let (r, s1, diss) = self.residual(s0, &u, h);
+            if r.iter().any(|v| !v.is_finite()) {
+                return None;
+            }
+            if jac.is_none() || it == 8 || it == 16 {
+                let mut j = DMatrix::zeros(n, n);
+                for c in 0..n {
+                    let du = 1e-7 * (u[c].abs() + self.length_scale_m / w[c].max(1e-300));
+                    let mut up = u.clone();
+                    up[c] += du;
+                    let (rp, ..) = self.residual(s0, &up, h);
+                    for row in 0..n {
+                        j[(row, c)] = (rp[row] - r[row]) / du;
+                    }
+                }
+                jac = Some(j.lu());
+            }
+            let lu = jac.as_ref()?;
+            let dx = lu.solve(&DVector::from_vec(r.clone()))?;
+            let mut norm: f64 = 0.0;
+            for c in 0..n {
+                u[c] -= dx[c];
+                norm = norm.max(dx[c].abs() * w[c]);
+            }
+            let rn = r
+                .iter()
+                .zip(&w)
+                .map(|(a, b)| a.abs() * b)
+                .fold(0.0, f64::max);
+            if norm < tol_u && rn < 1e3 * tol_u {
+                let (_, s1b, diss_b) = self.residual(s0, &u, h);
+                let _ = (s1, diss);
+                return Some((s1b, diss_b));
+            }
+        }
+        None
+    }
+
+    /// Guard values `ℓ − L_t` (m) of every tether.
+    fn guards(&self, st: &RigidState) -> Vec<f64> {
+        let poses = self.poses(st);
+        self.tethers
+            .iter()
+            .map(|t| self.tether_geometry(t, &poses).0 - t.length_m)
+            .collect()
+    }
+
+    /// A guard that crossed in the wrong direction for its mode: (tether, end value).
+    fn crossed(&self, st0: &RigidState, g1: &[f64]) -> bool {
+        self.tethers.iter().enumerate().any(|(k, t)| {
+            let tol = 1e-9 * t.length_m;
+            (st0.taut[k] && g1[k] < -tol) || (!st0.taut[k] && g1[k] > tol)
+        })
+    }
+
+    /// Advance `st` by one accepted step (adaptive; events located). Errors when the step
+    /// size collapses or a state is not finite.
+    pub fn step(&self, st: &mut RigidState) -> Result<()> {
+        let w = self.weights();
+        let mut h = st.dt.min(self.dt_max);
+        loop {
+            if h < 1e-12 * (1.0 + st.t) {
+                return Err(HoopError::param(
+                    "solver",
+                    format!("step size collapsed to {h:.3e} s at t = {:.6} s", st.t),
+                ));
+            }
+            let Some((mut s1, mut diss)) = self.solve_step(st, h) else {
+                st.rejected += 1;
+                h *= 0.25;
+                continue;
+            };
+            let poses1 = self.poses(&s1);
+            let a1 = self.accelerations(&poses1, &st.taut);
+            // error estimate: Simpson against the midpoint rule (velocities), and the
+            // trapezoid's h²/12 (a₁ − a₀) (positions)
+            let amid = self.mid_accel(st, &s1, h);
+            let mut err: f64 = 0.0;
+            for k in 0..w.len() {
+                let ev = h / 6.0 * (st.accel[k] - 2.0 * amid[k] + a1[k]).abs();
+                let ex = h * h / 12.0 * (a1[k] - st.accel[k]).abs();
+                err = err.max(ev * w[k]).max(ex * w[k]);
+            }
+            err /= self.tolerance;
+            if !err.is_finite() {
+                st.rejected += 1;
+                h *= 0.25;
+                continue;
+            }
+            if err > 1.0 {
+                st.rejected += 1;
+                h *= (0.9 * err.powf(-1.0 / 3.0)).clamp(0.1, 0.9);
+                continue;
+            }
+            let mut next_h = h * (0.9 * err.max(1e-12).powf(-1.0 / 3.0)).clamp(0.2, 4.0);
+            // events: slack/taut switches
+            let g1 = self.guards(&s1);
+            let mut event = false;
+            if self.crossed(st, &g1) {
+                let g0 = self.guards(st);
+                let (mut lo, mut hi) = (0.0, h);
+                let (mut flo, mut fhi) = (self.event_fn(st, &g0), self.event_fn(st, &g1));
+                let mut side = 0;
+                let mut found = None;
+                for _ in 0..60 {
+                    let hm = if (fhi - flo).abs() > 0.0 {
+                        (lo - flo * (hi - lo) / (fhi - flo))
+                            .clamp(lo + 1e-3 * (hi - lo), hi - 1e-3 * (hi - lo))
+                    } else {
+                        0.5 * (lo + hi)
+                    };
+                    let (sm, dm) = self.solve_step(st, hm).ok_or_else(|| {
+                        HoopError::param(
+                            "solver",
+                            format!("event location failed at t = {:.6} s", st.t),
+                        )
+                    })?;
+                    let gm = self.guards(&sm);
+                    let fm = self.event_fn(st, &gm);
+                    let tol = 1e-9 * self.tethers.iter().map(|t| t.length_m).fold(0.0, f64::max);
+                    if fm.abs() <= tol || hi - lo < 1e-12 * (1.0 + st.t) {
+                        found = Some((sm, dm, hm));
+                        break;
+                    }
+                    if fm > 0.0 {
+                        // still before the crossing (event_fn is positive before)
+                        lo = hm;
+                        flo = fm;
+                        if side == 1 {
+                            fhi *= 0.5;
+                        }
+                        side = 1;
+                    } else {
+                        hi = hm;
+                        fhi = fm;
+                        if side == -1 {
+                            flo *= 0.5;
+                        }
+                        side = -1;
+                    }
+                }
+                let (sm, dm, hm) = found.ok_or_else(|| {
+                    HoopError::param("solver", format!("event not located at t = {:.6} s", st.t))
+                })?;
+                s1 = sm;
+                diss = dm;
+                h = hm;
+                event = true;
+                next_h = next_h.max(h);
+            }
+            s1.t = st.t + h;
+            s1.dissipated_j = st.dissipated_j + diss;
+            s1.steps = st.steps + 1;
+            s1.rejected = st.rejected;
+            s1.events = st.events + event as u64;
+            if event {
+                self.set_modes(&mut s1, true);
+            }
+            let poses1 = self.poses(&s1);
+            s1.accel = self.accelerations(&poses1, &s1.taut);
+            s1.dt = next_h.min(self.dt_max);
+            if s1.bodies.iter().any(|b| {
+                b.c.iter()
+                    .chain(&b.v)
+                    .chain(&b.spin)
+                    .chain(&[b.theta, b.theta_dot])
+                    .any(|v| !v.is_finite())
+            }) {
+                return Err(HoopError::param(
+                    "solver",
+                    format!("state not finite at t = {:.6} s", s1.t),
+                ));
+            }
+            *st = s1;
+            return Ok(());
+        }
+    }
+
+    /// Smallest signed distance to a crossing over the tethers: positive before the first
+    /// wrong-way crossing of any tether, zero at it.
+    fn event_fn(&self, st0: &RigidState, g: &[f64]) -> f64 {
+        self.tethers
+            .iter()
+            .enumerate()
+            .map(|(k, _)| if st0.taut[k] { g[k] } else { -g[k] })
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    fn mid_accel(&self, s0: &RigidState, s1: &RigidState, h: f64) -> Vec<f64> {
+        let mut a = Vec::with_capacity(self.dofs());
+        for (i, b) in self.bodies.iter().enumerate() {
+            let (b0, b1) = (&s0.bodies[i], &s1.bodies[i]);
+            match b.joint {
+                Joint::Free => {
+                    let dv = (Vec3::from(b1.v) - Vec3::from(b0.v)) / h;
+                    let qm = quat(&b0.q).nlerp(&quat(&b1.q), 0.5);
+                    let inv = self.inertia_world(b, &qm).try_inverse().unwrap_or_default();
+                    let dw = inv * (Vec3::from(b1.spin) - Vec3::from(b0.spin)) / h;
+                    a.extend_from_slice(&[dv.x, dv.y, dv.z, dw.x, dw.y, dw.z]);
+                }
+                Joint::Hinge { .. } => a.push((b1.theta_dot - b0.theta_dot) / h),
+                Joint::Fixed => {}
+            }
+        }
+        a
+    }
+
+    /// Energies of a state.
+    pub fn energy(&self, st: &RigidState) -> RigidEnergy {
+        let poses = self.poses(st);
+        let mut e = RigidEnergy::default();
+        for (i, b) in self.bodies.iter().enumerate() {
+            match b.joint {
+                Joint::Free => {
+                    e.kinetic_j += 0.5 * b.mass_kg * poses[i].vel.norm_squared()
+                        + 0.5 * poses[i].omega.dot(&Vec3::from(st.bodies[i].spin));
+                }
+                Joint::Hinge { .. } => {
+                    e.kinetic_j += 0.5 * b.inertia_hinge * st.bodies[i].theta_dot.powi(2)
+                }
+                Joint::Fixed => {}
+            }
+        }
+        for t in &self.tethers {
+            let g = self.tether_geometry(t, &poses).0 - t.length_m;
+            if g > 0.0 {
+                e.tether_j += 0.5 * t.stiffness_n_m * g * g;
+            }
+        }
+        for s in &self.springs {
+            let d = st.bodies[s.b].theta - st.bodies[s.a].theta - s.natural_rad;
+            e.spring_j += 0.5 * s.stiffness_n_m_rad * d * d;
+        }
+        e.magnetic_j = self.magnetic_energy(&poses);
+        e
+    }
+
+    /// Magnetic potential at constant currents (J): `−Σ_{i<j} I_i I_j M_ij` (Biot-Savart) or
+    /// `−Σ m_j · B_i(r_j)` (dipole), so that the magnetic force is minus its gradient.
+    pub fn magnetic_energy(&self, poses: &[Pose]) -> f64 {
+        let nb = self.bodies.len();
+        let mut u = 0.0;
+        for j in 0..nb {
+            for i in 0..j {
+                let (bi, bj) = (&self.bodies[i], &self.bodies[j]);
+                match self.law {
+                    ForceLaw::BiotSavart => {
+                        let (Ok(pi), Ok(pj)) = (
+                            Polyline::new(self.nodes(i, &poses[i])),
+                            Polyline::new(self.nodes(j, &poses[j])),
+                        ) else {
+                            continue;
+                        };
+                        u -= bi.current_eff_a
+                            * bj.current_eff_a
+                            * mutual_inductance(&pj, &pi, bj.quadrature.max(bi.quadrature));
+                    }
+                    _ => {
+                        let ci = self.centroid(i, &poses[i]);
+                        let cj = self.centroid(j, &poses[j]);
+                        let mi = poses[i].rot * bi.area_local * bi.current_eff_a;
+                        let mj = poses[j].rot * bj.area_local * bj.current_eff_a;
+                        u -= mj.dot(&dipole_field(mi, cj - ci));
+                    }
+                }
+            }
+        }
+        u
+    }
+
+    /// Linear momentum (kg m/s) and angular momentum about the origin (kg m²/s) of the free
+    /// bodies.
+    pub fn momentum(&self, st: &RigidState) -> (Vec3, Vec3) {
+        let (mut p, mut l) = (Vec3::zeros(), Vec3::zeros());
+        for (b, s) in self.bodies.iter().zip(&st.bodies) {
+            if b.joint == Joint::Free {
+                let mv = Vec3::from(s.v) * b.mass_kg;
+                p += mv;
+                l += Vec3::from(s.c).cross(&mv) + Vec3::from(s.spin);
+            }
+        }
+        (p, l)
+    }
+
+    /// Tether tensions (N) and lengths (m).
+    pub fn tethers_now(&self, st: &RigidState) -> Vec<(f64, f64)> {
+        let poses = self.poses(st);
+        let (th, rates) = Self::angles(st);
+        let e = self.eval(&poses, &st.taut, &th, &rates);
+        self.tethers
+            .iter()
+            .zip(&e.tensions)
+            .map(|(t, &tn)| (tn, self.tether_geometry(t, &poses).0))
+            .collect()
+    }
+
+    /// Smallest distance between nodes of different coils (m) and the largest `2a` of the
+    /// pair that realises it.
+    pub fn closest_approach(&self, st: &RigidState) -> Option<(f64, f64)> {
+        let poses = self.poses(st);
+        let nodes: Vec<Vec<Vec3>> = (0..self.bodies.len())
+            .map(|i| self.nodes(i, &poses[i]))
+            .collect();
+        let mut best: Option<(f64, f64)> = None;
+        for j in 0..nodes.len() {
+            for i in 0..j {
+                let two_a = 2.0
+                    * self.bodies[i]
+                        .wire_radius_m
+                        .max(self.bodies[j].wire_radius_m);
+                for a in &nodes[i] {
+                    for b in &nodes[j] {
+                        let d = (a - b).norm();
+                        if best.is_none_or(|(bd, _)| d < bd) {
+                            best = Some((d, two_a));
+                        }
+                    }
+                }
+            }
+        }
+        best
+    }
+}
