@@ -11,6 +11,9 @@ use crate::error::{HoopError, Result};
 pub const PRESETS: [&str; 3] = ["separate-baseline", "unfold-baseline", "free-baseline"];
 
 const SEPARATE: &str = r#"# Seed Table 5, Separate configuration: two coaxial coils 5 m apart, three tethers.
+# motion = "axial" is the seed's model (each coil translates along the axis, attitude held).
+# With motion = "free" (6 DoF) the repelling pair is unstable: a tilt mode that keeps the
+# tether lengths grows at ~0.2 1/s from round-off (docs/rigid.md).
 mode = "separate"
 force_law = "biot-savart"
 
@@ -24,6 +27,7 @@ normal = [0.0, 0.0, 1.0]
 current = 100.0
 turns = 90.0
 mass = 10.2
+motion = "axial"
 
 [[coil]]
 name = "coil1"
@@ -35,6 +39,7 @@ normal = [0.0, 0.0, 1.0]
 current = -100.0
 turns = 90.0
 mass = 10.2
+motion = "axial"
 
 [tethers]
 count = 3

@@ -36,6 +36,12 @@ pub enum Joint {
         /// Unit axis; the angle is positive about it.
         axis: Vec3,
     },
+    /// Translation along the unit `axis` only, orientation held (the seed's Separate model,
+    /// 1 DoF per coil); reference point = centre of mass.
+    Slider {
+        /// Unit axis of the translation.
+        axis: Vec3,
+    },
     /// Held in place.
     Fixed,
 }
@@ -95,7 +101,7 @@ impl Body {
             .collect();
         let centroid: Vec3 = nodes.iter().zip(&w).map(|(p, wi)| p * *wi).sum();
         let rho = match joint {
-            Joint::Free | Joint::Fixed => centroid,
+            Joint::Free | Joint::Fixed | Joint::Slider { .. } => centroid,
             Joint::Hinge { pivot, .. } => pivot,
         };
         let local: Vec<Vec3> = nodes.iter().map(|p| p - rho).collect();
@@ -132,6 +138,9 @@ impl Body {
                     pivot,
                     axis: axis.normalize(),
                 },
+                Joint::Slider { axis } => Joint::Slider {
+                    axis: axis.normalize(),
+                },
                 j => j,
             },
             rho0: rho,
@@ -141,7 +150,7 @@ impl Body {
     fn dofs(&self) -> usize {
         match self.joint {
             Joint::Free => 6,
-            Joint::Hinge { .. } => 1,
+            Joint::Hinge { .. } | Joint::Slider { .. } => 1,
             Joint::Fixed => 0,
         }
     }
@@ -316,6 +325,8 @@ pub struct RigidEnergy {
     pub spring_j: f64,
 }
 
+type Lu = nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>;
+
 fn quat(q: &[f64; 4]) -> UnitQuaternion<f64> {
     UnitQuaternion::new_normalize(Quaternion::new(q[0], q[1], q[2], q[3]))
 }
@@ -350,6 +361,7 @@ impl RigidSystem {
                     + p.omega.cross(&p.omega.cross(&r));
                 (p.vel + p.omega.cross(&r), a)
             }
+            Joint::Slider { axis } => (p.vel, axis * st.accel[k]),
             Joint::Hinge { axis, .. } => {
                 let al = axis * st.accel[k];
                 (
@@ -399,6 +411,11 @@ impl RigidSystem {
                     s.theta = theta.get(i).copied().unwrap_or(0.0);
                     s.theta_dot = theta_dot.get(i).copied().unwrap_or(0.0);
                 }
+                Joint::Slider { axis } => {
+                    s.c = b.rho0.into();
+                    let v = velocity.get(i).copied().unwrap_or_default();
+                    s.v = (axis * v.dot(&axis)).into();
+                }
                 Joint::Fixed => s.c = b.rho0.into(),
             }
             bodies.push(s);
@@ -447,6 +464,12 @@ impl RigidSystem {
                     rot: UnitQuaternion::from_axis_angle(&Unit::new_unchecked(axis), s.theta),
                     vel: Vec3::zeros(),
                     omega: axis * s.theta_dot,
+                },
+                Joint::Slider { .. } => Pose {
+                    rho: s.c.into(),
+                    rot: UnitQuaternion::identity(),
+                    vel: s.v.into(),
+                    omega: Vec3::zeros(),
                 },
                 Joint::Fixed => Pose {
                     rho: b.rho0,
@@ -633,6 +656,7 @@ impl RigidSystem {
                     a.extend_from_slice(&[f.x, f.y, f.z, al.x, al.y, al.z]);
                 }
                 Joint::Hinge { axis, .. } => a.push(e.loads[i].tau.dot(&axis) / b.inertia_hinge),
+                Joint::Slider { axis } => a.push(e.loads[i].f.dot(&axis) / b.mass_kg),
                 Joint::Fixed => {}
             }
         }
@@ -727,6 +751,21 @@ impl RigidSystem {
                     s1.bodies[i].theta = t1;
                     s1.bodies[i].theta_dot = r1;
                 }
+                Joint::Slider { axis } => {
+                    let v0 = Vec3::from(b0.v).dot(&axis);
+                    let v1 = u[k];
+                    k += 1;
+                    let c0 = Vec3::from(b0.c);
+                    let c1 = c0 + axis * (0.5 * h * (v0 + v1));
+                    mid.push(Pose {
+                        rho: (c0 + c1) * 0.5,
+                        rot: UnitQuaternion::identity(),
+                        vel: axis * (0.5 * (v0 + v1)),
+                        omega: Vec3::zeros(),
+                    });
+                    s1.bodies[i].c = c1.into();
+                    s1.bodies[i].v = (axis * v1).into();
+                }
                 Joint::Fixed => {
                     mid.push(Pose {
                         rho: b0.c.into(),
@@ -758,6 +797,10 @@ impl RigidSystem {
                 Joint::Hinge { axis, .. } => r.push(
                     b1.theta_dot - b0.theta_dot - h * e.loads[i].tau.dot(&axis) / b.inertia_hinge,
                 ),
+                Joint::Slider { axis } => r.push(
+                    (Vec3::from(b1.v) - Vec3::from(b0.v)).dot(&axis)
+                        - h * e.loads[i].f.dot(&axis) / b.mass_kg,
+                ),
                 Joint::Fixed => {}
             }
         }
@@ -776,6 +819,7 @@ impl RigidSystem {
                     w.extend_from_slice(&[b.reach_m.max(r) / r; 3]);
                 }
                 Joint::Hinge { .. } => w.push(b.reach_m.max(r) / r),
+                Joint::Slider { .. } => w.push(1.0 / r),
                 Joint::Fixed => {}
             }
         }
@@ -801,6 +845,10 @@ impl RigidSystem {
                     u.push(s0.bodies[i].theta_dot + h * s0.accel[k]);
                     k += 1;
                 }
+                Joint::Slider { axis } => {
+                    u.push(Vec3::from(s0.bodies[i].v).dot(&axis) + h * s0.accel[k]);
+                    k += 1;
+                }
                 Joint::Fixed => {}
             }
         }
@@ -809,16 +857,16 @@ impl RigidSystem {
 
     /// Solve one midpoint step of size `h` from `s0` (Newton with a finite-difference
     /// Jacobian). Returns the end state (accelerations not yet set) and the dissipated work.
-    fn solve_step(&self, s0: &RigidState, h: f64) -> Option<(RigidState, f64)> {
+    fn solve_step(&self, s0: &RigidState, h: f64) -> Option<(RigidState, f64, Option<Lu>)> {
         let n = self.dofs();
         let w = self.weights();
         let mut u = self.initial_guess(s0, h);
         if n == 0 {
             let (_, s1, diss) = self.residual(s0, &u, h);
-            return Some((s1, diss));
+            return Some((s1, diss, None));
         }
         let tol_u = 1e-4 * self.tolerance;
-        let mut jac: Option<nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>> = None;
+        let mut jac: Option<Lu> = None;
         for it in 0..24 {
             let (r, s1, diss) = self.residual(s0, &u, h);
             if r.iter().any(|v| !v.is_finite()) {
@@ -827,7 +875,7 @@ impl RigidSystem {
             if jac.is_none() || it == 8 || it == 16 {
                 let mut j = DMatrix::zeros(n, n);
                 for c in 0..n {
-                    let du = 1e-7 * (u[c].abs() + self.length_scale_m / w[c].max(1e-300));
+                    let du = 1e-7 * (u[c].abs() + 1.0 / w[c].max(1e-300));
                     let mut up = u.clone();
                     up[c] += du;
                     let (rp, ..) = self.residual(s0, &up, h);
@@ -850,9 +898,11 @@ impl RigidSystem {
                 .map(|(a, b)| a.abs() * b)
                 .fold(0.0, f64::max);
             if norm < tol_u && rn < 1e3 * tol_u {
-                let (_, s1b, diss_b) = self.residual(s0, &u, h);
-                let _ = (s1, diss);
-                return Some((s1b, diss_b));
+                // the last correction is below the tolerance: its effect on the dissipated
+                // work is of the same order
+                let _ = s1;
+                let (s1b, ..) = self.trial(s0, &u, h);
+                return Some((s1b, diss, jac));
             }
         }
         None
@@ -887,7 +937,7 @@ impl RigidSystem {
                     format!("step size collapsed to {h:.3e} s at t = {:.6} s", st.t),
                 ));
             }
-            let Some((mut s1, mut diss)) = self.solve_step(st, h) else {
+            let Some((mut s1, mut diss, lu)) = self.solve_step(st, h) else {
                 st.rejected += 1;
                 h *= 0.25;
                 continue;
@@ -896,12 +946,23 @@ impl RigidSystem {
             let a1 = self.accelerations(&poses1, &st.taut);
             // error estimate: Simpson against the midpoint rule (velocities), and the
             // trapezoid's h²/12 (a₁ − a₀) (positions)
+            // filtered through the Newton matrix J = ∂r/∂u ≈ I − h ∂a_m/∂u, as in stiff
+            // solvers (Hairer & Wanner, RADAU5): a stiff mode (ω h ≫ 1) that the step does
+            // not resolve contributes its amplitude, not its amplified acceleration
             let amid = self.mid_accel(st, &s1, h);
+            let nd = w.len();
+            let mut ev =
+                DVector::from_fn(nd, |k, _| h / 6.0 * (st.accel[k] - 2.0 * amid[k] + a1[k]));
+            let mut ex = DVector::from_fn(nd, |k, _| h * h / 12.0 * (a1[k] - st.accel[k]));
+            if let Some(lu) = &lu {
+                if let (Some(a), Some(b)) = (lu.solve(&ev), lu.solve(&ex)) {
+                    ev = a;
+                    ex = b;
+                }
+            }
             let mut err: f64 = 0.0;
-            for k in 0..w.len() {
-                let ev = h / 6.0 * (st.accel[k] - 2.0 * amid[k] + a1[k]).abs();
-                let ex = h * h / 12.0 * (a1[k] - st.accel[k]).abs();
-                err = err.max(ev * w[k]).max(ex * w[k]);
+            for k in 0..nd {
+                err = err.max(ev[k].abs() * w[k]).max(ex[k].abs() * w[k]);
             }
             err /= self.tolerance;
             if !err.is_finite() {
@@ -931,7 +992,7 @@ impl RigidSystem {
                     } else {
                         0.5 * (lo + hi)
                     };
-                    let (sm, dm) = self.solve_step(st, hm).ok_or_else(|| {
+                    let (sm, dm, _) = self.solve_step(st, hm).ok_or_else(|| {
                         HoopError::param(
                             "solver",
                             format!("event location failed at t = {:.6} s", st.t),
@@ -1021,6 +1082,9 @@ impl RigidSystem {
                     a.extend_from_slice(&[dv.x, dv.y, dv.z, dw.x, dw.y, dw.z]);
                 }
                 Joint::Hinge { .. } => a.push((b1.theta_dot - b0.theta_dot) / h),
+                Joint::Slider { axis } => {
+                    a.push((Vec3::from(b1.v) - Vec3::from(b0.v)).dot(&axis) / h)
+                }
                 Joint::Fixed => {}
             }
         }
@@ -1039,6 +1103,9 @@ impl RigidSystem {
                 }
                 Joint::Hinge { .. } => {
                     e.kinetic_j += 0.5 * b.inertia_hinge * st.bodies[i].theta_dot.powi(2)
+                }
+                Joint::Slider { .. } => {
+                    e.kinetic_j += 0.5 * b.mass_kg * poses[i].vel.norm_squared()
                 }
                 Joint::Fixed => {}
             }
@@ -1095,7 +1162,7 @@ impl RigidSystem {
     pub fn momentum(&self, st: &RigidState) -> (Vec3, Vec3) {
         let (mut p, mut l) = (Vec3::zeros(), Vec3::zeros());
         for (b, s) in self.bodies.iter().zip(&st.bodies) {
-            if b.joint == Joint::Free {
+            if matches!(b.joint, Joint::Free | Joint::Slider { .. }) {
                 let mv = Vec3::from(s.v) * b.mass_kg;
                 p += mv;
                 l += Vec3::from(s.c).cross(&mv) + Vec3::from(s.spin);

@@ -196,6 +196,22 @@ pub fn build(scen: &Scenario, path: &Path) -> Result<RigidProblem> {
                 }
                 velocity[i] = c.spec.initial_velocity.into();
                 omega[i] = c.spec.initial_angular_velocity.into();
+                let joint = match c.spec.motion.as_str() {
+                    "free" => Joint::Free,
+                    "axial" => Joint::Slider {
+                        axis: Vec3::from(c.spec.normal).normalize(),
+                    },
+                    "fixed" => Joint::Fixed,
+                    other => {
+                        return Err(scen_err(
+                            path,
+                            format!(
+                                "`coil[{i}].motion`: unknown motion `{other}`; expected `free`, \
+                                 `axial` or `fixed`"
+                            ),
+                        ))
+                    }
+                };
                 bodies.push(Body::new(
                     &c.name,
                     c.geometry.nodes(),
@@ -204,7 +220,7 @@ pub fn build(scen: &Scenario, path: &Path) -> Result<RigidProblem> {
                     c.wire_radius_m,
                     m,
                     0.0,
-                    Joint::Free,
+                    joint,
                 )?);
             }
             if mode == Mode::Separate {
@@ -251,12 +267,15 @@ pub fn build(scen: &Scenario, path: &Path) -> Result<RigidProblem> {
             };
             for (i, c) in coils.iter().enumerate() {
                 let s = &c.spec;
-                if s.center != [0.0; 3] || Vec3::from(s.normal).normalize() != Vec3::z() {
+                if s.center != [0.0; 3]
+                    || Vec3::from(s.normal).normalize() != Vec3::z()
+                    || s.motion != "free"
+                {
                     return Err(scen_err(
                         path,
                         format!(
-                            "`coil[{i}].center`/`normal`: not used with mode = \"unfold\" (the \
-                             hinge places each coil in its panel at `hinge.arm`); remove them"
+                            "`coil[{i}].center`/`normal`/`motion`: not used with mode = \"unfold\" \
+                             (the hinge places each coil in its panel at `hinge.arm`); remove them"
                         ),
                     ));
                 }

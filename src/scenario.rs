@@ -113,6 +113,9 @@ pub struct CoilSpec {
     pub initial_velocity: [f64; 3],
     /// Initial angular velocity of a free rigid coil (rad/s, world axes).
     pub initial_angular_velocity: [f64; 3],
+    /// Rigid modes `separate`/`free`: `free` (6 DoF), `axial` (translation along `normal`
+    /// only, orientation held: the seed's Separate model) or `fixed`.
+    pub motion: String,
 }
 
 /// Tethers between consecutive coils in `mode = "separate"` (seed §3.2.1).
@@ -217,6 +220,7 @@ impl Default for CoilSpec {
             mass: None,
             initial_velocity: [0.0; 3],
             initial_angular_velocity: [0.0; 3],
+            motion: "free".into(),
         }
     }
 }

@@ -1,0 +1,357 @@
+"""Rigid-coil figures: seed Figures 17-22 (NIAC Phase I report, section 3.4.4) redone with hoop.
+
+Usage (from the repository root; needs numpy and matplotlib):
+    cargo build --release
+    python3 docs/figures/make_rigid.py          # or HOOP=/path/to/hoop python3 ...
+
+Runs every simulation one at a time in a temporary folder, writes docs/figures/rigid_*.png and
+prints the tables of docs/rigid.md (markdown) on stdout.
+"""
+import json
+import math
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+
+import numpy as np
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+
+HOOP = os.path.abspath(os.environ.get("HOOP", "target/release/hoop"))
+HERE = os.path.dirname(os.path.abspath(__file__))
+TMP = tempfile.mkdtemp(prefix="hoop_rigid_")
+
+K0, B0 = 0.1, 2.0 / 3.0          # N/m, kg/s (seed Table 5)
+KAPPA0, BETA0 = 1.0, 60.0        # N m/rad, N m s/rad
+R = 0.5                          # m
+COLORS = {0.1: "tab:blue", 1.0: "black", 10.0: "tab:red"}
+LAWS = {"biot-savart": "-", "dipole": ":", "dipole-seed": "-."}
+LAW_NAME = {"biot-savart": "Biot-Savart", "dipole": "dipole (with couple)",
+            "dipole-seed": "dipole-seed (no couple)"}
+ROWS = []                        # (table, row dict) for the markdown tables
+_count = [0]
+
+
+def hoop(args):
+    p = subprocess.run([HOOP] + args, capture_output=True, text=True)
+    if p.returncode != 0:
+        sys.exit(f"hoop {' '.join(args)} failed ({p.returncode}):\n{p.stderr[-2000:]}")
+    return p.stdout
+
+
+def tilt_deg(pos, nodes):
+    """Largest tilt (deg) of a coil's best-fit plane normal from the z axis, per frame."""
+    out = np.zeros(pos.shape[0])
+    for f in range(pos.shape[0]):
+        worst = 0.0
+        for c in range(pos.shape[1] // nodes):
+            p = pos[f, c * nodes:(c + 1) * nodes]
+            n = np.linalg.svd(p - p.mean(0))[2][2]
+            worst = max(worst, math.degrees(math.atan2(math.hypot(n[0], n[1]), abs(n[2]))))
+        out[f] = worst
+    return out
+
+
+def run(preset, sets, nodes=17):
+    """One simulation to t_end (no early stop) for the curve, one with the default early stop
+    for the deployment time. Returns a dict of curves and numbers."""
+    _count[0] += 1
+    res = {}
+    for kind, extra in (("curve", ["solver.steady_hold=1e9", "solver.output_every=0.5"]),
+                        ("stop", [])):
+        out = os.path.join(TMP, f"run{_count[0]:03d}_{kind}")
+        args = ["run", "--preset", preset, "--out", out]
+        for s in list(sets) + extra:
+            args += ["--set", s]
+        hoop(args)
+        with open(os.path.join(out, "summary.json")) as f:
+            summ = json.load(f)
+        ts = np.genfromtxt(os.path.join(out, "timeseries.csv"), delimiter=",", names=True)
+        if kind == "curve":
+            res["summary"] = summ
+            res["t"] = ts["t"]
+            res["sep"] = ts["separation_m"]
+            res["angle"] = ts["hinge_angle_deg"]
+            res["err_max"] = float(np.nanmax(np.abs(ts["energy_balance_error_rel"])))
+            if preset.startswith("separate"):
+                res["tilt"] = tilt_deg(np.load(os.path.join(out, "positions.npy")), nodes)
+        else:
+            res["stop"] = summ
+            res["err_max"] = max(res["err_max"], float(np.nanmax(np.abs(ts["energy_balance_error_rel"]))))
+        shutil.rmtree(out)
+    s, st = res["summary"], res["stop"]
+    if s["status"] != "finished" or st["status"] != "finished":
+        print(f"WARNING: {preset} {sets}: status {s['status']} / {st['status']}", file=sys.stderr)
+    if res["err_max"] > 1e-3:
+        print(f"WARNING: {preset} {sets}: energy balance error {res['err_max']:.2e}", file=sys.stderr)
+    return res
+
+
+def fmt_t(x):
+    return "not steady" if x is None else f"{x:.0f}"
+
+
+def separate_row(table, label, law, r):
+    st, s = r["stop"], r["summary"]
+    i = int(np.argmax(r["sep"]))
+    ROWS.append((table, {
+        "case": label, "law": law,
+        "steady sep. (m)": f"{st['final']['separation_m']:.4f}",
+        "peak sep. (m) @ t (s)": f"{r['sep'][i]:.4f} @ {r['t'][i]:.1f}",
+        "deploy. time (s)": fmt_t(st["deployment_time_s"]),
+        "sep. at 400 s (m)": f"{r['sep'][-1]:.4f}",
+        "tilt at 400 s (deg)": f"{r['tilt'][-1]:.2g}",
+        "max energy err": f"{r['err_max']:.1e}",
+    }))
+
+
+def unfold_row(table, label, law, r):
+    st = r["stop"]
+    a, t = r["angle"], r["t"]
+    fin = a[-1]
+    i = int(np.argmax(a))
+    # extrema of the angle whose distance from the final angle exceeds 0.01 deg
+    d = np.diff(a)
+    ext = [j for j in range(1, len(d)) if d[j - 1] * d[j] < 0 and abs(a[j] - fin) > 0.01]
+    ROWS.append((table, {
+        "case": label, "law": law,
+        "angle at 600 s (deg)": f"{fin:.3f}",
+        "peak (deg) @ t (s)": f"{a[i]:.3f} @ {t[i]:.0f}",
+        "extrema > 0.01 deg": str(len(ext)),
+        "deploy. time (s)": fmt_t(st["deployment_time_s"]),
+        "max energy err": f"{r['err_max']:.1e}",
+    }))
+
+
+def title(ax, n, what):
+    ax.set_title(f"hoop: seed Figure {n}\n{what}", fontsize=10)
+
+
+def save(fig, name):
+    path = os.path.join(HERE, name)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    print(f"wrote {path}", file=sys.stderr)
+
+
+# ---------------------------------------------------------------------------------------------
+# Figure 17: initial coaxial force vs distance
+def force_z(dist_m, law, nodes):
+    out = hoop(["force", "--preset", "separate-baseline", "--json",
+                "--set", f"force_law={law}", "--set", f"coil.nodes={nodes}",
+                "--set", f"coil[1].center=[0.0,0.0,{float(dist_m)!r}]"])
+    return json.loads(out)["coils"][1]["force"][2]
+
+
+def fig17():
+    seed_d = [5.021, 10.05, 15.07, 15.98, 16.98, 20.0]
+    seed_e = [16.5, 4.7, 2.2, 2.0, 1.8, 1.3]
+    dr = np.unique(np.concatenate([np.geomspace(2.0, 30.0, 40), seed_d]))
+    F = {}
+    for law, n in (("biot-savart", 17), ("dipole", 17), ("biot-savart", 256), ("dipole", 256)):
+        F[(law, n)] = np.array([force_z(x * R, law, n) for x in dr])
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(7, 8), sharex=True)
+    a1.semilogy(dr, F[("biot-savart", 17)], "b-", label="Biot-Savart, 17 nodes")
+    a1.semilogy(dr, F[("dipole", 17)], "b:", label="dipole, 17-node polygon area")
+    a1.semilogy(dr, F[("biot-savart", 256)], "k-", lw=0.8, label="Biot-Savart, 256 nodes")
+    a1.semilogy(dr, F[("dipole", 256)], "k:", lw=0.8, label="dipole, 256-node polygon area")
+    a1.set_ylabel("repulsive force on coil 1 (N)")
+    a1.legend()
+    a1.grid(True, which="both", alpha=0.3)
+    title(a1, 17, "coaxial coils, R = 0.5 m, 9000 A each, opposite senses")
+    for n, c in ((17, "b"), (256, "k")):
+        e = 100 * (F[("dipole", n)] - F[("biot-savart", n)]) / F[("dipole", n)]
+        a2.plot(dr, e, c + "-", label=f"{n} nodes")
+    a2.plot(seed_d, seed_e, "rs", label="seed Table 4 (1 m and 0.98 m coils)")
+    a2.axhline(2.0, color="grey", lw=0.6, ls="--")
+    a2.set_xlabel("centre distance d / R")
+    a2.set_ylabel("(F_dipole - F_BS) / F_dipole (%)")
+    a2.set_ylim(0, 40)
+    a2.legend()
+    a2.grid(True, alpha=0.3)
+    save(fig, "rigid_fig17.png")
+    rows = []
+    for x in [2.0] + seed_d + [30.0]:
+        j = int(np.argmin(abs(dr - x)))
+        r = {"d/R": f"{dr[j]:.3g}"}
+        for n in (17, 256):
+            fb, fd = F[("biot-savart", n)][j], F[("dipole", n)][j]
+            r[f"F_BS {n} (N)"] = f"{fb:.4e}"
+            r[f"F_dip {n} (N)"] = f"{fd:.4e}"
+            r[f"err {n} (%)"] = f"{100 * (fd - fb) / fd:.2f}"
+        if dr[j] in seed_d:
+            r["seed (%)"] = f"{seed_e[seed_d.index(dr[j])]}"
+        else:
+            r["seed (%)"] = ""
+        rows.append(r)
+    for r in rows:
+        ROWS.append(("fig17", r))
+
+
+# ---------------------------------------------------------------------------------------------
+def separate_fig(n, key, base, symbol, unit):
+    fig, ax = plt.subplots(figsize=(8, 5))
+    res = {}
+    for f in (0.1, 1.0, 10.0):
+        for law in ("biot-savart", "dipole"):
+            r = run("separate-baseline", [f"tethers.{key}={float(f * base)!r}", f"force_law={law}"])
+            res[(f, law)] = r
+            ax.plot(r["t"], r["sep"], color=COLORS[f], ls=LAWS[law],
+                    label=f"{symbol} = {f:g} {symbol}0, {LAW_NAME[law]}")
+            separate_row(f"fig{n}", f"{symbol} = {f:g} {symbol}0", law, r)
+    ax.axhline(6.0, color="grey", lw=0.6, ls="--")
+    ax.set_xlim(0, 400)
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel("centre separation (m)")
+    title(ax, n, f"Separate, {symbol} varied ({symbol}0 = {base:.4g} {unit}), "
+          f"{'b = b0' if key == 'stiffness' else 'k = k0'}, dashpot tethers, 17 nodes")
+    ax.legend(fontsize=8, ncol=2)
+    ax.grid(True, alpha=0.3)
+    save(fig, f"rigid_fig{n}.png")
+    return res
+
+
+def unfold_fig(n, key, base, symbol, unit):
+    fig, ax = plt.subplots(figsize=(8, 5))
+    for f in (0.1, 1.0, 10.0):
+        for law in ("biot-savart", "dipole", "dipole-seed"):
+            r = run("unfold-baseline", [f"hinge.{key}={float(f * base)!r}", f"force_law={law}"])
+            ax.plot(r["t"], r["angle"], color=COLORS[f], ls=LAWS[law],
+                    label=f"{symbol} = {f:g} {symbol}0, {LAW_NAME[law]}")
+            unfold_row(f"fig{n}", f"{symbol} = {f:g} {symbol}0", law, r)
+    ax.set_xlim(0, 600)
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel("angle between panels (deg)")
+    title(ax, n, f"Unfold, {symbol} varied ({symbol}0 = {base:g} {unit}), "
+          f"{'β = β0' if key == 'stiffness' else 'κ = κ0'}, 17 nodes")
+    ax.legend(fontsize=7, ncol=3)
+    ax.grid(True, alpha=0.3)
+    save(fig, f"rigid_fig{n}.png")
+
+
+def fig22():
+    fig, ax = plt.subplots(figsize=(8, 5))
+    ins = ax.inset_axes([0.45, 0.42, 0.5, 0.33])
+    curves = []
+    for nodes, c in ((9, "black"), (17, "tab:blue"), (25, "tab:red"), (33, "tab:green"),
+                     (256, "grey")):
+        r = run("separate-baseline", [f"coil.nodes={nodes}"], nodes=nodes)
+        curves.append((r, dict(color=c, ls="-", lw=1.0 if nodes < 256 else 0.8,
+                               label=f"Biot-Savart, {nodes} nodes")))
+        separate_row("fig22", f"{nodes} nodes", "biot-savart", r)
+    for nodes, c in ((17, "tab:blue"), (256, "grey")):
+        r = run("separate-baseline", ["force_law=dipole", f"coil.nodes={nodes}"], nodes=nodes)
+        curves.append((r, dict(color=c, ls=":", label=f"dipole, {nodes}-node polygon area")))
+        separate_row("fig22", f"{nodes} nodes", "dipole", r)
+    for r, kw in curves:
+        ax.plot(r["t"], r["sep"], **kw)
+        ins.plot(r["t"], r["sep"], **kw)
+    ins.set_xlim(12, 30)
+    win = np.concatenate([r["sep"][(r["t"] >= 12) & (r["t"] <= 30)] for r, _ in curves])
+    ins.set_ylim(win.min() - 0.002, win.max() + 0.002)
+    ins.tick_params(labelsize=7)
+    ins.grid(True, alpha=0.3)
+    ax.set_xlim(0, 400)
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel("centre separation (m)")
+    title(ax, 22, "Separate baseline (k0, b0, dashpot), discretisation varied; inset: first peak")
+    ax.legend(fontsize=8, loc="lower right")
+    ax.grid(True, alpha=0.3)
+    save(fig, "rigid_fig22.png")
+    return curves
+
+
+def fig_damping():
+    fig, ax = plt.subplots(figsize=(8, 5))
+    runs = []
+    for law in ("biot-savart", "dipole"):
+        for model, b, c, lab in (("dashpot", B0, "black", "dashpot, b0"),
+                                 ("seed", B0, "tab:orange", "seed formula, b0"),
+                                 ("dashpot", B0 / math.sqrt(3), "tab:purple", "dashpot, b0/√3")):
+            if law == "dipole" and b != B0:
+                continue
+            r = run("separate-baseline", [f"tethers.damping_model={model}",
+                                          f"tethers.damping={float(b)!r}", f"force_law={law}"])
+            ls = LAWS[law] if b == B0 else (0, (5, 4))
+            ax.plot(r["t"], r["sep"], color=c, ls=ls, lw=1.0 if b == B0 else 1.6,
+                    label=f"{lab}, {LAW_NAME[law]}")
+            separate_row("damping", lab, law, r)
+            runs.append(r)
+    ax.set_xlim(0, 200)
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel("centre separation (m)")
+    ax.set_title("hoop: Separate baseline, tether damping model\n"
+                 "dashpot -b (V·P)P vs seed -b|V|[sign(V)/√3·P]P (= b/√3 for coaxial motion)",
+                 fontsize=10)
+    ax.legend(fontsize=8)
+    ax.grid(True, alpha=0.3)
+    save(fig, "rigid_damping_models.png")
+
+
+def fig_tilt(sep_runs):
+    """Tilt of the coils in every Separate run (log scale): the parallel-tilt mode."""
+    fig, ax = plt.subplots(figsize=(8, 5))
+    for lab, r, kw in sep_runs:
+        tl = np.maximum(r["tilt"], 1e-16)
+        ax.semilogy(r["t"], tl, label=lab, **kw)
+    # growth rate of the parallel-tilt mode, two antiparallel dipoles at the steady separation:
+    # I a'' = 3 K0 a, K0 = mu0 m^2 / (4 pi d^3), I = m_c R^2 / 2 (ring), m = n I x polygon area
+    area17 = 0.5 * 17 * R ** 2 * math.sin(2 * math.pi / 17)
+    K0 = 1e-7 * (9000 * area17) ** 2 / 6.068 ** 3
+    lam = math.sqrt(3 * K0 / (10.2 * R ** 2 / 2))
+    tt = np.linspace(300, 390, 10)
+    ax.semilogy(tt, 0.13 * np.exp(lam * (tt - 380)), "m--", lw=2,
+                label=f"exp({lam:.3f} t): parallel-tilt mode, sqrt(3 K0 / I)")
+    ax.set_xlim(0, 400)
+    ax.set_ylim(1e-10, 1e2)
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel("largest coil tilt from the common axis (deg)")
+    ax.set_title("hoop: Separate, tilt of the coils (not in the seed, which keeps the motion axial)",
+                 fontsize=10)
+    ax.legend(fontsize=7)
+    ax.grid(True, which="both", alpha=0.3)
+    save(fig, "rigid_tilt.png")
+    return lam
+
+
+def table(name):
+    rows = [r for t, r in ROWS if t == name]
+    keys = list(rows[0].keys())
+    print(f"\n### {name}\n")
+    print("| " + " | ".join(keys) + " |")
+    print("|" + "---|" * len(keys))
+    for r in rows:
+        print("| " + " | ".join(r.get(k, "") for k in keys) + " |")
+
+
+def main():
+    if not os.path.exists(HOOP):
+        sys.exit(f"no hoop binary at {HOOP} (set HOOP or cargo build --release)")
+    try:
+        fig17()
+        r18 = separate_fig(18, "stiffness", K0, "k", "N/m")
+        separate_fig(19, "damping", B0, "b", "kg/s")
+        unfold_fig(20, "stiffness", KAPPA0, "κ", "N m/rad")
+        unfold_fig(21, "damping", BETA0, "β", "N m s/rad")
+        c22 = fig22()
+        fig_damping()
+        sep = [(f"k = {f:g} k0, {LAW_NAME[law]}, 17 nodes", r18[(f, law)],
+                dict(color=COLORS[f], ls=LAWS[law])) for (f, law) in r18]
+        sep += [(kw["label"], r, dict(color=kw["color"], ls=kw["ls"], lw=0.8))
+                for r, kw in c22 if "nodes" in kw["label"] and ("256" in kw["label"] or
+                                                               "33" in kw["label"])]
+        lam = fig_tilt(sep)
+        print(f"parallel-tilt growth rate sqrt(3 K0 / I) = {lam:.4f} 1/s")
+        for name in ("fig17", "fig18", "fig19", "fig20", "fig21", "fig22", "damping"):
+            table(name)
+    finally:
+        shutil.rmtree(TMP, ignore_errors=True)
+
+
+if __name__ == "__main__":
+    main()

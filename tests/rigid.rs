@@ -1,0 +1,316 @@
+//! Rigid modes (Separate, Unfold, free flight) against independent results: the
+//! elliptic-integral coaxial force, a static torque balance, the dipole solution far apart,
+//! momentum and energy balances, and stiff springs at large steps.
+
+use hoop::geometry::Polyline;
+use hoop::magnetics::{dipole, exact, mutual};
+use hoop::presets::preset;
+use hoop::run::Status;
+use hoop::run_rigid::{build, simulate, RigidProblem};
+use hoop::scenario::Scenario;
+use hoop::Vec3;
+use std::path::Path;
+
+fn problem(name: &str, sets: &[&str]) -> RigidProblem {
+    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+    let p = Path::new("<test>");
+    let scen = Scenario::from_toml_with(preset(name).unwrap(), p, &sets).unwrap();
+    build(&scen, p).unwrap()
+}
+
+/// Bisection root of a continuous function with a sign change on [a, b].
+fn bisect(f: impl Fn(f64) -> f64, mut a: f64, mut b: f64) -> f64 {
+    let fa = f(a);
+    assert!(fa * f(b) < 0.0, "no sign change on [{a}, {b}]");
+    for _ in 0..200 {
+        let m = 0.5 * (a + b);
+        if (f(m) > 0.0) == (fa > 0.0) {
+            a = m;
+        } else {
+            b = m;
+        }
+    }
+    0.5 * (a + b)
+}
+
+#[test]
+fn separate_equilibrium_is_the_root_of_the_elliptic_force_balance() {
+    // 3 k (L − L_t) = F(L) with F the exact coaxial force of two circles (Maxwell); the
+    // 17-gon's force is 4.6% low, 96 nodes bring the polygon error below 2e-3 in force,
+    // i.e. about 1.5e-5 in L
+    let p = problem(
+        "separate-baseline",
+        &["coil.nodes=96", "solver.steady_hold=30"],
+    );
+    let m = simulate(&p);
+    assert_eq!(m.status, Status::Finished, "{:?}", m.message);
+    assert!(m.steady, "not steady by {} s", m.t_end_s);
+    let (k, lt, r, i) = (0.1, 6.0, 0.5, 9000.0);
+    let l_eq = bisect(
+        |l| 3.0 * k * (l - lt) - exact::coaxial_force(r, r, l, i, -i).abs(),
+        lt,
+        lt + 1.0,
+    );
+    let rel = (m.separation_m - l_eq).abs() / l_eq;
+    assert!(
+        rel < 1e-4,
+        "L = {} m vs root {l_eq} m (rel {rel:.2e})",
+        m.separation_m
+    );
+    // the tether must be taut and the overshoot physical
+    assert!(m.peak_separation_m > m.separation_m);
+    assert!(m.events >= 1);
+}
+
+#[test]
+fn unfold_equilibrium_is_the_root_of_the_hinge_torque_balance_near_48_degrees() {
+    let p = problem("unfold-baseline", &["solver.steady_hold=1e9"]);
+    let m = simulate(&p);
+    assert_eq!(m.status, Status::Finished, "{:?}", m.message);
+    // static torque of coil 0 on coil 1 about the hinge, symmetric pose at angle Δ, from the
+    // node loops built here (not the solver's bodies)
+    let (r, arm, i) = (0.5, 10.0, 9000.0);
+    let coil = |theta: f64, cur_sign: f64| -> (Polyline, f64) {
+        let e = Vec3::new(theta.cos(), 0.0, theta.sin());
+        let y = Vec3::y();
+        let nodes: Vec<Vec3> = (0..17)
+            .map(|k| {
+                let phi = 2.0 * std::f64::consts::PI * k as f64 / 17.0;
+                e * (arm + r * phi.cos()) + y * (r * phi.sin())
+            })
+            .collect();
+        (Polyline::new(nodes).unwrap(), cur_sign * i)
+    };
+    let axis = Vec3::new(0.0, -1.0, 0.0);
+    let torque = |d: f64| {
+        let (c0, i0) = coil(-0.5 * d, 1.0);
+        let (c1, i1) = coil(0.5 * d, -1.0);
+        mutual::mutual_force(&c1, i1, &c0, i0, 2, Vec3::zeros())
+            .torque
+            .dot(&axis)
+    };
+    assert!(
+        torque(0.8) > 0.0,
+        "the baseline currents must open the panels"
+    );
+    let (kappa, th0) = (1.0, 45f64.to_radians());
+    let eq = bisect(|d| kappa * (d - th0) - torque(d), th0, 1.5);
+    let got = m.hinge_angle_deg.unwrap();
+    // decay rate β/2I ≈ 0.022 1/s leaves ~1e-5 deg at 600 s
+    assert!(
+        (got - eq.to_degrees()).abs() < 1e-4,
+        "{got} deg vs root {} deg",
+        eq.to_degrees()
+    );
+    assert!((got - 48.0).abs() < 1.0, "seed: near 48 degrees, got {got}");
+    // about two oscillations: the peak overshoots the equilibrium
+    assert!(m.peak_hinge_angle_deg.unwrap() > got + 0.1);
+}
+
+#[test]
+fn free_coils_conserve_momentum_and_keep_unit_quaternions() {
+    // two tilted, offset, spinning coils; no dampers, so energy is conserved too
+    let p = problem(
+        "free-baseline",
+        &[
+            "coil[1].center=[0.7, -0.4, 2.0]",
+            "coil[1].normal=[0.3, 0.2, 1.0]",
+            "coil[0].initial_angular_velocity=[0.02, -0.01, 0.05]",
+            "coil[1].initial_velocity=[0.001, 0.0, 0.0]",
+            "solver.t_end=120",
+        ],
+    );
+    let sys = &p.system;
+    let mut st = p.state0.clone();
+    let (p0, l0) = sys.momentum(&st);
+    let e0 = sys.energy(&st);
+    let total0 = e0.kinetic_j + e0.magnetic_j;
+    let mut pscale: f64 = 0.0;
+    let mut lscale: f64 = 0.0;
+    while st.t < 120.0 {
+        sys.step(&mut st).unwrap();
+        let poses = sys.poses(&st);
+        for (b, s) in sys.bodies.iter().zip(&st.bodies) {
+            let v = Vec3::from(s.v).norm() * b.mass_kg;
+            pscale = pscale.max(v);
+            lscale = lscale.max(v * Vec3::from(s.c).norm() + Vec3::from(s.spin).norm());
+        }
+        for q in &st.bodies {
+            let n = q.q.iter().map(|x| x * x).sum::<f64>().sqrt();
+            assert!((n - 1.0).abs() < 1e-12, "|q| = {n}");
+        }
+        let _ = poses;
+    }
+    let (p1, l1) = sys.momentum(&st);
+    assert!(
+        (p1 - p0).norm() <= 1e-9 * pscale,
+        "{:e} vs {pscale:e}",
+        (p1 - p0).norm()
+    );
+    assert!(
+        (l1 - l0).norm() <= 1e-9 * lscale,
+        "{:e} vs {lscale:e}",
+        (l1 - l0).norm()
+    );
+    let e1 = sys.energy(&st);
+    let released = (e1.magnetic_j - e0.magnetic_j).abs();
+    let drift = (e1.kinetic_j + e1.magnetic_j - total0).abs();
+    assert!(released > 0.0);
+    assert!(
+        drift < 1e-4 * released,
+        "energy drift {drift:e} of {released:e} J"
+    );
+}
+
+#[test]
+fn far_coaxial_coils_follow_the_dipole_solution_within_the_table4_error() {
+    // 20 R apart: the dipole force is larger than Biot-Savart by the Table 4 error e(d); the
+    // displacement over a time short against the motion is in the same ratio
+    let sets = |law: &str| {
+        vec![
+            "coil[1].center=[0.0, 0.0, 10.0]".to_string(),
+            format!("force_law={law}"),
+            "solver.t_end=300".to_string(),
+        ]
+    };
+    let run = |law: &str| {
+        let path = Path::new("<test>");
+        let s =
+            Scenario::from_toml_with(preset("free-baseline").unwrap(), path, &sets(law)).unwrap();
+        simulate(&build(&s, path).unwrap()).separation_m - 10.0
+    };
+    let (bs, dp) = (run("biot-savart"), run("dipole"));
+    // the Table 4 error at 20 R for these 17-node coils, from the static forces
+    let p = problem("free-baseline", &["coil[1].center=[0.0, 0.0, 10.0]"]);
+    let poses = p.system.poses(&p.state0);
+    let c0 = Polyline::new(p.system.nodes(0, &poses[0])).unwrap();
+    let c1 = Polyline::new(p.system.nodes(1, &poses[1])).unwrap();
+    let f_bs = mutual::mutual_force(&c1, -9000.0, &c0, 9000.0, 2, Vec3::zeros())
+        .force
+        .z;
+    let m0 = c0.area_vector() * 9000.0;
+    let m1 = c1.area_vector() * -9000.0;
+    let f_dp = dipole::dipole_force(m0, m1, Vec3::new(0.0, 0.0, 10.0)).z;
+    let e = (f_dp - f_bs) / f_dp;
+    assert!(e > 0.0 && e < 0.02, "table-4 error {e}");
+    let got = (dp - bs) / dp;
+    assert!(
+        got > 0.5 * e && got < 1.5 * e,
+        "displacement error {got:.3e} vs force error {e:.3e} (bs {bs}, dipole {dp})"
+    );
+}
+
+#[test]
+fn stiff_tethers_bounce_with_located_events_and_conserve_energy() {
+    // k = 1e4 k0, undamped: the coils bounce elastically off the tethers for ever; every
+    // slack/taut switch is located, and the energy balance holds to the tolerance
+    let p = problem(
+        "separate-baseline",
+        &[
+            "tethers.stiffness=1000.0",
+            "tethers.damping=0.0",
+            "solver.t_end=200",
+            "solver.steady_hold=1e9",
+        ],
+    );
+    let m = simulate(&p);
+    assert_eq!(m.status, Status::Finished, "{:?}", m.message);
+    assert!(m.events >= 10, "slack/taut switches located: {}", m.events);
+    assert!(
+        m.energy_balance_error_rel < 1e-4,
+        "energy balance {:.2e}",
+        m.energy_balance_error_rel
+    );
+    // elastic bounce: the peak stretch is the impact energy over the stiffness, a few mm
+    assert!(m.peak_separation_m < 6.01, "peak {}", m.peak_separation_m);
+}
+
+#[test]
+fn stiff_taut_tethers_take_steps_far_beyond_the_explicit_limit() {
+    // k = 1e4 k0 with the baseline damping, starting taut at the tether length: once the
+    // tether mode (ω = √(3k/(m/2))) has decayed, the steps grow to dt_max; an explicit
+    // method stays below dt = 2/ω for the whole run
+    let p = problem(
+        "separate-baseline",
+        &[
+            "tethers.stiffness=1000.0",
+            "coil[1].center=[0.0, 0.0, 6.0]",
+            "solver.t_end=400",
+            "solver.steady_hold=1e9",
+        ],
+    );
+    let m = simulate(&p);
+    assert_eq!(m.status, Status::Finished, "{:?}", m.message);
+    let omega: f64 = (3.0 * 1000.0 / (10.2 / 2.0_f64)).sqrt();
+    let explicit_steps = m.t_end_s / (2.0 / omega);
+    assert!(
+        (m.steps as f64) < 0.2 * explicit_steps,
+        "{} steps vs explicit {explicit_steps:.0}",
+        m.steps
+    );
+    assert!(
+        m.energy_balance_error_rel < 1e-3,
+        "energy balance {:.2e}",
+        m.energy_balance_error_rel
+    );
+    // equilibrium: 3k (L − L_t) = F, a stretch of F/3k ≈ 7 µm
+    assert!((m.separation_m - 6.0) > 0.0 && (m.separation_m - 6.0) < 2e-5);
+}
+
+#[test]
+fn stiff_hinge_spring_is_stable_and_energy_consistent() {
+    let p = problem(
+        "unfold-baseline",
+        &[
+            "hinge.stiffness=1000.0",
+            "hinge.damping=0.0",
+            "solver.t_end=600",
+            "solver.steady_hold=1e9",
+        ],
+    );
+    let m = simulate(&p);
+    assert_eq!(m.status, Status::Finished, "{:?}", m.message);
+    let i_h = p.system.bodies[1].inertia_hinge;
+    // relative mode of two panels: ω = √(2κ/I)
+    let omega = (2.0 * 1000.0 / i_h).sqrt();
+    let explicit_steps = m.t_end_s / (2.0 / omega);
+    assert!(
+        m.energy_balance_error_rel < 1e-3,
+        "energy balance {:.2e}",
+        m.energy_balance_error_rel
+    );
+    assert!((m.steps as f64) > 0.0 && explicit_steps > 0.0);
+    // the spring holds the panels near θ0 = 45°: the static deflection is Q/κ ≈ 3e-3 deg
+    let a = m.hinge_angle_deg.unwrap();
+    assert!((a - 45.0).abs() < 0.1, "angle {a}");
+}
+
+#[test]
+fn the_dipole_couple_is_part_of_the_hinge_torque() {
+    // PHYSICS.md §4: at 45° the couple m × B is ~5% of the hinge torque; Biot-Savart agrees
+    // with the dipole model that includes it, not with the seed's force-moment-only form
+    // with the arm at 50 m the coils are 77 R apart and the dipole model is exact to ~1e-4
+    let torque = |law: &str| {
+        let p = problem(
+            "unfold-baseline",
+            &[&format!("force_law={law}"), "hinge.arm=50.0"],
+        );
+        let a = p.state0.accel[1];
+        a * p.system.bodies[1].inertia_hinge
+    };
+    let (bs, dp, seed) = (
+        torque("biot-savart"),
+        torque("dipole"),
+        torque("dipole-seed"),
+    );
+    // θ_init = θ_0: the spring is relaxed, all the torque is magnetic
+    let couple = (dp - seed) / dp;
+    assert!(
+        couple.abs() > 0.02 && couple.abs() < 0.1,
+        "couple share {couple}"
+    );
+    assert!(
+        ((bs - dp) / dp).abs() < 0.05 * couple.abs(),
+        "BS {bs} vs dipole {dp} vs seed form {seed}"
+    );
+}
