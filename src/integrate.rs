@@ -54,6 +54,10 @@ pub struct ExpandModel {
     pub tolerance: f64,
     /// Largest step (s).
     pub dt_max: f64,
+    /// Coils held fixed nearby, with their effective currents (A): their Biot-Savart force
+    /// ([`crate::magnetics::mutual::mutual_force`]) acts on the flexible coil. Their mutual
+    /// energy is not in the energy diagnostics.
+    pub external: Vec<(crate::geometry::Polyline, f64)>,
 }
 
 /// The evolving state.
@@ -195,6 +199,19 @@ impl ExpandModel {
         p.current_a = i_eff;
         let mut f = self_force(&coil, &p);
         remove_rigid(&mut f, x, &self.mech.mass);
+        for (src, i_src) in &self.external {
+            let m = crate::magnetics::mutual::mutual_force(
+                &coil,
+                i_eff,
+                src,
+                *i_src,
+                p.order,
+                Vec3::zeros(),
+            );
+            for (a, b) in f.iter_mut().zip(&m.node_force) {
+                *a += b;
+            }
+        }
         Ok(f)
     }
 

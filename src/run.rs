@@ -228,6 +228,7 @@ pub fn build(scen: &Scenario, path: &Path) -> Result<ExpandProblem> {
         radius: perimeter / (2.0 * std::f64::consts::PI),
         tolerance: solver.tolerance,
         dt_max: solver.dt_max,
+        external: Vec::new(),
     };
     Ok(ExpandProblem {
         model,

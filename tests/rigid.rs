@@ -314,3 +314,69 @@ fn the_dipole_couple_is_part_of_the_hinge_torque() {
         "BS {bs} vs dipole {dp} vs seed form {seed}"
     );
 }
+
+#[test]
+fn rigid_and_stiff_flexible_coils_follow_the_same_trajectory() {
+    // Same physics through both paths: a coil repelled by a fixed coil 3 R away, once as a
+    // rigid 6-DoF body (run_rigid) and once as the flexible Expand model with inextensible
+    // segments and stiff bending, the fixed coil entering as an external source
+    let n = 32;
+    let lam = 10.2 / std::f64::consts::PI; // kg/m: about 10 kg per coil
+    let sets = [
+        format!("coil.nodes={n}"),
+        format!("coil.linear_density={lam}"),
+        "coil.mass=1.0".into(), // replaced below by the polygon's own mass
+        "coil[0].motion=\"fixed\"".into(),
+        "coil[1].center=[0.0, 0.0, 1.5]".into(),
+        "solver.t_end=2.0".into(),
+        "solver.tolerance=1e-9".into(),
+        "solver.dt_max=0.01".into(),
+    ];
+    let path = Path::new("<test>");
+    let mut scen = Scenario::from_toml_with(preset("free-baseline").unwrap(), path, &sets).unwrap();
+    for c in scen.coil.iter_mut() {
+        c.mass = None; // (linear_density + payload) × perimeter, as the flexible coil
+    }
+    let rigid = build(&scen, path).unwrap();
+    let m = simulate(&rigid);
+    assert_eq!(m.status, Status::Finished, "{:?}", m.message);
+    let z_rigid = m.separation_m;
+
+    // the flexible coil: coil 1 of the same scenario as an Expand model
+    let mut flex = scen.clone();
+    flex.mode = hoop::scenario::Mode::Expand;
+    let fixed = flex.coil.remove(0);
+    flex.coil[0].bending_stiffness = 10.0;
+    flex.coil[0].shape_damping = 0.0;
+    flex.coil[0].damping = 0.0;
+    flex.solver.tolerance = Some(1e-5);
+    let mut prob = hoop::run::build(&flex, path).unwrap();
+    let fixed_coil = Scenario {
+        coil: vec![fixed],
+        ..Scenario::default()
+    }
+    .build_coils(path)
+    .unwrap()
+    .remove(0);
+    prob.model.external = vec![(fixed_coil.geometry.clone(), fixed_coil.current_eff_a)];
+    let mut ws = hoop::integrate::Workspace::default();
+    let mut st = prob.model.initial_state(&prob.x0, &mut ws).unwrap();
+    while st.t < 2.0 - 1e-12 {
+        st.dt = st.dt.min(2.0 - st.t);
+        prob.model.step(&mut st, &mut ws).unwrap();
+    }
+    let mass: f64 = prob.model.mech.mass.iter().sum();
+    let c: Vec3 =
+        st.x.iter()
+            .zip(&prob.model.mech.mass)
+            .map(|(x, m)| Vec3::from(*x) * *m)
+            .sum::<Vec3>()
+            / mass;
+    let z_flex = c.norm();
+    let (d_rigid, d_flex) = (z_rigid - 1.5, z_flex - 1.5);
+    assert!(d_rigid > 1e-3, "the coil must move: {d_rigid} m");
+    assert!(
+        ((d_flex - d_rigid) / d_rigid).abs() < 1e-4,
+        "displacement rigid {d_rigid:.6e} m vs flexible {d_flex:.6e} m"
+    );
+}
