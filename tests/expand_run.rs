@@ -137,7 +137,7 @@ fn bad_run_input_is_refused() {
         ("[solver]\noutput_every = 0.0\n", "solver.output_every"),
         ("[solver]\nt_ned = 1.0\n", "t_ned"),
         ("current_mode = \"pulsed\"\n", "pulsed"),
-        ("mode = \"separate\"\n", "expand"),
+        ("mode = \"separate\"\n", "at least 2 [[coil]]"),
     ];
     for (i, (text, needle)) in cases.iter().enumerate() {
         let f = format!("c{i}.toml");
