@@ -19,6 +19,7 @@
 #![warn(missing_docs)]
 
 pub mod error;
+pub mod figures;
 pub mod geometry;
 pub mod integrate;
 pub mod magnetics;

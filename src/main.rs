@@ -67,6 +67,16 @@ enum Cmd {
         #[arg(long)]
         quick: bool,
     },
+    /// Regenerate the seed's figures with this solver (PNG and SVG), and DIR/figures.json with
+    /// what each shows.
+    Figures {
+        /// Output folder.
+        #[arg(long, default_value = "figures")]
+        out: PathBuf,
+        /// Only the figure with this seed number (e.g. 18, 24, 27).
+        #[arg(long)]
+        only: Option<String>,
+    },
     /// Write the library of stowed-fold meshes (1 m deployed diameter).
     Mesh {
         /// Output folder.
@@ -119,6 +129,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
         } => cmd_force(file.as_deref(), preset.as_deref(), &sets, json),
         Cmd::Validate { json, quick } => cmd_validate(json, quick),
         Cmd::Mesh { out, nodes } => cmd_mesh(&out, nodes),
+        Cmd::Figures { out, only } => cmd_figures(&out, only.as_deref()),
     }
 }
 
@@ -428,4 +439,33 @@ fn cmd_run(
             Ok(ExitCode::from(3))
         }
     }
+}
+
+fn cmd_figures(out: &Path, only: Option<&str>) -> Result<ExitCode> {
+    std::fs::create_dir_all(out).with_context(|| format!("{}: cannot create", out.display()))?;
+    let started = std::time::Instant::now();
+    let figs = hoop::figures::all(out, only, |n| eprintln!("hoop figures: figure {n}"))?;
+    if figs.is_empty() {
+        anyhow::bail!(
+            "--only {}: no such figure; the figures are {}",
+            only.unwrap_or(""),
+            hoop::figures::NUMBERS.join(", ")
+        );
+    }
+    for f in &figs {
+        println!("figure {:<4} {}", f.number, f.note);
+        for p in &f.files {
+            println!("           {}", p.display());
+        }
+    }
+    let index = out.join("figures.json");
+    std::fs::write(&index, serde_json::to_string_pretty(&figs)?)
+        .with_context(|| format!("{}: cannot write", index.display()))?;
+    println!(
+        "{} figures in {:.1} s; index {}",
+        figs.len(),
+        started.elapsed().as_secs_f64(),
+        index.display()
+    );
+    Ok(ExitCode::SUCCESS)
 }

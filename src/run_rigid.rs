@@ -765,6 +765,15 @@ pub struct RigidMetrics {
 /// Integrate a built problem to its end (steady state, `t_end` or the stop separation) with no
 /// files written.
 pub fn simulate(prob: &RigidProblem) -> RigidMetrics {
+    simulate_observed(prob, |_, _| {})
+}
+
+/// [`simulate`], calling `observe(system, state)` at the start and after every accepted step
+/// (time histories for figures).
+pub fn simulate_observed(
+    prob: &RigidProblem,
+    mut observe: impl FnMut(&RigidSystem, &RigidState),
+) -> RigidMetrics {
     let sys = &prob.system;
     let st0 = prob.state0.clone();
     let e = sys.energy(&st0);
@@ -787,6 +796,7 @@ pub fn simulate(prob: &RigidProblem) -> RigidMetrics {
     let mut status = Status::Finished;
     let mut message = None;
     let t_end = prob.solver.t_end;
+    observe(sys, &ck.state);
     while !steady && ck.state.t < t_end - 1e-12 && ck.separation_time.is_none() {
         // land on t_end exactly
         ck.next_output = t_end;
@@ -795,6 +805,7 @@ pub fn simulate(prob: &RigidProblem) -> RigidMetrics {
             message = Some(m);
             break;
         }
+        observe(sys, &ck.state);
     }
     let st = &ck.state;
     let e1 = sys.energy(st);

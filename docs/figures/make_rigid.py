@@ -103,8 +103,8 @@ def separate_row(table, label, law, r):
         "steady sep. (m)": f"{st['final']['separation_m']:.4f}",
         "peak sep. (m) @ t (s)": f"{r['sep'][i]:.4f} @ {r['t'][i]:.1f}",
         "deploy. time (s)": fmt_t(st["deployment_time_s"]),
-        "sep. at 400 s (m)": f"{r['sep'][-1]:.4f}",
-        "tilt at 400 s (deg)": f"{r['tilt'][-1]:.2g}",
+        "sep. at t_end (m)": f"{r['sep'][-1]:.4f}",
+        "tilt at t_end (deg)": f"{r['tilt'][-1]:.2g}",
         "max energy err": f"{r['err_max']:.1e}",
     }))
 
@@ -276,7 +276,10 @@ def fig_damping():
             if law == "dipole" and b != B0:
                 continue
             r = run("separate-baseline", [f"tethers.damping_model={model}",
-                                          f"tethers.damping={float(b)!r}", f"force_law={law}"])
+                                          f"tethers.damping={float(b)!r}", f"force_law={law}",
+                                          # the seed formula stalls the step control once the
+                                          # tilt mode grows (near 300 s): stop at 250 s
+                                          "solver.t_end=250"])
             ls = LAWS[law] if b == B0 else (0, (5, 4))
             ax.plot(r["t"], r["sep"], color=c, ls=ls, lw=1.0 if b == B0 else 1.6,
                     label=f"{lab}, {LAW_NAME[law]}")
