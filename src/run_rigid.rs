@@ -444,6 +444,9 @@ pub struct RigidCheckpoint {
     pub closest: f64,
     /// Wall time so far (s).
     pub wall_s: f64,
+    /// The steady-state measure `max(v, a)/ε − 1` after the last step.
+    #[serde(default)]
+    pub last_g: f64,
 }
 
 /// Run (or resume) a rigid scenario into `dir` (same contract as [`crate::run::run`]).
@@ -488,6 +491,7 @@ pub fn run(
             max_balance: 0.0,
             closest: f64::MAX,
             wall_s: 0.0,
+            last_g: 0.0,
         }
     };
     let nt = sys.tethers.len();
@@ -696,12 +700,22 @@ fn advance(
         next.dt = next.dt.max(proposed);
     }
     // the steady-state criterion at every accepted step (seed §4.3.2.1)
+    // g = max(v, a)/ε − 1 changes sign where the criterion starts to hold; the deployment
+    // time is that crossing, interpolated linearly within the step
     let (v, a) = steady_measures(prob, &next);
-    if v > sv.steady_eps || a > sv.steady_eps {
+    let g = v.max(a) / sv.steady_eps - 1.0;
+    if g > 0.0 {
         ck.last_unsteady = next.t;
-    } else if next.t - ck.last_unsteady >= sv.steady_hold {
-        *steady = true;
+    } else {
+        if ck.last_g > 0.0 && ck.last_unsteady == ck.state.t {
+            let f = ck.last_g / (ck.last_g - g);
+            ck.last_unsteady = ck.state.t + f.clamp(0.0, 1.0) * (next.t - ck.state.t);
+        }
+        if next.t - ck.last_unsteady >= sv.steady_hold {
+            *steady = true;
+        }
     }
+    ck.last_g = g;
     let sep = separation(sys, &next);
     if let (Some(stop_at), None) = (sv.stop_separation, ck.separation_time) {
         if sep >= stop_at {
@@ -791,6 +805,7 @@ pub fn simulate_observed(
         max_balance: 0.0,
         closest: f64::MAX,
         wall_s: 0.0,
+        last_g: 0.0,
     };
     let mut steady = false;
     let mut status = Status::Finished;

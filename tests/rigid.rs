@@ -380,3 +380,23 @@ fn rigid_and_stiff_flexible_coils_follow_the_same_trajectory() {
         "displacement rigid {d_rigid:.6e} m vs flexible {d_flex:.6e} m"
     );
 }
+
+#[test]
+fn deployment_time_converges_with_the_tolerance() {
+    // seed criterion ε = 2e-6; the crossing is interpolated within the step, so the time is
+    // not quantised by the step size (steps grow ~2x per decade of tolerance, second order)
+    let t = |tol: &str| {
+        let m = simulate(&problem(
+            "separate-baseline",
+            &[&format!("solver.tolerance={tol}")],
+        ));
+        assert!(m.steady);
+        (m.deployment_time_s.unwrap(), m.steps)
+    };
+    let (a, na) = t("1e-7");
+    let (b, nb) = t("1e-9");
+    assert!(((a - b) / b).abs() < 1e-3, "{a} s vs {b} s");
+    assert!(nb > 3 * na, "steps {na} -> {nb}");
+    // seed Figure 19 region: tens of seconds, not hundreds
+    assert!(a > 30.0 && a < 200.0, "{a}");
+}
