@@ -166,13 +166,12 @@ where
         move |v: &f64| {
             if log {
                 let r = 10f64.powf(*v);
-                if (0.01..1000.0).contains(&r) {
-                    format!("{r:.3}")
-                        .trim_end_matches('0')
-                        .trim_end_matches('.')
-                        .to_string()
+                if (0.01..10000.0).contains(&r) {
+                    // three significant digits
+                    let d = (2 - r.log10().floor() as i32).max(0) as usize;
+                    format!("{r:.d$}")
                 } else {
-                    format!("{r:.0e}")
+                    format!("{r:.1e}")
                 }
             } else if v.abs() < 1e-9 {
                 "0".to_string()
@@ -642,7 +641,13 @@ pub fn metric(
 }
 
 /// Seed figure numbers `hoop figures` regenerates, in order.
-pub const NUMBERS: [&str; 9] = ["16", "17", "18", "19", "20", "21", "22", "24", "25"];
+pub const NUMBERS: [&str; 23] = [
+    "16", "17", "18", "19", "20", "21", "22", "24", "25", "26", "27", "28", "29", "30", "31", "32",
+    "33", "34", "35", "36", "37", "38", "39",
+];
+
+/// Points per trade curve (the seed's figures use about 40).
+pub const TRADE_POINTS: usize = 40;
 
 /// Every figure (or the one whose number is `only`) into `out`; `started(n)` announces each
 /// group.
@@ -665,6 +670,452 @@ pub fn all(out: &Path, only: Option<&str>, started: impl Fn(&str)) -> Result<Vec
             made.into_iter()
                 .filter(|f| only.is_none_or(|o| f.number.starts_with(o))),
         );
+    }
+    let trade_numbers = &NUMBERS[9..];
+    if only.is_none_or(|o| trade_numbers.contains(&o)) {
+        started("26-39 (trade sweeps)");
+        figs.extend(trades(out, only, TRADE_POINTS)?);
+    }
+    Ok(figs)
+}
+
+/// A metric of one rigid run, for the trade figures.
+type Metric = fn(&crate::run_rigid::RigidMetrics, f64) -> Option<f64>;
+
+fn deployment_time(m: &crate::run_rigid::RigidMetrics, _r: f64) -> Option<f64> {
+    m.deployment_time_s
+}
+
+fn l_eq(m: &crate::run_rigid::RigidMetrics, r: f64) -> Option<f64> {
+    m.steady.then_some(m.separation_m / r)
+}
+
+fn theta_eq(m: &crate::run_rigid::RigidMetrics, _r: f64) -> Option<f64> {
+    if m.steady {
+        m.hinge_angle_deg
+    } else {
+        None
+    }
+}
+
+fn separation_time(m: &crate::run_rigid::RigidMetrics, _r: f64) -> Option<f64> {
+    m.separation_time_s
+}
+
+/// Scenario text of a scenario (to apply further overrides).
+fn text_of(s: &Scenario) -> Result<String> {
+    toml::to_string(s).map_err(|e| HoopError::param("scenario", e.to_string()))
+}
+
+/// One run of a trade: the preset with `fixed` overrides, then each `(group, value)` realised
+/// in order by [`crate::params::to_sets`].
+fn trade_run(name: &str, fixed: &[String], groups: &[(&str, f64)], metric: Metric) -> Result<f64> {
+    let p = Path::new("<figures>");
+    let mut s = scenario(name, fixed)?;
+    for (g, v) in groups {
+        let sets = crate::params::to_sets(&s, p, g, *v)?;
+        s = Scenario::from_toml_with(&text_of(&s)?, p, &sets)?;
+    }
+    let prob = build(&s, p)?;
+    let r = s.coil[0].radius;
+    Ok(metric(&simulate(&prob), r).unwrap_or(f64::NAN))
+}
+
+/// A family of curves: one per `(label, extra groups)`, metric against the x group.
+#[allow(clippy::too_many_arguments)]
+fn trade(
+    name: &str,
+    fixed: &[String],
+    family: &[(String, Vec<(&str, f64)>)],
+    x_group: &str,
+    xs: &[f64],
+    metric: Metric,
+) -> Result<(Vec<Line>, usize, usize)> {
+    let jobs: Vec<(usize, usize)> = (0..family.len())
+        .flat_map(|i| (0..xs.len()).map(move |j| (i, j)))
+        .collect();
+    let vals: Vec<Result<f64>> = jobs
+        .par_iter()
+        .map(|&(i, j)| {
+            let mut g = family[i].1.clone();
+            g.push((x_group, xs[j]));
+            trade_run(name, fixed, &g, metric)
+        })
+        .collect();
+    let mut lines: Vec<Line> = family
+        .iter()
+        .enumerate()
+        .map(|(i, (l, _))| Line::new(l.clone(), Vec::new(), i))
+        .collect();
+    let mut missing = 0;
+    for (&(i, j), v) in jobs.iter().zip(vals) {
+        let v = v?;
+        if v.is_finite() {
+            lines[i].points.push((xs[j], v));
+        } else {
+            missing += 1;
+        }
+    }
+    Ok((lines, jobs.len(), missing))
+}
+
+fn logspace(a: f64, b: f64, n: usize) -> Vec<f64> {
+    (0..n)
+        .map(|k| a * (b / a).powf(k as f64 / (n - 1).max(1) as f64))
+        .collect()
+}
+
+/// The trade figures of seed chapter 4 (26-39): sweeps over the dimensionless groups.
+pub fn trades(out: &Path, only: Option<&str>, points: usize) -> Result<Vec<Figure>> {
+    let gammas = logspace(0.1, 100.0, points);
+    let xis = logspace(1e-3, 10.0, points);
+    let (gamma0, xi0) = (1.588, 0.003);
+    let (b0, k0, beta0, kappa0) = (0.065, 0.0098, 0.045, 7.443e-4);
+    let long = vec![
+        "solver.t_end=3000".to_string(),
+        "solver.steady_hold=100".to_string(),
+    ];
+    let pi = std::f64::consts::PI;
+    struct Spec<'a> {
+        number: &'a str,
+        preset: &'a str,
+        fixed: Vec<String>,
+        family: Vec<(String, Vec<(&'a str, f64)>)>,
+        x: &'a str,
+        metric: Metric,
+        ylabel: &'a str,
+        ylog: bool,
+        title: String,
+    }
+    let pow = |e: f64| 10f64.powf(e);
+    let fam = |g: &'static str,
+               base: f64,
+               exps: &[f64],
+               sym: &str|
+     -> Vec<(String, Vec<(&'static str, f64)>)> {
+        exps.iter()
+            .map(|&e| (format!("{sym} = 10^{e} {sym}0"), vec![(g, base * pow(e))]))
+            .collect()
+    };
+    let vals = |g: &'static str,
+                vs: &[f64],
+                fmt: &dyn Fn(f64) -> String|
+     -> Vec<(String, Vec<(&'static str, f64)>)> {
+        vs.iter().map(|&v| (fmt(v), vec![(g, v)])).collect()
+    };
+    let mut free_fixed = long.clone();
+    free_fixed.push("solver.t_end=100000".into());
+    free_fixed.push("solver.dt_max=100".into());
+    let specs = vec![
+        Spec {
+            number: "26",
+            preset: "free-baseline",
+            fixed: free_fixed,
+            family: [0.5, 1.5, 2.5, 3.5, 4.5, 5.5]
+                .iter()
+                .map(|&d| {
+                    (
+                        format!("d*_start = {d}"),
+                        vec![("d*_start", d), ("stop", 20.0 * d)],
+                    )
+                })
+                .collect(),
+            x: "gamma",
+            metric: separation_time,
+            ylabel: "time to separate to 20 d_start (s)",
+            ylog: true,
+            title: "free coils: time to 20 d_start vs gamma".into(),
+        },
+        Spec {
+            number: "27",
+            preset: "separate-baseline",
+            fixed: long.clone(),
+            family: fam(
+                "b*",
+                b0,
+                &[-5.0, -2.0, -1.0, 0.0, 0.25, 0.5, 0.75, 1.0],
+                "b*",
+            ),
+            x: "gamma",
+            metric: deployment_time,
+            ylabel: "deployment time T (s)",
+            ylog: true,
+            title: "Separate: T vs gamma for b*".into(),
+        },
+        Spec {
+            number: "28",
+            preset: "separate-baseline",
+            fixed: long.clone(),
+            family: fam("k*", k0, &[-0.5, -0.25, 0.0, 0.25, 0.5, 0.75, 1.0], "k*"),
+            x: "gamma",
+            metric: deployment_time,
+            ylabel: "deployment time T (s)",
+            ylog: true,
+            title: "Separate: T vs gamma for k*".into(),
+        },
+        Spec {
+            number: "29",
+            preset: "separate-baseline",
+            fixed: long.clone(),
+            family: vals("d*_start", &[0.5, 1.5, 2.5, 3.5, 4.5, 5.5, 10.0], &|v| {
+                format!("d*_start = {v}")
+            }),
+            x: "gamma",
+            metric: deployment_time,
+            ylabel: "deployment time T (s)",
+            ylog: true,
+            title: "Separate: T vs gamma for d*_start".into(),
+        },
+        Spec {
+            number: "30",
+            preset: "separate-baseline",
+            fixed: long.clone(),
+            family: vals("L*_t", &[5.0, 6.0, 7.0, 8.0, 9.0, 10.0], &|v| {
+                format!("L*_t = {v}")
+            }),
+            x: "gamma",
+            metric: deployment_time,
+            ylabel: "deployment time T (s)",
+            ylog: true,
+            title: "Separate: T vs gamma for L*_t 5-10".into(),
+        },
+        Spec {
+            number: "31",
+            preset: "separate-baseline",
+            fixed: long.clone(),
+            family: vals("L*_t", &[5.0, 8.0, 12.0, 16.0, 20.0], &|v| {
+                format!("L*_t = {v}")
+            }),
+            x: "gamma",
+            metric: deployment_time,
+            ylabel: "deployment time T (s)",
+            ylog: true,
+            title: "Separate: T vs gamma for L*_t 5-20".into(),
+        },
+        Spec {
+            number: "32",
+            preset: "separate-baseline",
+            fixed: long.clone(),
+            family: fam("k*", k0, &[-0.5, -0.25, 0.0, 0.25, 0.5, 0.75, 1.0], "k*"),
+            x: "gamma",
+            metric: l_eq,
+            ylabel: "equilibrium length L_eq / R",
+            ylog: false,
+            title: "Separate: L_eq* vs gamma for k*".into(),
+        },
+        Spec {
+            number: "33",
+            preset: "separate-baseline",
+            fixed: long.clone(),
+            family: vals("L*_t", &[6.0, 9.0, 12.0, 15.0, 18.0], &|v| {
+                format!("L*_t = {v}")
+            }),
+            x: "gamma",
+            metric: l_eq,
+            ylabel: "equilibrium length L_eq / R",
+            ylog: false,
+            title: "Separate: L_eq* vs gamma for L*_t".into(),
+        },
+        Spec {
+            number: "34",
+            preset: "separate-baseline",
+            fixed: long.clone(),
+            family: {
+                let mut f = fam("b*", b0, &[-1.0, 0.0, 1.0], "b*");
+                f.extend(vals("d*_start", &[4.0, 8.0], &|v| {
+                    format!("d*_start = {v}")
+                }));
+                f
+            },
+            x: "gamma",
+            metric: l_eq,
+            ylabel: "equilibrium length L_eq / R",
+            ylog: false,
+            title: "Separate: L_eq* vs gamma, any b* or d*_start".into(),
+        },
+        Spec {
+            number: "35",
+            preset: "unfold-baseline",
+            fixed: long.clone(),
+            family: fam(
+                "beta*",
+                beta0,
+                &[-0.5, -0.25, 0.0, 0.25, 0.5, 0.75, 1.0],
+                "beta*",
+            ),
+            x: "xi",
+            metric: deployment_time,
+            ylabel: "deployment time T (s)",
+            ylog: true,
+            title: "Unfold: T vs xi for beta*".into(),
+        },
+        Spec {
+            number: "36",
+            preset: "unfold-baseline",
+            fixed: long.clone(),
+            family: fam(
+                "kappa*",
+                kappa0,
+                &[-0.75, -0.25, 0.09, 0.5, 1.0, 1.5],
+                "kappa*",
+            ),
+            x: "xi",
+            metric: deployment_time,
+            ylabel: "deployment time T (s)",
+            ylog: true,
+            title: "Unfold: T vs xi for kappa*".into(),
+        },
+        Spec {
+            number: "37",
+            preset: "unfold-baseline",
+            fixed: long.clone(),
+            family: [
+                pi / 32.0,
+                pi / 16.0,
+                pi / 8.0,
+                pi / 4.0,
+                pi / 2.0,
+                3.0 * pi / 4.0,
+            ]
+            .iter()
+            .map(|&t| {
+                (
+                    format!("theta_init = {:.0} deg", t.to_degrees()),
+                    vec![("theta_0", pi / 8.0), ("theta_init", t)],
+                )
+            })
+            .collect(),
+            x: "xi",
+            metric: deployment_time,
+            ylabel: "deployment time T (s)",
+            ylog: true,
+            title: "Unfold: T vs xi for theta_init, theta_0 = pi/8".into(),
+        },
+        Spec {
+            number: "38",
+            preset: "unfold-baseline",
+            fixed: long.clone(),
+            family: [
+                pi / 32.0,
+                pi / 16.0,
+                pi / 8.0,
+                pi / 4.0,
+                pi / 2.0,
+                3.0 * pi / 4.0,
+            ]
+            .iter()
+            .map(|&t| {
+                (
+                    format!("theta_init = {:.0} deg", t.to_degrees()),
+                    vec![("theta_0", 3.0 * pi / 4.0), ("theta_init", t)],
+                )
+            })
+            .collect(),
+            x: "xi",
+            metric: deployment_time,
+            ylabel: "deployment time T (s)",
+            ylog: true,
+            title: "Unfold: T vs xi for theta_init, theta_0 = 3pi/4".into(),
+        },
+        Spec {
+            number: "39",
+            preset: "unfold-baseline",
+            fixed: long.clone(),
+            family: {
+                let mut f = Vec::new();
+                for th0 in [0.0, pi / 4.0] {
+                    for e in [-1.0, 0.0, 1.0, 2.0] {
+                        f.push((
+                            format!(
+                                "kappa* = 10^{e} kappa0*, theta_0 = {:.0} deg",
+                                th0.to_degrees()
+                            ),
+                            vec![("theta_0", th0), ("kappa*", kappa0 * pow(e))],
+                        ));
+                    }
+                }
+                f
+            },
+            x: "xi",
+            metric: theta_eq,
+            ylabel: "equilibrium angle theta_eq (deg)",
+            ylog: false,
+            title: "Unfold: theta_eq vs xi".into(),
+        },
+    ];
+    let _ = (gamma0, xi0);
+    let mut figs = Vec::new();
+    for sp in specs {
+        if only.is_some_and(|o| o != sp.number) {
+            continue;
+        }
+        let xs = if sp.x == "gamma" { &gammas } else { &xis };
+        // "stop" is not a group: the stop separation (m) of free flight
+        let mut family = Vec::new();
+        let mut fixed_per: Vec<Vec<String>> = Vec::new();
+        for (label, gs) in &sp.family {
+            let mut fixed = sp.fixed.clone();
+            let mut groups = Vec::new();
+            for &(g, v) in gs {
+                if g == "stop" {
+                    fixed.push(format!("solver.stop_separation={}", v * 0.5));
+                } else {
+                    groups.push((g, v));
+                }
+            }
+            family.push((label.clone(), groups));
+            fixed_per.push(fixed);
+        }
+        let mut lines = Vec::new();
+        let (mut total, mut missing) = (0, 0);
+        for (k, (f, fixed)) in family.iter().zip(&fixed_per).enumerate() {
+            let (mut l, t, m) = trade(
+                sp.preset,
+                fixed,
+                std::slice::from_ref(f),
+                sp.x,
+                xs,
+                sp.metric,
+            )?;
+            total += t;
+            missing += m;
+            for line in l.iter_mut() {
+                line.color = k;
+            }
+            lines.extend(l);
+        }
+        let plot = Plot {
+            title: format!("hoop: seed Figure {} ({})", sp.number, sp.title),
+            xlabel: if sp.x == "gamma" {
+                "gamma = mu0 I1 I2 T^2 / (4 pi m R)".into()
+            } else {
+                "xi = mu0 I1 I2 T^2 R / (4 pi I_hinge)".into()
+            },
+            ylabel: sp.ylabel.into(),
+            xlog: true,
+            ylog: sp.ylog,
+            equal: false,
+            lines: lines.clone(),
+        };
+        let files = save(&plot, &out.join(format!("fig{}", sp.number)))?;
+        // the data too, one CSV per figure: curve, x, y
+        let csv = out.join(format!("fig{}.csv", sp.number));
+        let mut text = format!("curve,{},value\n", sp.x);
+        for l in &lines {
+            for (x, y) in &l.points {
+                text.push_str(&format!("\"{}\",{x:.9e},{y:.9e}\n", l.label));
+            }
+        }
+        std::fs::write(&csv, text).map_err(crate::output::io(&csv))?;
+        let mut files = files;
+        files.push(csv);
+        figs.push(Figure {
+            number: sp.number.into(),
+            files,
+            note: format!(
+                "{total} runs, {missing} not steady (or not separated) by t_end, left out"
+            ),
+        });
     }
     Ok(figs)
 }

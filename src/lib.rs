@@ -26,6 +26,7 @@ pub mod magnetics;
 pub mod mechanics;
 pub mod output;
 pub mod overrides;
+pub mod params;
 pub mod presets;
 pub mod report;
 pub mod rigid;
