@@ -769,8 +769,18 @@ fn logspace(a: f64, b: f64, n: usize) -> Vec<f64> {
 pub fn trades(out: &Path, only: Option<&str>, points: usize) -> Result<Vec<Figure>> {
     let gammas = logspace(0.1, 100.0, points);
     let xis = logspace(1e-3, 10.0, points);
-    let (gamma0, xi0) = (1.588, 0.003);
-    let (b0, k0, beta0, kappa0) = (0.065, 0.0098, 0.045, 7.443e-4);
+    // baselines of the presets (seed Table 8: 0.065, 0.010, 0.045, 7.443e-4 rounded)
+    let base = |preset_name: &str, g: &str| -> Result<f64> {
+        let p = Path::new("<figures>");
+        let s = scenario(preset_name, &[])?;
+        crate::params::groups(&s, p)?
+            .get(g)
+            .ok_or_else(|| HoopError::param(g, "not a group of the preset"))
+    };
+    let b0 = base("separate-baseline", "b*")?;
+    let k0 = base("separate-baseline", "k*")?;
+    let beta0 = base("unfold-baseline", "beta*")?;
+    let kappa0 = base("unfold-baseline", "kappa*")?;
     let long = vec![
         "solver.t_end=3000".to_string(),
         "solver.steady_hold=100".to_string(),
@@ -1043,7 +1053,6 @@ pub fn trades(out: &Path, only: Option<&str>, points: usize) -> Result<Vec<Figur
             title: "Unfold: theta_eq vs xi".into(),
         },
     ];
-    let _ = (gamma0, xi0);
     let mut figs = Vec::new();
     for sp in specs {
         if only.is_some_and(|o| o != sp.number) {

@@ -77,6 +77,17 @@ enum Cmd {
         #[arg(long)]
         only: Option<String>,
     },
+    /// The scenario's dimensional parameters and the seed's dimensionless groups (Table 8).
+    Params {
+        /// Scenario file (.toml).
+        scenario: Option<PathBuf>,
+        /// A built-in scenario instead of a file.
+        #[arg(long)]
+        preset: Option<String>,
+        /// Override a scenario key (see `hoop run --set`).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        sets: Vec<String>,
+    },
     /// Write the library of stowed-fold meshes (1 m deployed diameter).
     Mesh {
         /// Output folder.
@@ -130,6 +141,21 @@ fn run(cli: Cli) -> Result<ExitCode> {
         Cmd::Validate { json, quick } => cmd_validate(json, quick),
         Cmd::Mesh { out, nodes } => cmd_mesh(&out, nodes),
         Cmd::Figures { out, only } => cmd_figures(&out, only.as_deref()),
+        Cmd::Params {
+            scenario,
+            preset,
+            sets,
+        } => {
+            let (scen, path) =
+                load_scenario(scenario.as_deref(), preset.as_deref(), &sets, || {
+                    hoop::presets::preset("separate-baseline")
+                        .ok()
+                        .and_then(|t| Scenario::from_toml(t, Path::new("<preset>")).ok())
+                        .unwrap_or_default()
+                })?;
+            print!("{}", hoop::params::params_table(&scen, &path)?);
+            Ok(ExitCode::SUCCESS)
+        }
     }
 }
 

@@ -36,8 +36,16 @@ ROWS = []                        # (table, row dict) for the markdown tables
 _count = [0]
 
 
-def hoop(args):
-    p = subprocess.run([HOOP] + args, capture_output=True, text=True)
+TIMEOUT = 120.0                  # s of wall time per run (normal runs take 0.1-20 s)
+EPS, HOLD = 2e-6, 100.0          # the solver's steady-state criterion (rigid-mode defaults)
+
+
+def hoop(args, timeout=None):
+    """Run hoop; returns stdout, or None when the run exceeded `timeout` (killed)."""
+    try:
+        p = subprocess.run([HOOP] + args, capture_output=True, text=True, timeout=timeout)
+    except subprocess.TimeoutExpired:
+        return None
     if p.returncode != 0:
         sys.exit(f"hoop {' '.join(args)} failed ({p.returncode}):\n{p.stderr[-2000:]}")
     return p.stdout
@@ -56,36 +64,72 @@ def tilt_deg(pos, nodes):
     return out
 
 
+def deployment_time(ts):
+    """The solver's definition applied to a time series: the first output time after which
+    speed and acceleration (seed units) stay below EPS for HOLD seconds."""
+    t = ts["t"]
+    ok = (ts["steady_speed_seed"] < EPS) & (ts["steady_accel_seed"] < EPS)
+    for i in range(len(t)):
+        if t[i] + HOLD > t[-1]:
+            break
+        w = (t >= t[i]) & (t <= t[i] + HOLD)
+        if ok[w].all():
+            return float(t[i])
+    return None
+
+
 def run(preset, sets, nodes=17):
     """One simulation to t_end (no early stop) for the curve, one with the default early stop
-    for the deployment time. Returns a dict of curves and numbers."""
+    for the deployment time. A run that exceeds TIMEOUT is killed and marked stalled; its
+    partial time series is kept. Returns a dict of curves and numbers."""
     _count[0] += 1
-    res = {}
+    res = {"stalled": []}
     for kind, extra in (("curve", ["solver.steady_hold=1e9", "solver.output_every=0.5"]),
                         ("stop", [])):
         out = os.path.join(TMP, f"run{_count[0]:03d}_{kind}")
         args = ["run", "--preset", preset, "--out", out]
         for s in list(sets) + extra:
             args += ["--set", s]
-        hoop(args)
-        with open(os.path.join(out, "summary.json")) as f:
-            summ = json.load(f)
+        done = hoop(args, timeout=TIMEOUT) is not None
         ts = np.genfromtxt(os.path.join(out, "timeseries.csv"), delimiter=",", names=True)
+        summ = None
+        if done:
+            with open(os.path.join(out, "summary.json")) as f:
+                summ = json.load(f)
+            if summ["status"] != "finished":
+                print(f"WARNING: {preset} {sets} ({kind}): status {summ['status']}", file=sys.stderr)
+        else:
+            res["stalled"].append((kind, float(ts["t"][-1]), int(ts["steps"][-1]),
+                                   int(ts["rejected_steps"][-1])))
+            print(f"WARNING: {preset} {sets} ({kind}): killed after {TIMEOUT:.0f} s wall at "
+                  f"t = {ts['t'][-1]:.1f} s, {int(ts['steps'][-1])} steps, "
+                  f"{int(ts['rejected_steps'][-1])} rejected", file=sys.stderr)
+        err = float(np.nanmax(np.abs(ts["energy_balance_error_rel"])))
+        res["err_max"] = max(res.get("err_max", 0.0), err)
         if kind == "curve":
             res["summary"] = summ
             res["t"] = ts["t"]
             res["sep"] = ts["separation_m"]
             res["angle"] = ts["hinge_angle_deg"]
-            res["err_max"] = float(np.nanmax(np.abs(ts["energy_balance_error_rel"])))
-            if preset.startswith("separate"):
-                res["tilt"] = tilt_deg(np.load(os.path.join(out, "positions.npy")), nodes)
+            res["deploy_post"] = deployment_time(ts)
+            res["tilt"] = None
+            pos = os.path.join(out, "positions.npy")
+            if preset.startswith("separate") and done and os.path.exists(pos):
+                res["tilt"] = tilt_deg(np.load(pos), nodes)
         else:
             res["stop"] = summ
-            res["err_max"] = max(res["err_max"], float(np.nanmax(np.abs(ts["energy_balance_error_rel"]))))
         shutil.rmtree(out)
-    s, st = res["summary"], res["stop"]
-    if s["status"] != "finished" or st["status"] != "finished":
-        print(f"WARNING: {preset} {sets}: status {s['status']} / {st['status']}", file=sys.stderr)
+    if res["stop"] is not None:
+        res["deploy"] = res["stop"]["deployment_time_s"]
+        res["deploy_txt"] = fmt_t(res["deploy"])
+        res["steady_sep"] = res["stop"]["final"]["separation_m"]
+    else:   # early-stop run stalled: the criterion applied to the curve instead
+        res["deploy"] = res["deploy_post"]
+        res["deploy_txt"] = fmt_t(res["deploy"]) + " *"
+        j = int(np.searchsorted(res["t"], (res["deploy"] or res["t"][-1]) + HOLD))
+        res["steady_sep"] = float(res["sep"][min(j, len(res["t"]) - 1)])
+    print(f"{preset} {sets}: deployment {res['deploy']} (solver), {res['deploy_post']} "
+          f"(criterion on the curve), max energy error {res['err_max']:.1e}", file=sys.stderr)
     if res["err_max"] > 1e-3:
         print(f"WARNING: {preset} {sets}: energy balance error {res['err_max']:.2e}", file=sys.stderr)
     return res
@@ -96,21 +140,19 @@ def fmt_t(x):
 
 
 def separate_row(table, label, law, r):
-    st, s = r["stop"], r["summary"]
     i = int(np.argmax(r["sep"]))
     ROWS.append((table, {
         "case": label, "law": law,
-        "steady sep. (m)": f"{st['final']['separation_m']:.4f}",
+        "steady sep. (m)": f"{r['steady_sep']:.4f}",
         "peak sep. (m) @ t (s)": f"{r['sep'][i]:.4f} @ {r['t'][i]:.1f}",
-        "deploy. time (s)": fmt_t(st["deployment_time_s"]),
-        "sep. at t_end (m)": f"{r['sep'][-1]:.4f}",
-        "tilt at t_end (deg)": f"{r['tilt'][-1]:.2g}",
+        "deploy. time (s)": r["deploy_txt"],
+        "sep. at t_end (m)": f"{r['sep'][-1]:.4f} @ {r['t'][-1]:.0f}",
+        "tilt at t_end (deg)": "n/a" if r["tilt"] is None else f"{r['tilt'][-1]:.2g}",
         "max energy err": f"{r['err_max']:.1e}",
     }))
 
 
 def unfold_row(table, label, law, r):
-    st = r["stop"]
     a, t = r["angle"], r["t"]
     fin = a[-1]
     i = int(np.argmax(a))
@@ -122,7 +164,7 @@ def unfold_row(table, label, law, r):
         "angle at 600 s (deg)": f"{fin:.3f}",
         "peak (deg) @ t (s)": f"{a[i]:.3f} @ {t[i]:.0f}",
         "extrema > 0.01 deg": str(len(ext)),
-        "deploy. time (s)": fmt_t(st["deployment_time_s"]),
+        "deploy. time (s)": r["deploy_txt"],
         "max energy err": f"{r['err_max']:.1e}",
     }))
 
@@ -300,6 +342,8 @@ def fig_tilt(sep_runs):
     """Tilt of the coils in every Separate run (log scale): the parallel-tilt mode."""
     fig, ax = plt.subplots(figsize=(8, 5))
     for lab, r, kw in sep_runs:
+        if r["tilt"] is None:
+            continue
         tl = np.maximum(r["tilt"], 1e-16)
         ax.semilogy(r["t"], tl, label=lab, **kw)
     # growth rate of the parallel-tilt mode, two antiparallel dipoles at the steady separation:

@@ -1,0 +1,1033 @@
+//! Parameter sweeps of the rigid modes (seed chapter 4 trade studies): a `SWEEP.toml` names a
+//! base scenario and axes of values; every combination is run without outputs
+//! ([`crate::run_rigid::simulate`]) in parallel and its metrics written to one CSV, plus NumPy
+//! grids of the main metrics for product sweeps.
+//!
+//! ```toml
+//! base = "separate-baseline"        # a preset, or: scenario = "path/to/scenario.toml"
+//! set = ["solver.steady_hold=1e9"]  # optional overrides applied to every run
+//! combine = "product"               # or "zip" (axes of equal length, taken together)
+//! [[axis]]
+//! key = "tethers.damping"           # a scenario key (as for --set) or a group (crate::params)
+//! values = [0.1, 0.2]               # or linspace = [a, b, n], or logspace = [a, b, n]
+//! [[axis]]
+//! key = "gamma"
+//! logspace = [0.1, 100.0, 40]       # bounds as values (not exponents), both > 0
+//! ```
+//!
+//! - Runs are numbered `0..N` in row-major order of the product (first axis slowest); with
+//!   `zip`, run `i` takes value `i` of every axis.
+//! - Each run's overrides are: `set`, then the axes that are scenario keys, then the group axes in
+//!   file order, each group realised by [`crate::params::to_sets`] on the scenario as modified by
+//!   everything before it (so a group sees the masses and radius the run uses).
+//! - Outputs in `OUT`: `results.csv` (one row per run: `run`, one column per axis named by its
+//!   key, then [`METRIC_COLUMNS`]; an empty cell is a missing value), `sweep.json` (the axes,
+//!   to check a rerun or a merge belongs to the same sweep) and, for a complete product sweep,
+//!   `<metric>.npy` for each of [`GRID_METRICS`]: float64, shape = the axis lengths, NaN where
+//!   the metric is missing.
+//! - Rows are appended as runs finish and the file is rewritten sorted at the end, so an
+//!   interrupted sweep keeps what it finished; a rerun into the same `OUT` skips the runs
+//!   already in `results.csv`.
+//! - `shard = (I, N)` (1-based `I`) runs only the indices `i` with `i % N == I − 1`; [`merge`]
+//!   joins the shards' folders.
+
+use crate::error::{HoopError, Result};
+use crate::params;
+use crate::run::Status;
+use crate::run_rigid::RigidMetrics;
+use crate::scenario::{Mode, Scenario};
+use serde::Deserialize;
+use std::collections::BTreeMap;
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
+
+/// The metric columns of `results.csv`, after `run` and the axis columns.
+pub const METRIC_COLUMNS: [&str; 10] = [
+    "status",
+    "steady",
+    "deployment_time_s",
+    "separation_m",
+    "hinge_angle_deg",
+    "peak_separation_m",
+    "peak_hinge_angle_deg",
+    "separation_time_s",
+    "steps",
+    "energy_balance_error_rel",
+];
+
+/// The metrics written as `<metric>.npy` grids by complete product sweeps.
+pub const GRID_METRICS: [&str; 3] = ["deployment_time_s", "separation_m", "hinge_angle_deg"];
+
+/// Where the runs' scenario comes from.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Base {
+    /// A built-in preset (`base = "NAME"`).
+    Preset(String),
+    /// A scenario file (`scenario = "PATH"`), resolved against the sweep file's folder.
+    Scenario(PathBuf),
+}
+
+/// How the axes combine.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Combine {
+    /// Every combination, row-major (first axis slowest).
+    Product,
+    /// Value `i` of every axis together (axes of equal length).
+    Zip,
+}
+
+impl Combine {
+    fn name(self) -> &'static str {
+        match self {
+            Combine::Product => "product",
+            Combine::Zip => "zip",
+        }
+    }
+}
+
+/// One axis: a scenario key or a group name, and its values.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Axis {
+    /// Scenario key (`tethers.damping`, `coil[1].mass`) or group (`gamma`, `k*`, ...).
+    pub key: String,
+    /// The values, in order.
+    pub values: Vec<f64>,
+}
+
+impl Axis {
+    /// Whether the key is a dimensionless group.
+    pub fn is_group(&self) -> bool {
+        params::is_group(&self.key)
+    }
+}
+
+/// A parsed sweep file.
+#[derive(Debug, Clone)]
+pub struct SweepSpec {
+    /// The sweep file (named in messages).
+    pub path: PathBuf,
+    /// The base scenario.
+    pub base: Base,
+    /// Its TOML text.
+    pub base_text: String,
+    /// The path naming the base scenario (the file, or `<preset NAME>`); anchors mesh paths.
+    pub base_path: PathBuf,
+    /// Overrides of every run.
+    pub set: Vec<String>,
+    /// How the axes combine.
+    pub combine: Combine,
+    /// The axes.
+    pub axes: Vec<Axis>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SweepFile {
+    base: Option<String>,
+    scenario: Option<PathBuf>,
+    #[serde(default)]
+    set: Vec<String>,
+    combine: Option<String>,
+    #[serde(default)]
+    axis: Vec<AxisFile>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct AxisFile {
+    key: String,
+    values: Option<Vec<f64>>,
+    linspace: Option<Vec<f64>>,
+    logspace: Option<Vec<f64>>,
+}
+
+fn sweep_err(path: &Path, reason: impl Into<String>) -> HoopError {
+    HoopError::Scenario {
+        path: path.to_path_buf(),
+        reason: reason.into(),
+    }
+}
+
+fn io_err(path: &Path) -> impl Fn(std::io::Error) -> HoopError + '_ {
+    move |source| HoopError::Io {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
+/// `[a, b, n]` of linspace/logspace: n a positive integer.
+fn range_spec(
+    path: &Path,
+    j: usize,
+    key: &str,
+    what: &str,
+    v: &[f64],
+) -> Result<(f64, f64, usize)> {
+    let bad = |why: String| sweep_err(path, format!("`axis[{j}].{what}` (key `{key}`): {why}"));
+    let [a, b, n] = v else {
+        return Err(bad(format!("expected [a, b, n], got {} numbers", v.len())));
+    };
+    if !(a.is_finite() && b.is_finite()) {
+        return Err(bad("bounds must be finite".into()));
+    }
+    if !(n.fract() == 0.0 && *n >= 1.0 && *n <= 1e7) {
+        return Err(bad(format!(
+            "n must be a whole number of values >= 1, got {n}"
+        )));
+    }
+    Ok((*a, *b, *n as usize))
+}
+
+fn linspace(a: f64, b: f64, n: usize) -> Vec<f64> {
+    if n == 1 {
+        return vec![a];
+    }
+    (0..n)
+        .map(|i| {
+            if i + 1 == n {
+                b
+            } else {
+                a + (b - a) * i as f64 / (n - 1) as f64
+            }
+        })
+        .collect()
+}
+
+impl SweepSpec {
+    /// Read a sweep file.
+    pub fn read(path: &Path) -> Result<SweepSpec> {
+        let text = std::fs::read_to_string(path).map_err(io_err(path))?;
+        Self::from_toml(&text, path)
+    }
+
+    /// Parse a sweep file's text (`path` names it in messages and anchors `scenario`).
+    pub fn from_toml(text: &str, path: &Path) -> Result<SweepSpec> {
+        let f: SweepFile = toml::from_str(text).map_err(|e| {
+            let msg = e.message().trim().to_string();
+            let reason = match e.span() {
+                Some(s) => {
+                    let line = text[..s.start.min(text.len())].matches('\n').count() + 1;
+                    format!("line {line}: {msg}")
+                }
+                None => msg,
+            };
+            sweep_err(path, reason)
+        })?;
+        let (base, base_text, base_path) = match (f.base, f.scenario) {
+            (Some(_), Some(_)) => {
+                return Err(sweep_err(
+                    path,
+                    "`base` and `scenario`: give one of them, not both",
+                ))
+            }
+            (None, None) => {
+                return Err(sweep_err(
+                    path,
+                    "`base`: missing; give `base = \"PRESET\"` or `scenario = \"PATH\"`",
+                ))
+            }
+            (Some(name), None) => {
+                let text = crate::presets::preset(&name).map_err(|e| {
+                    let why = match e {
+                        HoopError::Parameter { reason, .. } => reason,
+                        other => other.to_string(),
+                    };
+                    sweep_err(
+                        path,
+                        format!("`base`: {why} (use `scenario = \"PATH\"` for a file)"),
+                    )
+                })?;
+                (
+                    Base::Preset(name.clone()),
+                    text.to_string(),
+                    PathBuf::from(format!("<preset {name}>")),
+                )
+            }
+            (None, Some(p)) => {
+                let full = if p.is_absolute() {
+                    p.clone()
+                } else {
+                    path.parent().unwrap_or(Path::new(".")).join(&p)
+                };
+                let text = std::fs::read_to_string(&full).map_err(|e| {
+                    sweep_err(
+                        path,
+                        format!("`scenario`: cannot read {}: {e}", full.display()),
+                    )
+                })?;
+                (Base::Scenario(full.clone()), text, full)
+            }
+        };
+        let combine = match f.combine.as_deref() {
+            None | Some("product") => Combine::Product,
+            Some("zip") => Combine::Zip,
+            Some(other) => {
+                return Err(sweep_err(
+                    path,
+                    format!("`combine`: unknown `{other}`; expected `product` or `zip`"),
+                ))
+            }
+        };
+        if f.axis.is_empty() {
+            return Err(sweep_err(
+                path,
+                "`axis`: no [[axis]] given; a sweep needs at least one",
+            ));
+        }
+        let mut axes: Vec<Axis> = Vec::new();
+        for (j, a) in f.axis.into_iter().enumerate() {
+            let key = a.key.trim().to_string();
+            if key.is_empty() {
+                return Err(sweep_err(path, format!("`axis[{j}].key`: empty")));
+            }
+            if key.contains([',', '"', '\n', '\r', '=']) {
+                return Err(sweep_err(
+                    path,
+                    format!("`axis[{j}].key` = `{key}`: a key may not contain `,`, `\"`, `=` or a newline"),
+                ));
+            }
+            if axes.iter().any(|b| b.key == key) {
+                return Err(sweep_err(
+                    path,
+                    format!("`axis[{j}].key` = `{key}`: the same key is on two axes"),
+                ));
+            }
+            let values = match (a.values, a.linspace, a.logspace) {
+                (Some(v), None, None) => {
+                    if v.is_empty() {
+                        return Err(sweep_err(
+                            path,
+                            format!("`axis[{j}].values` (key `{key}`): empty"),
+                        ));
+                    }
+                    v
+                }
+                (None, Some(l), None) => {
+                    let (a, b, n) = range_spec(path, j, &key, "linspace", &l)?;
+                    linspace(a, b, n)
+                }
+                (None, None, Some(l)) => {
+                    let (a, b, n) = range_spec(path, j, &key, "logspace", &l)?;
+                    if !(a > 0.0 && b > 0.0) {
+                        return Err(sweep_err(
+                            path,
+                            format!(
+                                "`axis[{j}].logspace` (key `{key}`): bounds are values, not \
+                                 exponents, and must be > 0, got [{a}, {b}]"
+                            ),
+                        ));
+                    }
+                    let mut v: Vec<f64> = linspace(a.ln(), b.ln(), n)
+                        .into_iter()
+                        .map(f64::exp)
+                        .collect();
+                    v[0] = a;
+                    if n > 1 {
+                        v[n - 1] = b;
+                    }
+                    v
+                }
+                _ => {
+                    return Err(sweep_err(
+                        path,
+                        format!(
+                            "`axis[{j}]` (key `{key}`): give exactly one of `values`, \
+                             `linspace`, `logspace`"
+                        ),
+                    ))
+                }
+            };
+            if let Some(v) = values.iter().find(|v| !v.is_finite()) {
+                return Err(sweep_err(
+                    path,
+                    format!("`axis[{j}]` (key `{key}`): value {v} is not finite"),
+                ));
+            }
+            axes.push(Axis { key, values });
+        }
+        if combine == Combine::Zip {
+            let n0 = axes[0].values.len();
+            if let Some(b) = axes.iter().find(|b| b.values.len() != n0) {
+                return Err(sweep_err(
+                    path,
+                    format!(
+                        "`combine = \"zip\"`: axes of unequal length: `{}` has {n0} values, \
+                         `{}` has {}",
+                        axes[0].key,
+                        b.key,
+                        b.values.len()
+                    ),
+                ));
+            }
+        }
+        Ok(SweepSpec {
+            path: path.to_path_buf(),
+            base,
+            base_text,
+            base_path,
+            set: f.set,
+            combine,
+            axes,
+        })
+    }
+
+    /// Number of values of each axis.
+    pub fn shape(&self) -> Vec<usize> {
+        self.axes.iter().map(|a| a.values.len()).collect()
+    }
+
+    /// Number of runs.
+    pub fn len(&self) -> usize {
+        match self.combine {
+            Combine::Product => self.shape().iter().product(),
+            Combine::Zip => self.axes.first().map_or(0, |a| a.values.len()),
+        }
+    }
+
+    /// Whether the sweep has no runs (never, for a parsed file).
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The value index on every axis of run `i`.
+    pub fn indices(&self, i: usize) -> Vec<usize> {
+        match self.combine {
+            Combine::Zip => vec![i; self.axes.len()],
+            Combine::Product => {
+                let shape = self.shape();
+                let mut idx = vec![0; shape.len()];
+                let mut rest = i;
+                for (k, n) in shape.iter().enumerate().rev() {
+                    idx[k] = rest % n;
+                    rest /= n;
+                }
+                idx
+            }
+        }
+    }
+
+    /// The header of `results.csv`.
+    pub fn columns(&self) -> Vec<String> {
+        header(self.axes.iter().map(|a| a.key.as_str()))
+    }
+}
+
+fn header<'a>(keys: impl Iterator<Item = &'a str>) -> Vec<String> {
+    std::iter::once("run".to_string())
+        .chain(keys.map(str::to_string))
+        .chain(METRIC_COLUMNS.iter().map(|s| s.to_string()))
+        .collect()
+}
+
+/// One planned run.
+#[derive(Debug, Clone)]
+pub struct RunPlan {
+    /// Run index (0-based, row-major).
+    pub index: usize,
+    /// The value of every axis.
+    pub values: Vec<f64>,
+    /// The `--set` overrides realising it (fixed `set`, scenario-key axes, group axes).
+    pub sets: Vec<String>,
+    /// The resulting scenario (validated: it builds).
+    pub scenario: Scenario,
+}
+
+/// A value as a TOML literal: whole numbers as integers (so integer keys such as `coil.nodes`
+/// can be swept; the overrides turn them into floats elsewhere), others exactly (`{:?}`).
+fn toml_number(v: f64) -> String {
+    if v.fract() == 0.0 && v.abs() < 9.0e15 {
+        format!("{}", v as i64)
+    } else {
+        format!("{v:?}")
+    }
+}
+
+fn describe(spec: &SweepSpec, values: &[f64]) -> String {
+    spec.axes
+        .iter()
+        .zip(values)
+        .map(|(a, v)| format!("{} = {v:?}", a.key))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// Plan every run of a sweep: the overrides of each, checked by building its scenario. Errors
+/// name the sweep file and the key (and the run, for values rejected by the scenario).
+pub fn plan(spec: &SweepSpec) -> Result<Vec<RunPlan>> {
+    let path = &spec.path;
+    let parse = |sets: &[String]| Scenario::from_toml_with(&spec.base_text, &spec.base_path, sets);
+    let base = parse(&spec.set).map_err(|e| sweep_err(path, format!("`set`: {e}")))?;
+    if base.mode == Mode::Expand {
+        return Err(sweep_err(
+            path,
+            format!(
+                "`{}`: mode = expand: sweeps support separate/unfold/free so far",
+                match spec.base {
+                    Base::Preset(_) => "base",
+                    Base::Scenario(_) => "scenario",
+                }
+            ),
+        ));
+    }
+    // every scenario-key axis alone, with its first value: unknown keys are named here
+    for (j, a) in spec.axes.iter().enumerate() {
+        if a.is_group() {
+            params::to_sets(&base, &spec.base_path, &a.key, a.values[0])
+                .map_err(|e| sweep_err(path, format!("`axis[{j}].key` = `{}`: {e}", a.key)))?;
+            continue;
+        }
+        let mut sets = spec.set.clone();
+        sets.push(format!("{}={}", a.key, toml_number(a.values[0])));
+        parse(&sets).map_err(|e| sweep_err(path, format!("`axis[{j}].key` = `{}`: {e}", a.key)))?;
+    }
+    (0..spec.len())
+        .map(|i| {
+            let idx = spec.indices(i);
+            let values: Vec<f64> = spec
+                .axes
+                .iter()
+                .zip(&idx)
+                .map(|(a, &k)| a.values[k])
+                .collect();
+            let run_err = |e: HoopError| {
+                sweep_err(path, format!("run {i} ({}): {e}", describe(spec, &values)))
+            };
+            let mut sets = spec.set.clone();
+            for (a, v) in spec.axes.iter().zip(&values) {
+                if !a.is_group() {
+                    sets.push(format!("{}={}", a.key, toml_number(*v)));
+                }
+            }
+            let mut scen = parse(&sets).map_err(run_err)?;
+            for (j, (a, v)) in spec.axes.iter().zip(&values).enumerate() {
+                if a.is_group() {
+                    let extra =
+                        params::to_sets(&scen, &spec.base_path, &a.key, *v).map_err(|e| {
+                            sweep_err(
+                                path,
+                                format!(
+                                    "`axis[{j}].key` = `{}` (run {i}, value {v:?}): {e}",
+                                    a.key
+                                ),
+                            )
+                        })?;
+                    sets.extend(extra);
+                    scen = parse(&sets).map_err(run_err)?;
+                }
+            }
+            crate::run_rigid::build(&scen, &spec.base_path).map_err(run_err)?;
+            Ok(RunPlan {
+                index: i,
+                values,
+                sets,
+                scenario: scen,
+            })
+        })
+        .collect()
+}
+
+/// What [`run_sweep`] did.
+#[derive(Debug, Clone)]
+pub struct SweepOutcome {
+    /// Runs in the whole sweep.
+    pub runs: usize,
+    /// Runs in this shard (all runs without a shard).
+    pub shard_runs: usize,
+    /// Runs of this shard found in `results.csv` and skipped.
+    pub skipped: usize,
+    /// Runs simulated now.
+    pub ran: usize,
+    /// Of those, how many diverged.
+    pub diverged: usize,
+    /// Whether `results.csv` now holds every run of the sweep.
+    pub complete: bool,
+    /// `OUT/results.csv`.
+    pub results: PathBuf,
+    /// The grids written (complete product sweeps).
+    pub grids: Vec<PathBuf>,
+}
+
+/// What [`merge`] did.
+#[derive(Debug, Clone)]
+pub struct MergeOutcome {
+    /// Runs in the whole sweep.
+    pub runs: usize,
+    /// Distinct runs found in the inputs.
+    pub rows: usize,
+    /// Whether every run was found.
+    pub complete: bool,
+    /// `OUT/results.csv`.
+    pub results: PathBuf,
+    /// The grids written (complete product sweeps).
+    pub grids: Vec<PathBuf>,
+}
+
+/// `sweep.json`: what identifies a sweep's output (axis values as exact decimal strings).
+fn manifest(spec: &SweepSpec, shard: Option<(usize, usize)>) -> serde_json::Value {
+    let base = match &spec.base {
+        Base::Preset(n) => serde_json::json!({ "preset": n }),
+        Base::Scenario(p) => serde_json::json!({ "scenario": p.display().to_string() }),
+    };
+    serde_json::json!({
+        "sweep": spec.path.display().to_string(),
+        "base": base,
+        "set": spec.set,
+        "combine": spec.combine.name(),
+        "axes": spec.axes.iter().map(|a| serde_json::json!({
+            "key": a.key,
+            "values": a.values.iter().map(|v| format!("{v:?}")).collect::<Vec<_>>(),
+        })).collect::<Vec<_>>(),
+        "runs": spec.len(),
+        "shard": shard.map(|(i, n)| format!("{i}/{n}")),
+    })
+}
+
+/// The fields that must agree between outputs of the same sweep.
+fn identity(m: &serde_json::Value) -> serde_json::Value {
+    let mut m = m.clone();
+    if let Some(o) = m.as_object_mut() {
+        o.remove("sweep");
+        o.remove("shard");
+    }
+    m
+}
+
+struct Layout {
+    keys: Vec<String>,
+    shape: Vec<usize>,
+    runs: usize,
+    product: bool,
+}
+
+fn layout(path: &Path, m: &serde_json::Value) -> Result<Layout> {
+    let bad = || {
+        sweep_err(
+            path,
+            "not a sweep manifest (missing `axes`, `runs` or `combine`)",
+        )
+    };
+    let axes = m.get("axes").and_then(|a| a.as_array()).ok_or_else(bad)?;
+    let mut keys = Vec::new();
+    let mut shape = Vec::new();
+    for a in axes {
+        keys.push(
+            a.get("key")
+                .and_then(|k| k.as_str())
+                .ok_or_else(bad)?
+                .to_string(),
+        );
+        shape.push(
+            a.get("values")
+                .and_then(|v| v.as_array())
+                .ok_or_else(bad)?
+                .len(),
+        );
+    }
+    let runs = m.get("runs").and_then(|r| r.as_u64()).ok_or_else(bad)? as usize;
+    let product = m.get("combine").and_then(|c| c.as_str()).ok_or_else(bad)? == "product";
+    Ok(Layout {
+        keys,
+        shape,
+        runs,
+        product,
+    })
+}
+
+fn read_manifest(dir: &Path) -> Result<Option<serde_json::Value>> {
+    let p = dir.join("sweep.json");
+    if !p.exists() {
+        return Ok(None);
+    }
+    let text = std::fs::read_to_string(&p).map_err(io_err(&p))?;
+    serde_json::from_str(&text)
+        .map(Some)
+        .map_err(|e| sweep_err(&p, format!("not valid JSON: {e}")))
+}
+
+fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    let mut tmp = path.as_os_str().to_owned();
+    tmp.push(".tmp");
+    let tmp = PathBuf::from(tmp);
+    std::fs::write(&tmp, bytes).map_err(io_err(&tmp))?;
+    std::fs::rename(&tmp, path).map_err(io_err(path))
+}
+
+/// Rows of a `results.csv` by run index (the first of duplicates kept). A last line without its
+/// newline (cut by an interruption) is dropped. Missing file: no rows.
+fn read_results(path: &Path, columns: &[String], runs: usize) -> Result<BTreeMap<usize, String>> {
+    let mut rows = BTreeMap::new();
+    if !path.exists() {
+        return Ok(rows);
+    }
+    let text = std::fs::read_to_string(path).map_err(io_err(path))?;
+    let complete_text = match text.rfind('\n') {
+        Some(k) => &text[..=k],
+        None => "",
+    };
+    let mut lines = complete_text.lines();
+    let Some(head) = lines.next() else {
+        return Ok(rows);
+    };
+    let want = columns.join(",");
+    if head != want {
+        return Err(sweep_err(
+            path,
+            format!(
+                "columns `{head}` differ from this sweep's `{want}`: written by another sweep; \
+                 use another output folder"
+            ),
+        ));
+    }
+    for (n, line) in lines.enumerate() {
+        if line.trim().is_empty() {
+            continue;
+        }
+        let cells: Vec<&str> = line.split(',').collect();
+        let bad = |why: String| sweep_err(path, format!("line {}: {why}", n + 2));
+        if cells.len() != columns.len() {
+            return Err(bad(format!(
+                "{} cells, expected {}",
+                cells.len(),
+                columns.len()
+            )));
+        }
+        let i: usize = cells[0]
+            .parse()
+            .map_err(|_| bad(format!("`run` = `{}` is not a run index", cells[0])))?;
+        if i >= runs {
+            return Err(bad(format!("run {i} is outside this sweep's {runs} runs")));
+        }
+        rows.entry(i).or_insert_with(|| line.to_string());
+    }
+    Ok(rows)
+}
+
+fn write_results(path: &Path, columns: &[String], rows: &BTreeMap<usize, String>) -> Result<()> {
+    let mut s = columns.join(",");
+    s.push('\n');
+    for r in rows.values() {
+        s.push_str(r);
+        s.push('\n');
+    }
+    write_atomic(path, s.as_bytes())
+}
+
+fn opt(v: Option<f64>) -> String {
+    v.map(|x| format!("{x:?}")).unwrap_or_default()
+}
+
+fn status_name(s: Status) -> &'static str {
+    match s {
+        Status::Finished => "finished",
+        Status::Interrupted => "interrupted",
+        Status::Diverged => "diverged",
+    }
+}
+
+fn row(index: usize, values: &[f64], m: &RigidMetrics) -> String {
+    let mut cells = vec![index.to_string()];
+    cells.extend(values.iter().map(|v| format!("{v:?}")));
+    cells.extend([
+        status_name(m.status).to_string(),
+        m.steady.to_string(),
+        opt(m.deployment_time_s),
+        format!("{:?}", m.separation_m),
+        opt(m.hinge_angle_deg),
+        format!("{:?}", m.peak_separation_m),
+        opt(m.peak_hinge_angle_deg),
+        opt(m.separation_time_s),
+        m.steps.to_string(),
+        format!("{:?}", m.energy_balance_error_rel),
+    ]);
+    cells.join(",")
+}
+
+/// Write `results.csv` sorted and, when complete and a product, the grids.
+fn finish(
+    out: &Path,
+    columns: &[String],
+    lay: &Layout,
+    rows: &BTreeMap<usize, String>,
+) -> Result<(bool, Vec<PathBuf>)> {
+    let results = out.join("results.csv");
+    write_results(&results, columns, rows)?;
+    let complete = rows.len() == lay.runs && (0..lay.runs).all(|i| rows.contains_key(&i));
+    let mut grids = Vec::new();
+    if complete && lay.product {
+        for metric in GRID_METRICS {
+            let col = columns
+                .iter()
+                .position(|c| c == metric)
+                .ok_or_else(|| sweep_err(&results, format!("no column `{metric}`")))?;
+            let mut data = Vec::with_capacity(lay.runs);
+            for (i, r) in rows {
+                let cell = r.split(',').nth(col).unwrap_or("");
+                data.push(if cell.is_empty() {
+                    f64::NAN
+                } else {
+                    cell.parse().map_err(|_| {
+                        sweep_err(
+                            &results,
+                            format!("run {i}: `{metric}` = `{cell}` is not a number"),
+                        )
+                    })?
+                });
+            }
+            let p = out.join(format!("{metric}.npy"));
+            write_npy(&p, &lay.shape, &data)?;
+            grids.push(p);
+        }
+    }
+    Ok((complete, grids))
+}
+
+/// Run a sweep (or one shard of it) into `out`, with `jobs` threads (0: one per core), skipping
+/// runs already in `out/results.csv`. `progress(done, total)` is called with this shard's
+/// counts at the start and after every run. A shard is `(I, N)`, `1 <= I <= N`.
+pub fn run_sweep(
+    sweep_path: &Path,
+    out: &Path,
+    jobs: usize,
+    shard: Option<(usize, usize)>,
+    progress: impl Fn(usize, usize) + Sync,
+) -> Result<SweepOutcome> {
+    if let Some((i, n)) = shard {
+        if n == 0 || i == 0 || i > n {
+            return Err(HoopError::param(
+                "--shard",
+                format!("I/N needs 1 <= I <= N, got {i}/{n}"),
+            ));
+        }
+    }
+    let spec = SweepSpec::read(sweep_path)?;
+    let plans = plan(&spec)?;
+    let runs = spec.len();
+    let columns = spec.columns();
+    std::fs::create_dir_all(out).map_err(io_err(out))?;
+    let man = manifest(&spec, shard);
+    if let Some(old) = read_manifest(out)? {
+        if identity(&old) != identity(&man) {
+            return Err(sweep_err(
+                &out.join("sweep.json"),
+                format!(
+                    "written by another sweep (base, set, combine or axes differ from {}); \
+                     use another output folder",
+                    sweep_path.display()
+                ),
+            ));
+        }
+    }
+    let lay = layout(sweep_path, &man)?;
+    let text = serde_json::to_string_pretty(&man)
+        .map_err(|e| sweep_err(sweep_path, format!("manifest: {e}")))?;
+    write_atomic(&out.join("sweep.json"), text.as_bytes())?;
+    let results = out.join("results.csv");
+    let existing = read_results(&results, &columns, runs)?;
+    let mine: Vec<&RunPlan> = plans
+        .iter()
+        .filter(|p| shard.is_none_or(|(i, n)| p.index % n == i - 1))
+        .collect();
+    let todo: Vec<&RunPlan> = mine
+        .iter()
+        .copied()
+        .filter(|p| !existing.contains_key(&p.index))
+        .collect();
+    let shard_runs = mine.len();
+    let skipped = shard_runs - todo.len();
+    write_results(&results, &columns, &existing)?;
+    let file = std::fs::OpenOptions::new()
+        .append(true)
+        .open(&results)
+        .map_err(io_err(&results))?;
+    let state = Mutex::new((file, existing));
+    let done = AtomicUsize::new(skipped);
+    let diverged = AtomicUsize::new(0);
+    progress(skipped, shard_runs);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(jobs)
+        .build()
+        .map_err(|e| HoopError::param("--jobs", e.to_string()))?;
+    let outcome: Result<()> = pool.install(|| {
+        use rayon::prelude::*;
+        todo.par_iter().try_for_each(|p| -> Result<()> {
+            let prob = crate::run_rigid::build(&p.scenario, &spec.base_path).map_err(|e| {
+                sweep_err(
+                    sweep_path,
+                    format!("run {} ({}): {e}", p.index, describe(&spec, &p.values)),
+                )
+            })?;
+            let m = crate::run_rigid::simulate(&prob);
+            if m.status == Status::Diverged {
+                diverged.fetch_add(1, Ordering::Relaxed);
+            }
+            let line = row(p.index, &p.values, &m);
+            {
+                let mut g = state.lock().unwrap_or_else(|e| e.into_inner());
+                g.0.write_all(format!("{line}\n").as_bytes())
+                    .map_err(io_err(&results))?;
+                g.1.insert(p.index, line);
+            }
+            progress(done.fetch_add(1, Ordering::Relaxed) + 1, shard_runs);
+            Ok(())
+        })
+    });
+    let (file, rows) = state.into_inner().unwrap_or_else(|e| e.into_inner());
+    drop(file);
+    let (complete, grids) = finish(out, &columns, &lay, &rows)?;
+    outcome?;
+    Ok(SweepOutcome {
+        runs,
+        shard_runs,
+        skipped,
+        ran: todo.len(),
+        diverged: diverged.into_inner(),
+        complete,
+        results,
+        grids,
+    })
+}
+
+/// Join the outputs of the shards of one sweep (`dirs`, each with `sweep.json` and
+/// `results.csv`) into `out`: every run once, sorted, and the grids when complete.
+pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<MergeOutcome> {
+    let Some(first) = dirs.first() else {
+        return Err(HoopError::param("DIR", "merge needs at least one folder"));
+    };
+    let mut man0: Option<serde_json::Value> = None;
+    let mut rows: BTreeMap<usize, String> = BTreeMap::new();
+    let mut columns = Vec::new();
+    let mut lay = None;
+    for d in dirs {
+        let mp = d.join("sweep.json");
+        let m = read_manifest(d)?
+            .ok_or_else(|| sweep_err(&mp, "missing: not the output folder of `hoop sweep`"))?;
+        match &man0 {
+            None => {
+                let l = layout(&mp, &m)?;
+                columns = header(l.keys.iter().map(String::as_str));
+                lay = Some(l);
+                man0 = Some(m.clone());
+            }
+            Some(m0) => {
+                if identity(m0) != identity(&m) {
+                    return Err(sweep_err(
+                        &mp,
+                        format!(
+                            "from another sweep than {} (base, set, combine or axes differ)",
+                            first.join("sweep.json").display()
+                        ),
+                    ));
+                }
+            }
+        }
+        let runs = lay.as_ref().map_or(0, |l| l.runs);
+        let rp = d.join("results.csv");
+        for (i, r) in read_results(&rp, &columns, runs)? {
+            match rows.get(&i) {
+                None => {
+                    rows.insert(i, r);
+                }
+                Some(prev) => {
+                    let n = 1 + lay.as_ref().map_or(0, |l| l.keys.len());
+                    let head = |s: &str| s.split(',').take(n).collect::<Vec<_>>().join(",");
+                    if head(prev) != head(&r) {
+                        return Err(sweep_err(
+                            &rp,
+                            format!("run {i} has other axis values than in an earlier folder"),
+                        ));
+                    }
+                }
+            }
+        }
+    }
+    let (Some(mut man), Some(lay)) = (man0, lay) else {
+        return Err(HoopError::param("DIR", "merge needs at least one folder"));
+    };
+    std::fs::create_dir_all(out).map_err(io_err(out))?;
+    if let Some(o) = man.as_object_mut() {
+        o.insert("shard".into(), serde_json::Value::Null);
+    }
+    let text =
+        serde_json::to_string_pretty(&man).map_err(|e| sweep_err(out, format!("manifest: {e}")))?;
+    write_atomic(&out.join("sweep.json"), text.as_bytes())?;
+    let (complete, grids) = finish(out, &columns, &lay, &rows)?;
+    Ok(MergeOutcome {
+        runs: lay.runs,
+        rows: rows.len(),
+        complete,
+        results: out.join("results.csv"),
+        grids,
+    })
+}
+
+/// Write a float64 array as NumPy `.npy` (format 1.0, `<f8`, C order, header padded to 64
+/// bytes). `data.len()` must be the product of `shape`.
+pub fn write_npy(path: &Path, shape: &[usize], data: &[f64]) -> Result<()> {
+    if shape.iter().product::<usize>() != data.len() {
+        return Err(HoopError::param(
+            "shape",
+            format!("{shape:?} does not hold {} values", data.len()),
+        ));
+    }
+    let dims = match shape {
+        [n] => format!("({n},)"),
+        _ => format!(
+            "({})",
+            shape
+                .iter()
+                .map(|n| n.to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+    };
+    let mut h = format!("{{'descr': '<f8', 'fortran_order': False, 'shape': {dims}, }}");
+    let total = 10 + h.len() + 1;
+    h.push_str(&" ".repeat((64 - total % 64) % 64));
+    h.push('\n');
+    let mut b = Vec::with_capacity(10 + h.len() + 8 * data.len());
+    b.extend_from_slice(b"\x93NUMPY\x01\x00");
+    b.extend_from_slice(&(h.len() as u16).to_le_bytes());
+    b.extend_from_slice(h.as_bytes());
+    for v in data {
+        b.extend_from_slice(&v.to_le_bytes());
+    }
+    write_atomic(path, &b)
+}
+
+/// Read a float64 `.npy` as written by [`write_npy`]: shape and data.
+pub fn read_npy(path: &Path) -> Result<(Vec<usize>, Vec<f64>)> {
+    let b = std::fs::read(path).map_err(io_err(path))?;
+    let bad = |why: &str| sweep_err(path, format!("not a float64 .npy v1.0: {why}"));
+    if b.len() < 10 || &b[..8] != b"\x93NUMPY\x01\x00" {
+        return Err(bad("magic"));
+    }
+    let hl = u16::from_le_bytes([b[8], b[9]]) as usize;
+    let h = b
+        .get(10..10 + hl)
+        .and_then(|h| std::str::from_utf8(h).ok())
+        .ok_or_else(|| bad("header"))?;
+    if !h.contains("'descr': '<f8'") || !h.contains("'fortran_order': False") {
+        return Err(bad("dtype or order"));
+    }
+    let s = h
+        .split("'shape': (")
+        .nth(1)
+        .and_then(|r| r.split(')').next())
+        .ok_or_else(|| bad("shape"))?;
+    let shape = s
+        .split(',')
+        .map(str::trim)
+        .filter(|t| !t.is_empty())
+        .map(|t| t.parse::<usize>().map_err(|_| bad("shape")))
+        .collect::<Result<Vec<_>>>()?;
+    let data: Vec<f64> = b[10 + hl..]
+        .chunks_exact(8)
+        .map(|c| f64::from_le_bytes([c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7]]))
+        .collect();
+    if data.len() != shape.iter().product::<usize>() {
+        return Err(bad("data length"));
+    }
+    Ok((shape, data))
+}
