@@ -33,6 +33,7 @@ pub mod rigid;
 pub mod run;
 pub mod run_rigid;
 pub mod scenario;
+pub mod sweep;
 pub mod validate;
 
 pub use error::{HoopError, Result};

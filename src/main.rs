@@ -88,6 +88,11 @@ enum Cmd {
         #[arg(long = "set", value_name = "KEY=VALUE")]
         sets: Vec<String>,
     },
+    /// Parameter sweep of a rigid-mode scenario (docs/trades.md): every combination of the
+    /// axes of SWEEP.toml, in parallel; writes DIR/results.csv, DIR/sweep.json and, for a
+    /// complete product sweep, DIR/<metric>.npy grids. Reruns skip finished runs.
+    /// `hoop sweep merge DIR... --out DIR` joins shards.
+    Sweep(SweepArgs),
     /// Write the library of stowed-fold meshes (1 m deployed diameter).
     Mesh {
         /// Output folder.
@@ -96,6 +101,38 @@ enum Cmd {
         /// Nodes per mesh.
         #[arg(long, default_value_t = 256)]
         nodes: usize,
+    },
+}
+
+#[derive(clap::Args)]
+#[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
+struct SweepArgs {
+    #[command(subcommand)]
+    merge: Option<SweepCmd>,
+    /// Sweep file (.toml, see docs/trades.md).
+    #[arg(required = true)]
+    sweep: Option<PathBuf>,
+    /// Output folder.
+    #[arg(long, required = true)]
+    out: Option<PathBuf>,
+    /// Parallel runs (0: one per core).
+    #[arg(long, default_value_t = 0)]
+    jobs: usize,
+    /// Run only shard I of N (1-based): the runs i with i % N == I - 1.
+    #[arg(long, value_name = "I/N")]
+    shard: Option<String>,
+}
+
+#[derive(Subcommand)]
+enum SweepCmd {
+    /// Join the output folders of the shards of one sweep.
+    Merge {
+        /// Shard output folders.
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// Output folder.
+        #[arg(long)]
+        out: PathBuf,
     },
 }
 
@@ -140,6 +177,15 @@ fn run(cli: Cli) -> Result<ExitCode> {
         } => cmd_force(file.as_deref(), preset.as_deref(), &sets, json),
         Cmd::Validate { json, quick } => cmd_validate(json, quick),
         Cmd::Mesh { out, nodes } => cmd_mesh(&out, nodes),
+        Cmd::Sweep(a) => match a.merge {
+            Some(SweepCmd::Merge { dirs, out }) => cmd_sweep_merge(&dirs, &out),
+            None => match (a.sweep, a.out) {
+                (Some(sweep), Some(out)) => cmd_sweep(&sweep, &out, a.jobs, a.shard.as_deref()),
+                _ => {
+                    anyhow::bail!("usage: hoop sweep SWEEP.toml --out DIR [--jobs J] [--shard I/N]")
+                }
+            },
+        },
         Cmd::Figures { out, only } => cmd_figures(&out, only.as_deref()),
         Cmd::Params {
             scenario,
@@ -493,5 +539,84 @@ fn cmd_figures(out: &Path, only: Option<&str>) -> Result<ExitCode> {
         started.elapsed().as_secs_f64(),
         index.display()
     );
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `--shard I/N`.
+fn parse_shard(text: &str) -> Result<(usize, usize)> {
+    let parsed = text
+        .split_once('/')
+        .and_then(|(i, n)| Some((i.trim().parse().ok()?, n.trim().parse().ok()?)));
+    match parsed {
+        Some((i, n)) if n >= 1 && (1..=n).contains(&i) => Ok((i, n)),
+        _ => anyhow::bail!("--shard: expected I/N with 1 <= I <= N, got `{text}`"),
+    }
+}
+
+fn cmd_sweep(sweep: &Path, out: &Path, jobs: usize, shard: Option<&str>) -> Result<ExitCode> {
+    use std::io::IsTerminal;
+    let shard = shard.map(parse_shard).transpose()?;
+    let tty = std::io::stderr().is_terminal();
+    let bar = indicatif::ProgressBar::new(0);
+    if tty {
+        bar.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{bar:40} {pos}/{len} runs  [{elapsed_precise} elapsed, ETA {eta}]",
+            )
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+    } else {
+        bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
+    }
+    let started = std::time::Instant::now();
+    let last_log = std::sync::Mutex::new(0.0f64);
+    let o = hoop::sweep::run_sweep(sweep, out, jobs, shard, |done, total| {
+        if tty {
+            bar.set_length(total as u64);
+            bar.set_position(done as u64);
+        } else if let Ok(mut last) = last_log.lock() {
+            let w = started.elapsed().as_secs_f64();
+            if w - *last >= 5.0 || done == total {
+                *last = w;
+                eprintln!("hoop sweep: {done}/{total} runs, {w:.0} s wall");
+            }
+        }
+    })?;
+    bar.finish_and_clear();
+    let part = shard.map_or(String::new(), |(i, n)| {
+        format!(", shard {i}/{n}: {}", o.shard_runs)
+    });
+    println!(
+        "{}: {} runs{part}; ran {}, skipped {} already done, {} diverged; {}",
+        out.display(),
+        o.runs,
+        o.ran,
+        o.skipped,
+        o.diverged,
+        if o.complete { "complete" } else { "incomplete" }
+    );
+    for p in std::iter::once(&o.results).chain(&o.grids) {
+        println!("wrote {}", p.display());
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn cmd_sweep_merge(dirs: &[PathBuf], out: &Path) -> Result<ExitCode> {
+    let m = hoop::sweep::merge(dirs, out)?;
+    println!(
+        "{}: {} of {} runs from {} folders; {}",
+        out.display(),
+        m.rows,
+        m.runs,
+        dirs.len(),
+        if m.complete {
+            "complete"
+        } else {
+            "incomplete (no grids)"
+        }
+    );
+    for p in std::iter::once(&m.results).chain(&m.grids) {
+        println!("wrote {}", p.display());
+    }
     Ok(ExitCode::SUCCESS)
 }
