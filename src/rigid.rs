@@ -917,6 +917,60 @@ impl RigidSystem {
             .collect()
     }
 
+    /// Guard rates `dℓ/dt` (m/s) of every tether.
+    fn guard_rates(&self, st: &RigidState) -> Vec<f64> {
+        let poses = self.poses(st);
+        self.tethers
+            .iter()
+            .map(|t| self.tether_geometry(t, &poses).1)
+            .collect()
+    }
+
+    /// First guess of the event time within a step `h`: the earliest root of the cubic
+    /// Hermite interpolant of each crossing guard (values and rates at both ends).
+    fn event_guess(&self, st0: &RigidState, s1: &RigidState, h: f64) -> f64 {
+        let (g0, g1) = (self.guards(st0), self.guards(s1));
+        let (d0, d1) = (self.guard_rates(st0), self.guard_rates(s1));
+        let mut best = h;
+        for k in 0..self.tethers.len() {
+            let sign = if st0.taut[k] { 1.0 } else { -1.0 };
+            let (a, b) = (sign * g0[k], sign * g1[k]);
+            if b >= 0.0 {
+                continue;
+            }
+            let herm = |x: f64| {
+                let (x2, x3) = (x * x, x * x * x);
+                sign * ((2.0 * x3 - 3.0 * x2 + 1.0) * g0[k]
+                    + (x3 - 2.0 * x2 + x) * h * d0[k]
+                    + (-2.0 * x3 + 3.0 * x2) * g1[k]
+                    + (x3 - x2) * h * d1[k])
+            };
+            // the first sign change on a fine grid, then bisection
+            let (mut lo, mut hi) = (0.0, 1.0);
+            let mut prev = a.max(0.0);
+            for i in 1..=32 {
+                let x = i as f64 / 32.0;
+                let v = herm(x);
+                if v < 0.0 && prev >= 0.0 {
+                    lo = (i - 1) as f64 / 32.0;
+                    hi = x;
+                    break;
+                }
+                prev = v;
+            }
+            for _ in 0..50 {
+                let m = 0.5 * (lo + hi);
+                if herm(m) >= 0.0 {
+                    lo = m;
+                } else {
+                    hi = m;
+                }
+            }
+            best = best.min(0.5 * (lo + hi) * h);
+        }
+        best
+    }
+
     /// A guard that crossed in the wrong direction for its mode: (tether, end value).
     fn crossed(&self, st0: &RigidState, g1: &[f64]) -> bool {
         self.tethers.iter().enumerate().any(|(k, t)| {
@@ -985,8 +1039,11 @@ impl RigidSystem {
                 let (mut flo, mut fhi) = (self.event_fn(st, &g0), self.event_fn(st, &g1));
                 let mut side = 0;
                 let mut found = None;
-                for _ in 0..60 {
-                    let hm = if (fhi - flo).abs() > 0.0 {
+                let guess = self.event_guess(st, &s1, h);
+                for it in 0..60 {
+                    let hm = if it == 0 && guess > lo && guess < hi {
+                        guess
+                    } else if (fhi - flo).abs() > 0.0 {
                         (lo - flo * (hi - lo) / (fhi - flo))
                             .clamp(lo + 1e-3 * (hi - lo), hi - 1e-3 * (hi - lo))
                     } else {

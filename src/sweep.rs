@@ -849,30 +849,52 @@ pub fn run_sweep(
         .num_threads(jobs)
         .build()
         .map_err(|e| HoopError::param("--jobs", e.to_string()))?;
-    let outcome: Result<()> = pool.install(|| {
-        use rayon::prelude::*;
-        todo.par_iter().try_for_each(|p| -> Result<()> {
-            let prob = crate::run_rigid::build(&p.scenario, &spec.base_path).map_err(|e| {
-                sweep_err(
-                    sweep_path,
-                    format!("run {} ({}): {e}", p.index, describe(&spec, &p.values)),
-                )
-            })?;
-            let m = crate::run_rigid::simulate(&prob);
-            if m.status == Status::Diverged {
-                diverged.fetch_add(1, Ordering::Relaxed);
-            }
-            let line = row(p.index, &p.values, &m);
-            {
-                let mut g = state.lock().unwrap_or_else(|e| e.into_inner());
-                g.0.write_all(format!("{line}\n").as_bytes())
-                    .map_err(io_err(&results))?;
-                g.1.insert(p.index, line);
-            }
-            progress(done.fetch_add(1, Ordering::Relaxed) + 1, shard_runs);
-            Ok(())
-        })
+    // a shared queue: each of the `jobs` rayon tasks takes the next run when it is free. Run
+    // costs differ by 1000x (nearly undamped corners run to t_end), so a static split of the
+    // index range leaves one thread with all the slow runs.
+    let next = AtomicUsize::new(0);
+    let first_error: Mutex<Option<HoopError>> = Mutex::new(None);
+    let one = |p: &RunPlan| -> Result<()> {
+        let prob = crate::run_rigid::build(&p.scenario, &spec.base_path).map_err(|e| {
+            sweep_err(
+                sweep_path,
+                format!("run {} ({}): {e}", p.index, describe(&spec, &p.values)),
+            )
+        })?;
+        let m = crate::run_rigid::simulate(&prob);
+        if m.status == Status::Diverged {
+            diverged.fetch_add(1, Ordering::Relaxed);
+        }
+        let line = row(p.index, &p.values, &m);
+        {
+            let mut g = state.lock().unwrap_or_else(|e| e.into_inner());
+            g.0.write_all(format!("{line}\n").as_bytes())
+                .map_err(io_err(&results))?;
+            g.1.insert(p.index, line);
+        }
+        progress(done.fetch_add(1, Ordering::Relaxed) + 1, shard_runs);
+        Ok(())
+    };
+    pool.scope(|sc| {
+        for _ in 0..pool.current_num_threads() {
+            sc.spawn(|_| loop {
+                let failed = first_error.lock().map(|e| e.is_some()).unwrap_or(true);
+                let i = next.fetch_add(1, Ordering::Relaxed);
+                if failed || i >= todo.len() {
+                    break;
+                }
+                if let Err(e) = one(todo[i]) {
+                    if let Ok(mut g) = first_error.lock() {
+                        g.get_or_insert(e);
+                    }
+                }
+            });
+        }
     });
+    let outcome: Result<()> = match first_error.into_inner().unwrap_or(None) {
+        Some(e) => Err(e),
+        None => Ok(()),
+    };
     let (file, rows) = state.into_inner().unwrap_or_else(|e| e.into_inner());
     drop(file);
     let (complete, grids) = finish(out, &columns, &lay, &rows)?;

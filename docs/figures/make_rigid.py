@@ -248,8 +248,10 @@ def unfold_fig(n, key, base, symbol, unit):
 
 
 def fig22():
-    fig, ax = plt.subplots(figsize=(8, 5))
-    ins = ax.inset_axes([0.45, 0.40, 0.5, 0.33])
+    fig = plt.figure(figsize=(8, 7.5))
+    gs = fig.add_gridspec(2, 2, height_ratios=[1.4, 1])
+    ax = fig.add_subplot(gs[0, :])
+    z1, z2 = fig.add_subplot(gs[1, 0]), fig.add_subplot(gs[1, 1])
     curves = []
     for nodes, c in ((9, "black"), (17, "tab:blue"), (25, "tab:red"), (33, "tab:green"),
                      (256, "grey")):
@@ -262,18 +264,22 @@ def fig22():
         curves.append((r, dict(color=c, ls=":", label=f"dipole, {nodes}-node polygon area")))
         separate_row("fig22", f"{nodes} nodes", "dipole", r)
     for r, kw in curves:
-        ax.plot(r["t"], r["sep"], **kw)
-        ins.plot(r["t"], r["sep"], **kw)
-    ins.set_xlim(14, 28)
-    win = np.concatenate([r["sep"][(r["t"] >= 14) & (r["t"] <= 28)] for r, _ in curves])
-    ins.set_ylim(6.19, win.max() + 0.002)
-    ins.tick_params(labelsize=7)
-    ins.grid(True, alpha=0.3)
+        for a in (ax, z1, z2):
+            a.plot(r["t"], r["sep"], **kw)
+    z1.set_xlim(17, 26)
+    z1.set_ylim(6.195, 6.228)
+    z1.set_title("first peak", fontsize=9)
+    z2.set_xlim(60, 200)
+    z2.set_ylim(6.055, 6.08)
+    z2.set_title("steady separation", fontsize=9)
+    for a in (z1, z2):
+        a.set_xlabel("t (s)")
+        a.set_ylabel("centre separation (m)")
+        a.grid(True, alpha=0.3)
     ax.set_xlim(0, 200)
     ax.set_xlabel("t (s)")
     ax.set_ylabel("centre separation (m)")
-    title(ax, 22, "Separate baseline (k0, b0, dashpot, axial), discretisation varied; "
-          "inset: first peak")
+    title(ax, 22, "Separate baseline (k0, b0, dashpot, axial), discretisation varied")
     ax.legend(fontsize=8, loc="lower right")
     ax.grid(True, alpha=0.3)
     save(fig, "rigid_fig22.png")
@@ -347,7 +353,7 @@ def fig_tilt():
     tt = np.linspace(r0["t"][j] - 40, r0["t"][j] + 60, 10)
     a1.semilogy(tt, 1e-6 * np.exp(lam * (tt - r0["t"][j])), "m--", lw=2,
                 label=f"exp({lam:.3f} t/s): √(3 K0 / I), parallel-tilt mode")
-    a1.set_ylim(1e-10, 1e2)
+    a1.set_ylim(1e-10, 3e2)
     a1.set_ylabel("largest coil tilt from the axis (deg)")
     a1.legend(fontsize=7)
     a1.grid(True, which="both", alpha=0.3)
