@@ -476,3 +476,41 @@ fn bad_sweep_files_name_the_key() {
     let e = run_sweep(&p, &d.path().join("o"), 1, Some((4, 3)), |_, _| {}).unwrap_err();
     assert!(e.to_string().contains("--shard"), "{e}");
 }
+
+#[test]
+fn equilibrium_angle_is_independent_of_damping_and_start() {
+    // the Unfold counterpart of seed Figure 34: beta* and theta_init change the deployment
+    // time, not theta_eq
+    let beta0 = 60.0 / 1343.35;
+    let d = tempfile::tempdir().unwrap();
+    let sw = write(
+        d.path(),
+        "a.toml",
+        &format!(
+            "base = \"unfold-baseline\"\n\
+             set = [\"solver.t_end=8000\", \"solver.steady_eps=1e-9\"]\n\
+             [[axis]]\nkey = \"beta*\"\nvalues = [{:?}, {:?}, {:?}]\n\
+             [[axis]]\nkey = \"theta_init\"\nvalues = [0.5, 0.7853981633974483]\n",
+            0.5 * beta0,
+            beta0,
+            2.0 * beta0
+        ),
+    );
+    let out = d.path().join("o");
+    run_sweep(&sw, &out, 2, None, |_, _| {}).unwrap();
+    let (head, rows) = csv(&out.join("results.csv"));
+    let (a, st, t) = (
+        col(&head, "hinge_angle_deg"),
+        col(&head, "steady"),
+        col(&head, "deployment_time_s"),
+    );
+    let th: Vec<f64> = rows.iter().map(|r| num(&r[a])).collect();
+    for r in &rows {
+        assert_eq!(r[st], "true", "not steady: {r:?}");
+    }
+    let spread = th.iter().map(|x| rel(*x, th[0])).fold(0.0, f64::max);
+    assert!(spread < 1e-6, "theta_eq = {th:?} (spread {spread:.2e})");
+    let times: Vec<f64> = rows.iter().map(|r| num(&r[t])).collect();
+    let tspread = times.iter().map(|x| rel(*x, times[0])).fold(0.0, f64::max);
+    assert!(tspread > 0.1, "T = {times:?}");
+}
