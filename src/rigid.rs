@@ -270,6 +270,10 @@ pub struct RigidState {
     pub rejected: u64,
     /// Slack/taut events located.
     pub events: u64,
+    /// Component signs of each tether's relative velocity at `t` (the seed's damping formula
+    /// holds them over the next step).
+    #[serde(default)]
+    pub seed_signs: Vec<[f64; 3]>,
 }
 
 /// Pose of a body: reference point, rotation, and their rates.
@@ -326,6 +330,24 @@ pub struct RigidEnergy {
 }
 
 type Lu = nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>;
+
+/// Relative speeds below this (m/s) count as zero in the seed's `sign(V)`.
+const SIGN_ZERO_M_S: f64 = 1e-9;
+/// Event location tolerance relative to the longest tether.
+const EVENT_TOL_REL: f64 = 1e-9;
+
+/// Component signs of `v`, zero for a component below [`SIGN_ZERO_M_S`].
+fn sign3(v: &Vec3) -> Vec3 {
+    v.map(|x| {
+        if x > SIGN_ZERO_M_S {
+            1.0
+        } else if x < -SIGN_ZERO_M_S {
+            -1.0
+        } else {
+            0.0
+        }
+    })
+}
 
 fn quat(q: &[f64; 4]) -> UnitQuaternion<f64> {
     UnitQuaternion::new_normalize(Quaternion::new(q[0], q[1], q[2], q[3]))
@@ -430,12 +452,14 @@ impl RigidSystem {
             steps: 0,
             rejected: 0,
             events: 0,
+            seed_signs: Vec::new(),
         };
         let mut st = st;
         st.dt = self.dt_max.min(1e-2);
         self.set_modes(&mut st, false);
         let poses = self.poses(&st);
-        st.accel = self.accelerations(&poses, &st.taut);
+        st.seed_signs = self.seed_signs(&st);
+        st.accel = self.accelerations(&poses, &st.taut, None);
         Ok(st)
     }
 
@@ -575,7 +599,18 @@ impl RigidSystem {
         }
     }
 
-    fn eval(&self, poses: &[Pose], taut: &[bool], thetas: &[f64], rates: &[f64]) -> Eval {
+    /// Loads at a configuration. `signs`: the component signs of each tether's relative
+    /// velocity for the seed's damping formula, frozen over a step (its sign switches are then
+    /// taken between steps, which keeps the step's equations smooth); `None` uses the current
+    /// velocities.
+    fn eval(
+        &self,
+        poses: &[Pose],
+        taut: &[bool],
+        thetas: &[f64],
+        rates: &[f64],
+        signs: Option<&[[f64; 3]]>,
+    ) -> Eval {
         let mut loads = vec![Load::default(); self.bodies.len()];
         self.magnetic(poses, &mut loads);
         let mut diss = 0.0;
@@ -586,15 +621,16 @@ impl RigidSystem {
             }
             let (l, ldot, u, pa, pb) = self.tether_geometry(t, poses);
             let vrel = poses[t.b].velocity(&pb) - poses[t.a].velocity(&pa);
-            let damp =
-                match t.model {
-                    TetherDamping::Dashpot => t.damping_kg_s * ldot,
-                    TetherDamping::Seed => {
-                        let s = Vec3::new(vrel.x.signum(), vrel.y.signum(), vrel.z.signum())
-                            .map(|v| if v == 0.0 { 0.0 } else { v });
-                        t.damping_kg_s * vrel.norm() * s.dot(&u) / 3f64.sqrt()
-                    }
-                };
+            let damp = match t.model {
+                TetherDamping::Dashpot => t.damping_kg_s * ldot,
+                TetherDamping::Seed => {
+                    let s = match signs.and_then(|v| v.get(k)) {
+                        Some(f) => Vec3::from(*f),
+                        None => sign3(&vrel),
+                    };
+                    t.damping_kg_s * vrel.norm() * s.dot(&u) / 3f64.sqrt()
+                }
+            };
             let tension = t.stiffness_n_m * (l - t.length_m) + damp;
             tensions[k] = tension;
             diss += damp * ldot;
@@ -642,10 +678,10 @@ impl RigidSystem {
 
     /// Generalised accelerations (DoF layout): `F/m` and `I_w⁻¹ τ` for free bodies, `Q/I` for
     /// hinged ones.
-    fn accelerations(&self, poses: &[Pose], taut: &[bool]) -> Vec<f64> {
+    fn accelerations(&self, poses: &[Pose], taut: &[bool], signs: Option<&[[f64; 3]]>) -> Vec<f64> {
         let thetas: Vec<f64> = self.thetas_of(poses);
         let rates: Vec<f64> = self.rates_of(poses);
-        let e = self.eval(poses, taut, &thetas, &rates);
+        let e = self.eval(poses, taut, &thetas, &rates, signs);
         let mut a = Vec::with_capacity(self.dofs());
         for (i, b) in self.bodies.iter().enumerate() {
             match b.joint {
@@ -782,7 +818,7 @@ impl RigidSystem {
     /// Residual of the midpoint equations, scaled to velocity units (m/s, rad/s).
     fn residual(&self, s0: &RigidState, u: &[f64], h: f64) -> (Vec<f64>, RigidState, f64) {
         let (s1, mid, th, rate) = self.trial(s0, u, h);
-        let e = self.eval(&mid, &s0.taut, &th, &rate);
+        let e = self.eval(&mid, &s0.taut, &th, &rate, Some(&s0.seed_signs));
         let mut r = Vec::with_capacity(u.len());
         for (i, b) in self.bodies.iter().enumerate() {
             let (b0, b1) = (&s0.bodies[i], &s1.bodies[i]);
@@ -917,6 +953,26 @@ impl RigidSystem {
             .collect()
     }
 
+    /// Relative velocity (m/s) of each tether's attachment points, `b` against `a`.
+    fn relative_velocities(&self, st: &RigidState) -> Vec<Vec3> {
+        let poses = self.poses(st);
+        self.tethers
+            .iter()
+            .map(|t| {
+                let (.., pa, pb) = self.tether_geometry(t, &poses);
+                poses[t.b].velocity(&pb) - poses[t.a].velocity(&pa)
+            })
+            .collect()
+    }
+
+    /// Component signs of each tether's relative velocity.
+    fn seed_signs(&self, st: &RigidState) -> Vec<[f64; 3]> {
+        self.relative_velocities(st)
+            .iter()
+            .map(|v| sign3(v).into())
+            .collect()
+    }
+
     /// Guard rates `dℓ/dt` (m/s) of every tether.
     fn guard_rates(&self, st: &RigidState) -> Vec<f64> {
         let poses = self.poses(st);
@@ -971,12 +1027,28 @@ impl RigidSystem {
         best
     }
 
-    /// A guard that crossed in the wrong direction for its mode: (tether, end value).
-    fn crossed(&self, st0: &RigidState, g1: &[f64]) -> bool {
-        self.tethers.iter().enumerate().any(|(k, t)| {
-            let tol = 1e-9 * t.length_m;
-            (st0.taut[k] && g1[k] < -tol) || (!st0.taut[k] && g1[k] > tol)
-        })
+    /// Every event guard of a step from `st0`, at state `s`, signed to be positive before its
+    /// crossing, with the value below which it has crossed: each tether's stretch (m) for its
+    /// slack/taut mode. (The seed damping formula's `sign(V)` is frozen over a step and
+    /// refreshed between steps, not located: its lateral components of a tilting coil cross
+    /// zero many times a second.)
+    fn signed_guards(&self, st0: &RigidState, s: &RigidState) -> Vec<(f64, f64)> {
+        let g = self.guards(s);
+        let out: Vec<(f64, f64)> = g
+            .iter()
+            .zip(&self.tethers)
+            .enumerate()
+            .map(|(k, (&v, t))| {
+                let tol = EVENT_TOL_REL * t.length_m;
+                (if st0.taut[k] { v } else { -v }, -tol)
+            })
+            .collect();
+        out
+    }
+
+    /// Whether a guard has crossed by `s1`.
+    fn crossed(&self, st0: &RigidState, s1: &RigidState) -> bool {
+        self.signed_guards(st0, s1).iter().any(|(g, lim)| g < lim)
     }
 
     /// Advance `st` by one accepted step (adaptive; events located). Errors when the step
@@ -997,7 +1069,7 @@ impl RigidSystem {
                 continue;
             };
             let poses1 = self.poses(&s1);
-            let a1 = self.accelerations(&poses1, &st.taut);
+            let a1 = self.accelerations(&poses1, &st.taut, Some(&st.seed_signs));
             // error estimate: Simpson against the midpoint rule (velocities), and the
             // trapezoid's h²/12 (a₁ − a₀) (positions)
             // filtered through the Newton matrix J = ∂r/∂u ≈ I − h ∂a_m/∂u, as in stiff
@@ -1031,12 +1103,10 @@ impl RigidSystem {
             }
             let mut next_h = h * (0.9 * err.max(1e-12).powf(-1.0 / 3.0)).clamp(0.2, 4.0);
             // events: slack/taut switches
-            let g1 = self.guards(&s1);
             let mut event = false;
-            if self.crossed(st, &g1) {
-                let g0 = self.guards(st);
+            if self.crossed(st, &s1) {
                 let (mut lo, mut hi) = (0.0, h);
-                let (mut flo, mut fhi) = (self.event_fn(st, &g0), self.event_fn(st, &g1));
+                let (mut flo, mut fhi) = (self.event_fn(st, st), self.event_fn(st, &s1));
                 let mut side = 0;
                 let mut found = None;
                 let guess = self.event_guess(st, &s1, h);
@@ -1055,9 +1125,9 @@ impl RigidSystem {
                             format!("event location failed at t = {:.6} s", st.t),
                         )
                     })?;
-                    let gm = self.guards(&sm);
-                    let fm = self.event_fn(st, &gm);
-                    let tol = 1e-9 * self.tethers.iter().map(|t| t.length_m).fold(0.0, f64::max);
+                    let fm = self.event_fn(st, &sm);
+                    let tol =
+                        EVENT_TOL_REL * self.tethers.iter().map(|t| t.length_m).fold(0.0, f64::max);
                     if fm.abs() <= tol || hi - lo < 1e-12 * (1.0 + st.t) {
                         found = Some((sm, dm, hm));
                         break;
@@ -1097,7 +1167,8 @@ impl RigidSystem {
                 self.set_modes(&mut s1, true);
             }
             let poses1 = self.poses(&s1);
-            s1.accel = self.accelerations(&poses1, &s1.taut);
+            s1.seed_signs = self.seed_signs(&s1);
+            s1.accel = self.accelerations(&poses1, &s1.taut, None);
             s1.dt = next_h.min(self.dt_max);
             if s1.bodies.iter().any(|b| {
                 b.c.iter()
@@ -1116,13 +1187,12 @@ impl RigidSystem {
         }
     }
 
-    /// Smallest signed distance to a crossing over the tethers: positive before the first
-    /// wrong-way crossing of any tether, zero at it.
-    fn event_fn(&self, st0: &RigidState, g: &[f64]) -> f64 {
-        self.tethers
+    /// The smallest signed guard at `s` of a step from `st0`: positive before the first
+    /// crossing, zero at it.
+    fn event_fn(&self, st0: &RigidState, s: &RigidState) -> f64 {
+        self.signed_guards(st0, s)
             .iter()
-            .enumerate()
-            .map(|(k, _)| if st0.taut[k] { g[k] } else { -g[k] })
+            .map(|g| g.0)
             .fold(f64::INFINITY, f64::min)
     }
 
@@ -1232,7 +1302,7 @@ impl RigidSystem {
     pub fn tethers_now(&self, st: &RigidState) -> Vec<(f64, f64)> {
         let poses = self.poses(st);
         let (th, rates) = Self::angles(st);
-        let e = self.eval(&poses, &st.taut, &th, &rates);
+        let e = self.eval(&poses, &st.taut, &th, &rates, None);
         self.tethers
             .iter()
             .zip(&e.tensions)

@@ -245,8 +245,16 @@ fn seed_damping_formula_is_a_dashpot_of_b_over_root_3_for_coaxial_motion() {
     let seed = go(&["tethers.damping_model=seed"]);
     let dash = go(&[&format!("tethers.damping={}", b / 3f64.sqrt())]);
     let full = go(&[]);
-    assert!((seed.peak_separation_m - dash.peak_separation_m).abs() < 1e-9);
-    assert!((seed.separation_m - dash.separation_m).abs() < 1e-9);
+    // the solver holds sign(V) over a step and refreshes it between steps, so across each
+    // turning point one step damps with the old sign: a force error below b|V| ≈ b h |a|
+    // for one step h, a displacement of ~1e-6 m at these h ≈ 0.5 s and |a| ≈ 1e-2 m/s²
+    assert!(
+        (seed.peak_separation_m - dash.peak_separation_m).abs() < 1e-4,
+        "{} vs {}",
+        seed.peak_separation_m,
+        dash.peak_separation_m
+    );
+    assert!((seed.separation_m - dash.separation_m).abs() < 1e-6);
     // and less damping than the physical dashpot: a larger overshoot
     assert!(seed.peak_separation_m > full.peak_separation_m + 1e-3);
 }
