@@ -414,9 +414,45 @@ impl SweepSpec {
     }
 }
 
+/// The SI unit suffix of a scenario key for column names (`tethers.stiffness` →
+/// `tethers.stiffness_n_m`); none for groups, counts and keys whose name carries the unit.
+pub fn key_unit(key: &str) -> Option<&'static str> {
+    if params::is_group(key) {
+        return None;
+    }
+    let (table, last) = match key.rsplit_once('.') {
+        Some((t, l)) => (t, l),
+        None => ("", key),
+    };
+    let coil = table.starts_with("coil");
+    Some(match last {
+        "current" => "a",
+        "radius" | "wire_radius" | "length" | "arm" | "panel_length" | "center"
+        | "attach_radius" | "stop_separation" => "m",
+        "mass" | "panel_mass" => "kg",
+        "linear_density" | "payload_density" => "kg_m",
+        "t_end" | "output_every" | "dt_max" | "steady_hold" => "s",
+        "initial_velocity" => "m_s",
+        "initial_angular_velocity" => "rad_s",
+        "youngs_modulus" => "pa",
+        "cross_section" => "m2",
+        "bending_stiffness" => "n_m2",
+        "shape_damping" => "per_s",
+        "stiffness" if table == "tethers" => "n_m",
+        "stiffness" if table == "hinge" => "n_m_rad",
+        "damping" if table == "tethers" => "kg_s",
+        "damping" if table == "hinge" => "n_m_s_rad",
+        "damping" if coil => "n_m2_s",
+        _ => return None,
+    })
+}
+
 fn header<'a>(keys: impl Iterator<Item = &'a str>) -> Vec<String> {
     std::iter::once("run".to_string())
-        .chain(keys.map(str::to_string))
+        .chain(keys.map(|k| match key_unit(k) {
+            Some(u) => format!("{k}_{u}"),
+            None => k.to_string(),
+        }))
         .chain(METRIC_COLUMNS.iter().map(|s| s.to_string()))
         .collect()
 }

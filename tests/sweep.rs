@@ -201,10 +201,14 @@ fn sharded_sweep_merged_equals_unsharded_row_for_row() {
     let (head, rows) = csv(&full.join("results.csv"));
     assert_eq!(
         head[..3],
-        ["run".to_string(), "b*".into(), "tethers.stiffness".into()]
+        [
+            "run".to_string(),
+            "b*".into(),
+            "tethers.stiffness_n_m".into()
+        ]
     );
     // row-major, first axis slowest
-    let k = col(&head, "tethers.stiffness");
+    let k = col(&head, "tethers.stiffness_n_m");
     let b_col = col(&head, "b*");
     let ks: Vec<f64> = rows.iter().map(|r| num(&r[k])).collect();
     assert_eq!(ks, vec![0.05, 0.125, 0.2, 0.05, 0.125, 0.2]);
