@@ -613,6 +613,8 @@ fn manifest(spec: &SweepSpec, shard: Option<(usize, usize)>) -> serde_json::Valu
         "combine": spec.combine.name(),
         "axes": spec.axes.iter().map(|a| serde_json::json!({
             "key": a.key,
+            // a dimensionless group is realised by varying this one dimensional key
+            "varies": params::varied_key(&a.key),
             "values": a.values.iter().map(|v| format!("{v:?}")).collect::<Vec<_>>(),
         })).collect::<Vec<_>>(),
         "runs": spec.len(),
