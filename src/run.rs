@@ -418,6 +418,24 @@ pub fn run(
     }
 }
 
+/// Read a run's checkpoint (`what` names the run kind in the message).
+pub fn read_checkpoint<T: serde::de::DeserializeOwned>(path: &Path, what: &str) -> Result<T> {
+    let text = std::fs::read_to_string(path).map_err(io(path))?;
+    serde_json::from_str::<T>(&text).map_err(|e| HoopError::Scenario {
+        path: path.to_path_buf(),
+        reason: format!("not a hoop {what} checkpoint: {e}"),
+    })
+}
+
+/// Write a run's checkpoint atomically.
+pub fn write_checkpoint<T: Serialize>(path: &Path, ck: &T) -> Result<()> {
+    let value = serde_json::to_value(ck).map_err(|e| HoopError::Io {
+        path: path.to_path_buf(),
+        source: std::io::Error::other(e),
+    })?;
+    write_json(path, &value)
+}
+
 /// Write the scenario into a run folder (`scenario.toml`, mesh paths made absolute so that
 /// `--resume DIR` finds them from DIR).
 pub fn save_scenario(scen: &Scenario, scen_path: &Path, dir: &Path) -> Result<()> {
@@ -456,11 +474,7 @@ pub fn run_expand(
     let mut ws = Workspace::default();
     let ck_path = dir.join("checkpoint.json");
     let mut ck = if resume {
-        let text = std::fs::read_to_string(&ck_path).map_err(io(&ck_path))?;
-        serde_json::from_str::<Checkpoint>(&text).map_err(|e| HoopError::Scenario {
-            path: ck_path.clone(),
-            reason: format!("not a hoop checkpoint: {e}"),
-        })?
+        read_checkpoint::<Checkpoint>(&ck_path, "Expand")?
     } else {
         save_scenario(scen, scen_path, dir)?;
         let state = m.initial_state(&prob.x0, &mut ws)?;
@@ -537,11 +551,7 @@ pub fn run_expand(
             ck.min_clearance = ck.min_clearance.min(d.min_clearance_m.min(f64::MAX));
             ck.peak_curvature = ck.peak_curvature.max(d.peak_curvature_per_m);
             ck.peak_stress = ck.peak_stress.max(d.peak_stress_pa);
-            let value = serde_json::to_value(&ck).map_err(|e| HoopError::Io {
-                path: ck_path.clone(),
-                source: std::io::Error::other(e),
-            })?;
-            write_json(&ck_path, &value)?;
+            write_checkpoint(&ck_path, &ck)?;
             last = d;
             if !d.energy_balance_error_rel.is_finite() || d.energy_balance_error_rel > 0.5 {
                 status = Status::Diverged;

@@ -465,11 +465,7 @@ pub fn run(
     let sv = prob.solver;
     let ck_path = dir.join("checkpoint.json");
     let mut ck = if resume {
-        let text = std::fs::read_to_string(&ck_path).map_err(io(&ck_path))?;
-        serde_json::from_str::<RigidCheckpoint>(&text).map_err(|e| HoopError::Scenario {
-            path: ck_path.clone(),
-            reason: format!("not a hoop rigid-run checkpoint: {e}"),
-        })?
+        crate::run::read_checkpoint::<RigidCheckpoint>(&ck_path, "rigid-run")?
     } else {
         crate::run::save_scenario(scen, scen_path, dir)?;
         let st = prob.state0.clone();
@@ -578,11 +574,7 @@ pub fn run(
             write_pvd(&dir.join("coils.pvd"), &ck.frames)?;
             ck.next_output += sv.output_every;
             ck.wall_s = wall0 + started.elapsed().as_secs_f64();
-            let value = serde_json::to_value(&ck).map_err(|e| HoopError::Io {
-                path: ck_path.clone(),
-                source: std::io::Error::other(e),
-            })?;
-            write_json(&ck_path, &value)?;
+            crate::run::write_checkpoint(&ck_path, &ck)?;
             last_row = row;
             if !balance.is_finite() || balance > 0.5 {
                 status = Status::Diverged;
