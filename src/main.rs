@@ -78,6 +78,7 @@ enum Cmd {
         only: Option<String>,
     },
     /// The scenario's dimensional parameters and the seed's dimensionless groups (Table 8).
+    /// Without SCENARIO or --preset: the Separate baseline.
     Params {
         /// Scenario file (.toml).
         scenario: Option<PathBuf>,
@@ -192,13 +193,17 @@ fn run(cli: Cli) -> Result<ExitCode> {
             preset,
             sets,
         } => {
-            let (scen, path) =
-                load_scenario(scenario.as_deref(), preset.as_deref(), &sets, || {
-                    hoop::presets::preset("separate-baseline")
-                        .ok()
-                        .and_then(|t| Scenario::from_toml(t, Path::new("<preset>")).ok())
-                        .unwrap_or_default()
-                })?;
+            // without a file or preset: the Separate baseline (Expand has no groups yet)
+            let preset = match (&scenario, preset) {
+                (None, None) => Some("separate-baseline".to_string()),
+                (_, p) => p,
+            };
+            let (scen, path) = load_scenario(
+                scenario.as_deref(),
+                preset.as_deref(),
+                &sets,
+                Scenario::default,
+            )?;
             print!("{}", hoop::params::params_table(&scen, &path)?);
             Ok(ExitCode::SUCCESS)
         }
