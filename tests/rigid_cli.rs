@@ -276,3 +276,28 @@ fn asymmetric_start_settles_at_the_symmetric_equilibrium() {
     let (ea, eb) = (a.hinge_angle_deg.unwrap(), b.hinge_angle_deg.unwrap());
     assert!((ea - eb).abs() < 1e-4, "{ea} vs {eb}");
 }
+
+#[test]
+fn params_prints_the_seed_groups() {
+    let d = tempfile::tempdir().unwrap();
+    let (code, out, err) = hoop(&["params", "--preset", "unfold-baseline"], d.path());
+    assert_eq!(code, 0, "{err}");
+    // xi = μ0 I² T² R / (4π I_hinge), I_hinge = 0.1 (0.5²/2 + 10²) + 10 · 20²/3
+    let i_h = 0.1 * (0.125 + 100.0) + 10.0 * 400.0 / 3.0;
+    let xi = 1e-7 * 9000.0f64.powi(2) * 0.5 / i_h;
+    let line = out
+        .lines()
+        .find(|l| l.trim_start().starts_with("xi "))
+        .unwrap();
+    let v: f64 = line
+        .split_whitespace()
+        .rev()
+        .nth(3)
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!((v / xi - 1.0).abs() < 1e-6, "{line} vs {xi}");
+    let (code, out, _) = hoop(&["params", "--set", "tethers.stiffness=0.2"], d.path());
+    assert_eq!(code, 0);
+    assert!(out.contains("1.960784e-2"), "k* = 0.2 / 10.2: {out}");
+}
