@@ -21,7 +21,7 @@ use std::path::{Path, PathBuf};
 /// A sampled curve (x, y).
 type Curve = Vec<(f64, f64)>;
 /// Labelled final values.
-type Curve2 = Vec<(String, f64)>;
+type Finals = Vec<(String, f64)>;
 /// One run of a family: (value index, law index, line style, history, final value).
 type FamilyRun = (usize, usize, &'static str, Curve, f64);
 /// A varied-parameter figure: number, preset, key, values, labels, unfold.
@@ -395,7 +395,7 @@ pub fn fig18_22(out: &Path) -> Result<Vec<Figure>> {
                   values: &[f64],
                   labels: &[&str],
                   laws: &[(&str, &'static str)]|
-     -> Result<(Vec<Line>, Curve2)> {
+     -> Result<(Vec<Line>, Finals)> {
         let mut jobs = Vec::new();
         for (i, v) in values.iter().enumerate() {
             for (j, (law, style)) in laws.iter().enumerate() {
@@ -629,17 +629,6 @@ pub fn fig25(out: &Path) -> Result<Vec<Figure>> {
     }])
 }
 
-/// Run the metric of a preset with overrides (sweeps).
-pub fn metric(
-    name: &str,
-    extra: &[String],
-    f: fn(&crate::run_rigid::RigidMetrics) -> Option<f64>,
-) -> Result<f64> {
-    let scen = scenario(name, extra)?;
-    let m = simulate(&build(&scen, Path::new("<figures>"))?);
-    Ok(f(&m).unwrap_or(f64::NAN))
-}
-
 /// Seed figure numbers `hoop figures` regenerates, in order.
 pub const NUMBERS: [&str; 23] = [
     "16", "17", "18", "19", "20", "21", "22", "24", "25", "26", "27", "28", "29", "30", "31", "32",
@@ -816,6 +805,25 @@ pub fn trades(out: &Path, only: Option<&str>, points: usize) -> Result<Vec<Figur
     let mut free_fixed = long.clone();
     free_fixed.push("solver.t_end=100000".into());
     free_fixed.push("solver.dt_max=100".into());
+    // seed Figures 37-38: theta_init from pi/32 to 3 pi/4 at a fixed theta_0
+    let theta_init_family = |theta0: f64| -> Vec<(String, Vec<(&'static str, f64)>)> {
+        [
+            pi / 32.0,
+            pi / 16.0,
+            pi / 8.0,
+            pi / 4.0,
+            pi / 2.0,
+            3.0 * pi / 4.0,
+        ]
+        .iter()
+        .map(|&t| {
+            (
+                format!("theta_init = {:.0} deg", t.to_degrees()),
+                vec![("theta_0", theta0), ("theta_init", t)],
+            )
+        })
+        .collect()
+    };
     let specs = vec![
         Spec {
             number: "26",
@@ -979,22 +987,7 @@ pub fn trades(out: &Path, only: Option<&str>, points: usize) -> Result<Vec<Figur
             number: "37",
             preset: "unfold-baseline",
             fixed: long.clone(),
-            family: [
-                pi / 32.0,
-                pi / 16.0,
-                pi / 8.0,
-                pi / 4.0,
-                pi / 2.0,
-                3.0 * pi / 4.0,
-            ]
-            .iter()
-            .map(|&t| {
-                (
-                    format!("theta_init = {:.0} deg", t.to_degrees()),
-                    vec![("theta_0", pi / 8.0), ("theta_init", t)],
-                )
-            })
-            .collect(),
+            family: theta_init_family(pi / 8.0),
             x: "xi",
             metric: deployment_time,
             ylabel: "deployment time T (s)",
@@ -1005,22 +998,7 @@ pub fn trades(out: &Path, only: Option<&str>, points: usize) -> Result<Vec<Figur
             number: "38",
             preset: "unfold-baseline",
             fixed: long.clone(),
-            family: [
-                pi / 32.0,
-                pi / 16.0,
-                pi / 8.0,
-                pi / 4.0,
-                pi / 2.0,
-                3.0 * pi / 4.0,
-            ]
-            .iter()
-            .map(|&t| {
-                (
-                    format!("theta_init = {:.0} deg", t.to_degrees()),
-                    vec![("theta_0", 3.0 * pi / 4.0), ("theta_init", t)],
-                )
-            })
-            .collect(),
+            family: theta_init_family(3.0 * pi / 4.0),
             x: "xi",
             metric: deployment_time,
             ylabel: "deployment time T (s)",
@@ -1059,7 +1037,8 @@ pub fn trades(out: &Path, only: Option<&str>, points: usize) -> Result<Vec<Figur
             continue;
         }
         let xs = if sp.x == "gamma" { &gammas } else { &xis };
-        // "stop" is not a group: the stop separation (m) of free flight
+        // "stop" is not a group: the stop separation of free flight in coil radii
+        let radius = scenario(sp.preset, &sp.fixed)?.coil[0].radius;
         let mut family = Vec::new();
         let mut fixed_per: Vec<Vec<String>> = Vec::new();
         for (label, gs) in &sp.family {
@@ -1067,7 +1046,7 @@ pub fn trades(out: &Path, only: Option<&str>, points: usize) -> Result<Vec<Figur
             let mut groups = Vec::new();
             for &(g, v) in gs {
                 if g == "stop" {
-                    fixed.push(format!("solver.stop_separation={}", v * 0.5));
+                    fixed.push(format!("solver.stop_separation={}", v * radius));
                 } else {
                     groups.push((g, v));
                 }

@@ -237,19 +237,23 @@ fn load_scenario(
     }
 }
 
+/// The built-in scenario of `hoop force`: the half fold of a 1 m coil, 256 nodes.
+fn force_default() -> Scenario {
+    Scenario {
+        coil: vec![CoilSpec {
+            shape: Some("half_fold".into()),
+            nodes: 256,
+            name: Some("half_fold".into()),
+            ..CoilSpec::default()
+        }],
+        ..Scenario::default()
+    }
+}
+
 /// Load FILE as a scenario (.toml) or a mesh with default coil parameters.
 fn load(file: Option<&Path>) -> Result<(Scenario, PathBuf)> {
     let Some(path) = file else {
-        let scen = Scenario {
-            coil: vec![CoilSpec {
-                shape: Some("half_fold".into()),
-                nodes: 256,
-                name: Some("half_fold".into()),
-                ..CoilSpec::default()
-            }],
-            ..Scenario::default()
-        };
-        return Ok((scen, PathBuf::from("<built-in half fold>")));
+        return Ok((force_default(), PathBuf::from("<built-in half fold>")));
     };
     if path.extension().is_some_and(|e| e == "toml") {
         return Ok((Scenario::read(path)?, path.to_path_buf()));
@@ -291,10 +295,7 @@ fn cmd_force(
             }
             load(Some(f))?
         }
-        (None, None) if sets.is_empty() => load(None)?,
-        _ => load_scenario(file, preset, sets, || {
-            load(None).map(|s| s.0).unwrap_or_default()
-        })?,
+        _ => load_scenario(file, preset, sets, force_default)?,
     };
     let coils = hoop::run_rigid::placed_coils(&scen, &path)?;
     let rep = force_report(&coils, scen.force_law);

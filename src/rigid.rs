@@ -442,9 +442,9 @@ impl RigidSystem {
             }
             bodies.push(s);
         }
-        let st = RigidState {
+        let mut st = RigidState {
             t: 0.0,
-            dt: 0.0,
+            dt: self.dt_max.min(1e-2),
             bodies,
             taut: vec![false; self.tethers.len()],
             accel: vec![0.0; self.dofs()],
@@ -454,12 +454,9 @@ impl RigidSystem {
             events: 0,
             seed_signs: Vec::new(),
         };
-        let mut st = st;
-        st.dt = self.dt_max.min(1e-2);
         self.set_modes(&mut st, false);
-        let poses = self.poses(&st);
         st.seed_signs = self.seed_signs(&st);
-        st.accel = self.accelerations(&poses, &st.taut, None);
+        st.accel = self.accelerations(&st, &st.taut, Some(&st.seed_signs));
         Ok(st)
     }
 
@@ -678,10 +675,15 @@ impl RigidSystem {
 
     /// Generalised accelerations (DoF layout): `F/m` and `I_w⁻¹ τ` for free bodies, `Q/I` for
     /// hinged ones.
-    fn accelerations(&self, poses: &[Pose], taut: &[bool], signs: Option<&[[f64; 3]]>) -> Vec<f64> {
-        let thetas: Vec<f64> = self.thetas_of(poses);
-        let rates: Vec<f64> = self.rates_of(poses);
-        let e = self.eval(poses, taut, &thetas, &rates, signs);
+    fn accelerations(
+        &self,
+        st: &RigidState,
+        taut: &[bool],
+        signs: Option<&[[f64; 3]]>,
+    ) -> Vec<f64> {
+        let poses = self.poses(st);
+        let (thetas, rates) = Self::angles(st);
+        let e = self.eval(&poses, taut, &thetas, &rates, signs);
         let mut a = Vec::with_capacity(self.dofs());
         for (i, b) in self.bodies.iter().enumerate() {
             match b.joint {
@@ -697,38 +699,6 @@ impl RigidSystem {
             }
         }
         a
-    }
-
-    fn thetas_of(&self, poses: &[Pose]) -> Vec<f64> {
-        self.bodies
-            .iter()
-            .zip(poses)
-            .map(|(b, p)| match b.joint {
-                Joint::Hinge { axis, .. } => {
-                    let (ax, ang) = p
-                        .rot
-                        .axis_angle()
-                        .unwrap_or((Unit::new_unchecked(axis), 0.0));
-                    if ax.dot(&axis) < 0.0 {
-                        -ang
-                    } else {
-                        ang
-                    }
-                }
-                _ => 0.0,
-            })
-            .collect()
-    }
-
-    fn rates_of(&self, poses: &[Pose]) -> Vec<f64> {
-        self.bodies
-            .iter()
-            .zip(poses)
-            .map(|(b, p)| match b.joint {
-                Joint::Hinge { axis, .. } => p.omega.dot(&axis),
-                _ => 0.0,
-            })
-            .collect()
     }
 
     /// The trial end state and midpoint poses for the velocity unknowns `u` over a step `h`.
@@ -1068,8 +1038,7 @@ impl RigidSystem {
                 h *= 0.25;
                 continue;
             };
-            let poses1 = self.poses(&s1);
-            let a1 = self.accelerations(&poses1, &st.taut, Some(&st.seed_signs));
+            let a1 = self.accelerations(&s1, &st.taut, Some(&st.seed_signs));
             // error estimate: Simpson against the midpoint rule (velocities), and the
             // trapezoid's h²/12 (a₁ − a₀) (positions)
             // filtered through the Newton matrix J = ∂r/∂u ≈ I − h ∂a_m/∂u, as in stiff
@@ -1166,9 +1135,8 @@ impl RigidSystem {
             if event {
                 self.set_modes(&mut s1, true);
             }
-            let poses1 = self.poses(&s1);
             s1.seed_signs = self.seed_signs(&s1);
-            s1.accel = self.accelerations(&poses1, &s1.taut, None);
+            s1.accel = self.accelerations(&s1, &s1.taut, Some(&s1.seed_signs));
             s1.dt = next_h.min(self.dt_max);
             if s1.bodies.iter().any(|b| {
                 b.c.iter()

@@ -7,7 +7,8 @@
 use crate::error::{HoopError, Result};
 use crate::output::{io, write_json, write_pvd, write_vtp_loops, Csv, NpyFrames};
 use crate::rigid::{
-    Body, HingeDamper, HingeSpring, Joint, RigidState, RigidSystem, Tether, TetherDamping,
+    Body, HingeDamper, HingeSpring, Joint, RigidEnergy, RigidState, RigidSystem, Tether,
+    TetherDamping,
 };
 use crate::run::{Outcome, Status};
 use crate::scenario::{HingeSpec, Mode, Scenario, Solver, TetherSpec};
@@ -449,25 +450,10 @@ pub struct RigidCheckpoint {
     pub last_g: f64,
 }
 
-/// Run (or resume) a rigid scenario into `dir` (same contract as [`crate::run::run`]).
-pub fn run(
-    scen: &Scenario,
-    scen_path: &Path,
-    dir: &Path,
-    resume: bool,
-    stop: &AtomicBool,
-    mut progress: impl FnMut(f64, f64),
-) -> Result<Outcome> {
-    let prob = build(scen, scen_path)?;
-    std::fs::create_dir_all(dir).map_err(io(dir))?;
-    let started = std::time::Instant::now();
-    let sys = &prob.system;
-    let sv = prob.solver;
-    let ck_path = dir.join("checkpoint.json");
-    let mut ck = if resume {
-        crate::run::read_checkpoint::<RigidCheckpoint>(&ck_path, "rigid-run")?
-    } else {
-        crate::run::save_scenario(scen, scen_path, dir)?;
+impl RigidCheckpoint {
+    /// The checkpoint of a run at its start.
+    pub fn new(prob: &RigidProblem) -> RigidCheckpoint {
+        let sys = &prob.system;
         let st = prob.state0.clone();
         let e = sys.energy(&st);
         RigidCheckpoint {
@@ -489,6 +475,44 @@ pub fn run(
             wall_s: 0.0,
             last_g: 0.0,
         }
+    }
+}
+
+/// Energy-balance error `|KE + U_mag + U_tether + U_spring + W_diss − E0|` relative to the
+/// largest energy that has flowed so far, `scale` (J, updated): the largest of
+/// `KE + U_tether + U_spring + W_diss` and of the change of the conservative energy.
+fn energy_balance(e: &RigidEnergy, dissipated_j: f64, e0: f64, scale: &mut f64) -> f64 {
+    let conservative = e.kinetic_j + e.magnetic_j + e.tether_j + e.spring_j;
+    *scale = scale
+        .max(e.kinetic_j + e.tether_j + e.spring_j + dissipated_j)
+        .max((conservative - e0).abs());
+    if *scale > 0.0 {
+        (conservative + dissipated_j - e0).abs() / *scale
+    } else {
+        0.0
+    }
+}
+
+/// Run (or resume) a rigid scenario into `dir` (same contract as [`crate::run::run`]).
+pub fn run(
+    scen: &Scenario,
+    scen_path: &Path,
+    dir: &Path,
+    resume: bool,
+    stop: &AtomicBool,
+    mut progress: impl FnMut(f64, f64),
+) -> Result<Outcome> {
+    let prob = build(scen, scen_path)?;
+    std::fs::create_dir_all(dir).map_err(io(dir))?;
+    let started = std::time::Instant::now();
+    let sys = &prob.system;
+    let sv = prob.solver;
+    let ck_path = dir.join("checkpoint.json");
+    let mut ck = if resume {
+        crate::run::read_checkpoint::<RigidCheckpoint>(&ck_path, "rigid-run")?
+    } else {
+        crate::run::save_scenario(scen, scen_path, dir)?;
+        RigidCheckpoint::new(&prob)
     };
     let nt = sys.tethers.len();
     let mut columns: Vec<String> = COLUMNS.iter().map(|s| s.to_string()).collect();
@@ -509,16 +533,7 @@ pub fn run(
         let st = &ck.state;
         if st.t + 1e-12 >= ck.next_output {
             let e = sys.energy(st);
-            let total = e.kinetic_j + e.magnetic_j + e.tether_j + e.spring_j + st.dissipated_j;
-            ck.e_scale = ck
-                .e_scale
-                .max(e.kinetic_j + e.tether_j + e.spring_j + st.dissipated_j)
-                .max((e.magnetic_j + e.kinetic_j + e.tether_j + e.spring_j - ck.e0).abs());
-            let balance = if ck.e_scale > 0.0 {
-                (total - ck.e0).abs() / ck.e_scale
-            } else {
-                0.0
-            };
+            let balance = energy_balance(&e, st.dissipated_j, ck.e0, &mut ck.e_scale);
             ck.max_balance = ck.max_balance.max(balance);
             let (p, l) = sys.momentum(st);
             let (sv_, sa_) = steady_measures(&prob, st);
@@ -633,8 +648,7 @@ pub fn run(
         "wall_s": wall,
         "frames": ck.frames.len(),
         "force_law": scen.force_law,
-        "tether_damping_model": scen.tethers.as_ref().map(|t| t.damping_model.clone())
-            .filter(|_| prob.mode == Mode::Separate).or((prob.mode == Mode::Separate).then(|| "dashpot".to_string())),
+        "tether_damping_model": sys.tethers.first().map(|t| t.model),
         "bodies": sys.bodies.iter().map(|b| serde_json::json!({
             "name": b.name,
             "mass_kg": b.mass_kg,
@@ -781,24 +795,9 @@ pub fn simulate_observed(
     mut observe: impl FnMut(&RigidSystem, &RigidState),
 ) -> RigidMetrics {
     let sys = &prob.system;
-    let st0 = prob.state0.clone();
-    let e = sys.energy(&st0);
     let unfold = prob.mode == Mode::Unfold;
-    let mut ck = RigidCheckpoint {
-        e0: e.kinetic_j + e.magnetic_j + e.tether_j + e.spring_j,
-        separation_time: None,
-        peak_separation: separation(sys, &st0),
-        peak_angle: if unfold { hinge_angle(&st0) } else { 0.0 },
-        state: st0,
-        frames: Vec::new(),
-        next_output: f64::INFINITY,
-        last_unsteady: 0.0,
-        e_scale: 0.0,
-        max_balance: 0.0,
-        closest: f64::MAX,
-        wall_s: 0.0,
-        last_g: 0.0,
-    };
+    let mut ck = RigidCheckpoint::new(prob);
+    ck.next_output = f64::INFINITY;
     let mut steady = false;
     let mut status = Status::Finished;
     let mut message = None;
@@ -815,9 +814,8 @@ pub fn simulate_observed(
         observe(sys, &ck.state);
     }
     let st = &ck.state;
-    let e1 = sys.energy(st);
-    let flowed = e1.kinetic_j + e1.tether_j + e1.spring_j + st.dissipated_j;
-    let total = e1.kinetic_j + e1.magnetic_j + e1.tether_j + e1.spring_j + st.dissipated_j;
+    let mut scale = ck.e_scale;
+    let balance = energy_balance(&sys.energy(st), st.dissipated_j, ck.e0, &mut scale);
     RigidMetrics {
         status,
         message,
@@ -831,11 +829,7 @@ pub fn simulate_observed(
         separation_time_s: ck.separation_time,
         steps: st.steps,
         events: st.events,
-        energy_balance_error_rel: if flowed > 0.0 {
-            (total - ck.e0).abs() / flowed
-        } else {
-            0.0
-        },
+        energy_balance_error_rel: balance,
     }
 }
 

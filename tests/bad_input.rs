@@ -1,19 +1,7 @@
 //! Bad input gets a one-line error naming the file, line or key, exit code 2, and no panic.
+mod common;
+use common::hoop;
 use std::path::Path;
-use std::process::Command;
-
-fn hoop(args: &[&str], dir: &Path) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_hoop"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .expect("run hoop");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
 
 fn expect_error(dir: &Path, file: &str, text: &str, needles: &[&str]) {
     std::fs::write(dir.join(file), text).unwrap();

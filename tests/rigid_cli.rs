@@ -1,24 +1,12 @@
 //! The rigid modes through the command line and the run driver: presets, `--set`, outputs,
 //! resume after an interruption, and bad input.
+mod common;
+use common::hoop;
 use hoop::presets::preset;
 use hoop::run::{run, Status};
 use hoop::scenario::Scenario;
 use std::path::Path;
-use std::process::Command;
 use std::sync::atomic::{AtomicBool, Ordering};
-
-fn hoop(args: &[&str], dir: &Path) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_hoop"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .expect("run hoop");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
 
 fn summary(dir: &Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
