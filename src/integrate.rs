@@ -19,13 +19,11 @@
 //! rejected and retried at a quarter of the length.
 
 use crate::error::{HoopError, Result};
+use crate::kkt::KktSolver;
 use crate::magnetics::self_force::{self_force, self_inductance, SelfForceParams};
-use crate::mechanics::Mechanics;
+use crate::mechanics::{Mechanics, Quintuples};
 use crate::Vec3;
-use faer::linalg::solvers::Solve;
-use faer::sparse::linalg::solvers::{Lu, SymbolicLu};
-use faer::sparse::{SparseColMat, Triplet};
-use faer::Mat;
+use faer::sparse::Triplet;
 use nalgebra::Matrix3;
 
 /// Which current is held during the motion (PHYSICS.md §2).
@@ -113,9 +111,11 @@ enum StepFail {
 /// Reusable scratch: symbolic factorisations (the sparsity never changes during a run).
 #[derive(Default)]
 pub struct Workspace {
-    kkt_damp: Option<SparseCache>,
-    kkt_kick: Option<SparseCache>,
+    kkt_damp: Option<KktSolver>,
+    kkt_kick: Option<KktSolver>,
     f_cons: Option<Vec<Vec3>>,
+    /// Quintuple projectors at the current positions (reused by the next step).
+    quint: Option<Quintuples>,
 }
 
 /// Sparse 3x3 blocks `(row node, column node, block)`.
@@ -126,62 +126,6 @@ fn to_v(a: &[[f64; 3]]) -> Vec<Vec3> {
 }
 fn to_a(a: &[Vec3]) -> Vec<[f64; 3]> {
     a.iter().map(|p| [p.x, p.y, p.z]).collect()
-}
-
-/// A sparse pattern fixed for the run: its symbolic matrix, the permutation that sorts the
-/// assembly order into it, and the symbolic LU.
-pub struct SparseCache {
-    pattern: faer::sparse::SymbolicSparseColMat<usize>,
-    order: faer::sparse::Argsort<usize>,
-    lu: SymbolicLu<usize>,
-    nnz_in: usize,
-    dim: usize,
-}
-
-/// Solve `A x = rhs` with `A` given as triplets in an assembly order that is the same at every
-/// call; the pattern, its sort and the symbolic LU are computed once.
-fn lu_solve(
-    cache: &mut Option<SparseCache>,
-    n: usize,
-    trip: &[Triplet<usize, usize, f64>],
-    rhs: &[f64],
-) -> Result<Vec<f64>> {
-    let err = |what: &str| HoopError::param("solver", format!("sparse {what} failed"));
-    let stale = cache
-        .as_ref()
-        .is_none_or(|c| c.nnz_in != trip.len() || c.dim != n);
-    if stale {
-        let idx: Vec<faer::sparse::Pair<usize, usize>> = trip
-            .iter()
-            .map(|t| faer::sparse::Pair {
-                row: t.row,
-                col: t.col,
-            })
-            .collect();
-        let (pattern, order) =
-            faer::sparse::SymbolicSparseColMat::<usize>::try_new_from_indices(n, n, &idx)
-                .map_err(|_| err("pattern"))?;
-        let lu = SymbolicLu::try_new(pattern.as_ref()).map_err(|_| err("symbolic LU"))?;
-        *cache = Some(SparseCache {
-            pattern,
-            order,
-            lu,
-            nnz_in: trip.len(),
-            dim: n,
-        });
-    }
-    let c = cache.as_ref().ok_or_else(|| err("symbolic LU"))?;
-    let vals: Vec<f64> = trip.iter().map(|t| t.val).collect();
-    let a = SparseColMat::<usize, f64>::new_from_argsort(c.pattern.clone(), &c.order, &vals)
-        .map_err(|_| err("assembly"))?;
-    let lu = Lu::try_new_with_symbolic(c.lu.clone(), a.as_ref()).map_err(|_| err("LU"))?;
-    let b = Mat::<f64>::from_fn(n, 1, |i, _| rhs[i]);
-    let x = lu.solve(&b);
-    let out: Vec<f64> = (0..n).map(|i| x[(i, 0)]).collect();
-    if out.iter().any(|v| !v.is_finite()) {
-        return Err(err("solve (singular matrix)"));
-    }
-    Ok(out)
 }
 
 impl ExpandModel {
@@ -327,18 +271,19 @@ impl ExpandModel {
                 ));
             }
             match self.try_step(st, ws, h) {
-                Ok((_, _, err)) if !err.is_finite() => {
+                Ok((_, _, _, err)) if !err.is_finite() => {
                     if std::env::var_os("HOOP_DEBUG").is_some() {
                         eprintln!("non-finite error estimate at h = {h:e}");
                     }
                     st.rejected += 1;
                     h *= 0.25;
                 }
-                Ok((new, f_new, err)) => {
+                Ok((new, f_new, q_new, err)) => {
                     let tol = self.tolerance * self.radius;
                     if err <= tol {
                         *st = new;
                         ws.f_cons = Some(f_new);
+                        ws.quint = Some(q_new);
                         st.steps += 1;
                         let fac = if err > 0.0 {
                             (0.9 * (tol / err).powf(1.0 / 3.0)).clamp(0.3, 2.0)
@@ -367,14 +312,16 @@ impl ExpandModel {
     }
 
     /// Damping half-step with velocity projection: `[M + τ D, Gᵀ; G, 0] [v'; μ] = [M v; 0]`.
+    #[allow(clippy::too_many_arguments)]
     fn damp_project(
         &self,
         x: &[Vec3],
+        quint: &Quintuples,
         v: &[Vec3],
         tau: f64,
         stiff: Option<(&Blocks, f64)>,
         extra_rhs: Option<&[Vec3]>,
-        cache: &mut Option<SparseCache>,
+        cache: &mut Option<KktSolver>,
     ) -> Result<Vec<Vec3>> {
         let n = x.len();
         let rows = self.rows();
@@ -396,7 +343,7 @@ impl ExpandModel {
             }
         };
         if tau > 0.0 && self.mech.damping > 0.0 {
-            add_blocks(&self.mech.damping_blocks(x), tau);
+            add_blocks(&self.mech.damping_blocks(quint), tau);
         }
         if let Some((kb, s)) = stiff {
             add_blocks(kb, s);
@@ -418,7 +365,23 @@ impl ExpandModel {
                 rhs[3 * i + c] = m[i] * v[i][c] + extra_rhs.map_or(0.0, |e| e[i][c]);
             }
         }
-        let sol = lu_solve(cache, size, &t, &rhs)?;
+        if !cache.as_ref().is_some_and(|c| c.fits(size, &t)) {
+            // each segment's multiplier right after its second node: banded elimination
+            let mut fwd = Vec::with_capacity(size);
+            let mut after = vec![Vec::new(); n];
+            for (r, &j) in rows.iter().enumerate() {
+                after[(j + 1) % n].push(3 * n + r);
+            }
+            for (i, extra) in after.iter().enumerate() {
+                fwd.extend([3 * i, 3 * i + 1, 3 * i + 2]);
+                fwd.extend(extra);
+            }
+            *cache = Some(KktSolver::new(size, &fwd, &t)?);
+        }
+        let solver = cache
+            .as_mut()
+            .ok_or_else(|| HoopError::param("solver", "sparse workspace missing"))?;
+        let sol = solver.solve(&t, &rhs)?;
         Ok((0..n)
             .map(|i| Vec3::new(sol[3 * i], sol[3 * i + 1], sol[3 * i + 2]))
             .collect())
@@ -501,11 +464,19 @@ impl ExpandModel {
         st: &State,
         ws: &mut Workspace,
         h: f64,
-    ) -> std::result::Result<(State, Vec<Vec3>, f64), StepFail> {
+    ) -> std::result::Result<(State, Vec<Vec3>, Quintuples, f64), StepFail> {
         let n = st.x.len();
         let x0 = to_v(&st.x);
         let v0 = to_v(&st.v);
         let m = &self.mech.mass;
+        let q0_fresh;
+        let q0 = match &ws.quint {
+            Some(q) => q,
+            None => {
+                q0_fresh = self.mech.quintuples(&x0);
+                &q0_fresh
+            }
+        };
         let f0 = match &ws.f_cons {
             Some(f) => f.clone(),
             None => self.forces(&x0, st.current).map_err(StepFail::Fatal)?.0,
@@ -518,7 +489,7 @@ impl ExpandModel {
         };
         // 1. damping half-step
         let mut va = self
-            .damp_project(&x0, &v0, 0.5 * h, None, None, &mut ws.kkt_damp)
+            .damp_project(&x0, q0, &v0, 0.5 * h, None, None, &mut ws.kkt_damp)
             .map_err(StepFail::Fatal)?;
         shape_damp(&x0, &mut va, m, self.mech.shape_damping * 0.5 * h);
         let mut dissipated = ke(&v0) - ke(&va);
@@ -565,14 +536,15 @@ impl ExpandModel {
                 rhs[jp] -= dirs1[j] * (0.5 * h * s);
             }
         }
-        let kb = self.mech.bending_blocks(&x1);
+        let q1 = self.mech.quintuples(&x1);
+        let kb = self.mech.bending_blocks(&q1);
         let stiff = (!kb.is_empty()).then_some((kb.as_slice(), 0.25 * h * h));
         let vb = self
-            .damp_project(&x1, &vhalf, 0.0, stiff, Some(&rhs), &mut ws.kkt_kick)
+            .damp_project(&x1, &q1, &vhalf, 0.0, stiff, Some(&rhs), &mut ws.kkt_kick)
             .map_err(StepFail::Fatal)?;
         // 4. damping half-step
         let mut v1 = self
-            .damp_project(&x1, &vb, 0.5 * h, None, None, &mut ws.kkt_damp)
+            .damp_project(&x1, &q1, &vb, 0.5 * h, None, None, &mut ws.kkt_damp)
             .map_err(StepFail::Fatal)?;
         shape_damp(&x1, &mut v1, m, self.mech.shape_damping * 0.5 * h);
         dissipated += ke(&vb) - ke(&v1);
@@ -603,7 +575,7 @@ impl ExpandModel {
         new.work_forces += (0..n)
             .map(|i| 0.5 * (f0[i] + f1[i]).dot(&(x1[i] - x0[i])))
             .sum::<f64>();
-        Ok((new, f1, err))
+        Ok((new, f1, q1, err))
     }
 }
 

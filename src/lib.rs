@@ -22,6 +22,7 @@ pub mod error;
 pub mod figures;
 pub mod geometry;
 pub mod integrate;
+pub mod kkt;
 pub mod magnetics;
 pub mod mechanics;
 pub mod output;

@@ -120,11 +120,11 @@ impl Mechanics {
     /// Stabilising bending stiffness for the implicit step: `Σ_i (EI/3.5 ℓ̄_i³)(I − P_i)` over node
     /// quintuples (see [`Mechanics::damping_blocks`]): it has the bending stiffness of a straight
     /// run, in and out of plane, and never acts on rigid motion.
-    pub fn bending_blocks(&self, x: &[Vec3]) -> Vec<(usize, usize, nalgebra::Matrix3<f64>)> {
+    pub fn bending_blocks(&self, q: &Quintuples) -> Vec<(usize, usize, nalgebra::Matrix3<f64>)> {
         if self.ei == 0.0 {
             return Vec::new();
         }
-        self.quad_blocks(x, |l| self.ei / (3.5 * l * l * l))
+        q.blocks(|l| self.ei / (3.5 * l * l * l))
     }
 
     /// Damping matrix blocks `D = Σ_i (c_b / 3.5 ℓ̄_i³)(I − P_i)` over node quintuples
@@ -133,22 +133,25 @@ impl Mechanics {
     /// a rotation about its chord; five points see it, through the torsion. For a bending rate κ̇
     /// of a straight run the residual is `|(I − P)v|² = 3.5 κ̇² ℓ⁴`, so the dissipation is
     /// `½ c_b ∫ κ̇² ds`.
-    pub fn damping_blocks(&self, x: &[Vec3]) -> Vec<(usize, usize, nalgebra::Matrix3<f64>)> {
+    pub fn damping_blocks(&self, q: &Quintuples) -> Vec<(usize, usize, nalgebra::Matrix3<f64>)> {
         if self.damping == 0.0 {
             return Vec::new();
         }
-        self.quad_blocks(x, |l| self.damping / (3.5 * l * l * l))
+        q.blocks(|l| self.damping / (3.5 * l * l * l))
     }
 
-    /// Blocks of `Σ_i w(ℓ̄_i) (I − P_i)` over the node quintuples `(i−2 .. i+2)`, `ℓ̄_i` the
-    /// mean of their four segment lengths.
-    fn quad_blocks(
-        &self,
-        x: &[Vec3],
-        w: impl Fn(f64) -> f64,
-    ) -> Vec<(usize, usize, nalgebra::Matrix3<f64>)> {
+    /// The node quintuples `(i−2 .. i+2)` at `x` with their rigid-motion projectors, shared by
+    /// the damping and bending blocks of a step.
+    pub fn quintuples(&self, x: &[Vec3]) -> Quintuples {
         let n = x.len();
-        let mut out = Vec::with_capacity(25 * n);
+        let mut out = Quintuples {
+            idx: Vec::with_capacity(n),
+            lbar: Vec::with_capacity(n),
+            q: Vec::with_capacity(n),
+        };
+        if self.damping == 0.0 && self.ei == 0.0 {
+            return out;
+        }
         for i in 0..n {
             let idx = [
                 (i + n - 2) % n,
@@ -157,19 +160,14 @@ impl Mechanics {
                 (i + 1) % n,
                 (i + 2) % n,
             ];
-            let lbar =
+            out.lbar.push(
                 (self.rest[idx[0]] + self.rest[idx[1]] + self.rest[idx[2]] + self.rest[idx[3]])
-                    / 4.0;
-            let wi = w(lbar);
+                    / 4.0,
+            );
             let pts = idx.map(|k| x[k]);
-            let q = nalgebra::SMatrix::<f64, 15, 15>::identity() - rigid_projector::<15>(&pts);
-            for (ri, &r) in idx.iter().enumerate() {
-                for (ci, &c) in idx.iter().enumerate() {
-                    let blk: nalgebra::Matrix3<f64> =
-                        q.fixed_view::<3, 3>(3 * ri, 3 * ci).into_owned() * wi;
-                    out.push((r, c, blk));
-                }
-            }
+            out.q
+                .push(nalgebra::SMatrix::<f64, 15, 15>::identity() - rigid_projector::<15>(&pts));
+            out.idx.push(idx);
         }
         out
     }
@@ -228,6 +226,31 @@ impl Mechanics {
             f[(j + 1) % n] -= fi * v;
         }
         energy
+    }
+}
+
+/// Node quintuples `(i−2 .. i+2)` of a configuration, each with `I − P_i`, `P_i` the projector on
+/// the rigid motions of its five nodes; `ℓ̄_i` the mean of their four rest lengths (m).
+#[derive(Debug, Clone, Default)]
+pub struct Quintuples {
+    idx: Vec<[usize; 5]>,
+    lbar: Vec<f64>,
+    q: Vec<nalgebra::SMatrix<f64, 15, 15>>,
+}
+
+impl Quintuples {
+    /// Blocks of `Σ_i w(ℓ̄_i) (I − P_i)`: (row node, column node, 3x3 block).
+    pub fn blocks(&self, w: impl Fn(f64) -> f64) -> Vec<(usize, usize, nalgebra::Matrix3<f64>)> {
+        let mut out = Vec::with_capacity(25 * self.idx.len());
+        for ((idx, l), q) in self.idx.iter().zip(&self.lbar).zip(&self.q) {
+            let wi = w(*l);
+            for (ri, &r) in idx.iter().enumerate() {
+                for (ci, &c) in idx.iter().enumerate() {
+                    out.push((r, c, q.fixed_view::<3, 3>(3 * ri, 3 * ci) * wi));
+                }
+            }
+        }
+        out
     }
 }
 
@@ -339,7 +362,7 @@ mod tests {
     #[test]
     fn damping_annihilates_rigid_motion() {
         let (m, x) = mech(16, 0.0);
-        let blocks = m.damping_blocks(&x);
+        let blocks = m.damping_blocks(&m.quintuples(&x));
         let om = Vec3::new(0.3, -1.2, 0.7);
         let vt = Vec3::new(1.0, 2.0, -0.5);
         let v: Vec<Vec3> = x.iter().map(|r| vt + om.cross(r)).collect();

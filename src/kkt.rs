@@ -1,0 +1,215 @@
+//! Sparse symmetric saddle-point solves `[A Gᵀ; G 0] [v; μ] = [r; 0]` (A symmetric positive
+//! definite) by faer's sparse LDLᵀ, for the velocity projections of the Expand step
+//! ([`crate::integrate`]).
+//!
+//! The matrix is indefinite, so the elimination order matters: each multiplier is eliminated
+//! after at least one of the nodes its row touches, so its pivot is `−gᵀ S⁻¹ g < 0` (S a Schur
+//! complement of A, positive definite) and never zero. The caller gives that order; for a chain
+//! of nodes with constraints between neighbours it is the natural banded order, which keeps the
+//! fill of a cyclic band O(N). The pattern, its sort and the symbolic factorisation are computed
+//! once per run; one step of iterative refinement against the assembled matrix cleans up the
+//! round-off of the unpivoted factorisation.
+
+use crate::error::{HoopError, Result};
+use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
+use faer::linalg::cholesky::ldlt::factor::{LdltParams, LdltRegularization};
+use faer::sparse::linalg::cholesky::{
+    factorize_symbolic_cholesky, CholeskySymbolicParams, LdltRef, SymbolicCholesky,
+    SymmetricOrdering,
+};
+use faer::sparse::linalg::SupernodalThreshold;
+use faer::sparse::{Argsort, Pair, SparseColMat, SymbolicSparseColMat, Triplet};
+use faer::{Conj, MatMut, Par, Side, Spec};
+
+/// A saddle-point system of fixed sparsity, factorised afresh at each call.
+pub struct KktSolver {
+    dim: usize,
+    nnz_in: usize,
+    /// Original index → elimination position.
+    pos: Vec<usize>,
+    /// Indices of the input triplets on or above the diagonal (in position space): faer reads the
+    /// upper triangle.
+    lower: Vec<usize>,
+    pattern: SymbolicSparseColMat<usize>,
+    order: Argsort<usize>,
+    symbolic: SymbolicCholesky<usize>,
+    l_values: Vec<f64>,
+    buf: MemBuffer,
+}
+
+fn err(what: &str) -> HoopError {
+    HoopError::param("solver", format!("sparse {what} failed"))
+}
+
+impl KktSolver {
+    /// Symbolic analysis of the `dim × dim` matrix given (both triangles) by `trip`; `fwd[k]` is
+    /// the original index eliminated k-th.
+    pub fn new(dim: usize, fwd: &[usize], trip: &[Triplet<usize, usize, f64>]) -> Result<Self> {
+        if fwd.len() != dim {
+            return Err(err("ordering"));
+        }
+        let mut pos = vec![usize::MAX; dim];
+        for (k, &i) in fwd.iter().enumerate() {
+            if i >= dim || pos[i] != usize::MAX {
+                return Err(err("ordering"));
+            }
+            pos[i] = k;
+        }
+        let lower: Vec<usize> = (0..trip.len())
+            .filter(|&k| pos[trip[k].row] <= pos[trip[k].col])
+            .collect();
+        // every diagonal entry in the pattern (the multipliers' are structurally zero)
+        let idx: Vec<Pair<usize, usize>> = lower
+            .iter()
+            .map(|&k| Pair {
+                row: pos[trip[k].row],
+                col: pos[trip[k].col],
+            })
+            .chain((0..dim).map(|i| Pair { row: i, col: i }))
+            .collect();
+        let (pattern, order) = SymbolicSparseColMat::<usize>::try_new_from_indices(dim, dim, &idx)
+            .map_err(|_| err("pattern"))?;
+        let symbolic = factorize_symbolic_cholesky(
+            pattern.as_ref(),
+            Side::Upper,
+            SymmetricOrdering::Identity,
+            // a narrow band: simplicial beats supernodal here (measured at N = 256)
+            CholeskySymbolicParams {
+                supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SIMPLICIAL,
+                ..Default::default()
+            },
+        )
+        .map_err(|_| err("symbolic LDLT"))?;
+        let params: Spec<LdltParams, f64> = Default::default();
+        let req = StackReq::any_of(&[
+            symbolic.factorize_numeric_ldlt_scratch::<f64>(Par::Seq, params),
+            symbolic.solve_in_place_scratch::<f64>(1, Par::Seq),
+        ]);
+        let buf = MemBuffer::try_new(req).map_err(|_| err("workspace"))?;
+        let l_values = vec![0.0; symbolic.len_val()];
+        Ok(Self {
+            dim,
+            nnz_in: trip.len(),
+            pos,
+            lower,
+            pattern,
+            order,
+            symbolic,
+            l_values,
+            buf,
+        })
+    }
+
+    /// True when `trip` has the size and length this solver was built for.
+    pub fn fits(&self, dim: usize, trip: &[Triplet<usize, usize, f64>]) -> bool {
+        self.dim == dim && self.nnz_in == trip.len()
+    }
+
+    /// Solve `A x = rhs` for the values of `trip` (same assembly order as at construction).
+    pub fn solve(&mut self, trip: &[Triplet<usize, usize, f64>], rhs: &[f64]) -> Result<Vec<f64>> {
+        let n = self.dim;
+        let vals: Vec<f64> = self
+            .lower
+            .iter()
+            .map(|&k| trip[k].val)
+            .chain(std::iter::repeat_n(0.0, n))
+            .collect();
+        let a =
+            SparseColMat::<usize, f64>::new_from_argsort(self.pattern.clone(), &self.order, &vals)
+                .map_err(|_| err("assembly"))?;
+        let stack = MemStack::new(&mut self.buf);
+        self.symbolic
+            .factorize_numeric_ldlt::<f64>(
+                &mut self.l_values,
+                a.as_ref(),
+                Side::Upper,
+                LdltRegularization::default(),
+                Par::Seq,
+                stack,
+                Default::default(),
+            )
+            .map_err(|_| err("LDLT (zero pivot)"))?;
+        let mut x = self.solve_permuted(rhs);
+        // one step of iterative refinement: r = rhs − A x
+        let mut r = rhs.to_vec();
+        for t in trip {
+            r[t.row] -= t.val * x[t.col];
+        }
+        let scale = rhs.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        if r.iter().any(|v| v.abs() > 1e-15 * scale) {
+            let dx = self.solve_permuted(&r);
+            for (xi, d) in x.iter_mut().zip(dx) {
+                *xi += d;
+            }
+        }
+        if x.iter().any(|v| !v.is_finite()) {
+            return Err(err("solve (singular matrix)"));
+        }
+        Ok(x)
+    }
+
+    /// Apply the factorisation to `rhs` (original indices).
+    fn solve_permuted(&mut self, rhs: &[f64]) -> Vec<f64> {
+        let n = self.dim;
+        let mut y = vec![0.0; n];
+        for (i, v) in rhs.iter().enumerate() {
+            y[self.pos[i]] = *v;
+        }
+        let ldlt = LdltRef::<'_, usize, f64>::new(&self.symbolic, &self.l_values);
+        let stack = MemStack::new(&mut self.buf);
+        ldlt.solve_in_place_with_conj(
+            Conj::No,
+            MatMut::from_column_major_slice_mut(&mut y, n, 1),
+            Par::Seq,
+            stack,
+        );
+        (0..n).map(|i| y[self.pos[i]]).collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A chain of 6 unit masses in 1-D, coupled springs, with constraints x_{i+1} = x_i
+    /// (cyclic): the solution is the mean-preserving projection.
+    #[test]
+    fn solves_a_cyclic_saddle_point_system() {
+        let n = 6;
+        let mut t = Vec::new();
+        for i in 0..n {
+            t.push(Triplet::new(i, i, 2.0 + i as f64 * 0.1));
+            let j = (i + 1) % n;
+            t.push(Triplet::new(i, j, -0.3));
+            t.push(Triplet::new(j, i, -0.3));
+        }
+        // constraints between neighbours, all but one (independent rows)
+        let rows: Vec<usize> = (0..n - 1).collect();
+        for (r, &i) in rows.iter().enumerate() {
+            let j = i + 1;
+            for (node, s) in [(i, -1.0), (j, 1.0)] {
+                t.push(Triplet::new(n + r, node, s));
+                t.push(Triplet::new(node, n + r, s));
+            }
+        }
+        let dim = n + rows.len();
+        let mut fwd = Vec::new();
+        for i in 0..n {
+            fwd.push(i);
+            if i >= 1 {
+                fwd.push(n + i - 1);
+            }
+        }
+        let rhs: Vec<f64> = (0..dim)
+            .map(|k| if k < n { (k as f64).sin() } else { 0.0 })
+            .collect();
+        let mut s = KktSolver::new(dim, &fwd, &t).unwrap();
+        let x = s.solve(&t, &rhs).unwrap();
+        let mut r = rhs.clone();
+        for e in &t {
+            r[e.row] -= e.val * x[e.col];
+        }
+        assert!(r.iter().all(|v| v.abs() < 1e-13), "{r:?}");
+        assert!((1..n).all(|i| (x[i] - x[0]).abs() < 1e-13));
+    }
+}
