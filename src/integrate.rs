@@ -1,22 +1,20 @@
 //! The implicit integrator of a flexible coil (seed §3.4.6, PHYSICS.md §2-3).
 //!
-//! One step of length `h` from `(x, v)`:
-//! 1. damping half-step `(M + h/2 D) v' = M v` with the inextensible rows `G v' = 0` (one sparse
-//!    KKT solve; D is the deformation-only damping of [`crate::mechanics`]);
-//! 2. kick `v⁺ = v' + h/2 M⁻¹ F(x)` and drift `x₁ = x + h v⁺ − h²/2 M⁻¹ Gᵀ(x) σ` with the tensions
-//!    `σ` solving `c(x₁) = α σ` by Newton (cyclic tridiagonal, O(N)): inextensible rows hold
-//!    their length to round-off, elastic rows take the tension at the end of the step
-//!    (unconditionally stable, so the axial wave speed never limits the step);
-//! 3. kick `(M + h²/4 K_b) v₁ = M v½ + h/2 (F(x₁) − Gᵀσ_el)` with `G(x₁) v₁ = 0` (KKT; `K_b` the
-//!    Gauss-Newton bending stiffness, which makes bending implicit);
-//! 4. damping half-step as in 1.
+//! One step of length `h` from `(x₀, v₀)`, a Strang splitting of the explicit magnetic force `F`
+//! around an implicit midpoint stage for everything stiff (docs/expand.md):
+//! 1. shape damping over h/2; kick `v⁺ = v₀ + h/2 M⁻¹F(x₀)`;
+//! 2. `M(v̄ − v⁺) = h/2 (F_b + F_c − D v̄)(x̄) − Gᵀλ`, `x̄ = x₀ + h v̄/2`, `x₁ = x₀ + h v̄`, with
+//!    discrete-gradient segment directions and `c(x₁) = 0` (inextensible) or `(c₀ + c₁)/2 = ασ`
+//!    (elastic), `λ = hσ/2`: chord Newton on the sparse saddle-point system ([`crate::kkt`],
+//!    O(N)), lengths restored after every update by an O(N) nonlinear projection;
+//! 3. `v₁ = 2v̄ − v⁺ + h/2 M⁻¹F(x₁)`, projected on `G(x₁) v = 0`; shape damping over h/2.
 //!
-//! Without damping, bending or elastic rows this is RATTLE, symplectic and time-reversible. The
-//! magnetic force `F` is explicit (lagged), with its net force and torque, a discretisation
-//! residual, removed so that momentum is conserved exactly. The local error estimate
-//! `h²/6 max |a₁ − a₀|` (change of node acceleration over the step) controls the step size
-//! against `tolerance × R`, `R = P/2π`; steps that bring non-adjacent wire closer than `2a` are
-//! rejected and retried at a quarter of the length.
+//! Tension (axial and transverse), bending, contact and damping are implicit, so no wave speed
+//! limits the step. `F` has its net force and torque, a discretisation residual, removed, and
+//! every implicit force is central or rotation-invariant at `x̄`: momentum and angular momentum
+//! are conserved. The error estimate is the distance from a Taylor predictor filtered through
+//! the Newton matrix, against `tolerance × R`, `R = P/2π`; steps that bring non-adjacent wire
+//! closer than `2a` are rejected and retried at a quarter of the length.
 
 use crate::error::{HoopError, Result};
 use crate::kkt::KktSolver;
@@ -100,6 +98,13 @@ pub struct State {
     /// `KE + U_el + W_diss − W_forces = const` isolates time-stepping error from the
     /// force-versus-inductance consistency of the spatial discretisation.
     pub work_forces: f64,
+    /// Mean node acceleration over the last step, `(v₁ − v₀)/h` (m/s²): the error estimate's
+    /// predictor.
+    #[serde(default)]
+    pub accel: Vec<[f64; 3]>,
+    /// Length of the last accepted step (s).
+    #[serde(default)]
+    pub h_last: f64,
 }
 
 /// Why a step attempt failed.
@@ -111,11 +116,29 @@ enum StepFail {
 /// Reusable scratch: symbolic factorisations (the sparsity never changes during a run).
 #[derive(Default)]
 pub struct Workspace {
-    kkt_damp: Option<KktSolver>,
     kkt_kick: Option<KktSolver>,
     f_cons: Option<Vec<Vec3>>,
-    /// Quintuple projectors at the current positions (reused by the next step).
-    quint: Option<Quintuples>,
+    /// Step size (s), steps since, and Newton iterations of the last use of the factorised
+    /// Newton matrix.
+    jac_h: f64,
+    jac_age: usize,
+    jac_iters: usize,
+}
+
+/// The solution of the implicit midpoint stage.
+struct Midpoint {
+    /// Mean velocity over the step (m/s).
+    vb: Vec<Vec3>,
+    /// Segment impulses `h σ/2` (N s).
+    lam: Vec<f64>,
+    /// End positions (m).
+    x1: Vec<Vec3>,
+    /// Bending and contact forces at the midpoint (N).
+    fint: Vec<Vec3>,
+    /// Damping force `D v̄` at the midpoint (N).
+    dv: Vec<Vec3>,
+    /// Newton iterations.
+    iters: usize,
 }
 
 /// Sparse 3x3 blocks `(row node, column node, block)`.
@@ -129,13 +152,6 @@ fn to_a(a: &[Vec3]) -> Vec<[f64; 3]> {
 }
 
 impl ExpandModel {
-    /// Inextensible rows (segments with zero compliance).
-    fn rows(&self) -> Vec<usize> {
-        (0..self.mech.len())
-            .filter(|&j| self.mech.compliance[j] == 0.0)
-            .collect()
-    }
-
     /// Magnetic force at `x` for effective current `i_eff`, with net force and torque removed.
     pub fn magnetic_force(&self, x: &[Vec3], i_eff: f64) -> Result<Vec<Vec3>> {
         let coil = crate::geometry::Polyline::new(x.to_vec())?;
@@ -173,30 +189,22 @@ impl ExpandModel {
         }
     }
 
-    /// Conservative forces (magnetic + bending + contact) and the contact energy.
-    fn forces(&self, x: &[Vec3], i_eff: f64) -> Result<(Vec<Vec3>, f64)> {
+    /// The implicit internal forces at `x` (bending + contact, N) and the contact energy (J).
+    fn internal_forces(&self, x: &[Vec3]) -> (Vec<Vec3>, f64) {
         let mut f = vec![Vec3::zeros(); x.len()];
         let uc = self.mech.add_contact_force(x, &mut f);
-        self.add_smooth_forces(x, i_eff, &mut f)?;
-        Ok((f, uc))
-    }
-
-    /// Add the magnetic and bending forces at `x` to `f`.
-    fn add_smooth_forces(&self, x: &[Vec3], i_eff: f64, f: &mut [Vec3]) -> Result<()> {
-        for (a, b) in f.iter_mut().zip(self.magnetic_force(x, i_eff)?) {
-            *a += b;
-        }
-        self.mech.add_bending_force(x, f);
-        Ok(())
+        self.mech.add_bending_force(x, &mut f);
+        (f, uc)
     }
 
     /// A state at rest at `x` (m).
     pub fn initial_state(&self, x: &[Vec3], ws: &mut Workspace) -> Result<State> {
+        let n = x.len();
         let l = self.inductance(x)?;
         let i0 = self.magnetic.current_a;
-        let (f, uc) = self.forces(x, i0)?;
+        let f = self.magnetic_force(x, i0)?;
+        let uc = self.mech.add_contact_force(x, &mut vec![Vec3::zeros(); n]);
         ws.f_cons = Some(f);
-        let n = x.len();
         let mut st = State {
             t: 0.0,
             x: to_a(x),
@@ -215,6 +223,8 @@ impl ExpandModel {
             energy0: 0.0,
             energy0_mech: 0.0,
             work_forces: 0.0,
+            accel: Vec::new(),
+            h_last: 0.0,
         };
         let e = self.energy(&st, uc);
         st.energy0 = e.total;
@@ -271,19 +281,18 @@ impl ExpandModel {
                 ));
             }
             match self.try_step(st, ws, h) {
-                Ok((_, _, _, err)) if !err.is_finite() => {
+                Ok((_, _, err)) if !err.is_finite() => {
                     if std::env::var_os("HOOP_DEBUG").is_some() {
                         eprintln!("non-finite error estimate at h = {h:e}");
                     }
                     st.rejected += 1;
                     h *= 0.25;
                 }
-                Ok((new, f_new, q_new, err)) => {
+                Ok((new, f_new, err)) => {
                     let tol = self.tolerance * self.radius;
                     if err <= tol {
                         *st = new;
                         ws.f_cons = Some(f_new);
-                        ws.quint = Some(q_new);
                         st.steps += 1;
                         let fac = if err > 0.0 {
                             (0.9 * (tol / err).powf(1.0 / 3.0)).clamp(0.3, 2.0)
@@ -311,23 +320,22 @@ impl ExpandModel {
         }
     }
 
-    /// Damping half-step with velocity projection: `[M + τ D, Gᵀ; G, 0] [v'; μ] = [M v; 0]`.
-    #[allow(clippy::too_many_arguments)]
-    fn damp_project(
+    /// The Newton matrix of the implicit stage,
+    /// `[M + h/2 D + h²/4 (K_b + K_σ), Gᵀ; G, −4α/h²]` at `x` (the step's start; `G` along the
+    /// segments of `x_rows`), as triplets:
+    /// `D` the damping, `K_b` the bending and `K_σ` the geometric stiffness of the tensions
+    /// `sigma`, `G` the segment rows, `α` the compliances. The pattern does not change in a run.
+    fn newton_matrix(
         &self,
         x: &[Vec3],
+        x_rows: &[Vec3],
         quint: &Quintuples,
-        v: &[Vec3],
-        tau: f64,
-        stiff: Option<(&Blocks, f64)>,
-        extra_rhs: Option<&[Vec3]>,
-        cache: &mut Option<KktSolver>,
-    ) -> Result<Vec<Vec3>> {
+        sigma: &[f64],
+        h: f64,
+    ) -> Vec<Triplet<usize, usize, f64>> {
         let n = x.len();
-        let rows = self.rows();
         let m = &self.mech.mass;
-        let size = 3 * n + rows.len();
-        let mut t = Vec::with_capacity(9 * 9 * n + 12 * rows.len() + 3 * n);
+        let mut t = Vec::with_capacity(9 * 29 * n + 13 * n);
         for (i, mi) in m.iter().enumerate() {
             for c in 0..3 {
                 t.push(Triplet::new(3 * i + c, 3 * i + c, *mi));
@@ -342,121 +350,232 @@ impl ExpandModel {
                 }
             }
         };
-        if tau > 0.0 && self.mech.damping > 0.0 {
-            add_blocks(&self.mech.damping_blocks(quint), tau);
-        }
-        if let Some((kb, s)) = stiff {
-            add_blocks(kb, s);
-        }
-        let dirs = Mechanics::directions(x);
-        for (r, &j) in rows.iter().enumerate() {
-            let e = dirs[j];
+        add_blocks(&self.mech.damping_blocks(quint), 0.5 * h);
+        add_blocks(&self.mech.bending_blocks(quint), 0.25 * h * h);
+        add_blocks(&self.mech.geometric_blocks(x, sigma), 0.25 * h * h);
+        let dirs = Mechanics::directions(x_rows);
+        for (j, (e, al)) in dirs.iter().zip(&self.mech.compliance).enumerate() {
             let k = (j + 1) % n;
             for c in 0..3 {
                 for (node, sgn) in [(j, -1.0), (k, 1.0)] {
-                    t.push(Triplet::new(3 * n + r, 3 * node + c, sgn * e[c]));
-                    t.push(Triplet::new(3 * node + c, 3 * n + r, sgn * e[c]));
+                    t.push(Triplet::new(3 * n + j, 3 * node + c, sgn * e[c]));
+                    t.push(Triplet::new(3 * node + c, 3 * n + j, sgn * e[c]));
                 }
             }
+            t.push(Triplet::new(3 * n + j, 3 * n + j, -4.0 * al / (h * h)));
         }
-        let mut rhs = vec![0.0; size];
-        for i in 0..n {
-            for c in 0..3 {
-                rhs[3 * i + c] = m[i] * v[i][c] + extra_rhs.map_or(0.0, |e| e[i][c]);
-            }
-        }
-        if !cache.as_ref().is_some_and(|c| c.fits(size, &t)) {
-            // each segment's multiplier right after its second node: banded elimination
-            let mut fwd = Vec::with_capacity(size);
-            let mut after = vec![Vec::new(); n];
-            for (r, &j) in rows.iter().enumerate() {
-                after[(j + 1) % n].push(3 * n + r);
-            }
-            for (i, extra) in after.iter().enumerate() {
-                fwd.extend([3 * i, 3 * i + 1, 3 * i + 2]);
-                fwd.extend(extra);
-            }
-            *cache = Some(KktSolver::new(size, &fwd, &t)?);
-        }
-        let solver = cache
-            .as_mut()
-            .ok_or_else(|| HoopError::param("solver", "sparse workspace missing"))?;
-        let sol = solver.solve(&t, &rhs)?;
-        Ok((0..n)
-            .map(|i| Vec3::new(sol[3 * i], sol[3 * i + 1], sol[3 * i + 2]))
-            .collect())
+        t
     }
 
-    /// Newton solve of the drift: `x₁ = y − h²/2 M⁻¹ G(x)ᵀ σ` with `c(x₁) = α σ`.
-    fn drift(
-        &self,
-        x: &[Vec3],
-        y: &[Vec3],
-        h: f64,
-        sigma0: &[f64],
-    ) -> std::result::Result<(Vec<Vec3>, Vec<f64>), StepFail> {
+    /// Factorise the Newton matrix, building the symbolic analysis on first use: each segment's
+    /// row right after its second node (a banded elimination order).
+    fn factorize(
+        ws_kkt: &mut Option<KktSolver>,
+        n: usize,
+        t: &[Triplet<usize, usize, f64>],
+    ) -> Result<()> {
+        let size = 4 * n;
+        if !ws_kkt.as_ref().is_some_and(|c| c.fits(size, t)) {
+            let mut fwd = Vec::with_capacity(size);
+            for i in 0..n {
+                fwd.extend([3 * i, 3 * i + 1, 3 * i + 2, 3 * n + (i + n - 1) % n]);
+            }
+            *ws_kkt = Some(KktSolver::new(size, &fwd, t)?);
+        }
+        ws_kkt
+            .as_mut()
+            .ok_or_else(|| HoopError::param("solver", "sparse workspace missing"))?
+            .factorize(t)
+    }
+
+    /// Remove the velocity along the inextensible segments, `G(x) v = 0`, by the M-orthogonal
+    /// projection `v ← v − M⁻¹Gᵀμ`, `(G M⁻¹ Gᵀ) μ = G v` (cyclic tridiagonal, O(N)); the
+    /// corrections are equal and opposite along each segment, so momentum and angular momentum
+    /// are unchanged. Only when every segment is inextensible.
+    fn project_velocity(&self, x: &[Vec3], v: &mut [Vec3]) {
         let n = x.len();
+        if n < 3 || self.mech.compliance.iter().any(|&a| a != 0.0) {
+            return;
+        }
         let m = &self.mech.mass;
-        let alpha = &self.mech.compliance;
-        let g0 = Mechanics::directions(x);
-        let k = 0.5 * h * h;
-        let mut sigma = sigma0.to_vec();
-        let pos = |sigma: &[f64]| -> Vec<Vec3> {
+        let e = Mechanics::directions(x);
+        let (mut lo, mut di, mut up, mut b) =
+            (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        for j in 0..n {
+            let jp = (j + 1) % n;
+            let jm = (j + n - 1) % n;
+            di[j] = 1.0 / m[j] + 1.0 / m[jp];
+            lo[j] = -e[j].dot(&e[jm]) / m[j];
+            up[j] = -e[j].dot(&e[jp]) / m[jp];
+            b[j] = e[j].dot(&(v[jp] - v[j]));
+        }
+        let mu = crate::geometry::spline::solve_cyclic_tridiagonal(&lo, &di, &up, &b);
+        if mu.iter().any(|x| !x.is_finite()) {
+            return;
+        }
+        for j in 0..n {
+            let jp = (j + 1) % n;
+            v[j] += e[j] * (mu[j] / m[j]);
+            v[jp] -= e[j] * (mu[j] / m[jp]);
+        }
+    }
+
+    /// Move the end positions `y` onto the inextensible lengths along fixed segment directions
+    /// `dirs`: `x₁ = y − M⁻¹Gᵀμ` (G rows `∓dirs_j` at nodes j, j+1) with `c(x₁) = 0`, Newton on
+    /// `μ` (cyclic tridiagonal, O(N), quadratic convergence). Only when every segment is
+    /// inextensible; `None` when it does not converge.
+    fn project_positions(
+        &self,
+        dirs: &[Vec3],
+        y: &[Vec3],
+        len_tol: f64,
+    ) -> Option<(Vec<Vec3>, Vec<f64>)> {
+        let n = y.len();
+        let m = &self.mech.mass;
+        let mut mu = vec![0.0; n];
+        for _ in 0..30 {
             let mut x1 = y.to_vec();
             for j in 0..n {
-                let jp = (j + 1) % n;
-                // force -G^T sigma: node j gets +sigma e, node j+1 gets -sigma e
-                x1[j] += g0[j] * (k * sigma[j] / m[j]);
-                x1[jp] -= g0[j] * (k * sigma[j] / m[jp]);
+                let k = (j + 1) % n;
+                x1[j] += dirs[j] * (mu[j] / m[j]);
+                x1[k] -= dirs[j] * (mu[j] / m[k]);
             }
-            x1
-        };
-        // converged when every length is within 1e-12 of its rest length, or within the
-        // round-off of lengths computed from coordinates of size |x|
-        let lmin = self.mech.rest.iter().cloned().fold(f64::INFINITY, f64::min);
-        let xscale = y.iter().map(|p| p.amax()).fold(0.0, f64::max);
-        let thresh = 1e-12 * lmin + 8.0 * f64::EPSILON * xscale;
-        for _ in 0..30 {
-            let x1 = pos(&sigma);
             let c = self.mech.constraint(&x1);
-            let r: Vec<f64> = (0..n).map(|j| c[j] - alpha[j] * sigma[j]).collect();
-            let rmax = r.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-            if !rmax.is_finite() {
-                return Err(StepFail::Reject);
+            let cmax = c.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+            if !cmax.is_finite() {
+                return None;
             }
-            if rmax <= thresh {
-                return Ok((x1, sigma));
+            if cmax <= len_tol {
+                return Some((x1, mu));
             }
-            // dr_j/dsigma_l = G1_j . d x1/dsigma_l - alpha_j delta_jl
             let g1 = Mechanics::directions(&x1);
             let (mut lo, mut di, mut up) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
             for j in 0..n {
-                let jp = (j + 1) % n;
+                let k = (j + 1) % n;
                 let jm = (j + n - 1) % n;
-                // x1_j depends on sigma_j (+) and sigma_{j-1} (-); x1_{j+1} on sigma_j (-), sigma_{j+1} (+)
-                // c_j = |x1_{j+1} - x1_j|
-                let dd = -g1[j].dot(&g0[j]) * k * (1.0 / m[jp] + 1.0 / m[j]) - alpha[j];
-                let dl = g1[j].dot(&g0[jm]) * k / m[j]; // via x1_j from sigma_{j-1}
-                let du = g1[j].dot(&g0[jp]) * k / m[jp]; // via x1_{j+1} from sigma_{j+1}
-                di[j] = dd;
-                lo[j] = dl;
-                up[j] = du;
+                di[j] = -g1[j].dot(&dirs[j]) * (1.0 / m[k] + 1.0 / m[j]);
+                up[j] = g1[j].dot(&dirs[k]) / m[k];
+                lo[j] = g1[j].dot(&dirs[jm]) / m[j];
             }
-            let neg: Vec<f64> = r.iter().map(|v| -v).collect();
-            // cyclic tridiagonal: O(N) Thomas + Sherman-Morrison
-            let d = if n >= 3 {
-                crate::geometry::spline::solve_cyclic_tridiagonal(&lo, &di, &up, &neg)
-            } else {
-                return Err(StepFail::Reject);
-            };
+            let neg: Vec<f64> = c.iter().map(|v| -v).collect();
+            let d = crate::geometry::spline::solve_cyclic_tridiagonal(&lo, &di, &up, &neg);
             if d.iter().any(|v| !v.is_finite()) {
-                return Err(StepFail::Reject);
+                return None;
             }
             for j in 0..n {
-                sigma[j] += d[j];
+                mu[j] += d[j];
             }
         }
-        Err(StepFail::Reject)
+        None
+    }
+
+    /// The implicit midpoint stage: `M(v̄ − v⁺) = h/2 (F_b + F_c − D v̄)(x̄) − Gᵀλ` with the
+    /// discrete-gradient segment directions `(e₀ + e₁)/(|e₀| + |e₁|)`, `c(x₁) = 0` (inextensible)
+    /// or `(c₀ + c₁)/2 = α σ` (elastic), `x̄ = x₀ + h v̄/2`, `x₁ = x₀ + h v̄`, `λ = h σ/2`; chord
+    /// Newton with the factorised `kkt`. `None` when it does not converge in `max_it`.
+    #[allow(clippy::too_many_arguments)]
+    fn midpoint_solve(
+        &self,
+        x0: &[Vec3],
+        vp: &[Vec3],
+        lam0: Vec<f64>,
+        h: f64,
+        (len_tol, pos_tol): (f64, f64),
+        kkt: &mut KktSolver,
+        max_it: usize,
+    ) -> std::result::Result<Option<Midpoint>, StepFail> {
+        let n = x0.len();
+        let m = &self.mech.mass;
+        let alpha = &self.mech.compliance;
+        let c0 = self.mech.constraint(x0);
+        let mut vb = vp.to_vec();
+        let mut lam = lam0;
+        let all_inextensible = alpha.iter().all(|&a| a == 0.0);
+        // the lengths are held exactly at every iterate by a nonlinear projection (SHAKE-like,
+        // O(N)), which leaves the Newton iteration only the bending, damping and tension coupling
+        let project =
+            |vb: &mut Vec<Vec3>, lam: &mut Vec<f64>| -> std::result::Result<(), StepFail> {
+                if !all_inextensible {
+                    return Ok(());
+                }
+                let xm: Vec<Vec3> = (0..n).map(|i| x0[i] + vb[i] * (0.5 * h)).collect();
+                let y: Vec<Vec3> = (0..n).map(|i| x0[i] + vb[i] * h).collect();
+                let dirs = Mechanics::directions(&xm);
+                let (x1, mu) = self
+                    .project_positions(&dirs, &y, len_tol)
+                    .ok_or(StepFail::Reject)?;
+                for i in 0..n {
+                    vb[i] = (x1[i] - x0[i]) / h;
+                }
+                for j in 0..n {
+                    lam[j] += mu[j] / h;
+                }
+                Ok(())
+            };
+        project(&mut vb, &mut lam)?;
+        let mut last_dx = f64::INFINITY;
+        let mut converged = None;
+        for it in 0..max_it {
+            let x1: Vec<Vec3> = (0..n).map(|i| x0[i] + vb[i] * h).collect();
+            let xm: Vec<Vec3> = (0..n).map(|i| x0[i] + vb[i] * (0.5 * h)).collect();
+            let (fint, uc) = self.internal_forces(&xm);
+            if !uc.is_finite() {
+                return Err(StepFail::Reject);
+            }
+            let dv = self.mech.damping_force(&xm, &vb);
+            let c1 = self.mech.constraint(&x1);
+            let mut r = vec![0.0; 4 * n];
+            for i in 0..n {
+                let ri = (vb[i] - vp[i]) * m[i] - (fint[i] - dv[i]) * (0.5 * h);
+                for c in 0..3 {
+                    r[3 * i + c] = ri[c];
+                }
+            }
+            let mut cmax: f64 = 0.0;
+            for j in 0..n {
+                let k = (j + 1) % n;
+                // discrete gradient of the length: (e₀ + e₁)/(|e₀| + |e₁|)
+                let (e0, e1) = (x0[k] - x0[j], x1[k] - x1[j]);
+                let g = (e0 + e1) / (e0.norm() + e1.norm());
+                for c in 0..3 {
+                    r[3 * j + c] -= g[c] * lam[j];
+                    r[3 * k + c] += g[c] * lam[j];
+                }
+                r[3 * n + j] = if alpha[j] == 0.0 {
+                    cmax = cmax.max(c1[j].abs());
+                    c1[j] / h
+                } else {
+                    (c0[j] + c1[j]) / h - 4.0 * alpha[j] / (h * h) * lam[j]
+                };
+            }
+            if !r.iter().all(|v| v.is_finite()) {
+                return Err(StepFail::Reject);
+            }
+            if cmax <= len_tol && last_dx <= pos_tol {
+                converged = Some(Midpoint {
+                    vb: vb.clone(),
+                    lam: lam.clone(),
+                    x1,
+                    fint,
+                    dv,
+                    iters: it,
+                });
+                break;
+            }
+            let neg: Vec<f64> = r.iter().map(|v| -v).collect();
+            let d = kkt.solve_unrefined(&neg).map_err(|_| StepFail::Reject)?;
+            last_dx = 0.0;
+            for i in 0..n {
+                let di = Vec3::new(d[3 * i], d[3 * i + 1], d[3 * i + 2]);
+                vb[i] += di;
+                last_dx = last_dx.max(di.norm() * h);
+            }
+            for j in 0..n {
+                lam[j] += d[3 * n + j];
+            }
+            project(&mut vb, &mut lam)?;
+        }
+        Ok(converged)
     }
 
     fn try_step(
@@ -464,22 +583,15 @@ impl ExpandModel {
         st: &State,
         ws: &mut Workspace,
         h: f64,
-    ) -> std::result::Result<(State, Vec<Vec3>, Quintuples, f64), StepFail> {
+    ) -> std::result::Result<(State, Vec<Vec3>, f64), StepFail> {
         let n = st.x.len();
         let x0 = to_v(&st.x);
         let v0 = to_v(&st.v);
         let m = &self.mech.mass;
-        let q0_fresh;
-        let q0 = match &ws.quint {
-            Some(q) => q,
-            None => {
-                q0_fresh = self.mech.quintuples(&x0);
-                &q0_fresh
-            }
-        };
+        let fatal = StepFail::Fatal;
         let f0 = match &ws.f_cons {
             Some(f) => f.clone(),
-            None => self.forces(&x0, st.current).map_err(StepFail::Fatal)?.0,
+            None => self.magnetic_force(&x0, st.current).map_err(fatal)?,
         };
         let ke = |v: &[Vec3]| -> f64 {
             v.iter()
@@ -487,95 +599,135 @@ impl ExpandModel {
                 .map(|(v, m)| 0.5 * m * v.norm_squared())
                 .sum()
         };
-        // 1. damping half-step
-        let mut va = self
-            .damp_project(&x0, q0, &v0, 0.5 * h, None, None, &mut ws.kkt_damp)
-            .map_err(StepFail::Fatal)?;
+        // 1. shape damping over h/2, magnetic half kick
+        let mut va = v0.clone();
         shape_damp(&x0, &mut va, m, self.mech.shape_damping * 0.5 * h);
         let mut dissipated = ke(&v0) - ke(&va);
-        // 2. kick + constrained drift
-        let vk: Vec<Vec3> = (0..n).map(|i| va[i] + f0[i] * (0.5 * h / m[i])).collect();
-        let y: Vec<Vec3> = (0..n).map(|i| x0[i] + vk[i] * h).collect();
-        let (x1, sigma) = self.drift(&x0, &y, h, &st.tension)?;
-        let vhalf: Vec<Vec3> = (0..n).map(|i| (x1[i] - x0[i]) / h).collect();
-        if x1
-            .iter()
-            .any(|p| !(p.x.is_finite() && p.y.is_finite() && p.z.is_finite()))
-        {
+        let vp: Vec<Vec3> = (0..n).map(|i| va[i] + f0[i] * (0.5 * h / m[i])).collect();
+        // 2. implicit midpoint of the internal mechanics, chord Newton in (v̄, λ = h σ/2); the
+        // factorised Newton matrix is kept while the step size stays within 25% and Newton
+        // converges quickly, and refreshed (and the solve retried) when it does not
+        let lmin = self.mech.rest.iter().cloned().fold(f64::INFINITY, f64::min);
+        let xscale = x0.iter().map(|p| p.amax()).fold(0.0, f64::max);
+        // Newton stops when its last correction moves the nodes by 1% of the local error
+        // tolerance and every inextensible length is within 1e-11 (or round-off) of its rest
+        let tols = (
+            1e-11 * lmin + 8.0 * f64::EPSILON * xscale,
+            1e-2 * self.tolerance * self.radius,
+        );
+        let lam0: Vec<f64> = st.tension.iter().map(|s| 0.5 * h * s).collect();
+        let mut solved = None;
+        for fresh in [false, true] {
+            let stale = ws.kkt_kick.is_none()
+                || (h / ws.jac_h - 1.0).abs() > 0.25
+                || ws.jac_iters > 6
+                || ws.jac_age >= 50;
+            if fresh || stale {
+                // Jacobian at the step's start, segment rows along the predicted midpoint's
+                let xp: Vec<Vec3> = (0..n).map(|i| x0[i] + vp[i] * (0.5 * h)).collect();
+                let q0 = self.mech.quintuples(&x0);
+                let jac = self.newton_matrix(&x0, &xp, &q0, &st.tension, h);
+                Self::factorize(&mut ws.kkt_kick, n, &jac).map_err(fatal)?;
+                ws.jac_h = h;
+                ws.jac_age = 0;
+            }
+            let kkt = ws.kkt_kick.as_mut().ok_or(StepFail::Reject)?;
+            let max_it = if fresh || stale { 25 } else { 8 };
+            if let Some(sol) = self.midpoint_solve(&x0, &vp, lam0.clone(), h, tols, kkt, max_it)? {
+                ws.jac_iters = sol.iters;
+                ws.jac_age += 1;
+                solved = Some(sol);
+                break;
+            }
+            if fresh || stale {
+                break;
+            }
+        }
+        let Some(Midpoint {
+            vb,
+            lam,
+            x1,
+            fint,
+            dv,
+            ..
+        }) = solved
+        else {
+            return Err(StepFail::Reject);
+        };
+        let mut v1: Vec<Vec3> = (0..n).map(|i| vb[i] * 2.0 - vp[i]).collect();
+        dissipated += h * (0..n).map(|i| vb[i].dot(&dv[i])).sum::<f64>();
+        let work_internal: f64 = (0..n).map(|i| fint[i].dot(&(x1[i] - x0[i]))).sum();
+        // contact at the end: a step that brings non-adjacent wire to 2a is rejected before
+        // any O(N²) work
+        let uc1 = self
+            .mech
+            .add_contact_force(&x1, &mut vec![Vec3::zeros(); n]);
+        if !uc1.is_finite() {
             return Err(StepFail::Reject);
         }
-        // contact first: a step that brings non-adjacent wire to 2a (infinite barrier energy)
-        // is rejected before any O(N²) work
-        let mut f1 = vec![Vec3::zeros(); n];
-        let uc = self.mech.add_contact_force(&x1, &mut f1);
-        if !uc.is_finite() {
-            return Err(StepFail::Reject);
-        }
-        // 3. forces at x1, current law
-        // the inductance (O(N²)) is needed every step only when it sets the current; at constant
-        // current the supply work I²(L − L0) is a function of state, evaluated at outputs
+        // 3. current law, magnetic half kick, velocity projection, shape damping over h/2
+        // (the inductance, O(N²), is needed every step only when it sets the current)
         let l1 = match self.mode {
-            CurrentMode::Persistent => self.inductance(&x1).map_err(StepFail::Fatal)?,
+            CurrentMode::Persistent => self.inductance(&x1).map_err(fatal)?,
             CurrentMode::Constant => st.inductance,
         };
         let i1 = self.current_for(st, l1);
-        self.add_smooth_forces(&x1, i1, &mut f1)
-            .map_err(StepFail::Fatal)?;
-        let mut rhs: Vec<Vec3> = f1.iter().map(|f| f * (0.5 * h)).collect();
-        // elastic rows: tension at x1 as a force
-        let dirs1 = Mechanics::directions(&x1);
-        let c1 = self.mech.constraint(&x1);
-        let mut tension = sigma.clone();
-        for j in 0..n {
-            let al = self.mech.compliance[j];
-            if al > 0.0 {
-                let s = c1[j] / al;
-                tension[j] = s;
-                let jp = (j + 1) % n;
-                rhs[j] += dirs1[j] * (0.5 * h * s);
-                rhs[jp] -= dirs1[j] * (0.5 * h * s);
-            }
+        let f1 = self.magnetic_force(&x1, i1).map_err(fatal)?;
+        for i in 0..n {
+            v1[i] += f1[i] * (0.5 * h / m[i]);
         }
-        let q1 = self.mech.quintuples(&x1);
-        let kb = self.mech.bending_blocks(&q1);
-        let stiff = (!kb.is_empty()).then_some((kb.as_slice(), 0.25 * h * h));
-        let vb = self
-            .damp_project(&x1, &q1, &vhalf, 0.0, stiff, Some(&rhs), &mut ws.kkt_kick)
-            .map_err(StepFail::Fatal)?;
-        // 4. damping half-step
-        let mut v1 = self
-            .damp_project(&x1, &q1, &vb, 0.5 * h, None, None, &mut ws.kkt_damp)
-            .map_err(StepFail::Fatal)?;
+        let before = ke(&v1);
+        self.project_velocity(&x1, &mut v1);
         shape_damp(&x1, &mut v1, m, self.mech.shape_damping * 0.5 * h);
-        dissipated += ke(&vb) - ke(&v1);
+        dissipated += before - ke(&v1);
         if v1.iter().any(|v| !v.norm().is_finite()) {
             return Err(StepFail::Reject);
         }
-        // error estimate from the change of acceleration
+        // error estimate: the distance from the Taylor predictor with the last step's mean
+        // acceleration, filtered through the Newton matrix (stiff components, which the
+        // implicit stage damps or holds bounded, do not limit the step)
+        let h_prev = if st.h_last > 0.0 { st.h_last } else { h };
+        let mut rhs = vec![0.0; 4 * n];
+        for i in 0..n {
+            let a = st.accel.get(i).map_or(Vec3::zeros(), |a| Vec3::from(*a));
+            let e = x1[i] - x0[i] - v0[i] * h - a * (0.5 * h * h);
+            for c in 0..3 {
+                rhs[3 * i + c] = m[i] * e[c];
+            }
+        }
+        let ef = ws
+            .kkt_kick
+            .as_mut()
+            .ok_or(StepFail::Reject)?
+            .solve(&rhs)
+            .map_err(|_| StepFail::Reject)?;
         let mut err: f64 = 0.0;
         let mut amax: f64 = 0.0;
+        let mut accel = Vec::with_capacity(n);
         for i in 0..n {
-            let a0 = (vhalf[i] - va[i]) * (2.0 / h);
-            let a1 = (vb[i] - vhalf[i]) * (2.0 / h);
-            err = err.max((a1 - a0).norm());
-            // the acceleration over the whole step (net force and torque are zero, so there is
-            // no rigid part to remove)
-            amax = amax.max(((v1[i] - v0[i]) / h).norm());
+            err = err.max(Vec3::new(ef[3 * i], ef[3 * i + 1], ef[3 * i + 2]).norm());
+            let a = (v1[i] - v0[i]) / h;
+            amax = amax.max(a.norm());
+            accel.push([a.x, a.y, a.z]);
         }
-        let err = h * h / 6.0 * err;
+        // predictor error ≈ h²(h/6 + h_prev/4) ȧ; the method's local error ≈ h³ ȧ / 12
+        let err = err * h / (2.0 * h + 3.0 * h_prev);
         let mut new = st.clone();
         new.t = st.t + h;
         new.x = to_a(&x1);
         new.v = to_a(&v1);
-        new.tension = tension;
+        new.tension = lam.iter().map(|l| 2.0 * l / h).collect();
         new.current = i1;
         new.inductance = l1;
         new.dissipated += dissipated;
         new.max_accel = amax;
-        new.work_forces += (0..n)
-            .map(|i| 0.5 * (f0[i] + f1[i]).dot(&(x1[i] - x0[i])))
-            .sum::<f64>();
-        Ok((new, f1, q1, err))
+        new.accel = accel;
+        new.h_last = h;
+        new.work_forces += work_internal
+            + (0..n)
+                .map(|i| 0.5 * (f0[i] + f1[i]).dot(&(x1[i] - x0[i])))
+                .sum::<f64>();
+        Ok((new, f1, err))
     }
 }
 

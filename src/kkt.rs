@@ -35,6 +35,8 @@ pub struct KktSolver {
     symbolic: SymbolicCholesky<usize>,
     l_values: Vec<f64>,
     buf: MemBuffer,
+    /// The assembled matrix of the last factorisation (for the refinement residual).
+    a: Vec<Triplet<usize, usize, f64>>,
 }
 
 fn err(what: &str) -> HoopError {
@@ -97,6 +99,7 @@ impl KktSolver {
             symbolic,
             l_values,
             buf,
+            a: Vec::new(),
         })
     }
 
@@ -105,8 +108,8 @@ impl KktSolver {
         self.dim == dim && self.nnz_in == trip.len()
     }
 
-    /// Solve `A x = rhs` for the values of `trip` (same assembly order as at construction).
-    pub fn solve(&mut self, trip: &[Triplet<usize, usize, f64>], rhs: &[f64]) -> Result<Vec<f64>> {
+    /// Factorise the matrix with the values of `trip` (same assembly order as at construction).
+    pub fn factorize(&mut self, trip: &[Triplet<usize, usize, f64>]) -> Result<()> {
         let n = self.dim;
         let vals: Vec<f64> = self
             .lower
@@ -129,10 +132,15 @@ impl KktSolver {
                 Default::default(),
             )
             .map_err(|_| err("LDLT (zero pivot)"))?;
+        self.a = trip.to_vec();
+        Ok(())
+    }
+
+    /// Solve `A x = rhs` with the last factorisation, refined once against the assembled `A`.
+    pub fn solve(&mut self, rhs: &[f64]) -> Result<Vec<f64>> {
         let mut x = self.solve_permuted(rhs);
-        // one step of iterative refinement: r = rhs − A x
         let mut r = rhs.to_vec();
-        for t in trip {
+        for t in &self.a {
             r[t.row] -= t.val * x[t.col];
         }
         let scale = rhs.iter().fold(0.0f64, |m, v| m.max(v.abs()));
@@ -142,6 +150,16 @@ impl KktSolver {
                 *xi += d;
             }
         }
+        if x.iter().any(|v| !v.is_finite()) {
+            return Err(err("solve (singular matrix)"));
+        }
+        Ok(x)
+    }
+
+    /// Solve with the last factorisation, without refinement (inside a Newton iteration, which
+    /// refines by itself).
+    pub fn solve_unrefined(&mut self, rhs: &[f64]) -> Result<Vec<f64>> {
+        let x = self.solve_permuted(rhs);
         if x.iter().any(|v| !v.is_finite()) {
             return Err(err("solve (singular matrix)"));
         }
@@ -204,7 +222,8 @@ mod tests {
             .map(|k| if k < n { (k as f64).sin() } else { 0.0 })
             .collect();
         let mut s = KktSolver::new(dim, &fwd, &t).unwrap();
-        let x = s.solve(&t, &rhs).unwrap();
+        s.factorize(&t).unwrap();
+        let x = s.solve(&rhs).unwrap();
         let mut r = rhs.clone();
         for e in &t {
             r[e.row] -= e.val * x[e.col];

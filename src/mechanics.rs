@@ -140,6 +140,21 @@ impl Mechanics {
         q.blocks(|l| self.damping / (3.5 * l * l * l))
     }
 
+    /// The nodes `(i−2 .. i+2)` of quintuple `i` and the mean `ℓ̄_i` of their four rest lengths
+    /// (m).
+    fn quintuple(&self, i: usize) -> ([usize; 5], f64) {
+        let n = self.len();
+        let idx = [
+            (i + n - 2) % n,
+            (i + n - 1) % n,
+            i,
+            (i + 1) % n,
+            (i + 2) % n,
+        ];
+        let r = &self.rest;
+        (idx, (r[idx[0]] + r[idx[1]] + r[idx[2]] + r[idx[3]]) / 4.0)
+    }
+
     /// The node quintuples `(i−2 .. i+2)` at `x` with their rigid-motion projectors, shared by
     /// the damping and bending blocks of a step.
     pub fn quintuples(&self, x: &[Vec3]) -> Quintuples {
@@ -153,21 +168,54 @@ impl Mechanics {
             return out;
         }
         for i in 0..n {
-            let idx = [
-                (i + n - 2) % n,
-                (i + n - 1) % n,
-                i,
-                (i + 1) % n,
-                (i + 2) % n,
-            ];
-            out.lbar.push(
-                (self.rest[idx[0]] + self.rest[idx[1]] + self.rest[idx[2]] + self.rest[idx[3]])
-                    / 4.0,
-            );
+            let (idx, lbar) = self.quintuple(i);
+            out.lbar.push(lbar);
             let pts = idx.map(|k| x[k]);
             out.q
                 .push(nalgebra::SMatrix::<f64, 15, 15>::identity() - rigid_projector::<15>(&pts));
             out.idx.push(idx);
+        }
+        out
+    }
+
+    /// The damping force `D(x) v` (N) of the quintuple dissipation at positions `x`, from the
+    /// rigid bases of the quintuples (no 15x15 matrices): `Σ_i w_i (I − P_i) v_{i−2..i+2}`.
+    pub fn damping_force(&self, x: &[Vec3], v: &[Vec3]) -> Vec<Vec3> {
+        let n = x.len();
+        let mut f = vec![Vec3::zeros(); n];
+        if self.damping == 0.0 {
+            return f;
+        }
+        for i in 0..n {
+            let (idx, l) = self.quintuple(i);
+            let w = self.damping / (3.5 * l * l * l);
+            let pts = idx.map(|k| x[k]);
+            let u = idx.map(|k| v[k]);
+            for (q, r) in idx.iter().zip(rigid_residual(&pts, &u)) {
+                f[*q] += r * w;
+            }
+        }
+        f
+    }
+
+    /// Geometric stiffness of the segment tensions `σ` (N) at `x`, `(σ_j/|e_j|)(I − ê_j ê_jᵀ)`
+    /// coupling nodes j and j+1 (compressive tensions give zero, so the blocks stay positive
+    /// semi-definite): four blocks per segment, always present so that the pattern is fixed.
+    pub fn geometric_blocks(
+        &self,
+        x: &[Vec3],
+        sigma: &[f64],
+    ) -> Vec<(usize, usize, nalgebra::Matrix3<f64>)> {
+        let n = x.len();
+        let mut out = Vec::with_capacity(4 * n);
+        for j in 0..n {
+            let k = (j + 1) % n;
+            let e = x[k] - x[j];
+            let len = e.norm();
+            let t = e / len;
+            let s = sigma.get(j).copied().unwrap_or(0.0).max(0.0) / len;
+            let b = (nalgebra::Matrix3::identity() - t * t.transpose()) * s;
+            out.extend([(j, j, b), (k, k, b), (j, k, -b), (k, j, -b)]);
         }
         out
     }
@@ -254,10 +302,10 @@ impl Quintuples {
     }
 }
 
-/// The `3K x 3K` orthogonal projector onto the rigid velocity fields (translation and rotation)
-/// of `K` points, by modified Gram-Schmidt applied twice (so that it annihilates rigid motions
-/// to round-off).
-pub fn rigid_projector<const D: usize>(p: &[Vec3]) -> nalgebra::SMatrix<f64, D, D> {
+/// An orthonormal basis of the rigid velocity fields (translation and rotation) of `K` points
+/// in `R^{3K}`, by modified Gram-Schmidt applied twice (so that the projector built from it
+/// annihilates rigid motions to round-off); fewer than six vectors for collinear points.
+pub fn rigid_basis<const D: usize>(p: &[Vec3]) -> Vec<nalgebra::SVector<f64, D>> {
     let k = p.len();
     debug_assert_eq!(3 * k, D);
     let c = p.iter().sum::<Vec3>() / k as f64;
@@ -298,8 +346,48 @@ pub fn rigid_projector<const D: usize>(p: &[Vec3]) -> nalgebra::SMatrix<f64, D, 
         }
         push(v);
     }
+    basis
+}
+
+/// `u − P u` for the velocities `u` of the points `p`, `P` the orthogonal projector on their rigid
+/// motions ([`rigid_projector`]), by the least-squares rigid fit: `V = mean u`,
+/// `J ω = Σ r_k × (u_k − V)` with `J = Σ (|r_k|² I − r_k r_kᵀ)` about the centroid (a
+/// pseudo-inverse below 1e-12 of the largest eigenvalue, as for collinear points).
+pub fn rigid_residual<const K: usize>(p: &[Vec3; K], u: &[Vec3; K]) -> [Vec3; K] {
+    let c = p.iter().sum::<Vec3>() / K as f64;
+    let vm = u.iter().sum::<Vec3>() / K as f64;
+    let mut j = nalgebra::Matrix3::<f64>::zeros();
+    let mut tau = Vec3::zeros();
+    for (pk, uk) in p.iter().zip(u) {
+        let r = pk - c;
+        j += nalgebra::Matrix3::identity() * r.norm_squared() - r * r.transpose();
+        tau += r.cross(&(uk - vm));
+    }
+    let tr = j.trace();
+    let det = j.determinant();
+    let om = if tr > 0.0 && det > 1e-9 * tr * tr * tr {
+        j.try_inverse().map_or(Vec3::zeros(), |ji| ji * tau)
+    } else {
+        let eig = j.symmetric_eigen();
+        let lmax = eig.eigenvalues.amax();
+        let mut om = Vec3::zeros();
+        for k in 0..3 {
+            let l = eig.eigenvalues[k];
+            if l > 1e-12 * lmax {
+                let e = eig.eigenvectors.column(k);
+                om += e * (e.dot(&tau) / l);
+            }
+        }
+        om
+    };
+    std::array::from_fn(|k| u[k] - vm - om.cross(&(p[k] - c)))
+}
+
+/// The `3K x 3K` orthogonal projector onto the rigid velocity fields of `K` points
+/// ([`rigid_basis`]).
+pub fn rigid_projector<const D: usize>(p: &[Vec3]) -> nalgebra::SMatrix<f64, D, D> {
     let mut proj = nalgebra::SMatrix::<f64, D, D>::zeros();
-    for b in &basis {
+    for b in &rigid_basis::<D>(p) {
         proj += b * b.transpose();
     }
     proj
@@ -373,6 +461,24 @@ mod tests {
         let scale: f64 = blocks.iter().map(|(_, _, b)| b.norm()).fold(0.0, f64::max);
         for d in dv {
             assert!(d.norm() < 1e-9 * scale, "{}", d.norm());
+        }
+    }
+
+    #[test]
+    fn damping_force_equals_the_damping_matrix() {
+        let (m, x) = mech(16, 0.0);
+        let blocks = m.damping_blocks(&m.quintuples(&x));
+        let v: Vec<Vec3> = (0..x.len())
+            .map(|i| Vec3::new((i as f64).sin(), (0.7 * i as f64).cos(), 0.1 * i as f64))
+            .collect();
+        let mut dv = vec![Vec3::zeros(); x.len()];
+        for (r, c, b) in &blocks {
+            dv[*r] += b * v[*c];
+        }
+        let f = m.damping_force(&x, &v);
+        let scale = dv.iter().map(|d| d.norm()).fold(0.0, f64::max);
+        for (a, b) in f.iter().zip(&dv) {
+            assert!((a - b).norm() < 1e-12 * scale, "{a} vs {b}");
         }
     }
 

@@ -98,12 +98,14 @@ pub struct CoilSpec {
     /// Bending stiffness EI of the winding (N m²); one HTS tape is about 5e-5.
     pub bending_stiffness: f64,
     /// Bending viscosity `c_b` (N m² s): dissipation `½ c_b ∫ (∂κ/∂t)² ds`, acting on
-    /// deformation only.
+    /// deformation only. Default 2e-3: it damps the grid-scale modes at once but relaxes a
+    /// bend over `c_b/EI` ≈ 0.4 s, so the tight bends of a stowed fold open freely.
     pub damping: f64,
     /// Rate (1/s) of a Rayleigh mass-proportional damping of the velocity relative to the
     /// coil's rigid motion: the structural damping of the low modes, chiefly the out-of-plane
     /// wobble of a ring, that a centre-line without twist cannot damp through bending rates.
-    /// Conserves momentum and angular momentum.
+    /// Conserves momentum and angular momentum. Default 4 (a mode's amplitude decays as
+    /// `e^{−2t}`, so the built-in folds settle within about 5 s).
     pub shape_damping: f64,
     /// Mass of a rigid coil including its payload (kg). Default: `(linear_density +
     /// payload_density) × perimeter`. Seed Table 5: 10.2 kg (Separate); Table 8's I_Hinge
@@ -215,8 +217,8 @@ impl Default for CoilSpec {
             youngs_modulus: 1.0e11,
             cross_section: 90.0 * 4e-7,
             bending_stiffness: 90.0 * 5e-5,
-            damping: 0.1,
-            shape_damping: 2.0,
+            damping: 2e-3,
+            shape_damping: 4.0,
             mass: None,
             initial_velocity: [0.0; 3],
             initial_angular_velocity: [0.0; 3],
@@ -266,7 +268,7 @@ pub struct SolverSpec {
     /// How long the state must stay below `steady_eps` before the run stops (s). Default 0.5
     /// (expand), 100 (rigid modes: several periods of the slowest tether or hinge mode).
     pub steady_hold: Option<f64>,
-    /// Largest step (s). Default 0.01 (expand), 5 (rigid modes).
+    /// Largest step (s). Default 0.05 (expand), 5 (rigid modes).
     pub dt_max: Option<f64>,
     /// Free flight: stop when the centre distance of the first two coils reaches this (m); the
     /// time is `separation_time_s` in summary.json (seed Figure 26 uses 20 × d_start).
@@ -309,7 +311,7 @@ impl SolverSpec {
             output_every: pick(self.output_every, 0.02, 1.0),
             steady_eps: pick(self.steady_eps, 1e-3, 2e-6),
             steady_hold: pick(self.steady_hold, 0.5, 100.0),
-            dt_max: pick(self.dt_max, 0.01, 5.0),
+            dt_max: pick(self.dt_max, 0.05, 5.0),
             stop_separation: self.stop_separation,
         };
         let pos = |k: &str, v: f64| -> Result<()> {

@@ -134,23 +134,23 @@ fn stiff_elastic_string_steps_far_beyond_cfl() {
     s.solver.tolerance = Some(1e-4);
     s.solver.output_every = Some(0.5);
     let (d, sum) = go(&s);
-    let _ = &sum;
     // explicit CFL limit h / c with c = sqrt(EA / rho)
     let c = (1.5e11f64 * 90.0 * 4e-7 / (90.0 * 4e-7 * 8940.0)).sqrt();
     let h = std::f64::consts::PI / 64.0;
     let dt_cfl = h / c;
     let dt = series(d.path(), "dt_s");
     let last = dt[dt.len() - 1];
-    // the issue asks for 1000x; the error control settles at 200-400x today because a
-    // low-frequency in-plane vibration of the polygon keeps the local error estimate up
+    // the elastic rows are implicit (midpoint tension, unconditionally stable) and the error
+    // estimate is filtered through the Newton matrix, so the axial wave never limits the step
     assert!(
-        last > 100.0 * dt_cfl,
+        last > 1000.0 * dt_cfl,
         "step {last} s vs CFL {dt_cfl} s ({dt:?})"
     );
-    let mean = dt[1..].iter().sum::<f64>() / (dt.len() - 1) as f64;
+    let steps = sum["steps"].as_f64().unwrap();
+    let mean = 2.0 / steps;
     assert!(
-        mean > 200.0 * dt_cfl,
-        "mean step {mean} s vs CFL {dt_cfl} s"
+        mean > 1000.0 * dt_cfl,
+        "mean step {mean} s vs CFL {dt_cfl} s ({steps} steps)"
     );
     let circ = series(d.path(), "circularity");
     assert!(circ.iter().all(|&x| x > 0.99999 * circ[0]));

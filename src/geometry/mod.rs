@@ -288,6 +288,30 @@ pub struct Clearance {
     pub segments: (usize, usize),
 }
 
+/// A multiply-rotate hasher for the integer cell keys of [`near_pairs`] (std's SipHash was a
+/// fifth of an Expand step).
+#[derive(Default)]
+struct Fx(u64);
+
+impl std::hash::Hasher for Fx {
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.write_u64(b as u64);
+        }
+    }
+    fn write_u64(&mut self, w: u64) {
+        self.0 = (self.0.rotate_left(5) ^ w).wrapping_mul(0x517c_c1b7_2722_0a95);
+    }
+    fn write_i64(&mut self, w: i64) {
+        self.write_u64(w as u64);
+    }
+    fn finish(&self) -> u64 {
+        self.0
+    }
+}
+
+type FxBuild = std::hash::BuildHasherDefault<Fx>;
+
 /// Pairs of segments `(i, j)`, `i < j`, whose arc-length intervals are more than `arc_gap_m`
 /// apart along the wire and whose midpoints share or neighbour a grid cell of size
 /// `h_max + reach_m`: every pair closer than `reach_m` is among them. O(N) for a well-spread coil.
@@ -308,7 +332,7 @@ pub fn near_pairs(coil: &Polyline, arc_gap_m: f64, reach_m: f64) -> Vec<(usize, 
     let mids: Vec<Vec3> = (0..n)
         .map(|i| (coil.node(i) + coil.node(i + 1)) * 0.5)
         .collect();
-    let mut grid: HashMap<(i64, i64, i64), Vec<usize>> = HashMap::new();
+    let mut grid: HashMap<(i64, i64, i64), Vec<usize>, FxBuild> = HashMap::default();
     for (i, m) in mids.iter().enumerate() {
         grid.entry(key(*m)).or_default().push(i);
     }
