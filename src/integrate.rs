@@ -3,7 +3,7 @@
 //! One step of length `h` from `(x₀, v₀)`, a Strang splitting of the explicit magnetic force `F`
 //! around an implicit midpoint stage for everything stiff (docs/expand.md):
 //! 1. shape damping over h/2; kick `v⁺ = v₀ + h/2 M⁻¹F(x₀)`;
-//! 2. `M(v̄ − v⁺) = h/2 (F_b + F_c − D v̄)(x̄) − Gᵀλ`, `x̄ = x₀ + h v̄/2`, `x₁ = x₀ + h v̄`, with
+//! 2. `M(v̄ − v⁺) = h/2 (F_b + F_c)(x̄) − h/2 D(x₀) v̄ − Gᵀλ`, `x̄ = x₀ + h v̄/2`, `x₁ = x₀ + h v̄`, with
 //!    discrete-gradient segment directions and `c(x₁) = 0` (inextensible) or `(c₀ + c₁)/2 = ασ`
 //!    (elastic), `λ = hσ/2`: chord Newton on the sparse saddle-point system ([`crate::kkt`],
 //!    O(N)), lengths restored after every update by an O(N) nonlinear projection;
@@ -109,7 +109,8 @@ pub struct State {
 
 /// Why a step attempt failed.
 enum StepFail {
-    Reject,
+    /// Retry shorter; the reason is printed with `HOOP_DEBUG`.
+    Reject(&'static str),
     Fatal(HoopError),
 }
 
@@ -123,6 +124,19 @@ pub struct Workspace {
     jac_h: f64,
     jac_age: usize,
     jac_iters: usize,
+    /// `(v̄ − v⁺)/h` of the last solved stage (m/s²): the next Newton iteration's first guess.
+    internal_accel: Option<Vec<Vec3>>,
+}
+
+impl Workspace {
+    /// Forget the step-to-step hints (the kept Newton matrix, the first guess and the cached
+    /// force), keeping the symbolic analysis: the next step is computed exactly as after a restart
+    /// from a checkpoint of the current state.
+    pub fn restart(&mut self) {
+        self.jac_h = 0.0;
+        self.internal_accel = None;
+        self.f_cons = None;
+    }
 }
 
 /// The solution of the implicit midpoint stage.
@@ -190,9 +204,9 @@ impl ExpandModel {
     }
 
     /// The implicit internal forces at `x` (bending + contact, N) and the contact energy (J).
-    fn internal_forces(&self, x: &[Vec3]) -> (Vec<Vec3>, f64) {
+    fn internal_forces(&self, x: &[Vec3], cands: &[(usize, usize)]) -> (Vec<Vec3>, f64) {
         let mut f = vec![Vec3::zeros(); x.len()];
-        let uc = self.mech.add_contact_force(x, &mut f);
+        let uc = self.mech.add_contact_force_among(x, Some(cands), &mut f);
         self.mech.add_bending_force(x, &mut f);
         (f, uc)
     }
@@ -308,9 +322,9 @@ impl ExpandModel {
                     }
                     h *= (0.9 * (tol / err).powf(1.0 / 3.0)).clamp(0.1, 0.7);
                 }
-                Err(StepFail::Reject) => {
+                Err(StepFail::Reject(why)) => {
                     if std::env::var_os("HOOP_DEBUG").is_some() {
-                        eprintln!("reject: h = {h:e} (contact, Newton or a non-finite state)");
+                        eprintln!("reject: h = {h:e} ({why})");
                     }
                     st.rejected += 1;
                     h *= 0.25;
@@ -323,7 +337,7 @@ impl ExpandModel {
     /// The Newton matrix of the implicit stage,
     /// `[M + h/2 D + h²/4 (K_b + K_σ), Gᵀ; G, −4α/h²]` at `x` (the step's start; `G` along the
     /// segments of `x_rows`), as triplets:
-    /// `D` the damping, `K_b` the bending and `K_σ` the geometric stiffness of the tensions
+    /// `D` the damping, `K_b` the Gauss-Newton bending Hessian and `K_σ` the geometric stiffness of the tensions
     /// `sigma`, `G` the segment rows, `α` the compliances. The pattern does not change in a run.
     fn newton_matrix(
         &self,
@@ -351,7 +365,7 @@ impl ExpandModel {
             }
         };
         add_blocks(&self.mech.damping_blocks(quint), 0.5 * h);
-        add_blocks(&self.mech.bending_blocks(quint), 0.25 * h * h);
+        add_blocks(&self.mech.bending_hessian(x), 0.25 * h * h);
         add_blocks(&self.mech.geometric_blocks(x, sigma), 0.25 * h * h);
         let dirs = Mechanics::directions(x_rows);
         for (j, (e, al)) in dirs.iter().zip(&self.mech.compliance).enumerate() {
@@ -445,6 +459,9 @@ impl ExpandModel {
             if !cmax.is_finite() {
                 return None;
             }
+            if std::env::var_os("HOOP_DEBUG_NEWTON").is_some() {
+                eprintln!("    proj cmax {cmax:.3e} tol {len_tol:.3e}");
+            }
             if cmax <= len_tol {
                 return Some((x1, mu));
             }
@@ -469,7 +486,8 @@ impl ExpandModel {
         None
     }
 
-    /// The implicit midpoint stage: `M(v̄ − v⁺) = h/2 (F_b + F_c − D v̄)(x̄) − Gᵀλ` with the
+    /// The implicit midpoint stage: `M(v̄ − v⁺) = h/2 (F_b + F_c)(x̄) − h/2 D(x₀) v̄ − Gᵀλ` (the
+    /// damping force's net torque about x̄ removed) with the
     /// discrete-gradient segment directions `(e₀ + e₁)/(|e₀| + |e₁|)`, `c(x₁) = 0` (inextensible)
     /// or `(c₀ + c₁)/2 = α σ` (elastic), `x̄ = x₀ + h v̄/2`, `x₁ = x₀ + h v̄`, `λ = h σ/2`; chord
     /// Newton with the factorised `kkt`. `None` when it does not converge in `max_it`.
@@ -478,17 +496,18 @@ impl ExpandModel {
         &self,
         x0: &[Vec3],
         vp: &[Vec3],
-        lam0: Vec<f64>,
+        (vb0, lam0): (Vec<Vec3>, Vec<f64>),
         h: f64,
         (len_tol, pos_tol): (f64, f64),
         kkt: &mut KktSolver,
         max_it: usize,
+        (cands, margin): (&[(usize, usize)], f64),
     ) -> std::result::Result<Option<Midpoint>, StepFail> {
         let n = x0.len();
         let m = &self.mech.mass;
         let alpha = &self.mech.compliance;
         let c0 = self.mech.constraint(x0);
-        let mut vb = vp.to_vec();
+        let mut vb = vb0;
         let mut lam = lam0;
         let all_inextensible = alpha.iter().all(|&a| a == 0.0);
         // the lengths are held exactly at every iterate by a nonlinear projection (SHAKE-like,
@@ -498,12 +517,11 @@ impl ExpandModel {
                 if !all_inextensible {
                     return Ok(());
                 }
-                let xm: Vec<Vec3> = (0..n).map(|i| x0[i] + vb[i] * (0.5 * h)).collect();
                 let y: Vec<Vec3> = (0..n).map(|i| x0[i] + vb[i] * h).collect();
-                let dirs = Mechanics::directions(&xm);
+                let dirs = Mechanics::directions(&y);
                 let (x1, mu) = self
                     .project_positions(&dirs, &y, len_tol)
-                    .ok_or(StepFail::Reject)?;
+                    .ok_or(StepFail::Reject("length projection failed"))?;
                 for i in 0..n {
                     vb[i] = (x1[i] - x0[i]) / h;
                 }
@@ -518,11 +536,18 @@ impl ExpandModel {
         for it in 0..max_it {
             let x1: Vec<Vec3> = (0..n).map(|i| x0[i] + vb[i] * h).collect();
             let xm: Vec<Vec3> = (0..n).map(|i| x0[i] + vb[i] * (0.5 * h)).collect();
-            let (fint, uc) = self.internal_forces(&xm);
-            if !uc.is_finite() {
-                return Err(StepFail::Reject);
+            if (0..n).any(|i| (vb[i] * h).norm() > margin) {
+                // moved beyond the reach of the contact candidates
+                return Err(StepFail::Reject("moved beyond the contact candidates"));
             }
-            let dv = self.mech.damping_force(&xm, &vb);
+            let (fint, uc) = self.internal_forces(&xm, cands);
+            if !uc.is_finite() {
+                return Err(StepFail::Reject("contact at the midpoint"));
+            }
+            // the damping matrix of the step's start (linear in v̄, so the Newton matrix has it
+            // exactly), its small net torque about the midpoint removed: momentum stays exact
+            let mut dv = self.mech.damping_force(x0, &vb);
+            remove_rigid(&mut dv, &xm, m);
             let c1 = self.mech.constraint(&x1);
             let mut r = vec![0.0; 4 * n];
             for i in 0..n {
@@ -549,7 +574,7 @@ impl ExpandModel {
                 };
             }
             if !r.iter().all(|v| v.is_finite()) {
-                return Err(StepFail::Reject);
+                return Err(StepFail::Reject("non-finite residual"));
             }
             if cmax <= len_tol && last_dx <= pos_tol {
                 converged = Some(Midpoint {
@@ -563,7 +588,10 @@ impl ExpandModel {
                 break;
             }
             let neg: Vec<f64> = r.iter().map(|v| -v).collect();
-            let d = kkt.solve_unrefined(&neg).map_err(|_| StepFail::Reject)?;
+            let d = kkt
+                .solve_unrefined(&neg)
+                .map_err(|_| StepFail::Reject("Newton solve"))?;
+            let prev_dx = last_dx;
             last_dx = 0.0;
             for i in 0..n {
                 let di = Vec3::new(d[3 * i], d[3 * i + 1], d[3 * i + 2]);
@@ -573,7 +601,14 @@ impl ExpandModel {
             for j in 0..n {
                 lam[j] += d[3 * n + j];
             }
-            project(&mut vb, &mut lam)?;
+            // a growing correction or a failed length projection: the matrix is too far off
+            // (the caller refreshes it) or the step too long
+            if (it >= 2 && last_dx > prev_dx) || project(&mut vb, &mut lam).is_err() {
+                return Ok(None);
+            }
+            if std::env::var_os("HOOP_DEBUG_NEWTON").is_some() {
+                eprintln!("  it {it} dx {last_dx:.3e} max_it {max_it} h {h:.3e}");
+            }
         }
         Ok(converged)
     }
@@ -605,22 +640,32 @@ impl ExpandModel {
         let mut dissipated = ke(&v0) - ke(&va);
         let vp: Vec<Vec3> = (0..n).map(|i| va[i] + f0[i] * (0.5 * h / m[i])).collect();
         // 2. implicit midpoint of the internal mechanics, chord Newton in (v̄, λ = h σ/2); the
-        // factorised Newton matrix is kept while the step size stays within 25% and Newton
+        // factorised Newton matrix is kept while the step size stays within 50% (for 50 steps at most) and Newton
         // converges quickly, and refreshed (and the solve retried) when it does not
         let lmin = self.mech.rest.iter().cloned().fold(f64::INFINITY, f64::min);
         let xscale = x0.iter().map(|p| p.amax()).fold(0.0, f64::max);
-        // Newton stops when its last correction moves the nodes by 1% of the local error
+        // Newton stops when its last correction moves the nodes by 0.1% of the local error
         // tolerance and every inextensible length is within 1e-11 (or round-off) of its rest
         let tols = (
             1e-11 * lmin + 8.0 * f64::EPSILON * xscale,
-            1e-2 * self.tolerance * self.radius,
+            1e-3 * self.tolerance * self.radius,
         );
         let lam0: Vec<f64> = st.tension.iter().map(|s| 0.5 * h * s).collect();
+        // first guess: the internal acceleration of the last step, (v̄ − v⁺)/h, carried over
+        let vb0: Vec<Vec3> = match &ws.internal_accel {
+            Some(a) if a.len() == n => (0..n).map(|i| vp[i] + a[i] * h).collect(),
+            _ => vp.clone(),
+        };
+        // contact candidates for the whole step: no node moves more than `margin`
+        let vmax = vp.iter().map(|v| v.norm()).fold(0.0, f64::max);
+        let margin = 2.0 * h * vmax + self.mech.wire_radius;
+        let cands = self.mech.contact_candidates(&x0, margin);
         let mut solved = None;
         for fresh in [false, true] {
             let stale = ws.kkt_kick.is_none()
-                || (h / ws.jac_h - 1.0).abs() > 0.25
-                || ws.jac_iters > 6
+                || ws.jac_h <= 0.0
+                || (h / ws.jac_h - 1.0).abs() > 0.5
+                || ws.jac_iters > 12
                 || ws.jac_age >= 50;
             if fresh || stale {
                 // Jacobian at the step's start, segment rows along the predicted midpoint's
@@ -631,10 +676,20 @@ impl ExpandModel {
                 ws.jac_h = h;
                 ws.jac_age = 0;
             }
-            let kkt = ws.kkt_kick.as_mut().ok_or(StepFail::Reject)?;
-            let max_it = if fresh || stale { 25 } else { 8 };
-            if let Some(sol) = self.midpoint_solve(&x0, &vp, lam0.clone(), h, tols, kkt, max_it)? {
+            let kkt = ws.kkt_kick.as_mut().ok_or(StepFail::Reject("workspace"))?;
+            let max_it = if fresh || stale { 25 } else { 16 };
+            if let Some(sol) = self.midpoint_solve(
+                &x0,
+                &vp,
+                (vb0.clone(), lam0.clone()),
+                h,
+                tols,
+                kkt,
+                max_it,
+                (&cands, margin),
+            )? {
                 ws.jac_iters = sol.iters;
+                ws.internal_accel = Some((0..n).map(|i| (sol.vb[i] - vp[i]) / h).collect());
                 ws.jac_age += 1;
                 solved = Some(sol);
                 break;
@@ -652,7 +707,7 @@ impl ExpandModel {
             ..
         }) = solved
         else {
-            return Err(StepFail::Reject);
+            return Err(StepFail::Reject("Newton did not converge"));
         };
         let mut v1: Vec<Vec3> = (0..n).map(|i| vb[i] * 2.0 - vp[i]).collect();
         dissipated += h * (0..n).map(|i| vb[i].dot(&dv[i])).sum::<f64>();
@@ -661,9 +716,9 @@ impl ExpandModel {
         // any O(N²) work
         let uc1 = self
             .mech
-            .add_contact_force(&x1, &mut vec![Vec3::zeros(); n]);
+            .add_contact_force_among(&x1, Some(&cands), &mut vec![Vec3::zeros(); n]);
         if !uc1.is_finite() {
-            return Err(StepFail::Reject);
+            return Err(StepFail::Reject("contact at the end"));
         }
         // 3. current law, magnetic half kick, velocity projection, shape damping over h/2
         // (the inductance, O(N²), is needed every step only when it sets the current)
@@ -681,7 +736,7 @@ impl ExpandModel {
         shape_damp(&x1, &mut v1, m, self.mech.shape_damping * 0.5 * h);
         dissipated += before - ke(&v1);
         if v1.iter().any(|v| !v.norm().is_finite()) {
-            return Err(StepFail::Reject);
+            return Err(StepFail::Reject("non-finite velocity"));
         }
         // error estimate: the distance from the Taylor predictor with the last step's mean
         // acceleration, filtered through the Newton matrix (stiff components, which the
@@ -698,9 +753,9 @@ impl ExpandModel {
         let ef = ws
             .kkt_kick
             .as_mut()
-            .ok_or(StepFail::Reject)?
-            .solve(&rhs)
-            .map_err(|_| StepFail::Reject)?;
+            .ok_or(StepFail::Reject("error filter"))?
+            .solve_unrefined(&rhs)
+            .map_err(|_| StepFail::Reject("error filter"))?;
         let mut err: f64 = 0.0;
         let mut amax: f64 = 0.0;
         let mut accel = Vec::with_capacity(n);

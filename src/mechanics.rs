@@ -117,14 +117,34 @@ impl Mechanics {
         }
     }
 
-    /// Stabilising bending stiffness for the implicit step: `Σ_i (EI/3.5 ℓ̄_i³)(I − P_i)` over node
-    /// quintuples (see [`Mechanics::damping_blocks`]): it has the bending stiffness of a straight
-    /// run, in and out of plane, and never acts on rigid motion.
-    pub fn bending_blocks(&self, q: &Quintuples) -> Vec<(usize, usize, nalgebra::Matrix3<f64>)> {
+    /// Gauss-Newton Hessian of the bending energy, `Σ_i k_i J_iᵀJ_i` with `U_i = ½ k_i |t̂_i − t̂_{i−1}|²`,
+    /// `k_i = EI/ℓ̄_i`, `J_i = ∂(t̂_i − t̂_{i−1})/∂(x_{i−1}, x_i, x_{i+1})`: positive semi-definite,
+    /// exact for small turning angles (the zigzag stiffness ~16 EI/ℓ³ included), nine blocks per
+    /// node.
+    pub fn bending_hessian(&self, x: &[Vec3]) -> Vec<(usize, usize, nalgebra::Matrix3<f64>)> {
         if self.ei == 0.0 {
             return Vec::new();
         }
-        q.blocks(|l| self.ei / (3.5 * l * l * l))
+        let n = x.len();
+        let mut out = Vec::with_capacity(9 * n);
+        for i in 0..n {
+            let a = (i + n - 1) % n;
+            let b = (i + 1) % n;
+            let (ea, ei) = (x[i] - x[a], x[b] - x[i]);
+            let (la, li) = (ea.norm(), ei.norm());
+            let (ta, ti) = (ea / la, ei / li);
+            let id = nalgebra::Matrix3::<f64>::identity();
+            let pa = (id - ta * ta.transpose()) / la;
+            let pi = (id - ti * ti.transpose()) / li;
+            let k = self.ei / self.node_length(i);
+            let jac = [(a, pa), (i, -pi - pa), (b, pi)];
+            for (r, jr) in &jac {
+                for (c, jc) in &jac {
+                    out.push((*r, *c, jr.transpose() * jc * k));
+                }
+            }
+        }
+        out
     }
 
     /// Damping matrix blocks `D = Σ_i (c_b / 3.5 ℓ̄_i³)(I − P_i)` over node quintuples
@@ -155,8 +175,8 @@ impl Mechanics {
         (idx, (r[idx[0]] + r[idx[1]] + r[idx[2]] + r[idx[3]]) / 4.0)
     }
 
-    /// The node quintuples `(i−2 .. i+2)` at `x` with their rigid-motion projectors, shared by
-    /// the damping and bending blocks of a step.
+    /// The node quintuples `(i−2 .. i+2)` at `x` with their rigid-motion projectors (for the
+    /// damping matrix).
     pub fn quintuples(&self, x: &[Vec3]) -> Quintuples {
         let n = x.len();
         let mut out = Quintuples {
@@ -164,7 +184,7 @@ impl Mechanics {
             lbar: Vec::with_capacity(n),
             q: Vec::with_capacity(n),
         };
-        if self.damping == 0.0 && self.ei == 0.0 {
+        if self.damping == 0.0 {
             return out;
         }
         for i in 0..n {
@@ -227,19 +247,45 @@ impl Mechanics {
         (std::f64::consts::PI * self.wire_radius).max(1.5 * hmax)
     }
 
-    /// Contact pairs closer than the barrier range `3a`: (segment i, segment j, distance,
-    /// closest-point parameters). Non-adjacent means an arc gap above `max(πa, 1.5 h_max)`.
-    pub fn contact_pairs(&self, x: &[Vec3]) -> Vec<(usize, usize, f64, f64, f64)> {
-        let a = self.wire_radius;
-        let dhat = 3.0 * a;
+    /// Segment pairs that may come within the barrier range `3a` while no node moves more than
+    /// `margin` (m): non-adjacent (arc gap above `max(πa, 1.5 h_max)`) and closer than
+    /// `3a + 2 margin` at `x`.
+    pub fn contact_candidates(&self, x: &[Vec3], margin: f64) -> Vec<(usize, usize)> {
+        let reach = 3.0 * self.wire_radius + 2.0 * margin;
         let coil = match Polyline::new(x.to_vec()) {
             Ok(c) => c,
             Err(_) => return Vec::new(),
         };
-        near_pairs(&coil, self.contact_gap(), dhat)
+        let n = x.len();
+        near_pairs(&coil, self.contact_gap(), reach)
             .into_iter()
-            .filter_map(|(i, j)| {
-                let n = x.len();
+            .filter(|&(i, j)| {
+                segment_segment_distance(x[i], x[(i + 1) % n], x[j], x[(j + 1) % n]).0 < reach
+            })
+            .collect()
+    }
+
+    /// Contact pairs closer than the barrier range `3a`: (segment i, segment j, distance,
+    /// closest-point parameters), among `cands` ([`Mechanics::contact_candidates`]) or, without
+    /// them, all non-adjacent pairs.
+    pub fn contact_pairs(
+        &self,
+        x: &[Vec3],
+        cands: Option<&[(usize, usize)]>,
+    ) -> Vec<(usize, usize, f64, f64, f64)> {
+        let dhat = 3.0 * self.wire_radius;
+        let n = x.len();
+        let own;
+        let cands = match cands {
+            Some(c) => c,
+            None => {
+                own = self.contact_candidates(x, 0.0);
+                &own
+            }
+        };
+        cands
+            .iter()
+            .filter_map(|&(i, j)| {
                 let (d, u, v) =
                     segment_segment_distance(x[i], x[(i + 1) % n], x[j], x[(j + 1) % n]);
                 (d < dhat).then_some((i, j, d, u, v))
@@ -249,11 +295,21 @@ impl Mechanics {
 
     /// Contact barrier energy (J) and force added to `f`; returns the energy.
     pub fn add_contact_force(&self, x: &[Vec3], f: &mut [Vec3]) -> f64 {
+        self.add_contact_force_among(x, None, f)
+    }
+
+    /// [`Mechanics::add_contact_force`] over the candidate pairs `cands` only.
+    pub fn add_contact_force_among(
+        &self,
+        x: &[Vec3],
+        cands: Option<&[(usize, usize)]>,
+        f: &mut [Vec3],
+    ) -> f64 {
         let a = self.wire_radius;
         let (d0, dhat) = (2.0 * a, 3.0 * a);
         let n = x.len();
         let mut energy = 0.0;
-        for (i, j, d, u, v) in self.contact_pairs(x) {
+        for (i, j, d, u, v) in self.contact_pairs(x, cands) {
             if d <= d0 {
                 energy = f64::INFINITY;
                 continue;
@@ -444,6 +500,35 @@ mod tests {
                     -g
                 );
             }
+        }
+    }
+
+    #[test]
+    fn bending_hessian_matches_the_force_derivative_on_a_smooth_curve() {
+        // Gauss-Newton drops terms of the order of the turning angle (2π/64 here)
+        let (m, x) = mech(64, 0.3);
+        let blocks = m.bending_hessian(&x);
+        let mut f0 = vec![Vec3::zeros(); x.len()];
+        m.add_bending_force(&x, &mut f0);
+        let (node, c, h) = (7usize, 1usize, 1e-7);
+        let mut xp = x.clone();
+        xp[node][c] += h;
+        let mut f1 = vec![Vec3::zeros(); x.len()];
+        m.add_bending_force(&xp, &mut f1);
+        let mut hcol = vec![Vec3::zeros(); x.len()];
+        for (r, col, b) in &blocks {
+            if *col == node {
+                hcol[*r] += b.column(c).into_owned();
+            }
+        }
+        let scale = hcol.iter().map(|v| v.norm()).fold(0.0, f64::max);
+        for i in 0..x.len() {
+            let fd = -(f1[i] - f0[i]) / h;
+            assert!(
+                (fd - hcol[i]).norm() < 0.15 * scale,
+                "node {i}: {fd} vs {}",
+                hcol[i]
+            );
         }
     }
 

@@ -552,6 +552,8 @@ pub fn run_expand(
             ck.peak_curvature = ck.peak_curvature.max(d.peak_curvature_per_m);
             ck.peak_stress = ck.peak_stress.max(d.peak_stress_pa);
             write_checkpoint(&ck_path, &ck)?;
+            // a resumed run starts from the checkpoint with a fresh workspace: so must this one
+            ws.restart();
             last = d;
             if !d.energy_balance_error_rel.is_finite() || d.energy_balance_error_rel > 0.5 {
                 status = Status::Diverged;

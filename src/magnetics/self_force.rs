@@ -120,6 +120,9 @@ pub(crate) struct Window {
     pub(crate) far_len: usize,
     pub(crate) nx: Vec<f64>,
     pub(crate) nw: Vec<f64>,
+    /// Spline points `(r, dr/dτ)` at the Gauss nodes of every piece, piece-major: a whole piece
+    /// beyond the exclusion is integrated by plain Gauss at the same nodes for every target.
+    pub(crate) gauss_pts: Vec<(Vec3, Vec3)>,
 }
 
 impl Window {
@@ -135,8 +138,13 @@ impl Window {
             ((n - 1) / 2, n - 1 - (n - 1) / 2)
         };
         let (nx, nw) = gauss_legendre_01(near_order);
+        let spline = PeriodicSpline::new(coil);
+        let gauss_pts = (0..n)
+            .flat_map(|k| nx.iter().map(|&x| spline.eval(k, x)).collect::<Vec<_>>())
+            .collect();
         Window {
-            spline: PeriodicSpline::new(coil),
+            spline,
+            gauss_pts,
             h,
             wl,
             wr,
@@ -158,6 +166,16 @@ impl Window {
             }
             // near the cut, |u| = e^v makes the 1/|u| integrand smooth; farther, plain Gauss
             let log = u1 > 3.0 * a;
+            if !log && a == u0 {
+                // the whole piece: the Gauss nodes map to τ/h = x (sign +) or 1 − x (sign −),
+                // the same node set (Gauss-Legendre is symmetric), precomputed
+                let no = self.nx.len();
+                for (q, &wq) in self.nw.iter().enumerate() {
+                    let (r, dr) = self.gauss_pts[k * no + q];
+                    f(r, dr, wq * (u1 - u0));
+                }
+                return;
+            }
             let (la, lb) = (a.ln(), u1.ln());
             for (&x, &wq) in self.nx.iter().zip(&self.nw) {
                 let (au, w) = if log {
