@@ -532,6 +532,7 @@ impl ExpandModel {
             };
         project(&mut vb, &mut lam)?;
         let mut last_dx = f64::INFINITY;
+        let mut first_dx = f64::INFINITY;
         let mut converged = None;
         for it in 0..max_it {
             let x1: Vec<Vec3> = (0..n).map(|i| x0[i] + vb[i] * h).collect();
@@ -603,7 +604,12 @@ impl ExpandModel {
             }
             // a growing correction or a failed length projection: the matrix is too far off
             // (the caller refreshes it) or the step too long
-            if (it >= 2 && last_dx > prev_dx) || project(&mut vb, &mut lam).is_err() {
+            if it == 0 {
+                first_dx = last_dx;
+            }
+            let growing = last_dx > 100.0 * pos_tol
+                && ((it >= 2 && last_dx > 4.0 * prev_dx) || (it >= 3 && last_dx > 0.5 * first_dx));
+            if growing || project(&mut vb, &mut lam).is_err() {
                 return Ok(None);
             }
             if std::env::var_os("HOOP_DEBUG_NEWTON").is_some() {
@@ -644,11 +650,11 @@ impl ExpandModel {
         // converges quickly, and refreshed (and the solve retried) when it does not
         let lmin = self.mech.rest.iter().cloned().fold(f64::INFINITY, f64::min);
         let xscale = x0.iter().map(|p| p.amax()).fold(0.0, f64::max);
-        // Newton stops when its last correction moves the nodes by 0.1% of the local error
+        // Newton stops when its last correction moves the nodes by 1% of the local error
         // tolerance and every inextensible length is within 1e-11 (or round-off) of its rest
         let tols = (
             1e-11 * lmin + 8.0 * f64::EPSILON * xscale,
-            1e-3 * self.tolerance * self.radius,
+            1e-2 * self.tolerance * self.radius,
         );
         let lam0: Vec<f64> = st.tension.iter().map(|s| 0.5 * h * s).collect();
         // first guess: the internal acceleration of the last step, (v̄ − v⁺)/h, carried over

@@ -268,8 +268,9 @@ pub struct SolverSpec {
     /// How long the state must stay below `steady_eps` before the run stops (s). Default 0.5
     /// (expand), 100 (rigid modes: several periods of the slowest tether or hinge mode).
     pub steady_hold: Option<f64>,
-    /// Largest step (s). Default 0.02 (expand: the explicit magnetic half kicks around the
-    /// implicit stage go unstable on a settled ring near 0.05 s), 5 (rigid modes).
+    /// Largest step (s). Default 0.01 (expand: around the implicit stage the explicit magnetic
+    /// half kicks drive a jitter on a settled ring at 0.05 s for 256 nodes and at 0.02 s for
+    /// 1024), 5 (rigid modes).
     pub dt_max: Option<f64>,
     /// Free flight: stop when the centre distance of the first two coils reaches this (m); the
     /// time is `separation_time_s` in summary.json (seed Figure 26 uses 20 × d_start).
@@ -312,7 +313,7 @@ impl SolverSpec {
             output_every: pick(self.output_every, 0.02, 1.0),
             steady_eps: pick(self.steady_eps, 1e-3, 2e-6),
             steady_hold: pick(self.steady_hold, 0.5, 100.0),
-            dt_max: pick(self.dt_max, 0.02, 5.0),
+            dt_max: pick(self.dt_max, 0.01, 5.0),
             stop_separation: self.stop_separation,
         };
         let pos = |k: &str, v: f64| -> Result<()> {
