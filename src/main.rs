@@ -22,7 +22,7 @@ struct Cli {
 #[derive(Subcommand)]
 enum Cmd {
     /// Simulate a deployment (Expand: a flexible coil opening under its own force). Without
-    /// SCENARIO: the half fold of a 1 m coil (128 nodes, 100 A x 90 turns, 4 s). Writes
+    /// SCENARIO: the half fold of a 1 m coil (128 nodes, 100 A x 90 turns, 6 s). Writes
     /// DIR/summary.json, timeseries.csv, positions.npy (frames x nodes x 3) and coil.pvd + .vtp.
     Run {
         /// Scenario file (.toml).

@@ -662,7 +662,7 @@ pub fn default_scenario() -> Scenario {
     s.coil[0].shape = Some("half_fold".into());
     s.coil[0].nodes = 128;
     s.coil[0].name = Some("half_fold".into());
-    s.solver.t_end = Some(4.0);
+    s.solver.t_end = Some(6.0);
     s.solver.output_every = Some(0.05);
     s
 }

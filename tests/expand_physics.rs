@@ -100,7 +100,8 @@ fn lengths_momentum_and_clearance_during_a_deployment() {
 
 #[test]
 fn integrator_energy_error_falls_with_the_tolerance() {
-    // undamped, no bending: RATTLE; persistent and constant current
+    // undamped, no bending (the internal stage is then exactly energy-consistent); persistent
+    // and constant current
     for mode in [CurrentMode::Persistent, CurrentMode::Constant] {
         let mut errs = Vec::new();
         for tol in [1e-4, 1e-5, 1e-6] {
@@ -114,8 +115,8 @@ fn integrator_energy_error_falls_with_the_tolerance() {
             let wb = series(d.path(), "work_balance_error_rel");
             errs.push(wb.iter().cloned().fold(0.0, f64::max));
         }
-        // falls with the tolerance: measured 6.9e-3, 1.9e-3, 3.9e-4 (persistent) for tol 1e-4,
-        // 1e-5, 1e-6, about tol^0.62 (the step grows as tol^(1/3) for a third-order local
+        // falls with the tolerance: measured 1.5e-2, 3.0e-3, 5.8e-4 (persistent) for tol 1e-4,
+        // 1e-5, 1e-6, about tol^0.71 (the step grows as tol^(1/3) for a third-order local
         // error, and the energy error of the second-order scheme as h^2)
         assert!(
             errs[1] < 0.5 * errs[0] && errs[2] < 0.5 * errs[1],
@@ -165,5 +166,28 @@ fn fine_meshes_take_steps() {
     assert!(sum["steps"].as_u64().unwrap() >= 5, "{sum}");
     for l in series(d.path(), "length_error_max_rel") {
         assert!(l < 1e-9, "segment length error {l}");
+    }
+}
+
+#[test]
+fn stowed_folds_open_into_circles_and_settle() {
+    // the half fold and the 3- and 5-layer accordions (the peanut: tests/expand_run.rs), 128
+    // nodes (coarser accordion meshes would already touch themselves)
+    for shape in ["half_fold", "accordion3", "accordion5"] {
+        let mut s = scenario(shape, 128, 8.0);
+        s.solver.output_every = Some(0.05);
+        let (_d, sum) = go(&s);
+        assert_eq!(sum["steady"], true, "{shape}: {sum}");
+        let c = sum["final"]["circularity"].as_f64().unwrap();
+        assert!(c > 0.999, "{shape}: circularity {c}");
+        // the deployed perimeter is the stowed length: R = L / 2π
+        let r = sum["final"]["radius_m"].as_f64().unwrap();
+        let r_exp = sum["final"]["radius_expected_m"].as_f64().unwrap();
+        assert!(
+            (r / r_exp - 1.0).abs() < 5e-3,
+            "{shape}: radius {r} vs {r_exp}"
+        );
+        let dmin = sum["min_clearance_m"].as_f64().unwrap_or(f64::INFINITY);
+        assert!(dmin > 2.0 * 0.002, "{shape}: clearance {dmin}");
     }
 }
