@@ -361,10 +361,13 @@ pub struct Checkpoint {
     pub frames: Vec<(f64, String)>,
     /// Next output time (s).
     pub next_output: f64,
-    /// Last output time at which the steady-state criterion failed (s).
+    /// Last time at which the steady-state criterion failed (s).
     pub last_unsteady: f64,
     /// Outputs of the current quiet period within the steady-state window: (t, velocities).
     pub window: Vec<(f64, Vec<[f64; 3]>)>,
+    /// The last failed window-mean acceleration test: (output time, `a_mean T²/R`).
+    #[serde(default)]
+    pub accel_failed: Option<(f64, f64)>,
     /// Largest energy-balance error so far.
     pub max_balance: f64,
     /// Smallest clearance so far (m).
@@ -484,6 +487,7 @@ pub fn run_expand(
             next_output: 0.0,
             last_unsteady: 0.0,
             window: Vec::new(),
+            accel_failed: None,
             max_balance: 0.0,
             min_clearance: f64::MAX,
             peak_curvature: 0.0,
@@ -516,10 +520,12 @@ pub fn run_expand(
             write_pvd(&dir.join("coil.pvd"), &ck.frames)?;
             ck.next_output += sv.output_every;
             // steady state (seed §4.3.2.1), over a sliding window of `steady_hold` seconds:
-            // the deformation speed · T/R below ε at every output in the window, and the mean
-            // acceleration across the window |v(t) − v(t − hold)| / hold · T²/R below ε
-            // (T = 1 s; the window mean filters grid-scale jitter). The deployment time is the
-            // start of the first window that passes.
+            // the deformation speed · T/R below ε at every step in the window (checked after
+            // each step, below), and the mean acceleration across the window
+            // |v(t) − v(t − hold)| / hold · T²/R below ε (T = 1 s; the window mean filters
+            // grid-scale jitter), from the outputs. The deployment time is the start of the
+            // first window that passes: the last step that was not quiet, or the window's first
+            // output if the acceleration test failed for earlier windows.
             {
                 let r = m.radius;
                 let quiet = deformation_speed(st, &m.mech.mass) / r < eps;
@@ -528,8 +534,10 @@ pub fn run_expand(
                     ck.last_unsteady = st.t;
                 } else {
                     ck.window.push((st.t, st.v.clone()));
+                    let mut slid = false;
                     while ck.window.len() > 1 && st.t - ck.window[1].0 >= sv.steady_hold - 1e-12 {
                         ck.window.remove(0);
+                        slid = true;
                     }
                     let (t0, v0) = &ck.window[0];
                     let span = st.t - t0;
@@ -539,9 +547,26 @@ pub fn run_expand(
                                 .zip(v0)
                                 .map(|(a, b)| (Vec3::from(*a) - Vec3::from(*b)).norm() / span)
                                 .fold(0.0, f64::max);
-                        if a_mean / r < eps {
+                        let a = a_mean / r;
+                        if a < eps {
                             steady = true;
-                            ck.last_unsteady = *t0;
+                            let first_quiet_output =
+                                *t0 - ck.last_unsteady <= sv.output_every + 1e-9 && !slid;
+                            if !first_quiet_output {
+                                // the window that passes first ends where the window-mean
+                                // acceleration crosses ε, interpolated between this output
+                                // and the last one that failed
+                                let start = match ck.accel_failed {
+                                    Some((tf, af)) if af > a && tf < st.t => {
+                                        let tc = tf + (st.t - tf) * (af - eps) / (af - a);
+                                        tc - span
+                                    }
+                                    _ => *t0,
+                                };
+                                ck.last_unsteady = start.max(ck.last_unsteady);
+                            }
+                        } else {
+                            ck.accel_failed = Some((st.t, a));
                         }
                     }
                 }
@@ -588,6 +613,12 @@ pub fn run_expand(
             next.dt = next.dt.max(proposed);
         }
         ck.state = next;
+        if deformation_speed(&ck.state, &m.mech.mass) / m.radius >= eps {
+            // the quiet period restarts: the deployment time is resolved to the step
+            ck.window.clear();
+            ck.last_unsteady = ck.state.t;
+            ck.accel_failed = None;
+        }
         progress(ck.state.t, sv.t_end);
     }
     let st = &ck.state;

@@ -191,3 +191,27 @@ fn stowed_folds_open_into_circles_and_settle() {
         assert!(dmin > 2.0 * 0.002, "{shape}: clearance {dmin}");
     }
 }
+
+#[test]
+fn peanut_deployment_converges_when_nodes_and_tolerance_are_refined_together() {
+    // measured: circularity at 0.1 s 0.963558, 0.964674, 0.965030 and deployment time 3.75 s
+    // for (48, 2e-5), (96, 1e-5), (192, 5e-6); the half fold's sequence is in docs/expand.md
+    let mut out = Vec::new();
+    for (nodes, tol) in [(48, 2e-5), (96, 1e-5)] {
+        let mut s = scenario("peanut", nodes, 6.0);
+        s.solver.output_every = Some(0.05);
+        s.solver.tolerance = Some(tol);
+        let (d, sum) = go(&s);
+        let t = series(d.path(), "t");
+        let c = series(d.path(), "circularity");
+        let at = |tq: f64| c[t.iter().position(|&x| (x - tq).abs() < 1e-6).unwrap()];
+        let dep = sum["deployment_time_s"].as_f64().unwrap();
+        out.push(([at(0.1), at(0.3), at(0.5), at(1.0)], dep));
+    }
+    let ((c0, d0), (c1, d1)) = (out[0], out[1]);
+    for k in 0..4 {
+        assert!((c1[k] / c0[k] - 1.0).abs() < 0.01, "{c0:?} vs {c1:?}");
+    }
+    // the deployment time is resolved to the output interval (0.05 s)
+    assert!((d1 - d0).abs() <= 0.05 + 1e-9, "{d0} vs {d1}");
+}
