@@ -6,6 +6,7 @@
 //!   `F = −Gᵀσ`. Inextensible: `c = 0` (σ a Lagrange multiplier). Elastic: `σ = EA c / L`.
 //! - Bending: `U_b = Σ_i (EI / ℓ̄_i)(1 − t̂_{i−1}·t̂_i) = Σ_i ½ (EI/ℓ̄_i) |t̂_i − t̂_{i−1}|²`,
 //!   `ℓ̄_i = (L_{i−1} + L_i)/2`; equal to `½ EI ∫ κ² ds` to second order in the turning angle.
+//!   Wound on a circle of radius `R_n`: `U_b = Σ_i ½ (EI/ℓ̄_i)(θ_i − θ₀_i)²`, `θ₀_i = ℓ̄_i/R_n`.
 //! - Damping: a Rayleigh dissipation `R = ½ Σ_i (c_b / 3.5 ℓ̄_i³) |(I − P_i) v_{i−2..i+2}|²`, where
 //!   `P_i` projects the velocities of the node quintuple onto rigid motions of those five nodes.
 //!   It is `½ c_b ∫ (∂κ/∂t)² ds` for bending, in and out of plane, and vanishes for every rigid
@@ -28,6 +29,9 @@ pub struct Mechanics {
     pub compliance: Vec<f64>,
     /// Bending stiffness EI (N m²).
     pub ei: f64,
+    /// Natural turning angle at each node (rad), `ℓ̄_i/R_n` for a winding wound on a circle of
+    /// radius `R_n`; empty for a naturally straight winding.
+    pub rest_turn: Vec<f64>,
     /// Bending viscosity `c_b` (N m² s).
     pub damping: f64,
     /// Rate of the mass-proportional damping of the velocity relative to rigid motion (1/s).
@@ -89,7 +93,18 @@ impl Mechanics {
         let n = x.len();
         let t = Self::directions(x);
         (0..n)
-            .map(|i| self.ei / self.node_length(i) * (1.0 - t[(i + n - 1) % n].dot(&t[i])))
+            .map(|i| {
+                let c = t[(i + n - 1) % n].dot(&t[i]);
+                let k = self.ei / self.node_length(i);
+                match self.rest_turn.get(i) {
+                    // ½ k (θ − θ₀)², θ the turning angle
+                    Some(&th0) => {
+                        let th = turning_angle(&t[(i + n - 1) % n], &t[i]);
+                        0.5 * k * (th - th0) * (th - th0)
+                    }
+                    None => k * (1.0 - c),
+                }
+            })
             .sum()
     }
 
@@ -104,11 +119,29 @@ impl Mechanics {
         for i in 0..n {
             let a = (i + n - 1) % n;
             let k = self.ei / self.node_length(i);
-            // U = k (1 - t_a . t_i); d(t)/d(e) = P/|e|
+            // U = k (1 - t_a . t_i), or ½ k (θ − θ₀)² with cos θ = t_a · t_i; d(t)/d(e) = P/|e|
             let (ta, ti) = (t[a], t[i]);
-            // dU/de_i = -k P_i t_a / |e_i| ; dU/de_a = -k P_a t_i / |e_a|
-            let gi = -(ta - ti * ti.dot(&ta)) * (k / len[i]);
-            let ga = -(ti - ta * ta.dot(&ti)) * (k / len[a]);
+            let du_dc = match self.rest_turn.get(i) {
+                Some(&th0) => {
+                    // dθ/dc = −1/sin θ; at a straight vertex the direction is undefined (a cone
+                    // point of the energy when θ₀ > 0): no force there
+                    let th = turning_angle(&ta, &ti);
+                    let sn = th.sin();
+                    if sn < 1e-12 {
+                        if th0 == 0.0 {
+                            -k
+                        } else {
+                            0.0
+                        }
+                    } else {
+                        -k * (th - th0) / sn
+                    }
+                }
+                None => -k,
+            };
+            // dU/de_i = dU/dc P_i t_a / |e_i| ; dU/de_a = dU/dc P_a t_i / |e_a|
+            let gi = (ta - ti * ti.dot(&ta)) * (du_dc / len[i]);
+            let ga = (ti - ta * ta.dot(&ti)) * (du_dc / len[a]);
             // e_i = x_{i+1} - x_i ; e_a = x_i - x_{i-1}
             f[(i + 1) % n] -= gi;
             f[i] += gi;
@@ -358,6 +391,12 @@ impl Quintuples {
     }
 }
 
+/// The turning angle between unit tangents `a` and `b` (rad, in [0, π]), by `atan2` (accurate
+/// near 0 and π).
+pub fn turning_angle(a: &Vec3, b: &Vec3) -> f64 {
+    a.cross(b).norm().atan2(a.dot(b))
+}
+
 /// An orthonormal basis of the rigid velocity fields (translation and rotation) of `K` points
 /// in `R^{3K}`, by modified Gram-Schmidt applied twice (so that the projector built from it
 /// annihilates rigid motions to round-off); fewer than six vectors for collinear points.
@@ -471,6 +510,7 @@ mod tests {
                 mass: vec![0.01; n],
                 compliance: vec![0.0; n],
                 ei,
+                rest_turn: Vec::new(),
                 damping: 0.01,
                 shape_damping: 0.0,
                 wire_radius: 0.002,
@@ -501,6 +541,46 @@ mod tests {
                 );
             }
         }
+    }
+
+    #[test]
+    fn natural_curvature_force_is_minus_gradient_and_a_wound_circle_is_free() {
+        let (mut m, x) = mech(24, 0.3);
+        let n = x.len();
+        let len: f64 = m.rest.iter().sum();
+        m.rest_turn = (0..n)
+            .map(|i| m.node_length(i) * 2.0 * std::f64::consts::PI / len)
+            .collect();
+        let mut f = vec![Vec3::zeros(); n];
+        m.add_bending_force(&x, &mut f);
+        let h = 1e-6;
+        for i in [0usize, 5, 17] {
+            for c in 0..3 {
+                let (mut xp, mut xm) = (x.clone(), x.clone());
+                xp[i][c] += h;
+                xm[i][c] -= h;
+                let g = (m.bending_energy(&xp) - m.bending_energy(&xm)) / (2.0 * h);
+                assert!((f[i][c] + g).abs() < 1e-6 * (1.0 + g.abs()), "{i} {c}");
+            }
+        }
+        // the regular polygon wound on its own circle: no bending energy, no force
+        let r = 0.5;
+        let xc: Vec<Vec3> = (0..n)
+            .map(|i| {
+                let t = 2.0 * std::f64::consts::PI * i as f64 / n as f64;
+                Vec3::new(r * t.cos(), r * t.sin(), 0.0)
+            })
+            .collect();
+        let mut mc = m.clone();
+        mc.rest = (0..n).map(|j| (xc[(j + 1) % n] - xc[j]).norm()).collect();
+        let lc: f64 = mc.rest.iter().sum();
+        mc.rest_turn = (0..n)
+            .map(|i| mc.node_length(i) * 2.0 * std::f64::consts::PI / lc)
+            .collect();
+        assert!(mc.bending_energy(&xc).abs() < 1e-20);
+        let mut fc = vec![Vec3::zeros(); n];
+        mc.add_bending_force(&xc, &mut fc);
+        assert!(fc.iter().all(|v| v.norm() < 1e-9), "{:?}", fc[0]);
     }
 
     #[test]
@@ -590,6 +670,7 @@ mod tests {
             mass: vec![0.01; x.len()],
             compliance: vec![0.0; x.len()],
             ei: 0.0,
+            rest_turn: Vec::new(),
             damping: 0.0,
             shape_damping: 0.0,
             wire_radius: a,

@@ -207,6 +207,13 @@ pub fn build(scen: &Scenario, path: &Path) -> Result<ExpandProblem> {
         .map(|l| if s.inextensible { 0.0 } else { l / ea })
         .collect();
     let perimeter: f64 = rest.iter().sum();
+    // natural turning angle at node i: ℓ̄_i / R_n (sums to 2π for R_n = L/2π)
+    let rest_turn = match s.natural_radius {
+        Some(rn) => (0..n)
+            .map(|i| 0.5 * (rest[(i + n - 1) % n] + rest[i]) / rn)
+            .collect(),
+        None => Vec::new(),
+    };
     let mut magnetic = SelfForceParams::new(c.current_eff_a, c.wire_radius_m);
     magnetic.exclusion = c.exclusion;
     magnetic.order = c.quadrature;
@@ -217,6 +224,7 @@ pub fn build(scen: &Scenario, path: &Path) -> Result<ExpandProblem> {
             mass,
             compliance,
             ei: s.bending_stiffness,
+            rest_turn,
             damping: s.damping,
             shape_damping: s.shape_damping,
             wire_radius: c.wire_radius_m,

@@ -97,6 +97,11 @@ pub struct CoilSpec {
     pub cross_section: f64,
     /// Bending stiffness EI of the winding (N m²); one HTS tape is about 5e-5.
     pub bending_stiffness: f64,
+    /// Radius of the circle the winding was wound on (m): its natural curvature `1/R_n`. The
+    /// bending energy is then `½ EI ∫ (|κ| − 1/R_n)² ds` (a centre-line without a material frame
+    /// carries the magnitude of the natural curvature, not its direction). Default: none (the
+    /// winding is naturally straight).
+    pub natural_radius: Option<f64>,
     /// Bending viscosity `c_b` (N m² s): dissipation `½ c_b ∫ (∂κ/∂t)² ds`, acting on
     /// deformation only. Default 2e-3: it damps the grid-scale modes at once but relaxes a
     /// bend over `c_b/EI` ≈ 0.4 s, so the tight bends of a stowed fold open freely.
@@ -217,6 +222,7 @@ impl Default for CoilSpec {
             youngs_modulus: 1.0e11,
             cross_section: 90.0 * 4e-7,
             bending_stiffness: 90.0 * 5e-5,
+            natural_radius: None,
             damping: 2e-3,
             shape_damping: 4.0,
             mass: None,
@@ -495,6 +501,9 @@ impl CoilSpec {
         };
         non_neg("payload_density", self.payload_density)?;
         non_neg("bending_stiffness", self.bending_stiffness)?;
+        if let Some(r) = self.natural_radius {
+            finite_pos("natural_radius", r)?;
+        }
         non_neg("damping", self.damping)?;
         non_neg("shape_damping", self.shape_damping)?;
         if !self.current.is_finite() {

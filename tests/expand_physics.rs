@@ -215,3 +215,23 @@ fn peanut_deployment_converges_when_nodes_and_tolerance_are_refined_together() {
     // the deployment time is resolved to the output interval (0.05 s)
     assert!((d1 - d0).abs() <= 0.05 + 1e-9, "{d0} vs {d1}");
 }
+
+#[test]
+fn a_winding_wound_on_its_circle_deploys_free_of_bending_energy() {
+    // naturally straight: the deployed ring keeps U_b = ½ EI ∫ κ² ds = π EI / R; wound on the
+    // circle of radius R (natural curvature 1/R): U_b → 0
+    let ei = 90.0 * 5e-5;
+    let exact = std::f64::consts::PI * ei / 0.5;
+    for natural in [None, Some(0.5)] {
+        let mut s = scenario("peanut", 64, 6.0);
+        s.solver.output_every = Some(0.05);
+        s.coil[0].natural_radius = natural;
+        let (d, sum) = go(&s);
+        assert_eq!(sum["steady"], true, "{natural:?}: {sum}");
+        let ub = *series(d.path(), "bending_j").last().unwrap();
+        match natural {
+            None => assert!((ub / exact - 1.0).abs() < 0.01, "U_b {ub} J vs {exact} J"),
+            Some(_) => assert!(ub < 1e-6 * exact, "U_b {ub} J (wound on its circle)"),
+        }
+    }
+}
