@@ -25,6 +25,8 @@ use faer::{Conj, MatMut, Par, Side, Spec};
 pub struct KktSolver {
     dim: usize,
     nnz_in: usize,
+    /// Fingerprint of the triplets' (row, col) sequence: a changed pattern needs a new analysis.
+    fingerprint: u64,
     /// Original index → elimination position.
     pos: Vec<usize>,
     /// Indices of the input triplets on or above the diagonal (in position space): faer reads the
@@ -37,6 +39,14 @@ pub struct KktSolver {
     buf: MemBuffer,
     /// The assembled matrix of the last factorisation (for the refinement residual).
     a: Vec<Triplet<usize, usize, f64>>,
+}
+
+/// A multiply-rotate hash of the (row, col) sequence.
+fn fingerprint(trip: &[Triplet<usize, usize, f64>]) -> u64 {
+    trip.iter().fold(0u64, |h, t| {
+        let w = ((t.row as u64) << 32) ^ t.col as u64;
+        (h.rotate_left(5) ^ w).wrapping_mul(0x517c_c1b7_2722_0a95)
+    })
 }
 
 fn err(what: &str) -> HoopError {
@@ -92,6 +102,7 @@ impl KktSolver {
         Ok(Self {
             dim,
             nnz_in: trip.len(),
+            fingerprint: fingerprint(trip),
             pos,
             lower,
             pattern,
@@ -103,9 +114,9 @@ impl KktSolver {
         })
     }
 
-    /// True when `trip` has the size and length this solver was built for.
+    /// True when `trip` has the size and the (row, col) sequence this solver was built for.
     pub fn fits(&self, dim: usize, trip: &[Triplet<usize, usize, f64>]) -> bool {
-        self.dim == dim && self.nnz_in == trip.len()
+        self.dim == dim && self.nnz_in == trip.len() && self.fingerprint == fingerprint(trip)
     }
 
     /// Factorise the matrix with the values of `trip` (same assembly order as at construction).
