@@ -459,9 +459,6 @@ impl ExpandModel {
             if !cmax.is_finite() {
                 return None;
             }
-            if std::env::var_os("HOOP_DEBUG_NEWTON").is_some() {
-                eprintln!("    proj cmax {cmax:.3e} tol {len_tol:.3e}");
-            }
             if cmax <= len_tol {
                 return Some((x1, mu));
             }
@@ -611,9 +608,6 @@ impl ExpandModel {
                 && ((it >= 2 && last_dx > 4.0 * prev_dx) || (it >= 3 && last_dx > 0.5 * first_dx));
             if growing || project(&mut vb, &mut lam).is_err() {
                 return Ok(None);
-            }
-            if std::env::var_os("HOOP_DEBUG_NEWTON").is_some() {
-                eprintln!("  it {it} dx {last_dx:.3e} max_it {max_it} h {h:.3e}");
             }
         }
         Ok(converged)
