@@ -392,7 +392,8 @@ pub fn steady_measures(p: &RigidProblem, st: &RigidState) -> (f64, f64) {
     (v, a)
 }
 
-/// Columns of a rigid run's timeseries.csv (then one `tether_tension_<k>_n` per tether).
+/// Columns of a rigid run's timeseries.csv (`hinge_angle_deg` in unfold mode only; then one
+/// `tether_tension_<k>_n` per tether).
 pub const COLUMNS: [&str; 22] = [
     "t",
     "separation_m",
@@ -515,7 +516,13 @@ pub fn run(
         RigidCheckpoint::new(&prob)
     };
     let nt = sys.tethers.len();
-    let mut columns: Vec<String> = COLUMNS.iter().map(|s| s.to_string()).collect();
+    let unfold = prob.mode == Mode::Unfold;
+    // the hinge angle only where there is a hinge (no column of NaN)
+    let mut columns: Vec<String> = COLUMNS
+        .iter()
+        .filter(|c| unfold || **c != "hinge_angle_deg")
+        .map(|s| s.to_string())
+        .collect();
     for k in 0..nt {
         columns.push(format!("tether_tension_{k}_n"));
     }
@@ -527,7 +534,6 @@ pub fn run(
     let mut status = Status::Finished;
     let mut message = None;
     let mut steady = false;
-    let unfold = prob.mode == Mode::Unfold;
     let mut last_row: Vec<f64> = Vec::new();
     loop {
         let st = &ck.state;
@@ -540,14 +546,11 @@ pub fn run(
             let torque = sys.springs.first().map_or(0.0, |s| {
                 s.stiffness_n_m_rad * (st.bodies[s.b].theta - st.bodies[s.a].theta - s.natural_rad)
             });
-            let mut row = vec![
-                st.t,
-                separation(sys, st),
-                if unfold {
-                    hinge_angle(st).to_degrees()
-                } else {
-                    f64::NAN
-                },
+            let mut row = vec![st.t, separation(sys, st)];
+            if unfold {
+                row.push(hinge_angle(st).to_degrees());
+            }
+            row.extend([
                 sv_,
                 sa_,
                 e.kinetic_j,
@@ -567,7 +570,7 @@ pub fn run(
                 st.dt,
                 st.rejected as f64,
                 st.events as f64,
-            ];
+            ]);
             row.extend(sys.tethers_now(st).iter().map(|(t, _)| *t));
             csv.row(&row)?;
             let poses = sys.poses(st);

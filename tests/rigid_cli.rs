@@ -42,7 +42,12 @@ fn presets_run_from_the_command_line_with_overrides() {
     assert!(s["peak"]["separation_m"].as_f64().unwrap() > 5.0);
     let csv = std::fs::read_to_string(p.join("sep/timeseries.csv")).unwrap();
     let head = csv.lines().next().unwrap();
-    assert!(head.starts_with("t,separation_m,hinge_angle_deg"), "{head}");
+    // no hinge in separate mode: no hinge column (and no NaN anywhere)
+    assert!(
+        head.starts_with("t,separation_m,steady_speed_seed"),
+        "{head}"
+    );
+    assert!(!csv.contains("NaN"), "a NaN in timeseries.csv");
     assert!(head.contains("tether_tension_2_n") && head.contains("dissipated_j"));
     let rows = csv.lines().count() - 1;
     assert_eq!(rows, 61, "one row per second");
