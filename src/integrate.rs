@@ -129,13 +129,13 @@ pub struct Workspace {
 }
 
 impl Workspace {
-    /// Forget the step-to-step hints (the kept Newton matrix, the first guess and the cached
-    /// force), keeping the symbolic analysis: the next step is computed exactly as after a restart
-    /// from a checkpoint of the current state.
+    /// Forget the step-to-step hints (the kept Newton matrix and the first guess), keeping the
+    /// symbolic analysis and the cached magnetic force (a function of the state, recomputed
+    /// identically after a restart): the next step is computed exactly as after a restart from
+    /// a checkpoint of the current state.
     pub fn restart(&mut self) {
         self.jac_h = 0.0;
         self.internal_accel = None;
-        self.f_cons = None;
     }
 }
 
@@ -413,25 +413,13 @@ impl ExpandModel {
         }
         let m = &self.mech.mass;
         let e = Mechanics::directions(x);
-        let (mut lo, mut di, mut up, mut b) =
-            (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-        for j in 0..n {
-            let jp = (j + 1) % n;
-            let jm = (j + n - 1) % n;
-            di[j] = 1.0 / m[j] + 1.0 / m[jp];
-            lo[j] = -e[j].dot(&e[jm]) / m[j];
-            up[j] = -e[j].dot(&e[jp]) / m[jp];
-            b[j] = e[j].dot(&(v[jp] - v[j]));
-        }
+        let [lo, di, up] = segment_schur(&e, &e, m);
+        let b: Vec<f64> = (0..n).map(|j| e[j].dot(&(v[(j + 1) % n] - v[j]))).collect();
         let mu = crate::geometry::spline::solve_cyclic_tridiagonal(&lo, &di, &up, &b);
         if mu.iter().any(|x| !x.is_finite()) {
             return;
         }
-        for j in 0..n {
-            let jp = (j + 1) % n;
-            v[j] += e[j] * (mu[j] / m[j]);
-            v[jp] -= e[j] * (mu[j] / m[jp]);
-        }
+        add_segment_impulses(&e, &mu, m, v);
     }
 
     /// Move the end positions `y` onto the inextensible lengths along fixed segment directions
@@ -449,11 +437,7 @@ impl ExpandModel {
         let mut mu = vec![0.0; n];
         for _ in 0..30 {
             let mut x1 = y.to_vec();
-            for j in 0..n {
-                let k = (j + 1) % n;
-                x1[j] += dirs[j] * (mu[j] / m[j]);
-                x1[k] -= dirs[j] * (mu[j] / m[k]);
-            }
+            add_segment_impulses(dirs, &mu, m, &mut x1);
             let c = self.mech.constraint(&x1);
             let cmax = c.iter().fold(0.0f64, |a, v| a.max(v.abs()));
             if !cmax.is_finite() {
@@ -462,17 +446,9 @@ impl ExpandModel {
             if cmax <= len_tol {
                 return Some((x1, mu));
             }
-            let g1 = Mechanics::directions(&x1);
-            let (mut lo, mut di, mut up) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-            for j in 0..n {
-                let k = (j + 1) % n;
-                let jm = (j + n - 1) % n;
-                di[j] = -g1[j].dot(&dirs[j]) * (1.0 / m[k] + 1.0 / m[j]);
-                up[j] = g1[j].dot(&dirs[k]) / m[k];
-                lo[j] = g1[j].dot(&dirs[jm]) / m[j];
-            }
-            let neg: Vec<f64> = c.iter().map(|v| -v).collect();
-            let d = crate::geometry::spline::solve_cyclic_tridiagonal(&lo, &di, &up, &neg);
+            // ∂c/∂μ = −G(x₁) M⁻¹ G_dirsᵀ
+            let [lo, di, up] = segment_schur(&Mechanics::directions(&x1), dirs, m);
+            let d = crate::geometry::spline::solve_cyclic_tridiagonal(&lo, &di, &up, &c);
             if d.iter().any(|v| !v.is_finite()) {
                 return None;
             }
@@ -587,7 +563,7 @@ impl ExpandModel {
             }
             let neg: Vec<f64> = r.iter().map(|v| -v).collect();
             let d = kkt
-                .solve_unrefined(&neg)
+                .solve(&neg)
                 .map_err(|_| StepFail::Reject("Newton solve"))?;
             let prev_dx = last_dx;
             last_dx = 0.0;
@@ -754,7 +730,7 @@ impl ExpandModel {
             .kkt_kick
             .as_mut()
             .ok_or(StepFail::Reject("error filter"))?
-            .solve_unrefined(&rhs)
+            .solve(&rhs)
             .map_err(|_| StepFail::Reject("error filter"))?;
         let mut err: f64 = 0.0;
         let mut amax: f64 = 0.0;
@@ -783,6 +759,32 @@ impl ExpandModel {
                 .map(|i| 0.5 * (f0[i] + f1[i]).dot(&(x1[i] - x0[i])))
                 .sum::<f64>();
         Ok((new, f1, err))
+    }
+}
+
+/// The cyclic tridiagonal `G_r M⁻¹ G_cᵀ` (lower, diagonal, upper) of segment rows: row j has
+/// `−r_j` at node j and `+r_j` at node j+1, `G_c` likewise from `cols`.
+fn segment_schur(rows: &[Vec3], cols: &[Vec3], m: &[f64]) -> [Vec<f64>; 3] {
+    let n = rows.len();
+    let (mut lo, mut di, mut up) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    for j in 0..n {
+        let k = (j + 1) % n;
+        let jm = (j + n - 1) % n;
+        di[j] = rows[j].dot(&cols[j]) * (1.0 / m[j] + 1.0 / m[k]);
+        lo[j] = -rows[j].dot(&cols[jm]) / m[j];
+        up[j] = -rows[j].dot(&cols[k]) / m[k];
+    }
+    [lo, di, up]
+}
+
+/// `u ← u − M⁻¹Gᵀμ` for segment rows along `dirs` (node j gets `+dirs_j μ_j/m_j`, node j+1
+/// `−dirs_j μ_j/m_{j+1}`): equal and opposite impulses along each segment.
+fn add_segment_impulses(dirs: &[Vec3], mu: &[f64], m: &[f64], u: &mut [Vec3]) {
+    let n = u.len();
+    for j in 0..n {
+        let k = (j + 1) % n;
+        u[j] += dirs[j] * (mu[j] / m[j]);
+        u[k] -= dirs[j] * (mu[j] / m[k]);
     }
 }
 

@@ -1,5 +1,5 @@
 //! Sparse symmetric saddle-point solves `[A Gᵀ; G 0] [v; μ] = [r; 0]` (A symmetric positive
-//! definite) by faer's sparse LDLᵀ, for the velocity projections of the Expand step
+//! definite) by faer's sparse LDLᵀ, for the Newton matrix of the Expand step
 //! ([`crate::integrate`]).
 //!
 //! The matrix is indefinite, so the elimination order matters: each multiplier is eliminated
@@ -7,8 +7,7 @@
 //! complement of A, positive definite) and never zero. The caller gives that order; for a chain
 //! of nodes with constraints between neighbours it is the natural banded order, which keeps the
 //! fill of a cyclic band O(N). The pattern, its sort and the symbolic factorisation are computed
-//! once per run; one step of iterative refinement against the assembled matrix cleans up the
-//! round-off of the unpivoted factorisation.
+//! once per run.
 
 use crate::error::{HoopError, Result};
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
@@ -37,8 +36,6 @@ pub struct KktSolver {
     symbolic: SymbolicCholesky<usize>,
     l_values: Vec<f64>,
     buf: MemBuffer,
-    /// The assembled matrix of the last factorisation (for the refinement residual).
-    a: Vec<Triplet<usize, usize, f64>>,
 }
 
 /// A multiply-rotate hash of the (row, col) sequence.
@@ -110,7 +107,6 @@ impl KktSolver {
             symbolic,
             l_values,
             buf,
-            a: Vec::new(),
         })
     }
 
@@ -143,33 +139,12 @@ impl KktSolver {
                 Default::default(),
             )
             .map_err(|_| err("LDLT (zero pivot)"))?;
-        self.a = trip.to_vec();
         Ok(())
     }
 
-    /// Solve `A x = rhs` with the last factorisation, refined once against the assembled `A`.
+    /// Solve `A x = rhs` with the last factorisation (unpivoted: the callers are Newton
+    /// iterations and an error estimate, which need no refinement).
     pub fn solve(&mut self, rhs: &[f64]) -> Result<Vec<f64>> {
-        let mut x = self.solve_permuted(rhs);
-        let mut r = rhs.to_vec();
-        for t in &self.a {
-            r[t.row] -= t.val * x[t.col];
-        }
-        let scale = rhs.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        if r.iter().any(|v| v.abs() > 1e-15 * scale) {
-            let dx = self.solve_permuted(&r);
-            for (xi, d) in x.iter_mut().zip(dx) {
-                *xi += d;
-            }
-        }
-        if x.iter().any(|v| !v.is_finite()) {
-            return Err(err("solve (singular matrix)"));
-        }
-        Ok(x)
-    }
-
-    /// Solve with the last factorisation, without refinement (inside a Newton iteration, which
-    /// refines by itself).
-    pub fn solve_unrefined(&mut self, rhs: &[f64]) -> Result<Vec<f64>> {
         let x = self.solve_permuted(rhs);
         if x.iter().any(|v| !v.is_finite()) {
             return Err(err("solve (singular matrix)"));

@@ -407,7 +407,6 @@ fn cmd_run(
     out: &Path,
     resume: Option<&Path>,
 ) -> Result<ExitCode> {
-    use std::io::IsTerminal;
     use std::sync::atomic::{AtomicBool, Ordering};
     use std::sync::Arc;
     let (scen, path, dir, resuming) = match resume {
@@ -433,18 +432,10 @@ fn cmd_run(
             }
         });
     }
-    let tty = std::io::stderr().is_terminal();
-    let bar = indicatif::ProgressBar::new(1000);
-    if tty {
-        bar.set_style(
-            indicatif::ProgressStyle::with_template(
-                "{bar:40} t = {msg} s  [{elapsed_precise} elapsed, ETA {eta}]",
-            )
-            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-        );
-    } else {
-        bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
-    }
+    let (bar, tty) = progress_bar(
+        1000,
+        "{bar:40} t = {msg} s  [{elapsed_precise} elapsed, ETA {eta}]",
+    );
     let started = std::time::Instant::now();
     let mut last_log = 0.0;
     let outcome = hoop::run::run(&scen, &path, &dir, resuming, &stop, |t, t_end| {
@@ -559,21 +550,29 @@ fn parse_shard(text: &str) -> Result<(usize, usize)> {
     }
 }
 
-fn cmd_sweep(sweep: &Path, out: &Path, jobs: usize, shard: Option<&str>) -> Result<ExitCode> {
+/// A progress bar with `template` on a terminal (stderr), hidden otherwise (the callers then log
+/// plain lines); also whether stderr is a terminal.
+fn progress_bar(len: u64, template: &str) -> (indicatif::ProgressBar, bool) {
     use std::io::IsTerminal;
-    let shard = shard.map(parse_shard).transpose()?;
     let tty = std::io::stderr().is_terminal();
-    let bar = indicatif::ProgressBar::new(0);
+    let bar = indicatif::ProgressBar::new(len);
     if tty {
         bar.set_style(
-            indicatif::ProgressStyle::with_template(
-                "{bar:40} {pos}/{len} runs  [{elapsed_precise} elapsed, ETA {eta}]",
-            )
-            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+            indicatif::ProgressStyle::with_template(template)
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
         );
     } else {
         bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
     }
+    (bar, tty)
+}
+
+fn cmd_sweep(sweep: &Path, out: &Path, jobs: usize, shard: Option<&str>) -> Result<ExitCode> {
+    let shard = shard.map(parse_shard).transpose()?;
+    let (bar, tty) = progress_bar(
+        0,
+        "{bar:40} {pos}/{len} runs  [{elapsed_precise} elapsed, ETA {eta}]",
+    );
     let started = std::time::Instant::now();
     let last_log = std::sync::Mutex::new(0.0f64);
     let o = hoop::sweep::run_sweep(sweep, out, jobs, shard, |done, total| {
