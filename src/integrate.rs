@@ -18,11 +18,27 @@
 
 use crate::error::{HoopError, Result};
 use crate::kkt::KktSolver;
+use crate::magnetics::consistent;
 use crate::magnetics::self_force::{self_force, self_inductance, SelfForceParams};
 use crate::mechanics::{Mechanics, Quintuples};
 use crate::Vec3;
 use faer::sparse::Triplet;
 use nalgebra::Matrix3;
+
+/// How the flexible coil's self-force and self-inductance are discretised.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum SelfForceModel {
+    /// The exact gradient of the regularised polygon inductance
+    /// ([`crate::magnetics::consistent`]): `½ L I²` and the force's work balance exactly.
+    #[default]
+    Consistent,
+    /// Biot-Savart on the spline with the cutoff arc ([`crate::magnetics::self_force`]) and the
+    /// Neumann inductance with its own cutoff: the same physics as `hoop force`, but the force
+    /// is not the exact gradient of the inductance (an energy imbalance of a few per cent at
+    /// 128-256 nodes).
+    Spline,
+}
 
 /// Which current is held during the motion (PHYSICS.md §2).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize, Default)]
@@ -42,6 +58,8 @@ pub struct ExpandModel {
     pub mech: Mechanics,
     /// Magnetic parameters; `current_a` is the initial effective current.
     pub magnetic: SelfForceParams,
+    /// Self-force discretisation (the spline model also when the exclusion is not the cutoff).
+    pub self_force: SelfForceModel,
     /// Current law.
     pub mode: CurrentMode,
     /// Length scale `R = P / 2π` (m).
@@ -166,20 +184,48 @@ fn to_a(a: &[Vec3]) -> Vec<[f64; 3]> {
 }
 
 impl ExpandModel {
+    fn consistent(&self) -> bool {
+        self.self_force == SelfForceModel::Consistent
+            && self.magnetic.exclusion == crate::magnetics::self_force::Exclusion::Cutoff
+    }
+
     /// Magnetic force at `x` for effective current `i_eff`, with net force and torque removed.
     pub fn magnetic_force(&self, x: &[Vec3], i_eff: f64) -> Result<Vec<Vec3>> {
+        if self.consistent() {
+            let (_, g) = consistent::inductance_gradient(x, self.magnetic.wire_radius_m);
+            return self.finish_force(x, g, 0.5 * i_eff * i_eff, i_eff);
+        }
         let coil = crate::geometry::Polyline::new(x.to_vec())?;
         let mut p = self.magnetic;
         p.current_a = i_eff;
-        let mut f = self_force(&coil, &p);
+        let f = self_force(&coil, &p);
+        self.finish_force(x, f, 1.0, i_eff)
+    }
+
+    /// The self-force `scale · f` with net force and torque removed, plus the force of the
+    /// external coils on the coil at effective current `i_eff` (A).
+    fn finish_force(
+        &self,
+        x: &[Vec3],
+        mut f: Vec<Vec3>,
+        scale: f64,
+        i_eff: f64,
+    ) -> Result<Vec<Vec3>> {
+        if scale != 1.0 {
+            f.iter_mut().for_each(|g| *g *= scale);
+        }
         remove_rigid(&mut f, x, &self.mech.mass);
+        if self.external.is_empty() {
+            return Ok(f);
+        }
+        let coil = crate::geometry::Polyline::new(x.to_vec())?;
         for (src, i_src) in &self.external {
             let m = crate::magnetics::mutual::mutual_force(
                 &coil,
                 i_eff,
                 src,
                 *i_src,
-                p.order,
+                self.magnetic.order,
                 Vec3::zeros(),
             );
             for (a, b) in f.iter_mut().zip(&m.node_force) {
@@ -191,8 +237,27 @@ impl ExpandModel {
 
     /// Inductance at `x` (H).
     pub fn inductance(&self, x: &[Vec3]) -> Result<f64> {
+        if self.consistent() {
+            return Ok(consistent::inductance_gradient(x, self.magnetic.wire_radius_m).0);
+        }
         let coil = crate::geometry::Polyline::new(x.to_vec())?;
         Ok(self_inductance(&coil, &self.magnetic))
+    }
+
+    /// The inductance (H), current (A) and magnetic force (N) at `x` in one pass where the model
+    /// allows.
+    fn magnetics_at(&self, x: &[Vec3], st: &State) -> Result<(f64, f64, Vec<Vec3>)> {
+        if self.consistent() {
+            let (l, g) = consistent::inductance_gradient(x, self.magnetic.wire_radius_m);
+            let i = self.current_for(st, l);
+            return Ok((l, i, self.finish_force(x, g, 0.5 * i * i, i)?));
+        }
+        let l = match self.mode {
+            CurrentMode::Persistent => self.inductance(x)?,
+            CurrentMode::Constant => st.inductance,
+        };
+        let i = self.current_for(st, l);
+        Ok((l, i, self.magnetic_force(x, i)?))
     }
 
     /// Current for positions with inductance `l`.
@@ -250,8 +315,10 @@ impl ExpandModel {
     /// them lazily; see [`ExpandModel::step`]).
     pub fn refresh(&self, st: &mut State) -> Result<()> {
         if self.mode == CurrentMode::Constant {
-            let x = to_v(&st.x);
-            st.inductance = self.inductance(&x)?;
+            // the consistent model keeps the inductance of every step
+            if !self.consistent() {
+                st.inductance = self.inductance(&to_v(&st.x))?;
+            }
             st.supply_work = st.current * st.current * (st.inductance - st.inductance0);
         }
         Ok(())
@@ -697,13 +764,9 @@ impl ExpandModel {
             return Err(StepFail::Reject("contact at the end"));
         }
         // 3. current law, magnetic half kick, velocity projection, shape damping over h/2
-        // (the inductance, O(N²), is needed every step only when it sets the current)
-        let l1 = match self.mode {
-            CurrentMode::Persistent => self.inductance(&x1).map_err(fatal)?,
-            CurrentMode::Constant => st.inductance,
-        };
-        let i1 = self.current_for(st, l1);
-        let f1 = self.magnetic_force(&x1, i1).map_err(fatal)?;
+        // (the spline model's inductance, O(N²), is needed every step only when it sets the
+        // current)
+        let (l1, i1, f1) = self.magnetics_at(&x1, st).map_err(fatal)?;
         for i in 0..n {
             v1[i] += f1[i] * (0.5 * h / m[i]);
         }

@@ -232,6 +232,7 @@ pub fn build(scen: &Scenario, path: &Path) -> Result<ExpandProblem> {
             contact_scale: 1e4 * MU0 / (4.0 * std::f64::consts::PI) * i * i,
         },
         magnetic,
+        self_force: scen.self_force,
         mode: scen.current_mode,
         radius: perimeter / (2.0 * std::f64::consts::PI),
         tolerance: solver.tolerance,

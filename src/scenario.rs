@@ -3,6 +3,7 @@
 //! ```toml
 //! mode = "expand"              # expand | separate | unfold | free
 //! force_law = "biot-savart"    # or "dipole" (rigid coils)
+//! self_force = "consistent"    # or "spline" (expand: see crate::integrate::SelfForceModel)
 //! [[coil]]
 //! shape = "circle"             # or a fold from the library, or mesh = "meshes/half_fold.txt"
 //! radius = 0.5                 # m, for shape = "circle"
@@ -243,6 +244,9 @@ pub struct Scenario {
     pub force_law: ForceLaw,
     /// Current law during the motion.
     pub current_mode: crate::integrate::CurrentMode,
+    /// Flexible coil's self-force discretisation (expand): `"consistent"` (default, the exact
+    /// gradient of the discrete inductance) or `"spline"`.
+    pub self_force: crate::integrate::SelfForceModel,
     /// The coils.
     pub coil: Vec<CoilSpec>,
     /// Integrator settings.
@@ -365,6 +369,7 @@ impl Default for Scenario {
             mode: Mode::Expand,
             force_law: ForceLaw::BiotSavart,
             current_mode: Default::default(),
+            self_force: Default::default(),
             coil: vec![CoilSpec::default()],
             solver: SolverSpec::default(),
             tethers: None,

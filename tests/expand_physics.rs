@@ -2,7 +2,7 @@
 //! inextensible segments hold their length; linear and angular momentum are conserved with
 //! damping on; the integrator's energy error falls with the tolerance; stiff elastic segments
 //! run at steps far beyond the explicit CFL limit.
-use hoop::integrate::CurrentMode;
+use hoop::integrate::{CurrentMode, SelfForceModel};
 use hoop::run::{run, Status};
 use hoop::scenario::{CoilSpec, Scenario};
 use std::path::Path;
@@ -99,11 +99,13 @@ fn lengths_momentum_and_clearance_during_a_deployment() {
 }
 
 #[test]
-fn integrator_energy_error_falls_with_the_tolerance() {
-    // undamped, no bending (the internal stage is then exactly energy-consistent); persistent
-    // and constant current
+fn total_energy_error_falls_with_the_tolerance() {
+    // undamped, no bending; persistent current (KE + U_el + Φ²/2L conserved) and constant
+    // current (KE + U_el − ½ L I² + supply work); the self-force is the exact gradient of the
+    // discrete inductance, so the whole imbalance is the integrator's
     for mode in [CurrentMode::Persistent, CurrentMode::Constant] {
         let mut errs = Vec::new();
+        let mut wbs = Vec::new();
         for tol in [1e-4, 1e-5, 1e-6] {
             let mut s = scenario("peanut", 48, 0.15);
             s.current_mode = mode;
@@ -111,18 +113,49 @@ fn integrator_energy_error_falls_with_the_tolerance() {
             s.coil[0].shape_damping = 0.0;
             s.coil[0].bending_stiffness = 0.0;
             s.solver.tolerance = Some(tol);
-            let (d, _) = go(&s);
+            let (d, sum) = go(&s);
+            errs.push(sum["energy_balance_error_rel"].as_f64().unwrap());
             let wb = series(d.path(), "work_balance_error_rel");
-            errs.push(wb.iter().cloned().fold(0.0, f64::max));
+            wbs.push(wb.iter().cloned().fold(0.0, f64::max));
         }
-        // falls with the tolerance: measured 1.5e-2, 3.0e-3, 5.8e-4 (persistent) for tol 1e-4,
-        // 1e-5, 1e-6, about tol^0.71 (the step grows as tol^(1/3) for a third-order local
-        // error, and the energy error of the second-order scheme as h^2)
+        // measured (persistent) 1.7e-2, 2.5e-3, 4.8e-4 for tol 1e-4, 1e-5, 1e-6: about
+        // tol^0.77 (the step grows as tol^(1/3) for a third-order local error, and the energy
+        // error of the second-order scheme as h^2, so tol^(2/3))
+        for e in [&errs, &wbs] {
+            assert!(e[1] < 0.5 * e[0] && e[2] < 0.5 * e[1], "{mode:?}: {e:?}");
+            assert!(e[2] < 1e-3, "{mode:?}: {e:?}");
+        }
+        // the total balance is the integrator's balance: no spatial floor
+        for (e, w) in errs.iter().zip(&wbs) {
+            assert!(
+                (e - w).abs() < 0.2 * w,
+                "{mode:?}: total {errs:?} vs integrator {wbs:?}"
+            );
+        }
+    }
+}
+
+#[test]
+fn consistent_and_spline_self_forces_deploy_alike() {
+    // the two discretisations of the same physics: the peanut's circularity over the first
+    // 0.3 s agrees to well within the 1% refinement criterion
+    let mut curves = Vec::new();
+    for model in [SelfForceModel::Consistent, SelfForceModel::Spline] {
+        let mut s = scenario("peanut", 96, 0.3);
+        s.self_force = model;
+        let (d, _) = go(&s);
+        curves.push(series(d.path(), "circularity"));
+    }
+    let c0 = curves[0][0];
+    for (a, b) in curves[0].iter().zip(&curves[1]) {
+        // relative to the change from the start
+        let moved = (a - c0).abs().max(1e-3);
         assert!(
-            errs[1] < 0.5 * errs[0] && errs[2] < 0.5 * errs[1],
-            "{mode:?}: {errs:?}"
+            (a - b).abs() < 0.01 * moved + 1e-4,
+            "{:?} vs {:?}",
+            curves[0],
+            curves[1]
         );
-        assert!(errs[2] < 1e-3, "{mode:?}: {errs:?}");
     }
 }
 
