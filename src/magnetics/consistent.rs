@@ -236,38 +236,48 @@ fn far_sums(si: &Seg, soa: &Soa, range: std::ops::Range<usize>, d2: f64) -> (f64
     let (ex, ey, ez) = (&soa.e[0][r.clone()], &soa.e[1][r.clone()], &soa.e[2][r]);
     let (pix, piy, piz) = (si.m.x, si.m.y, si.m.z);
     let (eix, eiy, eiz) = (si.e.x, si.e.y, si.e.z);
-    #[inline(always)]
-    fn term(p: [f64; 3], ei: [f64; 3], m: [f64; 3], e: [f64; 3], d2: f64) -> [f64; 7] {
-        let (dx, dy, dz) = (p[0] - m[0], p[1] - m[1], p[2] - m[2]);
-        let k = 1.0 / (dx * dx + dy * dy + dz * dz + d2).sqrt();
-        let ak = (ei[0] * e[0] + ei[1] * e[1] + ei[2] * e[2]) * k;
-        let ak3 = ak * k * k;
-        [
-            ak,
-            ak3 * dx,
-            ak3 * dy,
-            ak3 * dz,
-            e[0] * k,
-            e[1] * k,
-            e[2] * k,
-        ]
-    }
-    let (p, ei) = ([pix, piy, piz], [eix, eiy, eiz]);
     let mut acc = [[0.0f64; LANES]; 7];
     let len = mx.len();
     let full = len - len % LANES;
     for c in (0..full).step_by(LANES) {
         let (cx, cy, cz) = (&mx[c..c + LANES], &my[c..c + LANES], &mz[c..c + LANES]);
         let (fx, fy, fz) = (&ex[c..c + LANES], &ey[c..c + LANES], &ez[c..c + LANES]);
+        let mut dx = [0.0; LANES];
+        let mut dy = [0.0; LANES];
+        let mut dz = [0.0; LANES];
+        let mut k = [0.0; LANES];
         for l in 0..LANES {
-            let t = term(p, ei, [cx[l], cy[l], cz[l]], [fx[l], fy[l], fz[l]], d2);
-            for r in 0..7 {
-                acc[r][l] += t[r];
-            }
+            dx[l] = pix - cx[l];
+            dy[l] = piy - cy[l];
+            dz[l] = piz - cz[l];
+            k[l] = 1.0 / (dx[l] * dx[l] + dy[l] * dy[l] + dz[l] * dz[l] + d2).sqrt();
+        }
+        for l in 0..LANES {
+            let ak = (eix * fx[l] + eiy * fy[l] + eiz * fz[l]) * k[l];
+            let ak3 = ak * k[l] * k[l];
+            acc[0][l] += ak;
+            acc[1][l] += ak3 * dx[l];
+            acc[2][l] += ak3 * dy[l];
+            acc[3][l] += ak3 * dz[l];
+            acc[4][l] += fx[l] * k[l];
+            acc[5][l] += fy[l] * k[l];
+            acc[6][l] += fz[l] * k[l];
         }
     }
     for j in full..len {
-        let t = term(p, ei, [mx[j], my[j], mz[j]], [ex[j], ey[j], ez[j]], d2);
+        let (dx, dy, dz) = (pix - mx[j], piy - my[j], piz - mz[j]);
+        let k = 1.0 / (dx * dx + dy * dy + dz * dz + d2).sqrt();
+        let ak = (eix * ex[j] + eiy * ey[j] + eiz * ez[j]) * k;
+        let ak3 = ak * k * k;
+        let t = [
+            ak,
+            ak3 * dx,
+            ak3 * dy,
+            ak3 * dz,
+            ex[j] * k,
+            ey[j] * k,
+            ez[j] * k,
+        ];
         for r in 0..7 {
             acc[r][0] += t[r];
         }
