@@ -2,7 +2,8 @@
 //!
 //! Cases: seed Table 4 (dipole vs Biot-Savart, seed §3.4.2), coaxial force vs Maxwell's
 //! elliptic-integral formula, the on-axis loop field (seed §3.1.1), ring hoop tension vs node
-//! count for cutoff and legacy neighbour exclusion, and the offset between inflection points
+//! count for cutoff and legacy neighbour exclusion, the energy-consistent discrete inductance and
+//! its gradient (the Expand self-force), and the offset between inflection points
 //! and force zeros (seed §3.4.6) as the wire radius varies.
 
 use crate::geometry::{folds, Polyline};
@@ -212,6 +213,68 @@ pub fn hoop_tension(ratios: &[f64], nodes: &[usize]) -> Vec<Row> {
     rows
 }
 
+/// The energy-consistent model ([`crate::magnetics::consistent`]) on a ring of radius 0.5 m:
+/// `L_h` vs `μ0 R (ln(8R/a) − 7/4)` and the tension `(I²/2)(dL_h/dR)/2π` from its gradient vs
+/// the hoop tension, and the gradient against central differences of `L_h` on a folded strip.
+pub fn consistent(ratios: &[f64], nodes: &[usize]) -> Vec<Row> {
+    use crate::magnetics::consistent::inductance_gradient;
+    let mut rows = Vec::new();
+    let note_l = "consistent model: discrete inductance L_h (H) vs mu0 R (ln(8R/a) - 7/4)";
+    let note_t =
+        "consistent model: tension (N at 1 A) from the gradient of L_h vs the hoop tension";
+    for &ra in ratios {
+        let a = 0.5 / ra;
+        for &n in nodes {
+            let x = circle_nodes(0.5, n, 0.0);
+            let (l, g) = inductance_gradient(&x, a);
+            let fr: f64 = g
+                .iter()
+                .zip(&x)
+                .map(|(g, r)| 0.5 * g.dot(&r.normalize()))
+                .sum();
+            let case = format!("R/a = {ra}, N = {n}");
+            let l_ex = exact::ring_self_inductance(0.5, a);
+            rows.push(row("consistent-ring", case.clone(), l, l_ex, 2e-3, note_l));
+            let t_ex = exact::ring_hoop_tension(0.5, a, 1.0);
+            let t = fr / (2.0 * std::f64::consts::PI);
+            rows.push(row("consistent-ring", case, t, t_ex, 2e-3, note_t));
+        }
+    }
+    // gradient vs central differences, the largest component error over all nodes
+    if let Ok(mut x) = folds::half_fold(1.0, 0.02, 48) {
+        for (k, p) in x.iter_mut().enumerate() {
+            p.z += 0.003 * (k as f64 * 0.7).sin();
+        }
+        let a = 0.004;
+        let (_, g) = inductance_gradient(&x, a);
+        let gmax = g.iter().map(|g| g.norm()).fold(0.0, f64::max);
+        let eps = 1e-6;
+        let mut worst: f64 = 0.0;
+        for k in 0..x.len() {
+            for c in 0..3 {
+                let (mut xp, mut xm) = (x.clone(), x.clone());
+                xp[k][c] += eps;
+                xm[k][c] -= eps;
+                let fd =
+                    (inductance_gradient(&xp, a).0 - inductance_gradient(&xm, a).0) / (2.0 * eps);
+                worst = worst.max((fd - g[k][c]).abs() / gmax);
+            }
+        }
+        let mut r = row(
+            "consistent-gradient",
+            "half fold of 1 m wire, 48 nodes, perturbed".into(),
+            worst,
+            0.0,
+            1e-7,
+            "max |dL_h/dx - central difference| / max |dL_h/dx| (absolute)",
+        );
+        r.rel_error = worst;
+        r.pass = worst <= 1e-7;
+        rows.push(r);
+    }
+    rows
+}
+
 /// Offset between inflection points and zeros of the normal self-force (m) for a planar shape.
 pub fn inflection_offset_of(nodes: &[Vec3], wire_radius: f64) -> Option<f64> {
     let c = Polyline::new(nodes.to_vec()).ok()?;
@@ -304,6 +367,7 @@ pub fn run_all(quick: bool) -> Vec<Row> {
         &[64, 128, 256, 512, 1024, 2048, 4096]
     };
     rows.extend(hoop_tension(&[50.0, 500.0, 5000.0], nodes));
+    rows.extend(consistent(&[50.0, 500.0, 5000.0], nodes));
     rows.extend(inflections(
         &[50.0, 500.0, 5000.0],
         if quick { 256 } else { 512 },
