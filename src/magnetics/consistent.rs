@@ -413,30 +413,10 @@ mod tests {
 
     #[test]
     fn gradient_matches_finite_differences_on_a_fold() {
-        // a peanut with a tight waist and a folded strip: near, blended and far pairs
-        let mut x = crate::geometry::folds::half_fold(1.0, 0.02, 40).unwrap();
-        for (k, p) in x.iter_mut().enumerate() {
-            p.z += 0.003 * (k as f64 * 0.7).sin();
-        }
-        let a = 0.004;
-        let (_, g) = inductance_gradient(&x, a);
-        let gmax = g.iter().map(|g| g.norm()).fold(0.0, f64::max);
-        let eps = 1e-6;
-        for k in [0usize, 3, 10, 19, 20, 33] {
-            for c in 0..3 {
-                let mut xp = x.clone();
-                xp[k][c] += eps;
-                let mut xm = x.clone();
-                xm[k][c] -= eps;
-                let fd =
-                    (inductance_gradient(&xp, a).0 - inductance_gradient(&xm, a).0) / (2.0 * eps);
-                assert!(
-                    (fd - g[k][c]).abs() < 1e-6 * gmax,
-                    "node {k} comp {c}: fd {fd} vs {}",
-                    g[k][c]
-                );
-            }
-        }
+        // a perturbed half fold: near, blended and far pairs (the `hoop validate` row)
+        let rows = crate::validate::consistent(&[], &[]);
+        assert_eq!(rows.len(), 1);
+        assert!(rows[0].pass, "{:?}", rows[0]);
     }
 
     #[test]
