@@ -21,6 +21,7 @@
 pub mod error;
 pub mod figures;
 pub mod geometry;
+pub mod hts;
 pub mod integrate;
 pub mod kkt;
 pub mod magnetics;

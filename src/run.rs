@@ -15,11 +15,8 @@ use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 
-/// HTS tape limits (SuperPower SCS4050, PHYSICS.md §5): minimum bend diameter at operating
-/// temperature (m) and the hoop stress before irreversible degradation (Pa).
-pub const HTS_MIN_BEND_DIAMETER_M: f64 = 0.0254;
-/// See [`HTS_MIN_BEND_DIAMETER_M`].
-pub const HTS_STRESS_LIMIT_PA: f64 = 7.0e8;
+/// HTS tape limits, defined in [`crate::hts`].
+pub use crate::hts::{HTS_MIN_BEND_DIAMETER_M, HTS_STRESS_LIMIT_PA};
 
 /// Column names of `timeseries.csv`, units in the names.
 pub const COLUMNS: [&str; 33] = [
