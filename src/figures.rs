@@ -537,7 +537,12 @@ pub fn fig18_22(out: &Path) -> Result<Vec<Figure>> {
 pub fn fig24(out: &Path) -> Result<Vec<Figure>> {
     let mut figs = Vec::new();
     for (k, shape) in ["peanut", "asymmetric"].iter().enumerate() {
-        let x = crate::scenario::builtin_shape(shape, 0.5, 128)?;
+        let x = crate::scenario::builtin_shape(
+            shape,
+            0.5,
+            128,
+            crate::geometry::folds::DEFAULT_FOLD_GAP_M,
+        )?;
         let coil = Polyline::new(x.clone())?;
         let p = crate::magnetics::self_force::SelfForceParams::new(9000.0, 0.002);
         let f = crate::magnetics::self_force::self_force(&coil, &p);

@@ -102,6 +102,10 @@ enum Cmd {
         /// Nodes per mesh.
         #[arg(long, default_value_t = 256)]
         nodes: usize,
+        /// Gap between fold layers and bend diameter at the fold tips (m); default the HTS
+        /// tape's minimum bend diameter, as `[[coil]] fold_gap`.
+        #[arg(long, default_value_t = folds::DEFAULT_FOLD_GAP_M, allow_negative_numbers = true)]
+        fold_gap: f64,
     },
 }
 
@@ -177,7 +181,11 @@ fn run(cli: Cli) -> Result<ExitCode> {
             json,
         } => cmd_force(file.as_deref(), preset.as_deref(), &sets, json),
         Cmd::Validate { json, quick } => cmd_validate(json, quick),
-        Cmd::Mesh { out, nodes } => cmd_mesh(&out, nodes),
+        Cmd::Mesh {
+            out,
+            nodes,
+            fold_gap,
+        } => cmd_mesh(&out, nodes, fold_gap),
         Cmd::Sweep(a) => match a.merge {
             Some(SweepCmd::Merge { dirs, out }) => cmd_sweep_merge(&dirs, &out),
             None => match (a.sweep, a.out) {
@@ -375,13 +383,19 @@ fn cmd_validate(json: bool, quick: bool) -> Result<ExitCode> {
     })
 }
 
-fn cmd_mesh(out: &Path, nodes: usize) -> Result<ExitCode> {
-    std::fs::create_dir_all(out)
-        .with_context(|| format!("{}: cannot create folder", out.display()))?;
+fn cmd_mesh(out: &Path, nodes: usize, fold_gap: f64) -> Result<ExitCode> {
     if nodes < 16 {
         anyhow::bail!("--nodes: the fold library needs at least 16 nodes per mesh, got {nodes}");
     }
-    for (name, desc, pts) in folds::library(nodes) {
+    let lib = folds::library(nodes, fold_gap).map_err(|e| match e {
+        hoop::HoopError::Parameter { key, reason } if key == "gap_m" => {
+            anyhow::anyhow!("--fold-gap: {reason}")
+        }
+        other => other.into(),
+    })?;
+    std::fs::create_dir_all(out)
+        .with_context(|| format!("{}: cannot create folder", out.display()))?;
+    for (name, desc, pts) in lib {
         let mut header = std::collections::BTreeMap::new();
         header.insert("description".to_string(), desc);
         header.insert(

@@ -7,6 +7,7 @@
 //! shape = "circle"             # or a fold from the library, or mesh = "meshes/half_fold.txt"
 //! radius = 0.5                 # m, for shape = "circle"
 //! nodes = 17                   # discretisation
+//! fold_gap = 0.0254            # m, layer gap and tip bend diameter of the built-in folds
 //! center = [0.0, 0.0, 0.0]     # m
 //! normal = [0.0, 0.0, 1.0]     # unit axis; the current circulates about it
 //! current = 100.0              # A per turn; sign = sense about the normal
@@ -71,6 +72,11 @@ pub struct CoilSpec {
     pub radius: f64,
     /// Number of nodes for a built-in shape.
     pub nodes: usize,
+    /// Gap between the layers of a built-in fold (`half_fold`, `accordion3`, `accordion5`,
+    /// `pop_up_tent`) in m, which is also the bend diameter at the tips of the half fold and
+    /// the accordions. Default: the HTS tape's minimum bend diameter, 25.4 mm
+    /// ([`folds::DEFAULT_FOLD_GAP_M`]). Ignored by the other shapes and by `mesh`.
+    pub fold_gap: Option<f64>,
     /// Centre (m).
     pub center: [f64; 3],
     /// Axis (unit vector after normalisation).
@@ -209,6 +215,7 @@ impl Default for CoilSpec {
             mesh: None,
             radius: 0.5,
             nodes: 17,
+            fold_gap: None,
             center: [0.0; 3],
             normal: [0.0, 0.0, 1.0],
             current: 100.0,
@@ -504,6 +511,9 @@ impl CoilSpec {
         if let Some(r) = self.natural_radius {
             finite_pos("natural_radius", r)?;
         }
+        if let Some(g) = self.fold_gap {
+            finite_pos("fold_gap", g)?;
+        }
         non_neg("damping", self.damping)?;
         non_neg("shape_damping", self.shape_damping)?;
         if !self.current.is_finite() {
@@ -550,7 +560,17 @@ impl CoilSpec {
                         format!("a coil needs at least 3 nodes, got {}", self.nodes),
                     ));
                 }
-                builtin_shape(shape, self.radius, self.nodes).map_err(|e| match e {
+                let gap = self.fold_gap.unwrap_or(folds::DEFAULT_FOLD_GAP_M);
+                builtin_shape(shape, self.radius, self.nodes, gap).map_err(|e| match e {
+                    HoopError::Parameter { key: k, reason }
+                        if k == "fold_gap" && self.fold_gap.is_none() =>
+                    {
+                        let why = format!(
+                            "{reason}; this is the default gap, the tape's minimum bend \
+                             diameter: give a smaller `fold_gap`"
+                        );
+                        bad(&k, why)
+                    }
                     HoopError::Parameter { key: k, reason } => bad(&k, reason),
                     other => other,
                 })?
@@ -600,18 +620,19 @@ pub const SHAPES: [&str; 7] = [
     "pop_up_tent",
 ];
 
-/// A built-in shape in the coil frame, with perimeter `2π radius` (a circle of that radius).
-pub fn builtin_shape(shape: &str, radius: f64, nodes: usize) -> Result<Vec<Vec3>> {
+/// A built-in shape in the coil frame, with perimeter `2π radius` (a circle of that radius);
+/// the folds keep `gap_m` (m) between layers ([`CoilSpec::fold_gap`]). A gap too large for the
+/// fold is a [`HoopError::Parameter`] with key `fold_gap`.
+pub fn builtin_shape(shape: &str, radius: f64, nodes: usize, gap_m: f64) -> Result<Vec<Vec3>> {
     let len = 2.0 * std::f64::consts::PI * radius;
-    let gap = 0.02 * radius;
-    match shape {
+    let shape_result = match shape {
         "circle" => folds::circle(radius, nodes),
-        "half_fold" => folds::half_fold(len, gap, nodes),
-        "accordion3" => folds::accordion_fold(len, 3, gap, nodes),
-        "accordion5" => folds::accordion_fold(len, 5, gap, nodes),
+        "half_fold" => folds::half_fold(len, gap_m, nodes),
+        "accordion3" => folds::accordion_fold(len, 3, gap_m, nodes),
+        "accordion5" => folds::accordion_fold(len, 5, gap_m, nodes),
         "peanut" => folds::peanut(len, nodes, 0.35),
         "asymmetric" => folds::asymmetric(len, nodes),
-        "pop_up_tent" => folds::pop_up_tent(len, 3, gap, nodes),
+        "pop_up_tent" => folds::pop_up_tent(len, 3, gap_m, nodes),
         other => Err(HoopError::param(
             "shape",
             format!(
@@ -619,7 +640,13 @@ pub fn builtin_shape(shape: &str, radius: f64, nodes: usize) -> Result<Vec<Vec3>
                 SHAPES.join(", ")
             ),
         )),
-    }
+    };
+    shape_result.map_err(|e| match e {
+        HoopError::Parameter { key, reason } if key == "gap_m" => {
+            HoopError::param("fold_gap", format!("{reason} (shape `{shape}`)"))
+        }
+        other => other,
+    })
 }
 
 /// The rotation taking +z onto `n` (normalised); a half turn about x when `n` is −z.
@@ -629,4 +656,126 @@ pub fn rotation_z_to(n: Vec3) -> Rotation3<f64> {
     Rotation3::rotation_between(&z, &n).unwrap_or_else(|| {
         Rotation3::from_axis_angle(&Unit::new_normalize(Vec3::x()), std::f64::consts::PI)
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Largest angle (rad) between consecutive segments of the closed loop `x`.
+    fn largest_turn(x: &[Vec3]) -> f64 {
+        let n = x.len();
+        (0..n)
+            .map(|i| {
+                let e1 = x[i] - x[(i + n - 1) % n];
+                let e2 = x[(i + 1) % n] - x[i];
+                e1.cross(&e2).norm().atan2(e1.dot(&e2))
+            })
+            .fold(0.0, f64::max)
+    }
+
+    fn fold(shape: &str, nodes: usize, fold_gap: Option<f64>) -> Result<Vec<Coil>> {
+        let s = Scenario {
+            coil: vec![CoilSpec {
+                shape: Some(shape.into()),
+                nodes,
+                fold_gap,
+                ..CoilSpec::default()
+            }],
+            ..Scenario::default()
+        };
+        s.build_coils(Path::new("<test>"))
+    }
+
+    #[test]
+    fn the_default_fold_gap_is_the_tape_minimum_bend_diameter() {
+        assert_eq!(
+            folds::DEFAULT_FOLD_GAP_M,
+            crate::run::HTS_MIN_BEND_DIAMETER_M
+        );
+        assert_eq!(folds::DEFAULT_FOLD_GAP_M, 0.0254);
+        assert_eq!(CoilSpec::default().fold_gap, None);
+    }
+
+    #[test]
+    fn every_fold_builds_with_the_default_gap_at_every_resolution() {
+        // the scenario's own checks included: no two non-adjacent segments closer than 2a
+        for shape in ["half_fold", "accordion3", "accordion5", "pop_up_tent"] {
+            for nodes in [64, 128, 256, 512, 1024] {
+                let c = fold(shape, nodes, None)
+                    .unwrap_or_else(|e| panic!("{shape}, {nodes} nodes: {e}"));
+                assert_eq!(c[0].geometry.len(), nodes, "{shape}");
+            }
+        }
+    }
+
+    #[test]
+    fn the_default_half_fold_tips_are_resolved_at_256_nodes() {
+        // A tip is a half circle of radius r = gap/2 (12.7 mm, 39.9 mm of wire). Equal chords
+        // h = π m / 256 = 12.27 mm on it turn by 2 asin(h / 2r) = 57.8° each, three or four
+        // segments per tip; the bound allows chords 10% longer than h: 2 asin(1.1 h / 2r) =
+        // 64.2°. The old gap (10 mm, r = 5 mm < h/2) cannot be followed by chords of h: the
+        // tip is a single corner of 132°.
+        let n = 256;
+        let h = std::f64::consts::PI / n as f64;
+        let g = folds::DEFAULT_FOLD_GAP_M;
+        let bound = 2.0 * (1.1 * h / g).asin();
+        let c = fold("half_fold", n, None).unwrap();
+        let turn = largest_turn(c[0].geometry.nodes());
+        assert!(
+            turn < bound,
+            "{:.1}° >= {:.1}°",
+            turn.to_degrees(),
+            bound.to_degrees()
+        );
+        let old = fold("half_fold", n, Some(0.01)).unwrap();
+        let turn_old = largest_turn(old[0].geometry.nodes());
+        assert!(turn_old > bound, "{:.1}°", turn_old.to_degrees());
+    }
+
+    #[test]
+    fn fold_gap_can_be_set_on_the_command_line() {
+        let p = Path::new("<test>");
+        let text = "[[coil]]\nshape = \"half_fold\"\n";
+        let s = Scenario::from_toml_with(text, p, &["coil.fold_gap=0.03".into()]).unwrap();
+        assert_eq!(s.coil[0].fold_gap, Some(0.03));
+        let s = Scenario::from_toml_with(text, p, &["coil[0].fold_gap=1".into()]).unwrap();
+        assert_eq!(s.coil[0].fold_gap, Some(1.0));
+    }
+
+    #[test]
+    fn fold_gap_is_checked_and_named() {
+        for (gap, needle) in [
+            (0.0, "positive finite"),
+            (-0.01, "positive finite"),
+            (f64::NAN, "positive finite"),
+            (0.3, "too large"),
+        ] {
+            let e = fold("half_fold", 64, Some(gap)).unwrap_err().to_string();
+            assert!(e.contains("coil[0].fold_gap") && e.contains(needle), "{e}");
+        }
+        // the pop-up tent needs a loop radius of 6 gaps: R/3 >= 6 g, g <= 27.8 mm at R = 0.5 m
+        let e = fold("pop_up_tent", 64, Some(0.03)).unwrap_err().to_string();
+        assert!(
+            e.contains("coil[0].fold_gap") && e.contains("too large"),
+            "{e}"
+        );
+        assert!(fold("pop_up_tent", 64, Some(0.027)).is_ok());
+        // a gap too large only by default says so
+        let s = Scenario {
+            coil: vec![CoilSpec {
+                shape: Some("accordion5".into()),
+                radius: 0.15,
+                ..CoilSpec::default()
+            }],
+            ..Scenario::default()
+        };
+        let e = s.build_coils(Path::new("<test>")).unwrap_err().to_string();
+        assert!(
+            e.contains("coil[0].fold_gap") && e.contains("default"),
+            "{e}"
+        );
+        // shapes without layers ignore it
+        assert!(fold("peanut", 64, Some(0.3)).is_ok());
+    }
 }

@@ -92,6 +92,32 @@ fn scenario_errors_name_the_key() {
     );
     expect_error(
         p,
+        "gap0.toml",
+        "[[coil]]\nshape = \"half_fold\"\nfold_gap = 0.0\n",
+        &["gap0.toml", "coil[0].fold_gap", "positive"],
+    );
+    expect_error(
+        p,
+        "gapneg.toml",
+        "[[coil]]\nshape = \"accordion3\"\nfold_gap = -0.01\n",
+        &["coil[0].fold_gap", "positive"],
+    );
+    // too large for the shape: the half fold's semicircles need a radius of 2 gaps, the
+    // pop-up tent's loops (radius R/3) 6 gaps
+    expect_error(
+        p,
+        "gapbig.toml",
+        "[[coil]]\nshape = \"half_fold\"\nfold_gap = 0.3\n",
+        &["coil[0].fold_gap", "too large", "half_fold"],
+    );
+    expect_error(
+        p,
+        "gaptent.toml",
+        "[[coil]]\nshape = \"pop_up_tent\"\nfold_gap = 0.03\n",
+        &["coil[0].fold_gap", "too large", "pop_up_tent"],
+    );
+    expect_error(
+        p,
         "num.toml",
         "[[coil]]\nradius = 0.5.1\n",
         &["num.toml", "line 2"],
@@ -124,4 +150,31 @@ fn scenario_with_two_coils_reports_mutual_force() {
     let exact = hoop::magnetics::exact::coaxial_force(0.5, 0.5, 1.0, 9000.0, 9000.0);
     // 64-node inscribed polygons: O((pi/N)^2) below the circle
     assert!(((fz1 - exact) / exact).abs() < 0.01, "{fz1} vs {exact}");
+}
+
+#[test]
+fn fold_gap_errors_name_the_option() {
+    let d = tempfile::tempdir().unwrap();
+    let p = d.path();
+    // `hoop mesh --fold-gap`: refused before anything is written
+    for gap in ["0", "-0.01", "0.03"] {
+        let (code, _, err) = hoop(&["mesh", "--out", "lib", "--fold-gap", gap], p);
+        assert_eq!(code, 2, "{gap}: {err}");
+        assert!(err.contains("--fold-gap"), "{gap}: {err}");
+        assert!(!err.contains("panicked"), "{err}");
+        assert!(!p.join("lib").exists(), "{gap}");
+    }
+    let (code, _, err) = hoop(&["mesh", "--out", "lib", "--nodes", "64"], p);
+    assert_eq!(code, 0, "{err}");
+    let hf = std::fs::read_to_string(p.join("lib/half_fold.txt")).unwrap();
+    assert!(hf.contains("0.0254 m apart"), "{hf}");
+    // `--set coil.fold_gap` on the built-in half fold
+    let (code, _, err) = hoop(&["force", "--set", "coil.fold_gap=0.3"], p);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("coil[0].fold_gap") && err.contains("too large"),
+        "{err}"
+    );
+    let (code, _, err) = hoop(&["force", "--set", "coil.fold_gap=0.02"], p);
+    assert_eq!(code, 0, "{err}");
 }

@@ -133,6 +133,7 @@ fn bad_run_input_is_refused() {
         ("[[coil]]\nturns = -3\n", "coil[0].turns"),
         ("[[coil]]\ndamping = -0.1\n", "coil[0].damping"),
         ("[[coil]]\nnatural_radius = 0.0\n", "coil[0].natural_radius"),
+        ("[[coil]]\nfold_gap = -0.01\n", "coil[0].fold_gap"),
         ("[solver]\nt_end = -1.0\n", "solver.t_end"),
         ("[solver]\ntolerance = 2.0\n", "solver.tolerance"),
         ("[solver]\noutput_every = 0.0\n", "solver.output_every"),

@@ -15,8 +15,8 @@
 //! fixed, so the gap is kept to rounding.
 //!
 //! Planar shapes lie in `z = 0` and run counter-clockwise seen from `+z`. The standard set of
-//! [`library`] shapes describes a coil of 1 m deployed diameter (wire length π m) folded with a
-//! 10 mm gap.
+//! [`library`] shapes describes a coil of 1 m deployed diameter (wire length π m) folded by
+//! default with a gap of the tape's minimum bend diameter, 25.4 mm ([`DEFAULT_FOLD_GAP_M`]).
 
 use std::f64::consts::PI;
 
@@ -25,8 +25,10 @@ use crate::Vec3;
 
 /// Wire length of the standard library coil: a loop of 1 m deployed diameter, π m.
 pub const LIBRARY_LENGTH_M: f64 = PI;
-/// Gap between neighbouring wire runs in the standard library folds, 10 mm.
-pub const LIBRARY_GAP_M: f64 = 0.01;
+/// Default gap between neighbouring wire runs of a fold (m), which is also the bend diameter at
+/// the tips of the half fold and the accordion: the HTS tape's minimum bend diameter, 25.4 mm
+/// ([`crate::hts::HTS_MIN_BEND_DIAMETER_M`]).
+pub const DEFAULT_FOLD_GAP_M: f64 = crate::hts::HTS_MIN_BEND_DIAMETER_M;
 /// Waist parameter of the library peanut (see [`peanut`]).
 pub const DEFAULT_WAIST: f64 = 0.35;
 /// Number of turns of the library pop-up tent (see [`pop_up_tent`]).
@@ -865,15 +867,20 @@ pub fn pop_up_tent(length_m: f64, loops: usize, gap_m: f64, nodes: usize) -> Res
 }
 
 /// The standard fold library for a coil of 1 m deployed diameter (wire length π m, see
-/// [`LIBRARY_LENGTH_M`]) with a 10 mm gap ([`LIBRARY_GAP_M`]), each shape with `nodes` nodes:
-/// `(file stem, one-line description, nodes)` for "circle", "half_fold", "accordion3",
-/// "accordion5", "peanut", "asymmetric" and "pop_up_tent". `hoop mesh` writes them as
-/// `meshes/<stem>.txt`. Node counts below 3 are raised to 3 (the minimum closed loop); the
-/// gaps are only resolved for `nodes` of about 256 ([`DEFAULT_NODES`]) or more.
-pub fn library(nodes: usize) -> Vec<(&'static str, String, Vec<Vec3>)> {
+/// [`LIBRARY_LENGTH_M`]) folded with gap `gap_m` (m; [`DEFAULT_FOLD_GAP_M`] by default), each
+/// shape with `nodes` nodes: `(file stem, one-line description, nodes)` for "circle",
+/// "half_fold", "accordion3", "accordion5", "peanut", "asymmetric" and "pop_up_tent".
+/// `hoop mesh` writes them as `meshes/<stem>.txt`. Node counts below 3 are raised to 3 (the
+/// minimum closed loop); the gaps are only kept for node spacings (π m / `nodes`) not much
+/// coarser than `gap_m`.
+///
+/// # Errors
+/// [`HoopError::Parameter`] (key `gap_m`) if `gap_m` is not positive and finite or too large for
+/// one of the folds (the pop-up tent's limit, π m / 36π ≈ 27.8 mm, is the tightest).
+pub fn library(nodes: usize, gap_m: f64) -> Result<Vec<(&'static str, String, Vec<Vec3>)>> {
     let n = nodes.max(3);
     let l = LIBRARY_LENGTH_M;
-    let g = LIBRARY_GAP_M;
+    let g = gap_m;
     let circle_radius = l / (2.0 * n as f64 * (PI / n as f64).sin());
     let entries: [(&'static str, String, Result<Vec<Vec3>>); 7] = [
         (
@@ -914,10 +921,9 @@ pub fn library(nodes: usize) -> Vec<(&'static str, String, Vec<Vec3>)> {
             pop_up_tent(l, DEFAULT_TENT_LOOPS, g, n),
         ),
     ];
-    // The parameters above are fixed and valid and `n >= 3`, so no generator fails.
     entries
         .into_iter()
-        .filter_map(|(name, desc, shape)| shape.ok().map(|pts| (name, desc, pts)))
+        .map(|(name, desc, shape)| shape.map(|pts| (name, desc, pts)))
         .collect()
 }
 
@@ -1013,7 +1019,7 @@ mod tests {
 
     #[test]
     fn library_has_seven_shapes_with_the_right_length_spacing_and_gap() {
-        let lib = library(N);
+        let lib = library(N, DEFAULT_FOLD_GAP_M).unwrap();
         let names: Vec<&str> = lib.iter().map(|(n, _, _)| *n).collect();
         assert_eq!(
             names,
@@ -1038,8 +1044,8 @@ mod tests {
             let max = seg.iter().cloned().fold(0.0, f64::max);
             let min = seg.iter().cloned().fold(f64::INFINITY, f64::min);
             assert!(max / min < 1.05, "{name}: segment ratio {}", max / min);
-            let d = min_nonadjacent_distance(p, 2.0 * LIBRARY_GAP_M);
-            assert!(d >= 0.99 * LIBRARY_GAP_M, "{name}: min distance {d}");
+            let d = min_nonadjacent_distance(p, 2.0 * DEFAULT_FOLD_GAP_M);
+            assert!(d >= 0.99 * DEFAULT_FOLD_GAP_M, "{name}: min distance {d}");
             // First node not repeated at the end.
             assert!((p[0] - p[N - 1]).norm() > 0.5 * min, "{name}");
         }
@@ -1048,21 +1054,24 @@ mod tests {
     #[test]
     fn spacing_and_gap_hold_for_other_node_counts() {
         for n in [200, 300, 512, 1000] {
-            for (name, _, p) in library(n) {
+            for (name, _, p) in library(n, DEFAULT_FOLD_GAP_M).unwrap() {
                 let seg = segment_lengths(&p);
                 let max = seg.iter().cloned().fold(0.0, f64::max);
                 let min = seg.iter().cloned().fold(f64::INFINITY, f64::min);
                 assert!(max / min < 1.05, "{name} n={n}: ratio {}", max / min);
                 assert!((polyline_length(&p) - PI).abs() < 1e-9, "{name} n={n}");
-                let d = min_nonadjacent_distance(&p, 2.0 * LIBRARY_GAP_M);
-                assert!(d >= 0.99 * LIBRARY_GAP_M, "{name} n={n}: min distance {d}");
+                let d = min_nonadjacent_distance(&p, 2.0 * DEFAULT_FOLD_GAP_M);
+                assert!(
+                    d >= 0.99 * DEFAULT_FOLD_GAP_M,
+                    "{name} n={n}: min distance {d}"
+                );
             }
         }
     }
 
     #[test]
     fn planar_shapes_are_planar_and_counter_clockwise() {
-        for (name, _, p) in library(N) {
+        for (name, _, p) in library(N, DEFAULT_FOLD_GAP_M).unwrap() {
             if matches!(name, "half_fold" | "pop_up_tent") {
                 continue;
             }
@@ -1230,18 +1239,27 @@ mod tests {
         assert_eq!(key(pop_up_tent(PI, 3, 0.05, 64)), "gap_m");
         let err = accordion_fold(PI, 3, 0.2, 64).unwrap_err().to_string();
         assert!(err.contains("too large"), "{err}");
+        // the library reports a gap too large for any of its folds (the pop-up tent's limit is
+        // π m / 36π = 27.8 mm)
+        assert!(
+            matches!(library(64, 0.03), Err(HoopError::Parameter { key, .. }) if key == "gap_m")
+        );
+        assert!(
+            matches!(library(64, 0.0), Err(HoopError::Parameter { key, .. }) if key == "gap_m")
+        );
+        assert!(library(64, 0.027).is_ok());
     }
 
     #[test]
     fn coarse_and_tiny_node_counts_do_not_panic() {
         for n in [3, 4, 7, 16, 50] {
-            let lib = library(n);
+            let lib = library(n, DEFAULT_FOLD_GAP_M).unwrap();
             assert_eq!(lib.len(), 7);
             for (name, _, p) in lib {
                 assert_eq!(p.len(), n, "{name}");
                 assert!(p.iter().all(|q| q.iter().all(|c| c.is_finite())), "{name}");
             }
         }
-        assert_eq!(library(0)[0].2.len(), 3);
+        assert_eq!(library(0, DEFAULT_FOLD_GAP_M).unwrap()[0].2.len(), 3);
     }
 }

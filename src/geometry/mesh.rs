@@ -532,7 +532,8 @@ mod tests {
 
     #[test]
     fn library_shapes_round_trip() {
-        for (name, description, nodes) in crate::geometry::folds::library(64) {
+        let lib = crate::geometry::folds::library(64, crate::geometry::folds::DEFAULT_FOLD_GAP_M);
+        for (name, description, nodes) in lib.unwrap() {
             let mut mesh = Mesh::new(Some(name.to_string()), nodes);
             mesh.header.insert("description".into(), description);
             let back = parse_mesh(&format_mesh(&mesh), &p()).unwrap();
