@@ -172,7 +172,8 @@ fn fine_meshes_take_steps() {
 #[test]
 fn stowed_folds_open_into_circles_and_settle() {
     // the half fold and the 3- and 5-layer accordions (the peanut: tests/expand_run.rs), 128
-    // nodes (coarser accordion meshes would already touch themselves)
+    // nodes (with the former 10 mm fold gap coarser accordion meshes touched themselves; with
+    // the 25.4 mm default they also open at 64)
     for shape in ["half_fold", "accordion3", "accordion5"] {
         let mut s = scenario(shape, 128, 8.0);
         s.solver.output_every = Some(0.05);
