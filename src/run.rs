@@ -456,6 +456,12 @@ pub fn save_scenario(scen: &Scenario, scen_path: &Path, dir: &Path) -> Result<()
                 c.mesh = Some(p.canonicalize().unwrap_or(p));
             }
         }
+        // the gap the fold was built with, so that a resume rebuilds the same shape
+        let folded = crate::scenario::FOLDED_SHAPES;
+        if c.mesh.is_none() && c.shape.as_deref().is_some_and(|s| folded.contains(&s)) {
+            c.fold_gap
+                .get_or_insert(crate::geometry::folds::DEFAULT_FOLD_GAP_M);
+        }
     }
     let text = toml::to_string(&saved).map_err(|e| HoopError::Scenario {
         path: scen_path.to_path_buf(),

@@ -620,6 +620,9 @@ pub const SHAPES: [&str; 7] = [
     "pop_up_tent",
 ];
 
+/// The built-in shapes built with a gap between layers ([`CoilSpec::fold_gap`]).
+pub const FOLDED_SHAPES: [&str; 4] = ["half_fold", "accordion3", "accordion5", "pop_up_tent"];
+
 /// A built-in shape in the coil frame, with perimeter `2π radius` (a circle of that radius);
 /// the folds keep `gap_m` (m) between layers ([`CoilSpec::fold_gap`]). A gap too large for the
 /// fold is a [`HoopError::Parameter`] with key `fold_gap`.
@@ -741,6 +744,17 @@ mod tests {
         assert_eq!(s.coil[0].fold_gap, Some(0.03));
         let s = Scenario::from_toml_with(text, p, &["coil[0].fold_gap=1".into()]).unwrap();
         assert_eq!(s.coil[0].fold_gap, Some(1.0));
+    }
+
+    #[test]
+    fn a_run_folder_records_the_gap_its_fold_was_built_with() {
+        let d = tempfile::tempdir().unwrap();
+        let mut s = crate::run::default_scenario();
+        s.coil.push(CoilSpec::default()); // a circle: no gap recorded
+        crate::run::save_scenario(&s, Path::new("<test>"), d.path()).unwrap();
+        let (back, _) = crate::run::saved_scenario(d.path()).unwrap();
+        assert_eq!(back.coil[0].fold_gap, Some(folds::DEFAULT_FOLD_GAP_M));
+        assert_eq!(back.coil[1].fold_gap, None);
     }
 
     #[test]
