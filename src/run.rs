@@ -15,11 +15,8 @@ use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 
-/// HTS tape limits (SuperPower SCS4050, PHYSICS.md §5): minimum bend diameter at operating
-/// temperature (m) and the hoop stress before irreversible degradation (Pa).
-pub const HTS_MIN_BEND_DIAMETER_M: f64 = 0.0254;
-/// See [`HTS_MIN_BEND_DIAMETER_M`].
-pub const HTS_STRESS_LIMIT_PA: f64 = 7.0e8;
+/// HTS tape limits, defined in [`crate::hts`].
+pub use crate::hts::{HTS_MIN_BEND_DIAMETER_M, HTS_STRESS_LIMIT_PA};
 
 /// Column names of `timeseries.csv`, units in the names.
 pub const COLUMNS: [&str; 33] = [
@@ -459,6 +456,12 @@ pub fn save_scenario(scen: &Scenario, scen_path: &Path, dir: &Path) -> Result<()
                 let p = base.join(m);
                 c.mesh = Some(p.canonicalize().unwrap_or(p));
             }
+        }
+        // the gap the fold was built with, so that a resume rebuilds the same shape
+        let folded = crate::scenario::FOLDED_SHAPES;
+        if c.mesh.is_none() && c.shape.as_deref().is_some_and(|s| folded.contains(&s)) {
+            c.fold_gap
+                .get_or_insert(crate::geometry::folds::DEFAULT_FOLD_GAP_M);
         }
     }
     let text = toml::to_string(&saved).map_err(|e| HoopError::Scenario {
