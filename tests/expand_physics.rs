@@ -228,8 +228,9 @@ fn stowed_folds_open_into_circles_and_settle() {
 
 #[test]
 fn peanut_deployment_converges_when_nodes_and_tolerance_are_refined_together() {
-    // measured: circularity at 0.1 s 0.963558, 0.964674, 0.965030 and deployment time 3.75 s
-    // for (48, 2e-5), (96, 1e-5), (192, 5e-6); the half fold's sequence is in docs/expand.md
+    // measured: circularity at 0.1 s 0.962749, 0.964558, 0.965032, 0.964867 and deployment
+    // time 3.700 s for (48, 2e-5), (96, 1e-5), (192, 5e-6), (384, 2.5e-6); the half fold's
+    // sequence is in docs/expand.md
     let mut out = Vec::new();
     for (nodes, tol) in [(48, 2e-5), (96, 1e-5)] {
         let mut s = scenario("peanut", nodes, 6.0);
@@ -246,8 +247,7 @@ fn peanut_deployment_converges_when_nodes_and_tolerance_are_refined_together() {
     for k in 0..4 {
         assert!((c1[k] / c0[k] - 1.0).abs() < 0.01, "{c0:?} vs {c1:?}");
     }
-    // the deployment time is resolved to the output interval (0.05 s)
-    assert!((d1 - d0).abs() <= 0.05 + 1e-9, "{d0} vs {d1}");
+    assert!((d1 / d0 - 1.0).abs() < 0.01, "{d0} vs {d1}");
 }
 
 #[test]

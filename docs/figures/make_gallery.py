@@ -3,7 +3,7 @@
 Usage (from the repository root; needs numpy and matplotlib):
     for s in half_fold accordion3 accordion5 peanut asymmetric pop_up_tent; do
         printf '[[coil]]\nshape = "%s"\nnodes = 128\n[solver]\nt_end = 8.0\noutput_every = 0.05\n' $s > /tmp/$s.toml
-        cargo run --release -- run /tmp/$s.toml --out /tmp/gallery/$s
+        timeout -s INT 180 cargo run --release -- run /tmp/$s.toml --out /tmp/gallery/$s
     done
     python3 docs/figures/make_gallery.py /tmp/gallery docs/figures
 """
@@ -25,7 +25,8 @@ for name in sorted(os.listdir(src)):
     idx = np.unique(np.concatenate([np.linspace(0, min(len(x) - 1, np.searchsorted(t, 1.0)), k - 1).astype(int), [len(x) - 1]]))
     fig = plt.figure(figsize=(2.0 * len(idx), 7.0))
     for c, i in enumerate(idx):
-        p = np.vstack([x[i], x[i][:1]])
+        # about the frame's centroid: the ring may drift off the origin
+        p = np.vstack([x[i], x[i][:1]]) - x[i].mean(axis=0)
         for r, (a, b, lab) in enumerate([(0, 1, "x-y"), (0, 2, "x-z"), (1, 2, "y-z")]):
             ax = fig.add_subplot(4, len(idx), r * len(idx) + c + 1)
             ax.plot(p[:, a], p[:, b], lw=0.8)
