@@ -72,6 +72,9 @@ pub struct ExpandModel {
     /// ([`crate::magnetics::mutual::mutual_force`]) acts on the flexible coil. Their mutual
     /// energy is not in the energy diagnostics.
     pub external: Vec<(crate::geometry::Polyline, f64)>,
+    /// Rigid coils moving with the flexible one (`Free`) or held (`Fixed`), with their states
+    /// at t = 0 ([`crate::bodies`]): a mixed system in one integrator. Constant current only.
+    pub bodies: Vec<(crate::rigid::Body, crate::rigid::BodyState)>,
 }
 
 /// The evolving state.
@@ -123,6 +126,19 @@ pub struct State {
     /// Length of the last accepted step (s).
     #[serde(default)]
     pub h_last: f64,
+    /// States of the rigid coils ([`ExpandModel::bodies`]).
+    #[serde(default)]
+    pub bodies: Vec<crate::rigid::BodyState>,
+    /// Mean accelerations of the rigid coils over the last step, `[a (m/s²), L̇ (N m)]`.
+    #[serde(default)]
+    pub body_accel: Vec<[f64; 6]>,
+    /// Mutual magnetic energy `Σ I_a I_b M_ab` of all coil pairs (J), refreshed with
+    /// `inductance`, and at the start.
+    #[serde(default)]
+    pub mutual: f64,
+    /// See `mutual`.
+    #[serde(default)]
+    pub mutual0: f64,
 }
 
 /// Why a step attempt failed.
@@ -137,6 +153,8 @@ enum StepFail {
 pub struct Workspace {
     kkt_kick: Option<KktSolver>,
     f_cons: Option<Vec<Vec3>>,
+    /// Force and torque on each rigid coil at the current state.
+    b_cons: Option<Vec<Wrench>>,
     /// Step size (s), steps since, and Newton iterations of the last use of the factorised
     /// Newton matrix.
     jac_h: f64,
@@ -172,6 +190,9 @@ struct Midpoint {
     /// Newton iterations.
     iters: usize,
 }
+
+/// Force (N) and torque about the centre (N m) on a rigid coil.
+pub type Wrench = (Vec3, Vec3);
 
 /// Sparse 3x3 blocks `(row node, column node, block)`.
 pub type Blocks = [(usize, usize, Matrix3<f64>)];
@@ -260,6 +281,47 @@ impl ExpandModel {
         Ok((l, i, self.magnetic_force(x, i)?))
     }
 
+    /// The flexible coil's force (N) with the rigid coils' contributions, and each rigid coil's
+    /// force (N) and torque about its centre (N m), for flexible nodes `x` at effective current
+    /// `i_eff` and rigid coil states `states`; `f` the flexible coil's own and external force.
+    fn with_bodies(
+        &self,
+        x: &[Vec3],
+        i_eff: f64,
+        states: &[crate::rigid::BodyState],
+        mut f: Vec<Vec3>,
+    ) -> Result<(Vec<Vec3>, Vec<Wrench>)> {
+        if self.bodies.is_empty() {
+            return Ok((f, Vec::new()));
+        }
+        let coil = crate::geometry::Polyline::new(x.to_vec())?;
+        let bodies: Vec<crate::rigid::Body> = self.bodies.iter().map(|b| b.0.clone()).collect();
+        let fb = crate::bodies::interactions(
+            &coil,
+            i_eff,
+            self.magnetic.order,
+            &bodies,
+            states,
+            &mut f,
+        )?;
+        Ok((f, fb))
+    }
+
+    /// Mutual magnetic energy of all coil pairs (J) at flexible nodes `x` and current `i_eff`.
+    fn mutual_energy(
+        &self,
+        x: &[Vec3],
+        i_eff: f64,
+        states: &[crate::rigid::BodyState],
+    ) -> Result<f64> {
+        if self.bodies.is_empty() {
+            return Ok(0.0);
+        }
+        let coil = crate::geometry::Polyline::new(x.to_vec())?;
+        let bodies: Vec<crate::rigid::Body> = self.bodies.iter().map(|b| b.0.clone()).collect();
+        crate::bodies::mutual_energy(&coil, i_eff, self.magnetic.order, &bodies, states)
+    }
+
     /// Current for positions with inductance `l`.
     fn current_for(&self, st: &State, l: f64) -> f64 {
         match self.mode {
@@ -281,9 +343,20 @@ impl ExpandModel {
         let n = x.len();
         let l = self.inductance(x)?;
         let i0 = self.magnetic.current_a;
+        if !self.bodies.is_empty() && self.mode == CurrentMode::Persistent {
+            return Err(HoopError::param(
+                "current_mode",
+                "persistent current with other coils present is not supported (their mutual \
+                 inductance would couple the fluxes); use constant",
+            ));
+        }
+        let b0: Vec<crate::rigid::BodyState> = self.bodies.iter().map(|b| b.1.clone()).collect();
         let f = self.magnetic_force(x, i0)?;
+        let (f, fb) = self.with_bodies(x, i0, &b0, f)?;
+        let mutual = self.mutual_energy(x, i0, &b0)?;
         let uc = self.mech.add_contact_force(x, &mut vec![Vec3::zeros(); n]);
         ws.f_cons = Some(f);
+        ws.b_cons = Some(fb);
         let mut st = State {
             t: 0.0,
             x: to_a(x),
@@ -304,6 +377,10 @@ impl ExpandModel {
             work_forces: 0.0,
             accel: Vec::new(),
             h_last: 0.0,
+            body_accel: vec![[0.0; 6]; b0.len()],
+            bodies: b0,
+            mutual,
+            mutual0: mutual,
         };
         let e = self.energy(&st, uc);
         st.energy0 = e.total;
@@ -319,7 +396,10 @@ impl ExpandModel {
             if !self.consistent() {
                 st.inductance = self.inductance(&to_v(&st.x))?;
             }
-            st.supply_work = st.current * st.current * (st.inductance - st.inductance0);
+            st.mutual = self.mutual_energy(&to_v(&st.x), st.current, &st.bodies)?;
+            // the supplies of all coils: Σ I_a ΔΦ_a = I² ΔL + 2 Δ(Σ I_a I_b M_ab)
+            st.supply_work = st.current * st.current * (st.inductance - st.inductance0)
+                + 2.0 * (st.mutual - st.mutual0);
         }
         Ok(())
     }
@@ -331,13 +411,19 @@ impl ExpandModel {
             st.v.iter()
                 .zip(&self.mech.mass)
                 .map(|(v, m)| 0.5 * m * Vec3::from(*v).norm_squared())
-                .sum();
+                .sum::<f64>()
+                + self
+                    .bodies
+                    .iter()
+                    .zip(&st.bodies)
+                    .map(|((b, _), s)| crate::bodies::kinetic(b, s))
+                    .sum::<f64>();
         let elastic = self.mech.elastic_energy(&x);
         let bending = self.mech.bending_energy(&x);
         let magnetic = match self.mode {
             CurrentMode::Constant => 0.5 * st.inductance * st.current * st.current,
             CurrentMode::Persistent => st.flux * st.flux / (2.0 * st.inductance),
-        };
+        } + st.mutual;
         // with a supply, the magnetic potential energy is −½ L I² (the supply does I² ΔL)
         let total =
             kinetic + elastic + bending + contact + magnetic + st.dissipated - st.supply_work;
@@ -362,18 +448,19 @@ impl ExpandModel {
                 ));
             }
             match self.try_step(st, ws, h) {
-                Ok((_, _, err)) if !err.is_finite() => {
+                Ok((_, _, _, err)) if !err.is_finite() => {
                     if std::env::var_os("HOOP_DEBUG").is_some() {
                         eprintln!("non-finite error estimate at h = {h:e}");
                     }
                     st.rejected += 1;
                     h *= 0.25;
                 }
-                Ok((new, f_new, err)) => {
+                Ok((new, f_new, b_new, err)) => {
                     let tol = self.tolerance * self.radius;
                     if err <= tol {
                         *st = new;
                         ws.f_cons = Some(f_new);
+                        ws.b_cons = Some(b_new);
                         st.steps += 1;
                         let fac = if err > 0.0 {
                             (0.9 * (tol / err).powf(1.0 / 3.0)).clamp(0.3, 2.0)
@@ -661,16 +748,28 @@ impl ExpandModel {
         st: &State,
         ws: &mut Workspace,
         h: f64,
-    ) -> std::result::Result<(State, Vec<Vec3>, f64), StepFail> {
+    ) -> std::result::Result<(State, Vec<Vec3>, Vec<Wrench>, f64), StepFail> {
         let n = st.x.len();
         let x0 = to_v(&st.x);
         let v0 = to_v(&st.v);
         let m = &self.mech.mass;
         let fatal = StepFail::Fatal;
-        let f0 = match &ws.f_cons {
-            Some(f) => f.clone(),
-            None => self.magnetic_force(&x0, st.current).map_err(fatal)?,
+        let (f0, fb0) = match (&ws.f_cons, &ws.b_cons) {
+            (Some(f), Some(b)) if b.len() == self.bodies.len() => (f.clone(), b.clone()),
+            _ => {
+                let f = self.magnetic_force(&x0, st.current).map_err(fatal)?;
+                self.with_bodies(&x0, st.current, &st.bodies, f)
+                    .map_err(fatal)?
+            }
         };
+        // rigid coils: half kick, free drift over h (their second half kick follows the
+        // flexible coil's)
+        let mut bs = st.bodies.clone();
+        let mut body_rot = Vec::with_capacity(bs.len());
+        for (((b, _), s), (fb, tb)) in self.bodies.iter().zip(bs.iter_mut()).zip(&fb0) {
+            crate::bodies::kick(b, s, *fb, *tb, 0.5 * h);
+            body_rot.push(crate::bodies::drift(b, s, h));
+        }
         let ke = |v: &[Vec3]| -> f64 {
             v.iter()
                 .zip(m)
@@ -742,9 +841,9 @@ impl ExpandModel {
             }
         }
         let Some(Midpoint {
-            vb,
+            mut vb,
             lam,
-            x1,
+            mut x1,
             fint,
             dv,
             ..
@@ -752,6 +851,20 @@ impl ExpandModel {
         else {
             return Err(StepFail::Reject("Newton did not converge"));
         };
+        // the stage's impulse M(v̄ − v⁺) has no net force or torque about x̄ but for Newton's
+        // stopping residual: remove its rigid part, so momentum and angular momentum are exact
+        // whatever the external forces (the correction is a rigid motion of order the Newton
+        // tolerance, which changes lengths at second order only)
+        // (twice: the correction moves x̄)
+        for _ in 0..2 {
+            let xb: Vec<Vec3> = (0..n).map(|i| (x0[i] + x1[i]) * 0.5).collect();
+            let mut imp: Vec<Vec3> = (0..n).map(|i| (vb[i] - vp[i]) * m[i]).collect();
+            remove_rigid(&mut imp, &xb, m);
+            for i in 0..n {
+                vb[i] = vp[i] + imp[i] / m[i];
+                x1[i] = x0[i] + vb[i] * h;
+            }
+        }
         let mut v1: Vec<Vec3> = (0..n).map(|i| vb[i] * 2.0 - vp[i]).collect();
         dissipated += h * (0..n).map(|i| vb[i].dot(&dv[i])).sum::<f64>();
         let work_internal: f64 = (0..n).map(|i| fint[i].dot(&(x1[i] - x0[i]))).sum();
@@ -766,7 +879,31 @@ impl ExpandModel {
         // 3. current law, magnetic half kick, velocity projection, shape damping over h/2
         // (the spline model's inductance, O(N²), is needed every step only when it sets the
         // current)
+        if !self.bodies.is_empty() {
+            let bodies: Vec<crate::rigid::Body> = self.bodies.iter().map(|b| b.0.clone()).collect();
+            let (d, a, b) = crate::bodies::clearance(&x1, &bodies, &bs);
+            let two_a = 2.0 * self.mech.wire_radius.max(bodies[b - 1].wire_radius_m);
+            if d < two_a {
+                return Err(fatal(HoopError::geometry(
+                    &bodies[b - 1].name,
+                    format!(
+                        "at t = {:.6} s coils {a} and {b} are {d:.3e} m apart, closer than \
+                         2a = {two_a:.3e} m: contact between different coils is not modelled",
+                        st.t + h
+                    ),
+                )));
+            }
+        }
         let (l1, i1, f1) = self.magnetics_at(&x1, st).map_err(fatal)?;
+        let (f1, fb1) = self.with_bodies(&x1, i1, &bs, f1).map_err(fatal)?;
+        // the bodies' work by the trapezoidal rule, as the flexible coil's below
+        let mut body_work = 0.0;
+        for (k, (b, _)) in self.bodies.iter().enumerate() {
+            let ((fa, ta), (fb, tb)) = (fb0[k], fb1[k]);
+            let dc = Vec3::from(bs[k].c) - Vec3::from(st.bodies[k].c);
+            body_work += 0.5 * (fa + fb).dot(&dc) + 0.5 * (ta + tb).dot(&body_rot[k]);
+            crate::bodies::kick(b, &mut bs[k], fb, tb, 0.5 * h);
+        }
         for i in 0..n {
             v1[i] += f1[i] * (0.5 * h / m[i]);
         }
@@ -804,6 +941,24 @@ impl ExpandModel {
             amax = amax.max(a.norm());
             accel.push([a.x, a.y, a.z]);
         }
+        // rigid coils: the same predictor on the centre, and on the rim through the angular
+        // acceleration about the least principal axis
+        let mut body_accel = Vec::with_capacity(self.bodies.len());
+        for (k, (b, _)) in self.bodies.iter().enumerate() {
+            let a = (fb0[k].0 + fb1[k].0) / (2.0 * b.mass_kg);
+            let ldot = (fb0[k].1 + fb1[k].1) * 0.5;
+            let prev = st.body_accel.get(k).copied().unwrap_or([0.0; 6]);
+            let (ap, lp) = (
+                Vec3::new(prev[0], prev[1], prev[2]),
+                Vec3::new(prev[3], prev[4], prev[5]),
+            );
+            let i_min = b.inertia_local.symmetric_eigenvalues().min().max(1e-300);
+            if b.joint == crate::rigid::Joint::Free {
+                err = err.max(0.5 * h * h * (a - ap).norm());
+                err = err.max(0.5 * h * h * b.reach_m * (ldot - lp).norm() / i_min);
+            }
+            body_accel.push([a.x, a.y, a.z, ldot.x, ldot.y, ldot.z]);
+        }
         // predictor error ≈ h²(h/6 + h_prev/4) ȧ; the method's local error ≈ h³ ȧ / 12
         let err = err * h / (2.0 * h + 3.0 * h_prev);
         let mut new = st.clone();
@@ -817,11 +972,14 @@ impl ExpandModel {
         new.max_accel = amax;
         new.accel = accel;
         new.h_last = h;
-        new.work_forces += work_internal
+        new.bodies = bs;
+        new.body_accel = body_accel;
+        new.work_forces += body_work
+            + work_internal
             + (0..n)
                 .map(|i| 0.5 * (f0[i] + f1[i]).dot(&(x1[i] - x0[i])))
                 .sum::<f64>();
-        Ok((new, f1, err))
+        Ok((new, f1, fb1, err))
     }
 }
 

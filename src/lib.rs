@@ -18,6 +18,7 @@
 //! - [`report`]: the force summary behind `hoop force`, and [`validate`]: the validation table.
 #![warn(missing_docs)]
 
+pub mod bodies;
 pub mod error;
 pub mod figures;
 pub mod geometry;

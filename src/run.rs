@@ -18,6 +18,13 @@ use std::sync::atomic::{AtomicBool, Ordering};
 /// HTS tape limits, defined in [`crate::hts`].
 pub use crate::hts::{HTS_MIN_BEND_DIAMETER_M, HTS_STRESS_LIMIT_PA};
 
+/// Column names of `bodies.csv` (mixed systems): the rigid coil's index in `[[coil]]`, its
+/// centre, velocity, orientation quaternion and angular velocity (world axes).
+pub const BODY_COLUMNS: [&str; 15] = [
+    "t", "coil", "x_m", "y_m", "z_m", "vx_m_s", "vy_m_s", "vz_m_s", "qw", "qx", "qy", "qz",
+    "wx_rad_s", "wy_rad_s", "wz_rad_s",
+];
+
 /// Column names of `timeseries.csv`, units in the names.
 pub const COLUMNS: [&str; 33] = [
     "t",
@@ -181,15 +188,71 @@ pub fn build(scen: &Scenario, path: &Path) -> Result<ExpandProblem> {
             scen.mode
         )));
     }
-    if scen.coil.len() != 1 {
-        return Err(bad(format!(
-            "`coil`: expand takes exactly one [[coil]], found {}",
-            scen.coil.len()
-        )));
+    if scen.coil.is_empty() {
+        return Err(bad(
+            "`coil`: expand needs a [[coil]] (the flexible one)".into()
+        ));
     }
     let solver = scen.solver.resolve(Mode::Expand, path)?;
     let coils = scen.build_coils(path)?;
     let c = &coils[0];
+    // coils after the first are rigid: they move with it (`motion = "free"`) or are held
+    let mut bodies = Vec::new();
+    for (i, ci) in coils.iter().enumerate().skip(1) {
+        let joint = match ci.spec.motion.as_str() {
+            "free" => crate::rigid::Joint::Free,
+            "fixed" => crate::rigid::Joint::Fixed,
+            other => {
+                return Err(bad(format!(
+                    "`coil[{i}].motion`: `{other}` is not available in mode = \"expand\" \
+                     (coils after the first are rigid): expected `free` or `fixed`"
+                )))
+            }
+        };
+        for (k, v) in [
+            ("initial_velocity", ci.spec.initial_velocity),
+            ("initial_angular_velocity", ci.spec.initial_angular_velocity),
+        ] {
+            if v.iter().any(|x| !x.is_finite()) {
+                return Err(bad(format!("`coil[{i}].{k}`: must be finite")));
+            }
+        }
+        let mass = crate::run_rigid::coil_mass(scen, i, ci.geometry.perimeter(), path)?;
+        let b = crate::rigid::Body::new(
+            &ci.name,
+            ci.geometry.nodes(),
+            ci.current_eff_a,
+            ci.quadrature,
+            ci.wire_radius_m,
+            mass,
+            0.0,
+            joint,
+        )?;
+        let s0 = crate::bodies::initial_state(
+            &b,
+            ci.spec.initial_velocity.into(),
+            ci.spec.initial_angular_velocity.into(),
+        );
+        bodies.push((b, s0));
+    }
+    if !bodies.is_empty() {
+        let (b, s): (Vec<_>, Vec<_>) = bodies.iter().cloned().unzip();
+        let (d, i, j) = crate::bodies::clearance(c.geometry.nodes(), &b, &s);
+        let two_a = 2.0 * c.wire_radius_m.max(b[j - 1].wire_radius_m);
+        if d < two_a {
+            return Err(bad(format!(
+                "`coil[{i}]` and `coil[{j}]` are {d:.3e} m apart at the start, closer than \
+                 2a = {two_a:.3e} m"
+            )));
+        }
+    }
+    if !bodies.is_empty() && scen.current_mode == crate::integrate::CurrentMode::Persistent {
+        return Err(bad(
+            "`current_mode`: persistent current with more than one coil is not supported in \
+             expand (the mutual inductances would couple the fluxes); use \"constant\""
+                .into(),
+        ));
+    }
     let s = &c.spec;
     let x0 = c.geometry.nodes().to_vec();
     let n = x0.len();
@@ -235,6 +298,7 @@ pub fn build(scen: &Scenario, path: &Path) -> Result<ExpandProblem> {
         tolerance: solver.tolerance,
         dt_max: solver.dt_max,
         external: Vec::new(),
+        bodies,
     };
     Ok(ExpandProblem {
         model,
@@ -318,6 +382,11 @@ pub fn diagnostics(p: &ExpandProblem, st: &State) -> Diagnostics {
     for ((xi, vi), mi) in x.iter().zip(&v).zip(&m.mech.mass) {
         mom += vi * *mi;
         ang += xi.cross(&(vi * *mi));
+    }
+    for ((b, _), s) in m.bodies.iter().zip(&st.bodies) {
+        let (p, l) = crate::bodies::momentum(b, s);
+        mom += p;
+        ang += l;
     }
     let n = x.len();
     let mech_now = e.kinetic + e.elastic + st.dissipated - st.work_forces;
@@ -509,6 +578,12 @@ pub fn run_expand(
     };
     let n = prob.x0.len();
     let mut csv = Csv::open(&dir.join("timeseries.csv"), &COLUMNS, resume)?;
+    // rigid coils of a mixed system: one row per coil and output
+    let mut body_csv = if m.bodies.is_empty() {
+        None
+    } else {
+        Some(Csv::open(&dir.join("bodies.csv"), &BODY_COLUMNS, resume)?)
+    };
     let mut npy = NpyFrames::open(&dir.join("positions.npy"), n, ck.frames.len())?;
     let wall0 = ck.wall_s;
     let sv = &prob.solver;
@@ -524,6 +599,15 @@ pub fn run_expand(
             let st = &ck.state;
             let d = diagnostics(&prob, st);
             csv.row(&d.values())?;
+            if let Some(bc) = body_csv.as_mut() {
+                for (k, ((b, _), s)) in m.bodies.iter().zip(&st.bodies).enumerate() {
+                    let w = crate::bodies::omega(b, s);
+                    let mut row = vec![st.t, k as f64 + 1.0];
+                    row.extend(s.c.iter().chain(&s.v).chain(&s.q));
+                    row.extend([w.x, w.y, w.z]);
+                    bc.row(&row)?;
+                }
+            }
             let x: Vec<Vec3> = st.x.iter().map(|r| Vec3::from(*r)).collect();
             npy.push(&x)?;
             let name = format!("frame_{:05}.vtp", ck.frames.len());
@@ -672,6 +756,30 @@ pub fn run_expand(
             "stress_exceeded": ck.peak_stress > HTS_STRESS_LIMIT_PA,
         },
     });
+    let mut summary = summary;
+    if !m.bodies.is_empty() {
+        // the rigid coils of a mixed system at the end (their histories are in bodies.csv)
+        let bodies: Vec<serde_json::Value> = m
+            .bodies
+            .iter()
+            .zip(&st.bodies)
+            .enumerate()
+            .map(|(k, ((b, _), s))| {
+                let w = crate::bodies::omega(b, s);
+                serde_json::json!({
+                    "coil": k + 1,
+                    "name": b.name,
+                    "motion": if b.joint == crate::rigid::Joint::Free { "free" } else { "fixed" },
+                    "mass_kg": b.mass_kg,
+                    "center_m": s.c,
+                    "velocity_m_s": s.v,
+                    "quaternion_wxyz": s.q,
+                    "angular_velocity_rad_s": [w.x, w.y, w.z],
+                })
+            })
+            .collect();
+        summary["bodies"] = serde_json::Value::Array(bodies);
+    }
     write_json(&dir.join("summary.json"), &summary)?;
     Ok(Outcome {
         status,

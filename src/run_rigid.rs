@@ -37,7 +37,7 @@ fn scen_err(path: &Path, reason: impl Into<String>) -> HoopError {
 }
 
 /// Mass of a rigid coil (kg): `mass`, or `(linear_density + payload_density) × perimeter`.
-fn coil_mass(scen: &Scenario, i: usize, perimeter: f64, path: &Path) -> Result<f64> {
+pub fn coil_mass(scen: &Scenario, i: usize, perimeter: f64, path: &Path) -> Result<f64> {
     let s = &scen.coil[i];
     let m = s
         .mass

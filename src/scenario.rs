@@ -128,7 +128,9 @@ pub struct CoilSpec {
     /// Initial angular velocity of a free rigid coil (rad/s, world axes).
     pub initial_angular_velocity: [f64; 3],
     /// Rigid modes `separate`/`free`: `free` (6 DoF), `axial` (translation along `normal`
-    /// only, orientation held: the seed's Separate model) or `fixed`.
+    /// only, orientation held: the seed's Separate model) or `fixed`. Expand: the first coil is
+    /// the flexible one; every later coil is rigid, `free` (moved by the same integrator,
+    /// [`crate::bodies`]) or `fixed`.
     pub motion: String,
 }
 

@@ -140,6 +140,19 @@ fn bad_run_input_is_refused() {
         ("[solver]\nt_ned = 1.0\n", "t_ned"),
         ("current_mode = \"pulsed\"\n", "pulsed"),
         ("mode = \"separate\"\n", "at least 2 [[coil]]"),
+        // mixed systems: a second coil is rigid, free or fixed, at constant current, apart
+        (
+            "[[coil]]\n[[coil]]\ncenter = [0.0, 0.0, 0.5]\nmotion = \"axial\"\n",
+            "coil[1].motion",
+        ),
+        (
+            "current_mode = \"persistent\"\n[[coil]]\n[[coil]]\ncenter = [0.0, 0.0, 0.5]\n",
+            "current_mode",
+        ),
+        (
+            "[[coil]]\nshape = \"circle\"\n[[coil]]\ncenter = [0.0, 0.0, 0.003]\n",
+            "closer than",
+        ),
     ];
     for (i, (text, needle)) in cases.iter().enumerate() {
         let f = format!("c{i}.toml");

@@ -1,0 +1,138 @@
+//! A mixed system in one integrator (issue 4): a flexible coil and rigid coils advanced together
+//! by the Expand step. Total linear and angular momentum are conserved; a rigid coil moved by
+//! the Expand integrator follows the rigid solver's trajectory for the same two coils.
+use hoop::integrate::{State, Workspace};
+use hoop::scenario::Scenario;
+use hoop::Vec3;
+use std::path::Path;
+
+fn scenario(text: &str) -> Scenario {
+    toml::from_str(text).unwrap()
+}
+
+fn momenta(p: &hoop::run::ExpandProblem, st: &State) -> (Vec3, Vec3) {
+    let m = &p.model;
+    let (mut lin, mut ang) = (Vec3::zeros(), Vec3::zeros());
+    for ((x, v), mi) in st.x.iter().zip(&st.v).zip(&m.mech.mass) {
+        let pv = Vec3::from(*v) * *mi;
+        lin += pv;
+        ang += Vec3::from(*x).cross(&pv);
+    }
+    for ((b, _), s) in m.bodies.iter().zip(&st.bodies) {
+        let (pl, pa) = hoop::bodies::momentum(b, s);
+        lin += pl;
+        ang += pa;
+    }
+    (lin, ang)
+}
+
+#[test]
+fn a_flexible_and_a_tilted_rigid_coil_conserve_momentum() {
+    // a peanut opening under a tilted, off-centre ring with the opposite current: the ring is
+    // pushed away and set turning, the peanut pushed the other way; damping on
+    let s = scenario(
+        r#"
+mode = "expand"
+[[coil]]
+shape = "peanut"
+nodes = 64
+[[coil]]
+shape = "circle"
+radius = 0.3
+nodes = 48
+center = [0.05, 0.0, 0.25]
+normal = [0.2, 0.0, 1.0]
+current = -100.0
+motion = "free"
+mass = 0.5
+"#,
+    );
+    let p = hoop::run::build(&s, Path::new("<test>")).unwrap();
+    let m = &p.model;
+    let mut ws = Workspace::default();
+    let mut st = m.initial_state(&p.x0, &mut ws).unwrap();
+    let (mut pmax, mut lmax): (f64, f64) = (0.0, 0.0);
+    let (mut perr, mut lerr): (f64, f64) = (0.0, 0.0);
+    while st.t < 0.3 {
+        m.step(&mut st, &mut ws).unwrap();
+        let (lin, ang) = momenta(&p, &st);
+        perr = perr.max(lin.norm());
+        lerr = lerr.max(ang.norm());
+        // scales: the ring's own momentum and angular momentum
+        let (pb, lb) = hoop::bodies::momentum(&m.bodies[0].0, &st.bodies[0]);
+        pmax = pmax.max(pb.norm());
+        lmax = lmax.max(lb.norm());
+    }
+    let z = st.bodies[0].c[2];
+    eprintln!("z {z} m, momentum {perr:e} / {pmax:e}, angular {lerr:e} / {lmax:e}");
+    assert!(z > 0.5, "the ring was not pushed away: z = {z} m");
+    let w = hoop::bodies::omega(&m.bodies[0].0, &st.bodies[0]);
+    assert!(w.norm() > 0.1, "the tilted ring did not turn: {w:?} rad/s");
+    assert!(perr < 1e-9 * pmax, "momentum {perr:e} vs scale {pmax:e}");
+    assert!(
+        lerr < 1e-9 * lmax,
+        "angular momentum {lerr:e} vs scale {lmax:e}"
+    );
+}
+
+#[test]
+fn a_rigid_coil_in_the_expand_integrator_follows_the_rigid_solver() {
+    // two coaxial rings with opposite currents repel; the first is flexible (inextensible, so a
+    // circle stays a circle under coaxial forces) in the Expand run and rigid in the free-flight
+    // run; the rigid ring is the same Body in both
+    let coils = r#"
+[[coil]]
+shape = "circle"
+radius = 0.5
+nodes = 64
+[[coil]]
+shape = "circle"
+radius = 0.5
+nodes = 64
+center = [0.0, 0.0, 0.2]
+current = -100.0
+motion = "free"
+"#;
+    let t_end = 0.2;
+    let se = scenario(&format!(
+        "mode = \"expand\"\n{coils}\n[solver]\ntolerance = 1e-7\n"
+    ));
+    let p = hoop::run::build(&se, Path::new("<test>")).unwrap();
+    let m = &p.model;
+    let mut ws = Workspace::default();
+    let mut st = m.initial_state(&p.x0, &mut ws).unwrap();
+    while st.t < t_end - 1e-12 {
+        st.dt = st.dt.min(t_end - st.t);
+        m.step(&mut st, &mut ws).unwrap();
+    }
+    let mf: f64 = m.mech.mass.iter().sum();
+    let zf: f64 =
+        st.x.iter()
+            .zip(&m.mech.mass)
+            .map(|(x, mi)| x[2] * mi)
+            .sum::<f64>()
+            / mf;
+    let d_expand = st.bodies[0].c[2] - zf;
+
+    let sr = scenario(&format!(
+        "mode = \"free\"\n{}\n[solver]\nt_end = {t_end}\nsteady_hold = 1e9\n",
+        coils.replace("motion = \"free\"", "")
+    ));
+    let pr = hoop::run_rigid::build(&sr, Path::new("<test>")).unwrap();
+    let mut last = None;
+    hoop::run_rigid::simulate_observed(&pr, |_, s| last = Some(s.clone()));
+    let sr_end = last.unwrap();
+    assert!(
+        (sr_end.t - t_end).abs() < 1e-9,
+        "rigid run ended at {}",
+        sr_end.t
+    );
+    let d_rigid = sr_end.bodies[1].c[2] - sr_end.bodies[0].c[2];
+    eprintln!("separation {d_expand} m (expand) vs {d_rigid} m (rigid)");
+    // the coils fly apart (from 0.2 m); the two integrators agree to their tolerances
+    assert!(d_rigid > 0.3, "{d_rigid}");
+    assert!(
+        (d_expand / d_rigid - 1.0).abs() < 1e-4,
+        "separation {d_expand} m (expand) vs {d_rigid} m (rigid)"
+    );
+}
