@@ -530,7 +530,11 @@ impl ExpandModel {
                     t.push(Triplet::new(3 * node + c, 3 * n + j, sgn * e[c]));
                 }
             }
-            t.push(Triplet::new(3 * n + j, 3 * n + j, -4.0 * al / (h * h)));
+            t.push(Triplet::new(
+                3 * n + j,
+                3 * n + j,
+                -4.0 * al / (h * h * (1.0 + 2.0 * self.mech.kv_time / h)),
+            ));
         }
         t
     }
@@ -694,11 +698,15 @@ impl ExpandModel {
                     r[3 * j + c] -= g[c] * lam[j];
                     r[3 * k + c] += g[c] * lam[j];
                 }
+                // elastic, Kelvin-Voigt: ασ = (c₀ + c₁)/2 + τ (c₁ − c₀)/h, scaled so that the
+                // row's G block is the discrete gradient (symmetric matrix)
                 r[3 * n + j] = if alpha[j] == 0.0 {
                     cmax = cmax.max(c1[j].abs());
                     c1[j] / h
                 } else {
-                    (c0[j] + c1[j]) / h - 4.0 * alpha[j] / (h * h) * lam[j]
+                    let k2 = 2.0 * self.mech.kv_time / h;
+                    ((c0[j] + c1[j]) + k2 * (c1[j] - c0[j])) / (h * (1.0 + k2))
+                        - 4.0 * alpha[j] / (h * h * (1.0 + k2)) * lam[j]
                 };
             }
             if !r.iter().all(|v| v.is_finite()) {
@@ -867,6 +875,14 @@ impl ExpandModel {
         }
         let mut v1: Vec<Vec3> = (0..n).map(|i| vb[i] * 2.0 - vp[i]).collect();
         dissipated += h * (0..n).map(|i| vb[i].dot(&dv[i])).sum::<f64>();
+        if self.mech.kv_time > 0.0 {
+            // Kelvin-Voigt: σ_d Δℓ = (τ/α)(Δℓ)²/h per elastic segment
+            let (c0, c1) = (self.mech.constraint(&x0), self.mech.constraint(&x1));
+            dissipated += (0..n)
+                .filter(|&j| self.mech.compliance[j] > 0.0)
+                .map(|j| self.mech.kv_time / self.mech.compliance[j] * (c1[j] - c0[j]).powi(2) / h)
+                .sum::<f64>();
+        }
         let work_internal: f64 = (0..n).map(|i| fint[i].dot(&(x1[i] - x0[i]))).sum();
         // contact at the end: a step that brings non-adjacent wire to 2a is rejected before
         // any O(N²) work

@@ -36,6 +36,9 @@ pub struct Mechanics {
     pub damping: f64,
     /// Rate of the mass-proportional damping of the velocity relative to rigid motion (1/s).
     pub shape_damping: f64,
+    /// Kelvin-Voigt retardation time `τ = c_a / EA` of elastic segments (s): the tension is
+    /// `σ = EA ε + c_a ε̇`; 0 for none (and for inextensible segments).
+    pub kv_time: f64,
     /// Wire (bundle) radius a (m).
     pub wire_radius: f64,
     /// Contact barrier scale κ_c (N).
@@ -513,6 +516,7 @@ mod tests {
                 rest_turn: Vec::new(),
                 damping: 0.01,
                 shape_damping: 0.0,
+                kv_time: 0.0,
                 wire_radius: 0.002,
                 contact_scale: 1.0,
             },
@@ -673,6 +677,7 @@ mod tests {
             rest_turn: Vec::new(),
             damping: 0.0,
             shape_damping: 0.0,
+            kv_time: 0.0,
             wire_radius: a,
             contact_scale: 1.0,
         };

@@ -287,6 +287,11 @@ pub fn build(scen: &Scenario, path: &Path) -> Result<ExpandProblem> {
             rest_turn,
             damping: s.damping,
             shape_damping: s.shape_damping,
+            kv_time: if s.inextensible {
+                0.0
+            } else {
+                s.axial_damping / ea
+            },
             wire_radius: c.wire_radius_m,
             // barrier scale: 1e4 × the magnetic force scale μ0 I²/4π (N)
             contact_scale: 1e4 * MU0 / (4.0 * std::f64::consts::PI) * i * i,

@@ -119,6 +119,10 @@ pub struct CoilSpec {
     /// Conserves momentum and angular momentum. Default 4 (a mode's amplitude decays as
     /// `e^{−2t}`, so the built-in folds settle within about 5 s).
     pub shape_damping: f64,
+    /// Kelvin-Voigt strain-rate damping of elastic segments, `c_a` (N s): the tension is
+    /// `σ = EA ε + c_a ε̇` (ε the strain), a segment of rest length L dissipating
+    /// `(c_a/L)(dℓ/dt)²` (W). Default 0; ignored for inextensible segments.
+    pub axial_damping: f64,
     /// Mass of a rigid coil including its payload (kg). Default: `(linear_density +
     /// payload_density) × perimeter`. Seed Table 5: 10.2 kg (Separate); Table 8's I_Hinge
     /// implies about 0.1 kg (Unfold, PHYSICS.md §4).
@@ -235,6 +239,7 @@ impl Default for CoilSpec {
             natural_radius: None,
             damping: 2e-3,
             shape_damping: 4.0,
+            axial_damping: 0.0,
             mass: None,
             initial_velocity: [0.0; 3],
             initial_angular_velocity: [0.0; 3],
@@ -523,6 +528,7 @@ impl CoilSpec {
         }
         non_neg("damping", self.damping)?;
         non_neg("shape_damping", self.shape_damping)?;
+        non_neg("axial_damping", self.axial_damping)?;
         if !self.current.is_finite() {
             return Err(bad(
                 "current",

@@ -159,6 +159,66 @@ fn consistent_and_spline_self_forces_deploy_alike() {
     }
 }
 
+/// Decay rate (1/s) and angular frequency (rad/s) of the breathing oscillation of the radius,
+/// from the peak-to-peak swings between successive extremes (an offset cancels).
+fn breathing(t: &[f64], r: &[f64]) -> (f64, f64) {
+    let ext: Vec<usize> = (1..r.len() - 1)
+        .filter(|&i| (r[i] - r[i - 1]) * (r[i + 1] - r[i]) <= 0.0)
+        .collect();
+    let pts: Vec<(f64, f64)> = ext
+        .windows(2)
+        .take(20)
+        .map(|w| (0.5 * (t[w[0]] + t[w[1]]), (r[w[1]] - r[w[0]]).abs().ln()))
+        .collect();
+    let k = pts.len() as f64;
+    let (sx, sy) = pts.iter().fold((0.0, 0.0), |(a, b), p| (a + p.0, b + p.1));
+    let (mx, my) = (sx / k, sy / k);
+    let num: f64 = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
+    let den: f64 = pts.iter().map(|p| (p.0 - mx).powi(2)).sum();
+    // successive extremes are half a period apart
+    let half = (t[ext[20]] - t[ext[0]]) / 20.0;
+    (-num / den, std::f64::consts::PI / half)
+}
+
+#[test]
+fn kelvin_voigt_damping_decays_the_breathing_mode_at_its_rate() {
+    // an elastic ring (E = 1e8 Pa) switched on stretches and breathes about its stretched
+    // radius: ρ δR̈ = −(EA/R²) δR − (c_a/R²) δṘ, so ω = √(EA/ρ)/R and the amplitude decays as
+    // e^{−γt}, γ = c_a/(2ρR²) (bending and shape damping off; magnetic stiffness 0.2% of EA/R)
+    let rho: f64 = 90.0 * 4e-7 * 8940.0;
+    let (r0, ea): (f64, f64) = (0.5, 1e8 * 90.0 * 4e-7);
+    let omega = (ea / rho).sqrt() / r0;
+    let mut rates = Vec::new();
+    for ca in [0.8, 0.0] {
+        let mut s = scenario("circle", 64, 0.4);
+        s.coil[0].inextensible = false;
+        s.coil[0].youngs_modulus = 1e8;
+        s.coil[0].axial_damping = ca;
+        s.coil[0].damping = 0.0;
+        s.coil[0].shape_damping = 0.0;
+        s.solver.output_every = Some(5e-4);
+        s.solver.tolerance = Some(1e-6);
+        let (d, sum) = go(&s);
+        let (g, w) = breathing(&series(d.path(), "t"), &series(d.path(), "radius_m"));
+        let gamma = ca / (2.0 * rho * r0 * r0);
+        assert!((w / omega - 1.0).abs() < 0.01, "omega {w} vs {omega}");
+        if ca > 0.0 {
+            // measured 4.96 /s against 4.97
+            assert!((g / gamma - 1.0).abs() < 0.02, "gamma {g} vs {gamma}");
+        }
+        // the dissipation is accounted for: the energy balance closes (measured 1.1e-5 damped,
+        // 1.5e-4 undamped, where the oscillation keeps its amplitude)
+        let eb = sum["energy_balance_error_rel"].as_f64().unwrap();
+        assert!(
+            eb < if ca > 0.0 { 1e-4 } else { 1e-3 },
+            "energy balance {eb}"
+        );
+        rates.push(g);
+    }
+    // without it the breathing does not decay
+    assert!(rates[1].abs() < 0.05 * rates[0], "{rates:?}");
+}
+
 #[test]
 fn stiff_elastic_string_steps_far_beyond_cfl() {
     let mut s = scenario("circle", 64, 2.0);
