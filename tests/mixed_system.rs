@@ -136,3 +136,61 @@ motion = "free"
         "separation {d_expand} m (expand) vs {d_rigid} m (rigid)"
     );
 }
+
+#[test]
+fn a_mixed_run_resumes_to_the_same_state() {
+    use hoop::run::{run, Status};
+    use std::sync::atomic::{AtomicBool, Ordering};
+    let s = scenario(
+        r#"
+mode = "expand"
+[[coil]]
+shape = "peanut"
+nodes = 48
+[[coil]]
+shape = "circle"
+radius = 0.3
+nodes = 32
+center = [0.05, 0.0, 0.25]
+normal = [0.2, 0.0, 1.0]
+current = -100.0
+motion = "free"
+mass = 0.5
+[solver]
+t_end = 0.2
+output_every = 0.02
+"#,
+    );
+    let full = tempfile::tempdir().unwrap();
+    let never = AtomicBool::new(false);
+    let a = run(&s, Path::new("<t>"), full.path(), false, &never, |_, _| {}).unwrap();
+    assert_eq!(a.status, Status::Finished);
+    let part = tempfile::tempdir().unwrap();
+    let stop = AtomicBool::new(false);
+    let b = run(&s, Path::new("<t>"), part.path(), false, &stop, |t, _| {
+        if t > 0.07 {
+            stop.store(true, Ordering::Relaxed);
+        }
+    })
+    .unwrap();
+    assert_eq!(b.status, Status::Interrupted);
+    let (s2, p2) = hoop::run::saved_scenario(part.path()).unwrap();
+    assert_eq!(s2.coil.len(), 2);
+    let c = run(&s2, &p2, part.path(), true, &never, |_, _| {}).unwrap();
+    assert_eq!(c.status, Status::Finished);
+    for file in ["timeseries.csv", "bodies.csv"] {
+        let read = |d: &Path| std::fs::read_to_string(d.join(file)).unwrap();
+        let (fa, fb) = (read(full.path()), read(part.path()));
+        assert_eq!(fa.lines().count(), fb.lines().count(), "{file}");
+        let last = |t: &str| -> Vec<f64> {
+            let l = t.lines().last().unwrap();
+            l.split(',').map(|v| v.parse().unwrap()).collect()
+        };
+        for (x, y) in last(&fa).iter().zip(&last(&fb)) {
+            assert!(
+                x == y || (x - y).abs() <= 1e-8 * x.abs().max(y.abs()) + 1e-12,
+                "{file}: {x} vs {y}"
+            );
+        }
+    }
+}
