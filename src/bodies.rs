@@ -16,21 +16,16 @@ use crate::geometry::Polyline;
 use crate::magnetics::mutual::{mutual_force, mutual_inductance};
 use crate::rigid::{Body, BodyState, Joint};
 use crate::Vec3;
-use nalgebra::{Matrix3, Quaternion, UnitQuaternion};
+use nalgebra::UnitQuaternion;
 
 /// Rotation of a body state.
 pub fn rotation(s: &BodyState) -> UnitQuaternion<f64> {
-    UnitQuaternion::from_quaternion(Quaternion::new(s.q[0], s.q[1], s.q[2], s.q[3]))
-}
-
-fn inertia_world(b: &Body, rot: &UnitQuaternion<f64>) -> Matrix3<f64> {
-    let r = rot.to_rotation_matrix();
-    r.matrix() * b.inertia_local * r.matrix().transpose()
+    crate::rigid::quat(&s.q)
 }
 
 /// Angular velocity (rad/s, world axes) `I_world⁻¹ L` at attitude `rot`.
 fn omega_at(b: &Body, s: &BodyState, rot: &UnitQuaternion<f64>) -> Vec3 {
-    inertia_world(b, rot)
+    b.inertia_world(rot)
         .try_inverse()
         .map(|m| m * Vec3::from(s.spin))
         .unwrap_or_default()
@@ -86,8 +81,7 @@ pub fn drift(b: &Body, s: &mut BodyState, h: f64) -> Vec3 {
     let q_half = UnitQuaternion::from_scaled_axis(w0 * (0.5 * h)) * q0;
     let theta = omega_at(b, s, &q_half) * h;
     let q1 = UnitQuaternion::from_scaled_axis(theta) * q0;
-    let q = q1.quaternion();
-    s.q = [q.w, q.i, q.j, q.k];
+    s.q = crate::rigid::quat_arr(&q1);
     theta
 }
 

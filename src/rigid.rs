@@ -147,6 +147,12 @@ impl Body {
         })
     }
 
+    /// Inertia about the reference point at attitude `rot` (kg m²), `R I Rᵀ`.
+    pub fn inertia_world(&self, rot: &UnitQuaternion<f64>) -> Matrix3<f64> {
+        let r = rot.to_rotation_matrix();
+        r.matrix() * self.inertia_local * r.matrix().transpose()
+    }
+
     fn dofs(&self) -> usize {
         match self.joint {
             Joint::Free => 6,
@@ -349,11 +355,13 @@ fn sign3(v: &Vec3) -> Vec3 {
     })
 }
 
-fn quat(q: &[f64; 4]) -> UnitQuaternion<f64> {
+/// The unit quaternion of a `[w, x, y, z]` array (normalised).
+pub(crate) fn quat(q: &[f64; 4]) -> UnitQuaternion<f64> {
     UnitQuaternion::new_normalize(Quaternion::new(q[0], q[1], q[2], q[3]))
 }
 
-fn quat_arr(q: &UnitQuaternion<f64>) -> [f64; 4] {
+/// `[w, x, y, z]` of a unit quaternion.
+pub(crate) fn quat_arr(q: &UnitQuaternion<f64>) -> [f64; 4] {
     [q.w, q.i, q.j, q.k]
 }
 
@@ -503,8 +511,7 @@ impl RigidSystem {
     }
 
     fn inertia_world(&self, b: &Body, rot: &UnitQuaternion<f64>) -> Matrix3<f64> {
-        let r = rot.to_rotation_matrix();
-        r.matrix() * b.inertia_local * r.matrix().transpose()
+        b.inertia_world(rot)
     }
 
     /// World node positions of body `i` (m).
