@@ -1,7 +1,8 @@
-//! Parameter sweeps of the rigid modes (seed chapter 4 trade studies): a `SWEEP.toml` names a
-//! base scenario and axes of values; every combination is run without outputs
-//! ([`crate::run_rigid::simulate`]) in parallel and its metrics written to one CSV, plus NumPy
-//! grids of the main metrics for product sweeps.
+//! Parameter sweeps (seed chapter 4 trade studies): a `SWEEP.toml` names a base scenario and
+//! axes of values; every combination is run in parallel (rigid modes without outputs,
+//! [`crate::run_rigid::simulate`]; Expand as a full [`crate::run::run`] in a scratch folder
+//! `OUT/run_NNNNN`, removed unless the run diverged) and its metrics written to one CSV, plus
+//! NumPy grids of the main metrics for product sweeps.
 //!
 //! ```toml
 //! base = "separate-baseline"        # a preset, or: scenario = "path/to/scenario.toml"
@@ -44,7 +45,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 
 /// The metric columns of `results.csv`, after `run` and the axis columns.
-pub const METRIC_COLUMNS: [&str; 10] = [
+pub const METRIC_COLUMNS: [&str; 15] = [
     "status",
     "steady",
     "deployment_time_s",
@@ -55,6 +56,12 @@ pub const METRIC_COLUMNS: [&str; 10] = [
     "separation_time_s",
     "steps",
     "energy_balance_error_rel",
+    // expand (empty for the rigid modes): the final shape, the peaks over the run
+    "circularity",
+    "radius_m",
+    "tension_max_n",
+    "peak_curvature_per_m",
+    "min_clearance_m",
 ];
 
 /// The metrics written as `<metric>.npy` grids by complete product sweeps.
@@ -495,18 +502,6 @@ pub fn plan(spec: &SweepSpec) -> Result<Vec<RunPlan>> {
     let path = &spec.path;
     let parse = |sets: &[String]| Scenario::from_toml_with(&spec.base_text, &spec.base_path, sets);
     let base = parse(&spec.set).map_err(|e| sweep_err(path, format!("`set`: {e}")))?;
-    if base.mode == Mode::Expand {
-        return Err(sweep_err(
-            path,
-            format!(
-                "`{}`: mode = expand: sweeps support separate/unfold/free so far",
-                match spec.base {
-                    Base::Preset(_) => "base",
-                    Base::Scenario(_) => "scenario",
-                }
-            ),
-        ));
-    }
     // every scenario-key axis alone, with its first value: unknown keys are named here
     for (j, a) in spec.axes.iter().enumerate() {
         if a.is_group() {
@@ -553,7 +548,11 @@ pub fn plan(spec: &SweepSpec) -> Result<Vec<RunPlan>> {
                     scen = parse(&sets).map_err(run_err)?;
                 }
             }
-            crate::run_rigid::build(&scen, &spec.base_path).map_err(run_err)?;
+            if scen.mode == Mode::Expand {
+                crate::run::build(&scen, &spec.base_path).map_err(run_err)?;
+            } else {
+                crate::run_rigid::build(&scen, &spec.base_path).map_err(run_err)?;
+            }
             Ok(RunPlan {
                 index: i,
                 values,
@@ -779,6 +778,36 @@ fn row(index: usize, values: &[f64], m: &RigidMetrics) -> String {
         m.steps.to_string(),
         format!("{:?}", m.energy_balance_error_rel),
     ]);
+    cells.extend(std::iter::repeat_n(String::new(), 5));
+    cells.join(",")
+}
+
+/// A row of an Expand run from its `summary.json` (`null` cells stay empty).
+fn expand_row(index: usize, values: &[f64], sum: &serde_json::Value) -> String {
+    let num = |v: &serde_json::Value| v.as_f64().map(|x| format!("{x:?}")).unwrap_or_default();
+    let mut cells = vec![index.to_string()];
+    cells.extend(values.iter().map(|v| format!("{v:?}")));
+    cells.push(sum["status"].as_str().unwrap_or("").to_string());
+    cells.push(sum["steady"].as_bool().unwrap_or(false).to_string());
+    cells.push(num(&sum["deployment_time_s"]));
+    cells.extend(std::iter::repeat_n(String::new(), 5));
+    cells.push(
+        sum["steps"]
+            .as_u64()
+            .map(|s| s.to_string())
+            .unwrap_or_default(),
+    );
+    cells.push(num(&sum["energy_balance_error_rel"]));
+    let f = &sum["final"];
+    for v in [
+        &f["circularity"],
+        &f["radius_m"],
+        &f["tension_max_n"],
+        &sum["peak_curvature_per_m"],
+        &sum["min_clearance_m"],
+    ] {
+        cells.push(num(v));
+    }
     cells.join(",")
 }
 
@@ -893,17 +922,32 @@ pub fn run_sweep(
     let next = AtomicUsize::new(0);
     let first_error: Mutex<Option<HoopError>> = Mutex::new(None);
     let one = |p: &RunPlan| -> Result<()> {
-        let prob = crate::run_rigid::build(&p.scenario, &spec.base_path).map_err(|e| {
+        let run_err = |e: HoopError| {
             sweep_err(
                 sweep_path,
                 format!("run {} ({}): {e}", p.index, describe(&spec, &p.values)),
             )
-        })?;
-        let m = crate::run_rigid::simulate(&prob);
-        if m.status == Status::Diverged {
-            diverged.fetch_add(1, Ordering::Relaxed);
-        }
-        let line = row(p.index, &p.values, &m);
+        };
+        let line = if p.scenario.mode == Mode::Expand {
+            // a full Expand run into a scratch folder, kept only when it diverged
+            let dir = out.join(format!("run_{:05}", p.index));
+            let never = std::sync::atomic::AtomicBool::new(false);
+            let o = crate::run::run(&p.scenario, &spec.base_path, &dir, false, &never, |_, _| {})
+                .map_err(run_err)?;
+            if o.status == Status::Diverged {
+                diverged.fetch_add(1, Ordering::Relaxed);
+            } else {
+                std::fs::remove_dir_all(&dir).map_err(io_err(&dir))?;
+            }
+            expand_row(p.index, &p.values, &o.summary)
+        } else {
+            let prob = crate::run_rigid::build(&p.scenario, &spec.base_path).map_err(run_err)?;
+            let m = crate::run_rigid::simulate(&prob);
+            if m.status == Status::Diverged {
+                diverged.fetch_add(1, Ordering::Relaxed);
+            }
+            row(p.index, &p.values, &m)
+        };
         {
             let mut g = state.lock().unwrap_or_else(|e| e.into_inner());
             g.0.write_all(format!("{line}\n").as_bytes())

@@ -451,7 +451,8 @@ fn bad_sweep_files_name_the_key() {
         ),
         (format!("base = \"separate-baseline\"\ncombine = \"outer\"\n{axis}"), "combine"),
         (
-            "scenario = \"e.toml\"\n[[axis]]\nkey = \"coil.current\"\nvalues = [1.0]\n".into(),
+            // the dimensionless groups are for the rigid modes; Expand sweeps take scenario keys
+            "scenario = \"e.toml\"\n[[axis]]\nkey = \"gamma\"\nvalues = [1.0]\n".into(),
             "separate/unfold/free",
         ),
     ];
@@ -517,4 +518,49 @@ fn equilibrium_angle_is_independent_of_damping_and_start() {
     let times: Vec<f64> = rows.iter().map(|r| num(&r[t])).collect();
     let tspread = times.iter().map(|x| rel(*x, times[0])).fold(0.0, f64::max);
     assert!(tspread > 0.1, "T = {times:?}");
+}
+
+#[test]
+fn an_expand_sweep_over_the_current_deploys_every_design_to_the_same_circle() {
+    // the final shape is the circle of the wire's length whatever the current (docs/trades.md);
+    // the deployment time and the peak tension (∝ I²) are what change
+    let d = tempfile::tempdir().unwrap();
+    write(
+        d.path(),
+        "base.toml",
+        "mode = \"expand\"\n[[coil]]\nshape = \"peanut\"\nnodes = 48\n[solver]\nt_end = 8.0\noutput_every = 0.05\n",
+    );
+    let sw = write(
+        d.path(),
+        "sweep.toml",
+        "scenario = \"base.toml\"\n[[axis]]\nkey = \"coil.current\"\nvalues = [60.0, 120.0]\n",
+    );
+    let out = d.path().join("out");
+    let o = run_sweep(&sw, &out, 2, None, |_, _| {}).unwrap();
+    assert_eq!(o.runs, 2);
+    let (head, rows) = csv(&out.join("results.csv"));
+    let (r, t, dep) = (
+        col(&head, "radius_m"),
+        col(&head, "tension_max_n"),
+        col(&head, "deployment_time_s"),
+    );
+    let l_over_2pi = 0.5;
+    for row in &rows {
+        assert_eq!(row[col(&head, "steady")], "true", "{row:?}");
+        assert!(num(&row[dep]) > 0.0);
+        assert!(rel(num(&row[r]), l_over_2pi) < 5e-3, "{row:?}");
+        // the regular 48-gon's circularity is (π/N) cot(π/N) = 0.998573
+        let gon = (std::f64::consts::PI / 48.0) / (std::f64::consts::PI / 48.0).tan();
+        assert!(num(&row[col(&head, "circularity")]) > gon - 1e-4, "{row:?}");
+    }
+    // tension ∝ I² (μ0 I²/4π (ln(8R/a) − 3/4) on the settled ring): ratio 4 within 2%
+    assert!(
+        rel(num(&rows[1][t]) / num(&rows[0][t]), 4.0) < 0.02,
+        "{rows:?}"
+    );
+    // scratch folders of finished runs are removed
+    assert!(!out.join("run_00000").exists());
+    let (shape, grid) = read_npy(&out.join("deployment_time_s.npy")).unwrap();
+    assert_eq!(shape, vec![2]);
+    assert!(grid.iter().all(|v| v.is_finite()));
 }
