@@ -43,24 +43,6 @@ pub fn nodes(b: &Body, s: &BodyState) -> Vec<Vec3> {
     b.local.iter().map(|r| c + rot * r).collect()
 }
 
-/// The state at t = 0: the reference pose, velocity `v0` (m/s) and angular velocity `w0`
-/// (rad/s) for a free body, at rest for a fixed one.
-pub fn initial_state(b: &Body, v0: Vec3, w0: Vec3) -> BodyState {
-    let free = b.joint == Joint::Free;
-    BodyState {
-        c: b.rho0.into(),
-        v: if free { v0.into() } else { [0.0; 3] },
-        q: [1.0, 0.0, 0.0, 0.0],
-        spin: if free {
-            (b.inertia_local * w0).into()
-        } else {
-            [0.0; 3]
-        },
-        theta: 0.0,
-        theta_dot: 0.0,
-    }
-}
-
 /// Kick: `v += dt F/M`, `L += dt τ` (free bodies).
 pub fn kick(b: &Body, s: &mut BodyState, force: Vec3, torque: Vec3, dt: f64) {
     if b.joint != Joint::Free {

@@ -72,9 +72,11 @@ pub struct ExpandModel {
     /// ([`crate::magnetics::mutual::mutual_force`]) acts on the flexible coil. Their mutual
     /// energy is not in the energy diagnostics.
     pub external: Vec<(crate::geometry::Polyline, f64)>,
-    /// Rigid coils moving with the flexible one (`Free`) or held (`Fixed`), with their states
-    /// at t = 0 ([`crate::bodies`]): a mixed system in one integrator. Constant current only.
-    pub bodies: Vec<(crate::rigid::Body, crate::rigid::BodyState)>,
+    /// Rigid coils moving with the flexible one (`Free`) or held (`Fixed`)
+    /// ([`crate::bodies`]): a mixed system in one integrator. Constant current only.
+    pub bodies: Vec<crate::rigid::Body>,
+    /// Their states at t = 0.
+    pub bodies0: Vec<crate::rigid::BodyState>,
 }
 
 /// The evolving state.
@@ -295,12 +297,11 @@ impl ExpandModel {
             return Ok((f, Vec::new()));
         }
         let coil = crate::geometry::Polyline::new(x.to_vec())?;
-        let bodies: Vec<crate::rigid::Body> = self.bodies.iter().map(|b| b.0.clone()).collect();
         let fb = crate::bodies::interactions(
             &coil,
             i_eff,
             self.magnetic.order,
-            &bodies,
+            &self.bodies,
             states,
             &mut f,
         )?;
@@ -318,8 +319,7 @@ impl ExpandModel {
             return Ok(0.0);
         }
         let coil = crate::geometry::Polyline::new(x.to_vec())?;
-        let bodies: Vec<crate::rigid::Body> = self.bodies.iter().map(|b| b.0.clone()).collect();
-        crate::bodies::mutual_energy(&coil, i_eff, self.magnetic.order, &bodies, states)
+        crate::bodies::mutual_energy(&coil, i_eff, self.magnetic.order, &self.bodies, states)
     }
 
     /// Current for positions with inductance `l`.
@@ -350,7 +350,7 @@ impl ExpandModel {
                  inductance would couple the fluxes); use constant",
             ));
         }
-        let b0: Vec<crate::rigid::BodyState> = self.bodies.iter().map(|b| b.1.clone()).collect();
+        let b0 = self.bodies0.clone();
         let f = self.magnetic_force(x, i0)?;
         let (f, fb) = self.with_bodies(x, i0, &b0, f)?;
         let mutual = self.mutual_energy(x, i0, &b0)?;
@@ -416,7 +416,7 @@ impl ExpandModel {
                     .bodies
                     .iter()
                     .zip(&st.bodies)
-                    .map(|((b, _), s)| crate::bodies::kinetic(b, s))
+                    .map(|(b, s)| crate::bodies::kinetic(b, s))
                     .sum::<f64>();
         let elastic = self.mech.elastic_energy(&x);
         let bending = self.mech.bending_energy(&x);
@@ -774,7 +774,7 @@ impl ExpandModel {
         // flexible coil's)
         let mut bs = st.bodies.clone();
         let mut body_rot = Vec::with_capacity(bs.len());
-        for (((b, _), s), (fb, tb)) in self.bodies.iter().zip(bs.iter_mut()).zip(&fb0) {
+        for ((b, s), (fb, tb)) in self.bodies.iter().zip(bs.iter_mut()).zip(&fb0) {
             crate::bodies::kick(b, s, *fb, *tb, 0.5 * h);
             body_rot.push(crate::bodies::drift(b, s, h));
         }
@@ -896,12 +896,11 @@ impl ExpandModel {
         // (the spline model's inductance, O(N²), is needed every step only when it sets the
         // current)
         if !self.bodies.is_empty() {
-            let bodies: Vec<crate::rigid::Body> = self.bodies.iter().map(|b| b.0.clone()).collect();
-            let (d, a, b) = crate::bodies::clearance(&x1, &bodies, &bs);
-            let two_a = 2.0 * self.mech.wire_radius.max(bodies[b - 1].wire_radius_m);
+            let (d, a, b) = crate::bodies::clearance(&x1, &self.bodies, &bs);
+            let two_a = 2.0 * self.mech.wire_radius.max(self.bodies[b - 1].wire_radius_m);
             if d < two_a {
                 return Err(fatal(HoopError::geometry(
-                    &bodies[b - 1].name,
+                    &self.bodies[b - 1].name,
                     format!(
                         "at t = {:.6} s coils {a} and {b} are {d:.3e} m apart, closer than \
                          2a = {two_a:.3e} m: contact between different coils is not modelled",
@@ -914,7 +913,7 @@ impl ExpandModel {
         let (f1, fb1) = self.with_bodies(&x1, i1, &bs, f1).map_err(fatal)?;
         // the bodies' work by the trapezoidal rule, as the flexible coil's below
         let mut body_work = 0.0;
-        for (k, (b, _)) in self.bodies.iter().enumerate() {
+        for (k, b) in self.bodies.iter().enumerate() {
             let ((fa, ta), (fb, tb)) = (fb0[k], fb1[k]);
             let dc = Vec3::from(bs[k].c) - Vec3::from(st.bodies[k].c);
             body_work += 0.5 * (fa + fb).dot(&dc) + 0.5 * (ta + tb).dot(&body_rot[k]);
@@ -960,7 +959,7 @@ impl ExpandModel {
         // rigid coils: the same predictor on the centre, and on the rim through the angular
         // acceleration about the least principal axis
         let mut body_accel = Vec::with_capacity(self.bodies.len());
-        for (k, (b, _)) in self.bodies.iter().enumerate() {
+        for (k, b) in self.bodies.iter().enumerate() {
             let a = (fb0[k].0 + fb1[k].0) / (2.0 * b.mass_kg);
             let ldot = (fb0[k].1 + fb1[k].1) * 0.5;
             let prev = st.body_accel.get(k).copied().unwrap_or([0.0; 6]);

@@ -255,6 +255,39 @@ pub struct BodyState {
     pub theta_dot: f64,
 }
 
+impl BodyState {
+    /// The state at t = 0 in the reference pose: velocity `v` (m/s; along the axis for a
+    /// slider) and angular velocity `w` (rad/s) of a free body, angle `theta` (rad) and rate
+    /// `theta_dot` (rad/s) of a hinged one, at rest for a fixed one.
+    pub fn initial(b: &Body, v: Vec3, w: Vec3, theta: f64, theta_dot: f64) -> BodyState {
+        let mut s = BodyState {
+            c: [0.0; 3],
+            v: [0.0; 3],
+            q: [1.0, 0.0, 0.0, 0.0],
+            spin: [0.0; 3],
+            theta: 0.0,
+            theta_dot: 0.0,
+        };
+        match b.joint {
+            Joint::Free => {
+                s.c = b.rho0.into();
+                s.v = v.into();
+                s.spin = (b.inertia_local * w).into();
+            }
+            Joint::Hinge { .. } => {
+                s.theta = theta;
+                s.theta_dot = theta_dot;
+            }
+            Joint::Slider { axis } => {
+                s.c = b.rho0.into();
+                s.v = (axis * v.dot(&axis)).into();
+            }
+            Joint::Fixed => s.c = b.rho0.into(),
+        }
+        s
+    }
+}
+
 /// State of the system.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct RigidState {
@@ -420,36 +453,20 @@ impl RigidSystem {
         theta: &[f64],
         theta_dot: &[f64],
     ) -> Result<RigidState> {
-        let mut bodies = Vec::new();
-        for (i, b) in self.bodies.iter().enumerate() {
-            let mut s = BodyState {
-                c: [0.0; 3],
-                v: [0.0; 3],
-                q: [1.0, 0.0, 0.0, 0.0],
-                spin: [0.0; 3],
-                theta: 0.0,
-                theta_dot: 0.0,
-            };
-            match b.joint {
-                Joint::Free => {
-                    s.c = b.rho0.into();
-                    s.v = velocity.get(i).copied().unwrap_or_default().into();
-                    let w = omega.get(i).copied().unwrap_or_default();
-                    s.spin = (b.inertia_local * w).into();
-                }
-                Joint::Hinge { .. } => {
-                    s.theta = theta.get(i).copied().unwrap_or(0.0);
-                    s.theta_dot = theta_dot.get(i).copied().unwrap_or(0.0);
-                }
-                Joint::Slider { axis } => {
-                    s.c = b.rho0.into();
-                    let v = velocity.get(i).copied().unwrap_or_default();
-                    s.v = (axis * v.dot(&axis)).into();
-                }
-                Joint::Fixed => s.c = b.rho0.into(),
-            }
-            bodies.push(s);
-        }
+        let bodies = self
+            .bodies
+            .iter()
+            .enumerate()
+            .map(|(i, b)| {
+                BodyState::initial(
+                    b,
+                    velocity.get(i).copied().unwrap_or_default(),
+                    omega.get(i).copied().unwrap_or_default(),
+                    theta.get(i).copied().unwrap_or(0.0),
+                    theta_dot.get(i).copied().unwrap_or(0.0),
+                )
+            })
+            .collect();
         let mut st = RigidState {
             t: 0.0,
             dt: self.dt_max.min(1e-2),

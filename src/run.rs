@@ -197,7 +197,7 @@ pub fn build(scen: &Scenario, path: &Path) -> Result<ExpandProblem> {
     let coils = scen.build_coils(path)?;
     let c = &coils[0];
     // coils after the first are rigid: they move with it (`motion = "free"`) or are held
-    let mut bodies = Vec::new();
+    let (mut bodies, mut bodies0) = (Vec::new(), Vec::new());
     for (i, ci) in coils.iter().enumerate().skip(1) {
         let joint = match ci.spec.motion.as_str() {
             "free" => crate::rigid::Joint::Free,
@@ -209,36 +209,13 @@ pub fn build(scen: &Scenario, path: &Path) -> Result<ExpandProblem> {
                 )))
             }
         };
-        for (k, v) in [
-            ("initial_velocity", ci.spec.initial_velocity),
-            ("initial_angular_velocity", ci.spec.initial_angular_velocity),
-        ] {
-            if v.iter().any(|x| !x.is_finite()) {
-                return Err(bad(format!("`coil[{i}].{k}`: must be finite")));
-            }
-        }
-        let mass = crate::run_rigid::coil_mass(scen, i, ci.geometry.perimeter(), path)?;
-        let b = crate::rigid::Body::new(
-            &ci.name,
-            ci.geometry.nodes(),
-            ci.current_eff_a,
-            ci.quadrature,
-            ci.wire_radius_m,
-            mass,
-            0.0,
-            joint,
-        )?;
-        let s0 = crate::bodies::initial_state(
-            &b,
-            ci.spec.initial_velocity.into(),
-            ci.spec.initial_angular_velocity.into(),
-        );
-        bodies.push((b, s0));
+        let (b, v0, w0) = crate::run_rigid::rigid_body(scen, i, ci, joint, path)?;
+        bodies0.push(crate::rigid::BodyState::initial(&b, v0, w0, 0.0, 0.0));
+        bodies.push(b);
     }
     if !bodies.is_empty() {
-        let (b, s): (Vec<_>, Vec<_>) = bodies.iter().cloned().unzip();
-        let (d, i, j) = crate::bodies::clearance(c.geometry.nodes(), &b, &s);
-        let two_a = 2.0 * c.wire_radius_m.max(b[j - 1].wire_radius_m);
+        let (d, i, j) = crate::bodies::clearance(c.geometry.nodes(), &bodies, &bodies0);
+        let two_a = 2.0 * c.wire_radius_m.max(bodies[j - 1].wire_radius_m);
         if d < two_a {
             return Err(bad(format!(
                 "`coil[{i}]` and `coil[{j}]` are {d:.3e} m apart at the start, closer than \
@@ -304,6 +281,7 @@ pub fn build(scen: &Scenario, path: &Path) -> Result<ExpandProblem> {
         dt_max: solver.dt_max,
         external: Vec::new(),
         bodies,
+        bodies0,
     };
     Ok(ExpandProblem {
         model,
@@ -388,7 +366,7 @@ pub fn diagnostics(p: &ExpandProblem, st: &State) -> Diagnostics {
         mom += vi * *mi;
         ang += xi.cross(&(vi * *mi));
     }
-    for ((b, _), s) in m.bodies.iter().zip(&st.bodies) {
+    for (b, s) in m.bodies.iter().zip(&st.bodies) {
         let (p, l) = crate::bodies::momentum(b, s);
         mom += p;
         ang += l;
@@ -605,7 +583,7 @@ pub fn run_expand(
             let d = diagnostics(&prob, st);
             csv.row(&d.values())?;
             if let Some(bc) = body_csv.as_mut() {
-                for (k, ((b, _), s)) in m.bodies.iter().zip(&st.bodies).enumerate() {
+                for (k, (b, s)) in m.bodies.iter().zip(&st.bodies).enumerate() {
                     let w = crate::bodies::omega(b, s);
                     let mut row = vec![st.t, k as f64 + 1.0];
                     row.extend(s.c.iter().chain(&s.v).chain(&s.q));
@@ -725,7 +703,7 @@ pub fn run_expand(
     let st = &ck.state;
     let wall = wall0 + started.elapsed().as_secs_f64();
     let steady_now = steady;
-    let summary = serde_json::json!({
+    let mut summary = serde_json::json!({
         "mode": "expand",
         "status": status,
         "message": message,
@@ -761,7 +739,6 @@ pub fn run_expand(
             "stress_exceeded": ck.peak_stress > HTS_STRESS_LIMIT_PA,
         },
     });
-    let mut summary = summary;
     if !m.bodies.is_empty() {
         // the rigid coils of a mixed system at the end (their histories are in bodies.csv)
         let bodies: Vec<serde_json::Value> = m
@@ -769,7 +746,7 @@ pub fn run_expand(
             .iter()
             .zip(&st.bodies)
             .enumerate()
-            .map(|(k, ((b, _), s))| {
+            .map(|(k, (b, s))| {
                 let w = crate::bodies::omega(b, s);
                 serde_json::json!({
                     "coil": k + 1,

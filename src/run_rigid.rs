@@ -11,7 +11,7 @@ use crate::rigid::{
     TetherDamping,
 };
 use crate::run::{Outcome, Status};
-use crate::scenario::{HingeSpec, Mode, Scenario, Solver, TetherSpec};
+use crate::scenario::{Coil, HingeSpec, Mode, Scenario, Solver, TetherSpec};
 use crate::Vec3;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -36,8 +36,43 @@ fn scen_err(path: &Path, reason: impl Into<String>) -> HoopError {
     }
 }
 
+/// Coil `i` of a scenario as a rigid body with `joint`: its mass ([`coil_mass`]), a checked
+/// initial velocity (m/s) and angular velocity (rad/s), no extra hinge inertia.
+pub fn rigid_body(
+    scen: &Scenario,
+    i: usize,
+    c: &Coil,
+    joint: Joint,
+    path: &Path,
+) -> Result<(Body, Vec3, Vec3)> {
+    for (k, v) in [
+        ("initial_velocity", c.spec.initial_velocity),
+        ("initial_angular_velocity", c.spec.initial_angular_velocity),
+    ] {
+        if v.iter().any(|x| !x.is_finite()) {
+            return Err(scen_err(path, format!("`coil[{i}].{k}`: must be finite")));
+        }
+    }
+    let m = coil_mass(scen, i, c.geometry.perimeter(), path)?;
+    let b = Body::new(
+        &c.name,
+        c.geometry.nodes(),
+        c.current_eff_a,
+        c.quadrature,
+        c.wire_radius_m,
+        m,
+        0.0,
+        joint,
+    )?;
+    Ok((
+        b,
+        c.spec.initial_velocity.into(),
+        c.spec.initial_angular_velocity.into(),
+    ))
+}
+
 /// Mass of a rigid coil (kg): `mass`, or `(linear_density + payload_density) × perimeter`.
-pub fn coil_mass(scen: &Scenario, i: usize, perimeter: f64, path: &Path) -> Result<f64> {
+fn coil_mass(scen: &Scenario, i: usize, perimeter: f64, path: &Path) -> Result<f64> {
     let s = &scen.coil[i];
     let m = s
         .mass
@@ -186,17 +221,6 @@ pub fn build(scen: &Scenario, path: &Path) -> Result<RigidProblem> {
     match mode {
         Mode::Separate | Mode::Free => {
             for (i, c) in coils.iter().enumerate() {
-                let m = coil_mass(scen, i, c.geometry.perimeter(), path)?;
-                for (k, v) in [
-                    ("initial_velocity", c.spec.initial_velocity),
-                    ("initial_angular_velocity", c.spec.initial_angular_velocity),
-                ] {
-                    if v.iter().any(|x| !x.is_finite()) {
-                        return Err(scen_err(path, format!("`coil[{i}].{k}`: must be finite")));
-                    }
-                }
-                velocity[i] = c.spec.initial_velocity.into();
-                omega[i] = c.spec.initial_angular_velocity.into();
                 let joint = match c.spec.motion.as_str() {
                     "free" => Joint::Free,
                     "axial" => Joint::Slider {
@@ -213,16 +237,10 @@ pub fn build(scen: &Scenario, path: &Path) -> Result<RigidProblem> {
                         ))
                     }
                 };
-                bodies.push(Body::new(
-                    &c.name,
-                    c.geometry.nodes(),
-                    c.current_eff_a,
-                    c.quadrature,
-                    c.wire_radius_m,
-                    m,
-                    0.0,
-                    joint,
-                )?);
+                let (b, v, w) = rigid_body(scen, i, c, joint, path)?;
+                velocity[i] = v;
+                omega[i] = w;
+                bodies.push(b);
             }
             if mode == Mode::Separate {
                 let t = scen.tethers.clone().unwrap_or_default();

@@ -683,9 +683,10 @@ mod tests {
         let n = x.len();
         (0..n)
             .map(|i| {
-                let e1 = x[i] - x[(i + n - 1) % n];
-                let e2 = x[(i + 1) % n] - x[i];
-                e1.cross(&e2).norm().atan2(e1.dot(&e2))
+                crate::mechanics::turning_angle(
+                    &(x[i] - x[(i + n - 1) % n]),
+                    &(x[(i + 1) % n] - x[i]),
+                )
             })
             .fold(0.0, f64::max)
     }

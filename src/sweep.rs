@@ -763,52 +763,68 @@ fn status_name(s: Status) -> &'static str {
     }
 }
 
+/// A `results.csv` line: the run index, the axis values, then the cells of [`METRIC_COLUMNS`].
+fn join_row(index: usize, values: &[f64], metrics: [String; METRIC_COLUMNS.len()]) -> String {
+    std::iter::once(index.to_string())
+        .chain(values.iter().map(|v| format!("{v:?}")))
+        .chain(metrics)
+        .collect::<Vec<_>>()
+        .join(",")
+}
+
 fn row(index: usize, values: &[f64], m: &RigidMetrics) -> String {
-    let mut cells = vec![index.to_string()];
-    cells.extend(values.iter().map(|v| format!("{v:?}")));
-    cells.extend([
-        status_name(m.status).to_string(),
-        m.steady.to_string(),
-        opt(m.deployment_time_s),
-        format!("{:?}", m.separation_m),
-        opt(m.hinge_angle_deg),
-        format!("{:?}", m.peak_separation_m),
-        opt(m.peak_hinge_angle_deg),
-        opt(m.separation_time_s),
-        m.steps.to_string(),
-        format!("{:?}", m.energy_balance_error_rel),
-    ]);
-    cells.extend(std::iter::repeat_n(String::new(), 5));
-    cells.join(",")
+    let e = String::new;
+    join_row(
+        index,
+        values,
+        [
+            status_name(m.status).to_string(),
+            m.steady.to_string(),
+            opt(m.deployment_time_s),
+            format!("{:?}", m.separation_m),
+            opt(m.hinge_angle_deg),
+            format!("{:?}", m.peak_separation_m),
+            opt(m.peak_hinge_angle_deg),
+            opt(m.separation_time_s),
+            m.steps.to_string(),
+            format!("{:?}", m.energy_balance_error_rel),
+            e(),
+            e(),
+            e(),
+            e(),
+            e(),
+        ],
+    )
 }
 
 /// A row of an Expand run from its `summary.json` (`null` cells stay empty).
 fn expand_row(index: usize, values: &[f64], sum: &serde_json::Value) -> String {
-    let num = |v: &serde_json::Value| v.as_f64().map(|x| format!("{x:?}")).unwrap_or_default();
-    let mut cells = vec![index.to_string()];
-    cells.extend(values.iter().map(|v| format!("{v:?}")));
-    cells.push(sum["status"].as_str().unwrap_or("").to_string());
-    cells.push(sum["steady"].as_bool().unwrap_or(false).to_string());
-    cells.push(num(&sum["deployment_time_s"]));
-    cells.extend(std::iter::repeat_n(String::new(), 5));
-    cells.push(
-        sum["steps"]
-            .as_u64()
-            .map(|s| s.to_string())
-            .unwrap_or_default(),
-    );
-    cells.push(num(&sum["energy_balance_error_rel"]));
-    let f = &sum["final"];
-    for v in [
-        &f["circularity"],
-        &f["radius_m"],
-        &f["tension_max_n"],
-        &sum["peak_curvature_per_m"],
-        &sum["min_clearance_m"],
-    ] {
-        cells.push(num(v));
-    }
-    cells.join(",")
+    let num = |v: &serde_json::Value| opt(v.as_f64());
+    let (f, e) = (&sum["final"], String::new);
+    join_row(
+        index,
+        values,
+        [
+            sum["status"].as_str().unwrap_or("").to_string(),
+            sum["steady"].as_bool().unwrap_or(false).to_string(),
+            num(&sum["deployment_time_s"]),
+            e(),
+            e(),
+            e(),
+            e(),
+            e(),
+            sum["steps"]
+                .as_u64()
+                .map(|s| s.to_string())
+                .unwrap_or_default(),
+            num(&sum["energy_balance_error_rel"]),
+            num(&f["circularity"]),
+            num(&f["radius_m"]),
+            num(&f["tension_max_n"]),
+            num(&sum["peak_curvature_per_m"]),
+            num(&sum["min_clearance_m"]),
+        ],
+    )
 }
 
 /// Write `results.csv` sorted and, when complete and a product, the grids.

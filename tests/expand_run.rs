@@ -1,11 +1,12 @@
 //! `hoop run` (Expand): outputs open in the usual tools, an interrupted run keeps its frames and
 //! resumes to the same result as an uninterrupted one, a folded peanut opens into a circle of
 //! radius L/2π and reaches steady state, and bad input is refused with exit code 2.
-use hoop::run::{run, Status};
+mod common;
+use common::{hoop, same_last_row};
+use hoop::run::run;
 use hoop::scenario::{CoilSpec, Scenario};
 use std::path::Path;
-use std::process::Command;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::AtomicBool;
 
 fn peanut(nodes: usize, t_end: f64) -> Scenario {
     let mut s = Scenario {
@@ -21,28 +22,11 @@ fn peanut(nodes: usize, t_end: f64) -> Scenario {
     s
 }
 
-fn last_row(dir: &Path) -> String {
-    let t = std::fs::read_to_string(dir.join("timeseries.csv")).unwrap();
-    t.lines().last().unwrap().to_string()
-}
-
 #[test]
 fn interrupted_run_keeps_frames_and_resumes_to_the_same_state() {
     let s = peanut(48, 0.3);
-    let full = tempfile::tempdir().unwrap();
-    let never = AtomicBool::new(false);
-    let a = run(&s, Path::new("<t>"), full.path(), false, &never, |_, _| {}).unwrap();
-    assert_eq!(a.status, Status::Finished);
-
-    let part = tempfile::tempdir().unwrap();
-    let stop = AtomicBool::new(false);
-    let b = run(&s, Path::new("<t>"), part.path(), false, &stop, |t, _| {
-        if t > 0.12 {
-            stop.store(true, Ordering::Relaxed);
-        }
-    })
-    .unwrap();
-    assert_eq!(b.status, Status::Interrupted);
+    let (full, a) = common::run_full(&s);
+    let part = common::run_interrupted(&s, 0.12);
     let sum: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(part.path().join("summary.json")).unwrap())
             .unwrap();
@@ -54,26 +38,8 @@ fn interrupted_run_keeps_frames_and_resumes_to_the_same_state() {
         .join(format!("frame_{:05}.vtp", frames - 1))
         .exists());
     // resume from the checkpoint
-    let never = AtomicBool::new(false);
-    let (s2, p2) = hoop::run::saved_scenario(part.path()).unwrap();
-    let c = run(&s2, &p2, part.path(), true, &never, |_, _| {}).unwrap();
-    assert_eq!(c.status, Status::Finished);
-    let parse = |r: String| -> Vec<f64> { r.split(',').map(|v| v.parse().unwrap()).collect() };
-    let (ra, rb) = (parse(last_row(full.path())), parse(last_row(part.path())));
-    for (x, y) in ra.iter().zip(&rb) {
-        // equal to round-off (the sparse LU and the parallel sums may reorder additions)
-        assert!(
-            x == y || (x - y).abs() <= 1e-8 * x.abs().max(y.abs()) + 1e-12,
-            "{ra:?}\n{rb:?}"
-        );
-    }
-    let rows = |d: &Path| {
-        std::fs::read_to_string(d.join("timeseries.csv"))
-            .unwrap()
-            .lines()
-            .count()
-    };
-    assert_eq!(rows(full.path()), rows(part.path()));
+    common::resume(part.path());
+    same_last_row(full.path(), part.path(), "timeseries.csv");
     // positions.npy: (frames, nodes, 3) float64
     let npy = std::fs::read(part.path().join("positions.npy")).unwrap();
     let hl = u16::from_le_bytes([npy[8], npy[9]]) as usize;
@@ -105,18 +71,6 @@ fn peanut_opens_into_a_circle_and_settles() {
     let tension = f["tension_mean_n"].as_f64().unwrap();
     let exact = hoop::magnetics::exact::ring_hoop_tension(0.5, 0.002, 9000.0);
     assert!((tension / exact - 1.0).abs() < 0.01, "{tension} vs {exact}");
-}
-
-fn hoop(args: &[&str], dir: &Path) -> (i32, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_hoop"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
 }
 
 #[test]
@@ -157,7 +111,7 @@ fn bad_run_input_is_refused() {
     for (i, (text, needle)) in cases.iter().enumerate() {
         let f = format!("c{i}.toml");
         std::fs::write(p.join(&f), text).unwrap();
-        let (code, err) = hoop(&["run", &f, "--out", "o"], p);
+        let (code, _, err) = hoop(&["run", &f, "--out", "o"], p);
         assert_eq!(code, 2, "{text}: exit {code}: {err}");
         assert!(err.contains(needle), "{text}: {err}");
         assert!(!err.contains("panicked"), "{err}");
@@ -169,7 +123,7 @@ fn bad_run_input_is_refused() {
     )
     .unwrap();
     std::fs::write(p.join("m.toml"), "[[coil]]\nmesh = \"m.txt\"\n").unwrap();
-    let (code, err) = hoop(&["run", "m.toml", "--out", "o"], p);
+    let (code, _, err) = hoop(&["run", "m.toml", "--out", "o"], p);
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("m.txt") && err.contains("length"), "{err}");
 }

@@ -1,6 +1,7 @@
 //! A mixed system in one integrator (issue 4): a flexible coil and rigid coils advanced together
 //! by the Expand step. Total linear and angular momentum are conserved; a rigid coil moved by
 //! the Expand integrator follows the rigid solver's trajectory for the same two coils.
+mod common;
 use hoop::integrate::{State, Workspace};
 use hoop::scenario::Scenario;
 use hoop::Vec3;
@@ -8,6 +9,28 @@ use std::path::Path;
 
 fn scenario(text: &str) -> Scenario {
     toml::from_str(text).unwrap()
+}
+
+/// A peanut opening under a tilted, off-centre ring with the opposite current, followed by
+/// `extra` TOML.
+fn peanut_under_a_ring(peanut_nodes: usize, ring_nodes: usize, extra: &str) -> Scenario {
+    scenario(&format!(
+        r#"
+mode = "expand"
+[[coil]]
+shape = "peanut"
+nodes = {peanut_nodes}
+[[coil]]
+shape = "circle"
+radius = 0.3
+nodes = {ring_nodes}
+center = [0.05, 0.0, 0.25]
+normal = [0.2, 0.0, 1.0]
+current = -100.0
+motion = "free"
+mass = 0.5
+{extra}"#
+    ))
 }
 
 fn momenta(p: &hoop::run::ExpandProblem, st: &State) -> (Vec3, Vec3) {
@@ -18,7 +41,7 @@ fn momenta(p: &hoop::run::ExpandProblem, st: &State) -> (Vec3, Vec3) {
         lin += pv;
         ang += Vec3::from(*x).cross(&pv);
     }
-    for ((b, _), s) in m.bodies.iter().zip(&st.bodies) {
+    for (b, s) in m.bodies.iter().zip(&st.bodies) {
         let (pl, pa) = hoop::bodies::momentum(b, s);
         lin += pl;
         ang += pa;
@@ -30,23 +53,7 @@ fn momenta(p: &hoop::run::ExpandProblem, st: &State) -> (Vec3, Vec3) {
 fn a_flexible_and_a_tilted_rigid_coil_conserve_momentum() {
     // a peanut opening under a tilted, off-centre ring with the opposite current: the ring is
     // pushed away and set turning, the peanut pushed the other way; damping on
-    let s = scenario(
-        r#"
-mode = "expand"
-[[coil]]
-shape = "peanut"
-nodes = 64
-[[coil]]
-shape = "circle"
-radius = 0.3
-nodes = 48
-center = [0.05, 0.0, 0.25]
-normal = [0.2, 0.0, 1.0]
-current = -100.0
-motion = "free"
-mass = 0.5
-"#,
-    );
+    let s = peanut_under_a_ring(64, 48, "");
     let p = hoop::run::build(&s, Path::new("<test>")).unwrap();
     let m = &p.model;
     let mut ws = Workspace::default();
@@ -59,14 +66,14 @@ mass = 0.5
         perr = perr.max(lin.norm());
         lerr = lerr.max(ang.norm());
         // scales: the ring's own momentum and angular momentum
-        let (pb, lb) = hoop::bodies::momentum(&m.bodies[0].0, &st.bodies[0]);
+        let (pb, lb) = hoop::bodies::momentum(&m.bodies[0], &st.bodies[0]);
         pmax = pmax.max(pb.norm());
         lmax = lmax.max(lb.norm());
     }
     let z = st.bodies[0].c[2];
     eprintln!("z {z} m, momentum {perr:e} / {pmax:e}, angular {lerr:e} / {lmax:e}");
     assert!(z > 0.5, "the ring was not pushed away: z = {z} m");
-    let w = hoop::bodies::omega(&m.bodies[0].0, &st.bodies[0]);
+    let w = hoop::bodies::omega(&m.bodies[0], &st.bodies[0]);
     assert!(w.norm() > 0.1, "the tilted ring did not turn: {w:?} rad/s");
     assert!(perr < 1e-9 * pmax, "momentum {perr:e} vs scale {pmax:e}");
     assert!(
@@ -139,58 +146,15 @@ motion = "free"
 
 #[test]
 fn a_mixed_run_resumes_to_the_same_state() {
-    use hoop::run::{run, Status};
-    use std::sync::atomic::{AtomicBool, Ordering};
-    let s = scenario(
-        r#"
-mode = "expand"
-[[coil]]
-shape = "peanut"
-nodes = 48
-[[coil]]
-shape = "circle"
-radius = 0.3
-nodes = 32
-center = [0.05, 0.0, 0.25]
-normal = [0.2, 0.0, 1.0]
-current = -100.0
-motion = "free"
-mass = 0.5
-[solver]
-t_end = 0.2
-output_every = 0.02
-"#,
+    let s = peanut_under_a_ring(48, 32, "[solver]\nt_end = 0.2\noutput_every = 0.02\n");
+    let (full, _) = common::run_full(&s);
+    let part = common::run_interrupted(&s, 0.07);
+    assert_eq!(
+        hoop::run::saved_scenario(part.path()).unwrap().0.coil.len(),
+        2
     );
-    let full = tempfile::tempdir().unwrap();
-    let never = AtomicBool::new(false);
-    let a = run(&s, Path::new("<t>"), full.path(), false, &never, |_, _| {}).unwrap();
-    assert_eq!(a.status, Status::Finished);
-    let part = tempfile::tempdir().unwrap();
-    let stop = AtomicBool::new(false);
-    let b = run(&s, Path::new("<t>"), part.path(), false, &stop, |t, _| {
-        if t > 0.07 {
-            stop.store(true, Ordering::Relaxed);
-        }
-    })
-    .unwrap();
-    assert_eq!(b.status, Status::Interrupted);
-    let (s2, p2) = hoop::run::saved_scenario(part.path()).unwrap();
-    assert_eq!(s2.coil.len(), 2);
-    let c = run(&s2, &p2, part.path(), true, &never, |_, _| {}).unwrap();
-    assert_eq!(c.status, Status::Finished);
+    common::resume(part.path());
     for file in ["timeseries.csv", "bodies.csv"] {
-        let read = |d: &Path| std::fs::read_to_string(d.join(file)).unwrap();
-        let (fa, fb) = (read(full.path()), read(part.path()));
-        assert_eq!(fa.lines().count(), fb.lines().count(), "{file}");
-        let last = |t: &str| -> Vec<f64> {
-            let l = t.lines().last().unwrap();
-            l.split(',').map(|v| v.parse().unwrap()).collect()
-        };
-        for (x, y) in last(&fa).iter().zip(&last(&fb)) {
-            assert!(
-                x == y || (x - y).abs() <= 1e-8 * x.abs().max(y.abs()) + 1e-12,
-                "{file}: {x} vs {y}"
-            );
-        }
+        common::same_last_row(full.path(), part.path(), file);
     }
 }

@@ -373,13 +373,6 @@ pub fn inductance_gradient(x: &[Vec3], wire_radius_m: f64) -> (f64, Vec<Vec3>) {
     (c * total, grad)
 }
 
-/// The self-force `F_k = (I²/2) ∂L_h/∂x_k` (N) for effective current `current_a` (A), and `L_h`.
-pub fn self_force(x: &[Vec3], wire_radius_m: f64, current_a: f64) -> (f64, Vec<Vec3>) {
-    let (l, g) = inductance_gradient(x, wire_radius_m);
-    let s = 0.5 * current_a * current_a;
-    (l, g.into_iter().map(|g| g * s).collect())
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
