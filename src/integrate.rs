@@ -72,11 +72,12 @@ pub struct ExpandModel {
     /// ([`crate::magnetics::mutual::mutual_force`]) acts on the flexible coil. Their mutual
     /// energy is not in the energy diagnostics.
     pub external: Vec<(crate::geometry::Polyline, f64)>,
-    /// Rigid coils moving with the flexible one (`Free`) or held (`Fixed`)
-    /// ([`crate::bodies`]): a mixed system in one integrator. Constant current only.
-    pub bodies: Vec<crate::rigid::Body>,
-    /// Their states at t = 0.
-    pub bodies0: Vec<crate::rigid::BodyState>,
+    /// Rigid coils moving with the flexible one, with their tethers, springs and dampers
+    /// ([`crate::bodies`], [`crate::rigid`]): a mixed system in one integrator. Constant
+    /// current only; Biot-Savart between coils.
+    pub rigid: crate::rigid::RigidSystem,
+    /// Their state at t = 0.
+    pub rigid0: crate::rigid::RigidState,
 }
 
 /// The evolving state.
@@ -128,12 +129,10 @@ pub struct State {
     /// Length of the last accepted step (s).
     #[serde(default)]
     pub h_last: f64,
-    /// States of the rigid coils ([`ExpandModel::bodies`]).
+    /// State of the rigid coils ([`ExpandModel::rigid`]); its `accel` is the last step's mean
+    /// generalised acceleration.
     #[serde(default)]
-    pub bodies: Vec<crate::rigid::BodyState>,
-    /// Mean accelerations of the rigid coils over the last step, `[a (m/s²), L̇ (N m)]`.
-    #[serde(default)]
-    pub body_accel: Vec<[f64; 6]>,
+    pub rigid: crate::rigid::RigidState,
     /// Mutual magnetic energy `Σ I_a I_b M_ab` of all coil pairs (J), refreshed with
     /// `inductance`, and at the start.
     #[serde(default)]
@@ -144,10 +143,149 @@ pub struct State {
 }
 
 /// Why a step attempt failed.
-enum StepFail {
+pub(crate) enum StepFail {
     /// Retry shorter; the reason is printed with `HOOP_DEBUG`.
     Reject(&'static str),
+    /// Stop the run.
     Fatal(HoopError),
+}
+
+/// An accepted step of [`controlled_step`].
+pub(crate) struct Accepted<S> {
+    /// The end state.
+    pub state: S,
+    /// The proposed next step (s).
+    pub next_h: f64,
+    /// Whether the step was cut to land on an event.
+    pub event: bool,
+    /// Attempts rejected on the way.
+    pub rejected: u64,
+}
+
+/// The adaptive step-size controller and event locator shared by every system: flexible,
+/// rigid and mixed. `attempt(h)` tries a step of length `h` and returns the candidate and its
+/// local error relative to the tolerance; a step is accepted when that is at most 1, and the
+/// next step is `h · 0.9 err^(-1/3)` (within 0.3-2; a rejected step retries with 0.1-0.7 of
+/// its length, a failed attempt with a quarter). `guard(s)` is positive before an event and
+/// zero at it (`+∞` when there are none): an accepted step whose guard has fallen below
+/// `-guard_tol` is cut to land on the event, `|guard| ≤ guard_tol`, by the Illinois secant
+/// method from the first guess `guess(s, h)`.
+pub(crate) fn controlled_step<S>(
+    t: f64,
+    h0: f64,
+    mut attempt: impl FnMut(f64) -> std::result::Result<(S, f64), StepFail>,
+    guard: impl Fn(&S) -> f64,
+    guard_tol: f64,
+    guess: impl Fn(&S, f64) -> f64,
+) -> Result<Accepted<S>> {
+    let debug = std::env::var_os("HOOP_DEBUG").is_some();
+    let mut h = h0;
+    let mut rejected = 0;
+    loop {
+        if h < 1e-14 * (1.0 + t) {
+            return Err(HoopError::param(
+                "solver",
+                format!(
+                    "step size fell below {:.1e} s at t = {t:.6e} s (stiffness or contact the \
+                     step control cannot resolve)",
+                    1e-14 * (1.0 + t)
+                ),
+            ));
+        }
+        match attempt(h) {
+            Ok((_, err)) if !err.is_finite() => {
+                if debug {
+                    eprintln!("non-finite error estimate at h = {h:e}");
+                }
+                rejected += 1;
+                h *= 0.25;
+            }
+            Ok((s, err)) if err <= 1.0 => {
+                let fac = if err > 0.0 {
+                    (0.9 * err.powf(-1.0 / 3.0)).clamp(0.3, 2.0)
+                } else {
+                    2.0
+                };
+                let next_h = h * fac;
+                if guard(&s) >= -guard_tol {
+                    return Ok(Accepted {
+                        state: s,
+                        next_h,
+                        event: false,
+                        rejected,
+                    });
+                }
+                // an event inside the step: cut it to land there
+                let (mut lo, mut hi) = (0.0, h);
+                let (mut flo, mut fhi) = (f64::INFINITY, guard(&s));
+                let first = guess(&s, h);
+                let mut side = 0;
+                for it in 0..60 {
+                    let hm = if it == 0 && first > lo && first < hi {
+                        first
+                    } else if flo.is_finite() && (fhi - flo).abs() > 0.0 {
+                        (lo - flo * (hi - lo) / (fhi - flo))
+                            .clamp(lo + 1e-3 * (hi - lo), hi - 1e-3 * (hi - lo))
+                    } else {
+                        0.5 * (lo + hi)
+                    };
+                    let sm = match attempt(hm) {
+                        Ok((sm, _)) => sm,
+                        Err(StepFail::Fatal(e)) => return Err(e),
+                        Err(StepFail::Reject(why)) => {
+                            return Err(HoopError::param(
+                                "solver",
+                                format!("event location failed at t = {t:.6} s ({why})"),
+                            ))
+                        }
+                    };
+                    let fm = guard(&sm);
+                    if fm.abs() <= guard_tol || hi - lo < 1e-12 * (1.0 + t) {
+                        return Ok(Accepted {
+                            state: sm,
+                            next_h: next_h.max(hm),
+                            event: true,
+                            rejected,
+                        });
+                    }
+                    if fm > 0.0 {
+                        lo = hm;
+                        flo = fm;
+                        if side == 1 {
+                            fhi *= 0.5;
+                        }
+                        side = 1;
+                    } else {
+                        hi = hm;
+                        fhi = fm;
+                        if side == -1 && flo.is_finite() {
+                            flo *= 0.5;
+                        }
+                        side = -1;
+                    }
+                }
+                return Err(HoopError::param(
+                    "solver",
+                    format!("event not located at t = {t:.6} s"),
+                ));
+            }
+            Ok((_, err)) => {
+                rejected += 1;
+                if debug {
+                    eprintln!("reject: h = {h:e}, error {err:e} of the tolerance");
+                }
+                h *= (0.9 * err.powf(-1.0 / 3.0)).clamp(0.1, 0.7);
+            }
+            Err(StepFail::Reject(why)) => {
+                if debug {
+                    eprintln!("reject: h = {h:e} ({why})");
+                }
+                rejected += 1;
+                h *= 0.25;
+            }
+            Err(StepFail::Fatal(e)) => return Err(e),
+        }
+    }
 }
 
 /// Reusable scratch: symbolic factorisations (the sparsity never changes during a run).
@@ -155,7 +293,7 @@ enum StepFail {
 pub struct Workspace {
     kkt_kick: Option<KktSolver>,
     f_cons: Option<Vec<Vec3>>,
-    /// Force and torque on each rigid coil at the current state.
+    /// Force and moment about its reference point on each rigid coil at the current state.
     b_cons: Option<Vec<Wrench>>,
     /// Step size (s), steps since, and Newton iterations of the last use of the factorised
     /// Newton matrix.
@@ -193,8 +331,7 @@ struct Midpoint {
     iters: usize,
 }
 
-/// Force (N) and torque about the centre (N m) on a rigid coil.
-pub type Wrench = (Vec3, Vec3);
+pub use crate::rigid::Wrench;
 
 /// Sparse 3x3 blocks `(row node, column node, block)`.
 pub type Blocks = [(usize, usize, Matrix3<f64>)];
@@ -284,16 +421,17 @@ impl ExpandModel {
     }
 
     /// The flexible coil's force (N) with the rigid coils' contributions, and each rigid coil's
-    /// force (N) and torque about its centre (N m), for flexible nodes `x` at effective current
-    /// `i_eff` and rigid coil states `states`; `f` the flexible coil's own and external force.
+    /// force (N) and moment about its reference point (N m), for flexible nodes `x` at effective
+    /// current `i_eff` and rigid coil state `rs`; `f` the flexible coil's own and external
+    /// force.
     fn with_bodies(
         &self,
         x: &[Vec3],
         i_eff: f64,
-        states: &[crate::rigid::BodyState],
+        rs: &crate::rigid::RigidState,
         mut f: Vec<Vec3>,
     ) -> Result<(Vec<Vec3>, Vec<Wrench>)> {
-        if self.bodies.is_empty() {
+        if self.rigid.bodies.is_empty() {
             return Ok((f, Vec::new()));
         }
         let coil = crate::geometry::Polyline::new(x.to_vec())?;
@@ -301,25 +439,20 @@ impl ExpandModel {
             &coil,
             i_eff,
             self.magnetic.order,
-            &self.bodies,
-            states,
+            &self.rigid,
+            rs,
             &mut f,
         )?;
         Ok((f, fb))
     }
 
     /// Mutual magnetic energy of all coil pairs (J) at flexible nodes `x` and current `i_eff`.
-    fn mutual_energy(
-        &self,
-        x: &[Vec3],
-        i_eff: f64,
-        states: &[crate::rigid::BodyState],
-    ) -> Result<f64> {
-        if self.bodies.is_empty() {
+    fn mutual_energy(&self, x: &[Vec3], i_eff: f64, rs: &crate::rigid::RigidState) -> Result<f64> {
+        if self.rigid.bodies.is_empty() {
             return Ok(0.0);
         }
         let coil = crate::geometry::Polyline::new(x.to_vec())?;
-        crate::bodies::mutual_energy(&coil, i_eff, self.magnetic.order, &self.bodies, states)
+        crate::bodies::mutual_energy(&coil, i_eff, self.magnetic.order, &self.rigid, rs)
     }
 
     /// Current for positions with inductance `l`.
@@ -343,14 +476,14 @@ impl ExpandModel {
         let n = x.len();
         let l = self.inductance(x)?;
         let i0 = self.magnetic.current_a;
-        if !self.bodies.is_empty() && self.mode == CurrentMode::Persistent {
+        if !self.rigid.bodies.is_empty() && self.mode == CurrentMode::Persistent {
             return Err(HoopError::param(
                 "current_mode",
                 "persistent current with other coils present is not supported (their mutual \
                  inductance would couple the fluxes); use constant",
             ));
         }
-        let b0 = self.bodies0.clone();
+        let b0 = self.rigid0.clone();
         let f = self.magnetic_force(x, i0)?;
         let (f, fb) = self.with_bodies(x, i0, &b0, f)?;
         let mutual = self.mutual_energy(x, i0, &b0)?;
@@ -377,8 +510,7 @@ impl ExpandModel {
             work_forces: 0.0,
             accel: Vec::new(),
             h_last: 0.0,
-            body_accel: vec![[0.0; 6]; b0.len()],
-            bodies: b0,
+            rigid: b0,
             mutual,
             mutual0: mutual,
         };
@@ -396,7 +528,7 @@ impl ExpandModel {
             if !self.consistent() {
                 st.inductance = self.inductance(&to_v(&st.x))?;
             }
-            st.mutual = self.mutual_energy(&to_v(&st.x), st.current, &st.bodies)?;
+            st.mutual = self.mutual_energy(&to_v(&st.x), st.current, &st.rigid)?;
             // the supplies of all coils: Σ I_a ΔΦ_a = I² ΔL + 2 Δ(Σ I_a I_b M_ab)
             st.supply_work = st.current * st.current * (st.inductance - st.inductance0)
                 + 2.0 * (st.mutual - st.mutual0);
@@ -407,18 +539,15 @@ impl ExpandModel {
     /// Energies of a state; `contact` the contact barrier energy (J).
     pub fn energy(&self, st: &State, contact: f64) -> Energy {
         let x = to_v(&st.x);
+        let rigid = self.rigid.mechanical_energy(&st.rigid);
         let kinetic: f64 =
             st.v.iter()
                 .zip(&self.mech.mass)
                 .map(|(v, m)| 0.5 * m * Vec3::from(*v).norm_squared())
                 .sum::<f64>()
-                + self
-                    .bodies
-                    .iter()
-                    .zip(&st.bodies)
-                    .map(|(b, s)| crate::bodies::kinetic(b, s))
-                    .sum::<f64>();
-        let elastic = self.mech.elastic_energy(&x);
+                + rigid.kinetic_j;
+        // the rigid coils' tethers and torsion springs count as elastic
+        let elastic = self.mech.elastic_energy(&x) + rigid.tether_j + rigid.spring_j;
         let bending = self.mech.bending_energy(&x);
         let magnetic = match self.mode {
             CurrentMode::Constant => 0.5 * st.inductance * st.current * st.current,
@@ -439,53 +568,34 @@ impl ExpandModel {
 
     /// Advance by one accepted step (retrying with smaller steps as needed).
     pub fn step(&self, st: &mut State, ws: &mut Workspace) -> Result<()> {
-        let mut h = st.dt.min(self.dt_max);
-        loop {
-            if h < 1e-14 * self.radius.max(1.0) {
-                return Err(HoopError::param(
-                    "solver",
-                    format!("step size fell below 1e-14 s at t = {:.6e} s (stiffness or contact the step control cannot resolve)", st.t),
-                ));
-            }
-            match self.try_step(st, ws, h) {
-                Ok((_, _, _, err)) if !err.is_finite() => {
-                    if std::env::var_os("HOOP_DEBUG").is_some() {
-                        eprintln!("non-finite error estimate at h = {h:e}");
-                    }
-                    st.rejected += 1;
-                    h *= 0.25;
-                }
-                Ok((new, f_new, b_new, err)) => {
-                    let tol = self.tolerance * self.radius;
-                    if err <= tol {
-                        *st = new;
-                        ws.f_cons = Some(f_new);
-                        ws.b_cons = Some(b_new);
-                        st.steps += 1;
-                        let fac = if err > 0.0 {
-                            (0.9 * (tol / err).powf(1.0 / 3.0)).clamp(0.3, 2.0)
-                        } else {
-                            2.0
-                        };
-                        st.dt = (h * fac).min(self.dt_max);
-                        return Ok(());
-                    }
-                    st.rejected += 1;
-                    if std::env::var_os("HOOP_DEBUG").is_some() {
-                        eprintln!("reject: h = {h:e}, error {err:e} > tolerance {tol:e}");
-                    }
-                    h *= (0.9 * (tol / err).powf(1.0 / 3.0)).clamp(0.1, 0.7);
-                }
-                Err(StepFail::Reject(why)) => {
-                    if std::env::var_os("HOOP_DEBUG").is_some() {
-                        eprintln!("reject: h = {h:e} ({why})");
-                    }
-                    st.rejected += 1;
-                    h *= 0.25;
-                }
-                Err(StepFail::Fatal(e)) => return Err(e),
-            }
-        }
+        let tol = self.tolerance * self.radius;
+        let rig = &self.rigid;
+        let s0 = &st.rigid;
+        let done = controlled_step(
+            st.t,
+            st.dt.min(self.dt_max),
+            |h| {
+                self.try_step(st, ws, h)
+                    .map(|(new, f, b, err)| ((new, f, b), err / tol))
+            },
+            |(new, ..): &(State, Vec<Vec3>, Vec<Wrench>)| rig.event_fn(s0, &new.rigid),
+            rig.event_tol(),
+            |(new, ..): &(State, Vec<Vec3>, Vec<Wrench>), h| rig.event_guess(s0, &new.rigid, h),
+        )?;
+        let (mut new, f_new, b_new) = done.state;
+        new.steps = st.steps + 1;
+        new.rejected = st.rejected + done.rejected;
+        new.dt = done.next_h.min(self.dt_max);
+        let r = &mut new.rigid;
+        r.steps = new.steps;
+        r.rejected = new.rejected;
+        r.events += done.event as u64;
+        rig.settle(r, done.event, &b_new);
+        r.dt = new.dt;
+        *st = new;
+        ws.f_cons = Some(f_new);
+        ws.b_cons = Some(b_new);
+        Ok(())
     }
 
     /// The Newton matrix of the implicit stage,
@@ -763,21 +873,23 @@ impl ExpandModel {
         let m = &self.mech.mass;
         let fatal = StepFail::Fatal;
         let (f0, fb0) = match (&ws.f_cons, &ws.b_cons) {
-            (Some(f), Some(b)) if b.len() == self.bodies.len() => (f.clone(), b.clone()),
+            (Some(f), Some(b)) if b.len() == self.rigid.bodies.len() => (f.clone(), b.clone()),
             _ => {
                 let f = self.magnetic_force(&x0, st.current).map_err(fatal)?;
-                self.with_bodies(&x0, st.current, &st.bodies, f)
+                self.with_bodies(&x0, st.current, &st.rigid, f)
                     .map_err(fatal)?
             }
         };
-        // rigid coils: half kick, free drift over h (their second half kick follows the
-        // flexible coil's)
-        let mut bs = st.bodies.clone();
-        let mut body_rot = Vec::with_capacity(bs.len());
-        for ((b, s), (fb, tb)) in self.bodies.iter().zip(bs.iter_mut()).zip(&fb0) {
-            crate::bodies::kick(b, s, *fb, *tb, 0.5 * h);
-            body_rot.push(crate::bodies::drift(b, s, h));
-        }
+        // rigid coils: half kick by the flexible coil's forces, then the implicit stage of the
+        // forces among them (magnetic, tethers, springs, dampers) and their free rotation
+        // ([`crate::rigid::RigidSystem::stage`]); their second half kick follows the flexible
+        // coil's
+        let rig = &self.rigid;
+        let mut bs = st.rigid.clone();
+        rig.kick(&mut bs, &fb0, 0.5 * h);
+        let (mut bs, body_diss, body_lu) = rig
+            .stage(&bs, h)
+            .ok_or(StepFail::Reject("rigid stage: Newton did not converge"))?;
         let ke = |v: &[Vec3]| -> f64 {
             v.iter()
                 .zip(m)
@@ -895,12 +1007,12 @@ impl ExpandModel {
         // 3. current law, magnetic half kick, velocity projection, shape damping over h/2
         // (the spline model's inductance, O(N²), is needed every step only when it sets the
         // current)
-        if !self.bodies.is_empty() {
-            let (d, a, b) = crate::bodies::clearance(&x1, &self.bodies, &bs);
-            let two_a = 2.0 * self.mech.wire_radius.max(self.bodies[b - 1].wire_radius_m);
+        if !rig.bodies.is_empty() {
+            let (d, a, b) = crate::bodies::clearance(&x1, rig, &bs);
+            let two_a = 2.0 * self.mech.wire_radius.max(rig.bodies[b - 1].wire_radius_m);
             if d < two_a {
                 return Err(fatal(HoopError::geometry(
-                    &self.bodies[b - 1].name,
+                    &rig.bodies[b - 1].name,
                     format!(
                         "at t = {:.6} s coils {a} and {b} are {d:.3e} m apart, closer than \
                          2a = {two_a:.3e} m: contact between different coils is not modelled",
@@ -911,13 +1023,16 @@ impl ExpandModel {
         }
         let (l1, i1, f1) = self.magnetics_at(&x1, st).map_err(fatal)?;
         let (f1, fb1) = self.with_bodies(&x1, i1, &bs, f1).map_err(fatal)?;
-        // the bodies' work by the trapezoidal rule, as the flexible coil's below
-        let mut body_work = 0.0;
-        for (k, b) in self.bodies.iter().enumerate() {
-            let ((fa, ta), (fb, tb)) = (fb0[k], fb1[k]);
-            let dc = Vec3::from(bs[k].c) - Vec3::from(st.bodies[k].c);
-            body_work += 0.5 * (fa + fb).dot(&dc) + 0.5 * (ta + tb).dot(&body_rot[k]);
-            crate::bodies::kick(b, &mut bs[k], fb, tb, 0.5 * h);
+        // the bodies' second half kick; their work by the trapezoidal rule, as the flexible
+        // coil's below, with the work among them in their stage
+        let (kick_work, body_err) =
+            rig.finish(&st.rigid, &mut bs, (&fb0, &fb1), h, body_lu.as_ref());
+        let body_work = kick_work + rig.magnetic_work(&st.rigid, &bs);
+        bs.t = st.t + h;
+        bs.dissipated_j += body_diss;
+        dissipated += body_diss;
+        if !rig.finite(&bs) {
+            return Err(StepFail::Reject("rigid state not finite"));
         }
         for i in 0..n {
             v1[i] += f1[i] * (0.5 * h / m[i]);
@@ -956,24 +1071,8 @@ impl ExpandModel {
             amax = amax.max(a.norm());
             accel.push([a.x, a.y, a.z]);
         }
-        // rigid coils: the same predictor on the centre, and on the rim through the angular
-        // acceleration about the least principal axis
-        let mut body_accel = Vec::with_capacity(self.bodies.len());
-        for (k, b) in self.bodies.iter().enumerate() {
-            let a = (fb0[k].0 + fb1[k].0) / (2.0 * b.mass_kg);
-            let ldot = (fb0[k].1 + fb1[k].1) * 0.5;
-            let prev = st.body_accel.get(k).copied().unwrap_or([0.0; 6]);
-            let (ap, lp) = (
-                Vec3::new(prev[0], prev[1], prev[2]),
-                Vec3::new(prev[3], prev[4], prev[5]),
-            );
-            let i_min = b.inertia_local.symmetric_eigenvalues().min().max(1e-300);
-            if b.joint == crate::rigid::Joint::Free {
-                err = err.max(0.5 * h * h * (a - ap).norm());
-                err = err.max(0.5 * h * h * b.reach_m * (ldot - lp).norm() / i_min);
-            }
-            body_accel.push([a.x, a.y, a.z, ldot.x, ldot.y, ldot.z]);
-        }
+        // rigid coils: the same predictor, filtered through their stage's Newton matrix
+        err = err.max(body_err * self.radius);
         // predictor error ≈ h²(h/6 + h_prev/4) ȧ; the method's local error ≈ h³ ȧ / 12
         let err = err * h / (2.0 * h + 3.0 * h_prev);
         let mut new = st.clone();
@@ -987,8 +1086,7 @@ impl ExpandModel {
         new.max_accel = amax;
         new.accel = accel;
         new.h_last = h;
-        new.bodies = bs;
-        new.body_accel = body_accel;
+        new.rigid = bs;
         new.work_forces += body_work
             + work_internal
             + (0..n)

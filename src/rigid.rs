@@ -5,16 +5,21 @@
 //! ([`crate::magnetics::mutual`]) and reduce to generalised forces by virtual work: the force
 //! and the moment about the body's reference point, or the moment about the hinge axis.
 //!
-//! Time stepping (docs/rigid.md): the implicit midpoint rule in the generalised velocities,
-//! with the rotation advanced on the group, `q₁ = exp(h ω_m) q₀`, so `|q| = 1` to round-off.
-//! The spin angular momentum `π = R I_b Rᵀ ω` is the momentum variable, `π₁ = π₀ + h τ_m`, and
-//! every pair interaction is applied with its exact reaction, so the total linear and angular
-//! momentum of a free system change only by round-off. Tethers are unilateral: each step runs
-//! in a fixed slack/taut mode and a slack↔taut switch is located as an event (the step is cut
-//! to land on `ℓ = L_t`). The local error (Simpson's rule against the midpoint rule on the
-//! accelerations at the start, middle and end of the step) sets the step size.
+//! Time stepping (docs/rigid.md): the split step of the Expand integrator
+//! ([`crate::integrate`]) with no flexible coil, whose half kicks carry only a flexible coil's
+//! forces: here the implicit midpoint stage of the rigid coils alone (the magnetic forces among
+//! them, tethers, torsion springs, hinge dampers, free rotation) in the generalised velocities,
+//! with the rotation advanced on the group,
+//! `q₁ = exp(h ω_m) q₀`, so `|q| = 1` to round-off. The spin angular momentum `π = R I_b Rᵀ ω` is
+//! the momentum variable, and every pair interaction is applied with its exact reaction, so the
+//! total linear and angular momentum of a free system change only by round-off. Tethers are
+//! unilateral: each step runs in a fixed slack/taut mode and a slack↔taut switch is located as
+//! an event (the step is cut to land on `ℓ = L_t`). The step size comes from the shared
+//! controller ([`crate::integrate::controlled_step`]) and the same error estimate as the
+//! flexible coil's: the distance from a Taylor predictor, filtered through the stage's Newton
+//! matrix.
 
-use crate::error::{HoopError, Result};
+use crate::error::Result;
 use crate::geometry::Polyline;
 use crate::magnetics::dipole::{dipole_field, dipole_force};
 use crate::magnetics::mutual::{mutual_force, mutual_inductance};
@@ -289,7 +294,7 @@ impl BodyState {
 }
 
 /// State of the system.
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
 pub struct RigidState {
     /// Time (s).
     pub t: f64,
@@ -313,6 +318,13 @@ pub struct RigidState {
     /// holds them over the next step).
     #[serde(default)]
     pub seed_signs: Vec<[f64; 3]>,
+    /// Length of the last accepted step (s), for the error estimate's predictor.
+    #[serde(default)]
+    pub h_last: f64,
+    /// Mean generalised acceleration over the last step, `(u₁ − u₀)/h` (DoF layout): the
+    /// error estimate's predictor (empty before the first step).
+    #[serde(default)]
+    pub accel_mean: Vec<f64>,
 }
 
 /// Pose of a body: reference point, rotation, and their rates.
@@ -368,7 +380,10 @@ pub struct RigidEnergy {
     pub spring_j: f64,
 }
 
-type Lu = nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>;
+pub(crate) type Lu = nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>;
+
+/// Force (N) and moment about the body's reference point (N m).
+pub type Wrench = (Vec3, Vec3);
 
 /// Relative speeds below this (m/s) count as zero in the seed's `sign(V)`.
 const SIGN_ZERO_M_S: f64 = 1e-9;
@@ -469,7 +484,8 @@ impl RigidSystem {
             .collect();
         let mut st = RigidState {
             t: 0.0,
-            dt: self.dt_max.min(1e-2),
+            // short: the predictor error of a first step from rest is zero whatever its length
+            dt: self.dt_max.min(1e-4),
             bodies,
             taut: vec![false; self.tethers.len()],
             accel: vec![0.0; self.dofs()],
@@ -478,6 +494,8 @@ impl RigidSystem {
             rejected: 0,
             events: 0,
             seed_signs: Vec::new(),
+            h_last: 0.0,
+            accel_mean: Vec::new(),
         };
         self.set_modes(&mut st, false);
         st.seed_signs = self.seed_signs(&st);
@@ -554,7 +572,7 @@ impl RigidSystem {
 
     /// Set the tether modes from the geometry; `at_event`: a tether at its natural length
     /// (within round-off) is taut when it is lengthening.
-    fn set_modes(&self, st: &mut RigidState, at_event: bool) {
+    pub(crate) fn set_modes(&self, st: &mut RigidState, at_event: bool) {
         let poses = self.poses(st);
         for (k, t) in self.tethers.iter().enumerate() {
             let (l, ldot, ..) = self.tether_geometry(t, &poses);
@@ -705,9 +723,25 @@ impl RigidSystem {
         taut: &[bool],
         signs: Option<&[[f64; 3]]>,
     ) -> Vec<f64> {
+        self.accelerations_with(st, taut, signs, &[])
+    }
+
+    /// [`RigidSystem::accelerations`] with extra wrenches `extra` on the bodies (those of a
+    /// flexible coil; empty for none).
+    fn accelerations_with(
+        &self,
+        st: &RigidState,
+        taut: &[bool],
+        signs: Option<&[[f64; 3]]>,
+        extra: &[Wrench],
+    ) -> Vec<f64> {
         let poses = self.poses(st);
         let (thetas, rates) = Self::angles(st);
-        let e = self.eval(&poses, taut, &thetas, &rates, signs);
+        let mut e = self.eval(&poses, taut, &thetas, &rates, signs);
+        for (l, (f, tau)) in e.loads.iter_mut().zip(extra) {
+            l.f += f;
+            l.tau += tau;
+        }
         let mut a = Vec::with_capacity(self.dofs());
         for (i, b) in self.bodies.iter().enumerate() {
             match b.joint {
@@ -960,7 +994,7 @@ impl RigidSystem {
     }
 
     /// Component signs of each tether's relative velocity.
-    fn seed_signs(&self, st: &RigidState) -> Vec<[f64; 3]> {
+    pub(crate) fn seed_signs(&self, st: &RigidState) -> Vec<[f64; 3]> {
         self.relative_velocities(st)
             .iter()
             .map(|v| sign3(v).into())
@@ -978,7 +1012,7 @@ impl RigidSystem {
 
     /// First guess of the event time within a step `h`: the earliest root of the cubic
     /// Hermite interpolant of each crossing guard (values and rates at both ends).
-    fn event_guess(&self, st0: &RigidState, s1: &RigidState, h: f64) -> f64 {
+    pub(crate) fn event_guess(&self, st0: &RigidState, s1: &RigidState, h: f64) -> f64 {
         let (g0, g1) = (self.guards(st0), self.guards(s1));
         let (d0, d1) = (self.guard_rates(st0), self.guard_rates(s1));
         let mut best = h;
@@ -1040,178 +1074,226 @@ impl RigidSystem {
         out
     }
 
-    /// Whether a guard has crossed by `s1`.
-    fn crossed(&self, st0: &RigidState, s1: &RigidState) -> bool {
-        self.signed_guards(st0, s1).iter().any(|(g, lim)| g < lim)
-    }
-
-    /// Advance `st` by one accepted step (adaptive; events located). Errors when the step
-    /// size collapses or a state is not finite.
+    /// Advance `st` by one accepted step: the split step of [`crate::integrate`] with no
+    /// flexible coil (so no kicks: the implicit midpoint stage of the rigid coils' forces,
+    /// magnetic, tethers, springs and dampers) under the shared step-size controller,
+    /// slack/taut switches located as events. Errors when the step size collapses or a state
+    /// is not finite.
     pub fn step(&self, st: &mut RigidState) -> Result<()> {
-        let w = self.weights();
-        let mut h = st.dt.min(self.dt_max);
-        loop {
-            if h < 1e-12 * (1.0 + st.t) {
-                return Err(HoopError::param(
-                    "solver",
-                    format!("step size collapsed to {h:.3e} s at t = {:.6} s", st.t),
-                ));
-            }
-            let Some((mut s1, mut diss, lu)) = self.solve_step(st, h) else {
-                st.rejected += 1;
-                h *= 0.25;
-                continue;
-            };
-            let a1 = self.accelerations(&s1, &st.taut, Some(&st.seed_signs));
-            // error estimate: Simpson against the midpoint rule (velocities), and the
-            // trapezoid's h²/12 (a₁ − a₀) (positions)
-            // filtered through the Newton matrix J = ∂r/∂u ≈ I − h ∂a_m/∂u, as in stiff
-            // solvers (Hairer & Wanner, RADAU5): a stiff mode (ω h ≫ 1) that the step does
-            // not resolve contributes its amplitude, not its amplified acceleration
-            let amid = self.mid_accel(st, &s1, h);
-            let nd = w.len();
-            let mut ev =
-                DVector::from_fn(nd, |k, _| h / 6.0 * (st.accel[k] - 2.0 * amid[k] + a1[k]));
-            let mut ex = DVector::from_fn(nd, |k, _| h * h / 12.0 * (a1[k] - st.accel[k]));
-            if let Some(lu) = &lu {
-                if let (Some(a), Some(b)) = (lu.solve(&ev), lu.solve(&ex)) {
-                    ev = a;
-                    ex = b;
-                }
-            }
-            let mut err: f64 = 0.0;
-            for k in 0..nd {
-                err = err.max(ev[k].abs() * w[k]).max(ex[k].abs() * w[k]);
-            }
-            err /= self.tolerance;
-            if !err.is_finite() {
-                st.rejected += 1;
-                h *= 0.25;
-                continue;
-            }
-            if err > 1.0 {
-                st.rejected += 1;
-                h *= (0.9 * err.powf(-1.0 / 3.0)).clamp(0.1, 0.9);
-                continue;
-            }
-            let mut next_h = h * (0.9 * err.max(1e-12).powf(-1.0 / 3.0)).clamp(0.2, 4.0);
-            // events: slack/taut switches
-            let mut event = false;
-            if self.crossed(st, &s1) {
-                let (mut lo, mut hi) = (0.0, h);
-                let (mut flo, mut fhi) = (self.event_fn(st, st), self.event_fn(st, &s1));
-                let mut side = 0;
-                let mut found = None;
-                let guess = self.event_guess(st, &s1, h);
-                for it in 0..60 {
-                    let hm = if it == 0 && guess > lo && guess < hi {
-                        guess
-                    } else if (fhi - flo).abs() > 0.0 {
-                        (lo - flo * (hi - lo) / (fhi - flo))
-                            .clamp(lo + 1e-3 * (hi - lo), hi - 1e-3 * (hi - lo))
-                    } else {
-                        0.5 * (lo + hi)
-                    };
-                    let (sm, dm, _) = self.solve_step(st, hm).ok_or_else(|| {
-                        HoopError::param(
-                            "solver",
-                            format!("event location failed at t = {:.6} s", st.t),
-                        )
-                    })?;
-                    let fm = self.event_fn(st, &sm);
-                    let tol =
-                        EVENT_TOL_REL * self.tethers.iter().map(|t| t.length_m).fold(0.0, f64::max);
-                    if fm.abs() <= tol || hi - lo < 1e-12 * (1.0 + st.t) {
-                        found = Some((sm, dm, hm));
-                        break;
-                    }
-                    if fm > 0.0 {
-                        // still before the crossing (event_fn is positive before)
-                        lo = hm;
-                        flo = fm;
-                        if side == 1 {
-                            fhi *= 0.5;
-                        }
-                        side = 1;
-                    } else {
-                        hi = hm;
-                        fhi = fm;
-                        if side == -1 {
-                            flo *= 0.5;
-                        }
-                        side = -1;
-                    }
-                }
-                let (sm, dm, hm) = found.ok_or_else(|| {
-                    HoopError::param("solver", format!("event not located at t = {:.6} s", st.t))
-                })?;
-                s1 = sm;
-                diss = dm;
-                h = hm;
-                event = true;
-                next_h = next_h.max(h);
-            }
-            s1.t = st.t + h;
-            s1.dissipated_j = st.dissipated_j + diss;
-            s1.steps = st.steps + 1;
-            s1.rejected = st.rejected;
-            s1.events = st.events + event as u64;
-            if event {
-                self.set_modes(&mut s1, true);
-            }
-            s1.seed_signs = self.seed_signs(&s1);
-            s1.accel = self.accelerations(&s1, &s1.taut, Some(&s1.seed_signs));
-            s1.dt = next_h.min(self.dt_max);
-            if s1.bodies.iter().any(|b| {
-                b.c.iter()
-                    .chain(&b.v)
-                    .chain(&b.spin)
-                    .chain(&[b.theta, b.theta_dot])
-                    .any(|v| !v.is_finite())
-            }) {
-                return Err(HoopError::param(
-                    "solver",
-                    format!("state not finite at t = {:.6} s", s1.t),
-                ));
-            }
-            *st = s1;
-            return Ok(());
+        let done = crate::integrate::controlled_step(
+            st.t,
+            st.dt.min(self.dt_max),
+            |h| self.split_attempt(st, h),
+            |s: &RigidState| self.event_fn(st, s),
+            self.event_tol(),
+            |s: &RigidState, h| self.event_guess(st, s, h),
+        )?;
+        let mut s1 = done.state;
+        s1.steps = st.steps + 1;
+        s1.rejected = st.rejected + done.rejected;
+        s1.events = st.events + done.event as u64;
+        self.settle(&mut s1, done.event, &[]);
+        s1.dt = done.next_h.min(self.dt_max);
+        *st = s1;
+        Ok(())
+    }
+
+    /// After an accepted step: the tether modes at an event, the seed damping's signs, and the
+    /// instantaneous accelerations (the steady-state test's) with the extra wrenches `extra`
+    /// (a flexible coil's).
+    pub(crate) fn settle(&self, s: &mut RigidState, event: bool, extra: &[Wrench]) {
+        if event {
+            self.set_modes(s, true);
         }
+        s.seed_signs = self.seed_signs(s);
+        s.accel = self.accelerations_with(s, &s.taut, Some(&s.seed_signs), extra);
     }
 
-    /// The smallest signed guard at `s` of a step from `st0`: positive before the first
-    /// crossing, zero at it.
-    fn event_fn(&self, st0: &RigidState, s: &RigidState) -> f64 {
-        self.signed_guards(st0, s)
-            .iter()
-            .map(|g| g.0)
-            .fold(f64::INFINITY, f64::min)
+    /// One attempt of the split step of length `h` from `st`: the candidate end state and its
+    /// error relative to the tolerance. With no flexible coil the kicks are empty (the forces
+    /// between rigid coils are in the stage).
+    fn split_attempt(
+        &self,
+        st: &RigidState,
+        h: f64,
+    ) -> std::result::Result<(RigidState, f64), crate::integrate::StepFail> {
+        use crate::integrate::StepFail;
+        let (mut s1, diss, lu) = self
+            .stage(st, h)
+            .ok_or(StepFail::Reject("rigid stage: Newton did not converge"))?;
+        let none = vec![(Vec3::zeros(), Vec3::zeros()); self.bodies.len()];
+        let (_, err) = self.finish(st, &mut s1, (&none, &none), h, lu.as_ref());
+        s1.t = st.t + h;
+        s1.dissipated_j = st.dissipated_j + diss;
+        if !self.finite(&s1) {
+            return Err(StepFail::Reject("rigid state not finite"));
+        }
+        Ok((s1, self.order_factor(st, h) * err / self.tolerance))
     }
 
-    fn mid_accel(&self, s0: &RigidState, s1: &RigidState, h: f64) -> Vec<f64> {
-        let mut a = Vec::with_capacity(self.dofs());
-        for (i, b) in self.bodies.iter().enumerate() {
-            let (b0, b1) = (&s0.bodies[i], &s1.bodies[i]);
+    /// The predictor's order factor `h / (2h + 3h_prev)`: its distance is about
+    /// `h²(h/6 + h_prev/4) ȧ`, the method's local error about `h³ ȧ / 12`.
+    pub(crate) fn order_factor(&self, st: &RigidState, h: f64) -> f64 {
+        let h_prev = if st.h_last > 0.0 { st.h_last } else { h };
+        h / (2.0 * h + 3.0 * h_prev)
+    }
+
+    /// Whether every coordinate of a state is finite.
+    pub fn finite(&self, s: &RigidState) -> bool {
+        s.bodies.iter().all(|b| {
+            b.c.iter()
+                .chain(&b.v)
+                .chain(&b.spin)
+                .chain(&[b.theta, b.theta_dot])
+                .all(|v| v.is_finite())
+        })
+    }
+
+    /// Event location tolerance (m): [`EVENT_TOL_REL`] of the longest tether.
+    pub fn event_tol(&self) -> f64 {
+        EVENT_TOL_REL * self.tethers.iter().map(|t| t.length_m).fold(0.0, f64::max)
+    }
+
+    /// Magnetic force (N) and moment about the reference point (N m) on every body.
+    pub fn magnetic_wrenches(&self, st: &RigidState) -> Vec<Wrench> {
+        let poses = self.poses(st);
+        let mut loads = vec![Load::default(); self.bodies.len()];
+        self.magnetic(&poses, &mut loads);
+        loads.iter().map(|l| (l.f, l.tau)).collect()
+    }
+
+    /// Kick by the wrenches `w` over `dt` (s): `v += dt F/M`, `π += dt τ` (free),
+    /// `θ̇ += dt τ·a/I_hinge` (hinged), `v += dt (F·a) a/M` (slider).
+    pub fn kick(&self, st: &mut RigidState, w: &[Wrench], dt: f64) {
+        for ((b, s), (f, tau)) in self.bodies.iter().zip(st.bodies.iter_mut()).zip(w) {
             match b.joint {
                 Joint::Free => {
-                    let dv = (Vec3::from(b1.v) - Vec3::from(b0.v)) / h;
-                    let qm = quat(&b0.q).nlerp(&quat(&b1.q), 0.5);
-                    let inv = self.inertia_world(b, &qm).try_inverse().unwrap_or_default();
-                    let dw = inv * (Vec3::from(b1.spin) - Vec3::from(b0.spin)) / h;
-                    a.extend_from_slice(&[dv.x, dv.y, dv.z, dw.x, dw.y, dw.z]);
+                    s.v = (Vec3::from(s.v) + f * (dt / b.mass_kg)).into();
+                    s.spin = (Vec3::from(s.spin) + tau * dt).into();
                 }
-                Joint::Hinge { .. } => a.push((b1.theta_dot - b0.theta_dot) / h),
+                Joint::Hinge { axis, .. } => s.theta_dot += dt * tau.dot(&axis) / b.inertia_hinge,
                 Joint::Slider { axis } => {
-                    a.push((Vec3::from(b1.v) - Vec3::from(b0.v)).dot(&axis) / h)
+                    s.v = (Vec3::from(s.v) + axis * (dt * f.dot(&axis) / b.mass_kg)).into()
                 }
                 Joint::Fixed => {}
             }
         }
-        a
     }
 
-    /// Energies of a state.
-    pub fn energy(&self, st: &RigidState) -> RigidEnergy {
+    /// The implicit midpoint stage of the rigid coils over `h` (s) from `s0` (the state after
+    /// the first kick): the forces among them (magnetic, Biot-Savart or dipole, cheap for a
+    /// few bodies), tethers in the step's slack/taut modes, torsion springs, hinge dampers and
+    /// the free rotation, `u₁ = u₀ + h a(mid)`, Newton with a finite-difference Jacobian.
+    /// Returns the end state, the work dissipated (J) and the factorised Newton matrix
+    /// `J = ∂r/∂u` (the error filter).
+    pub(crate) fn stage(&self, s0: &RigidState, h: f64) -> Option<(RigidState, f64, Option<Lu>)> {
+        self.solve_step(s0, h)
+    }
+
+    /// Work (J) of the magnetic forces among the rigid coils from `s0` to `s1`, by the
+    /// trapezoidal rule (the integrator-only energy balance of a mixed system).
+    pub(crate) fn magnetic_work(&self, s0: &RigidState, s1: &RigidState) -> f64 {
+        if self.bodies.len() < 2 {
+            return 0.0;
+        }
+        let dq = self.displacement(s0, s1);
+        let q0 = self.generalised(&self.magnetic_wrenches(s0));
+        let q1 = self.generalised(&self.magnetic_wrenches(s1));
+        (0..dq.len()).map(|k| 0.5 * (q0[k] + q1[k]) * dq[k]).sum()
+    }
+
+    /// Generalised velocities (DoF layout): `v, ω` (free), `θ̇` (hinged), `v·a` (slider).
+    fn velocities(&self, st: &RigidState) -> Vec<f64> {
+        let poses = self.poses(st);
+        let mut u = Vec::with_capacity(self.dofs());
+        for (i, b) in self.bodies.iter().enumerate() {
+            match b.joint {
+                Joint::Free => {
+                    let (v, w) = (poses[i].vel, poses[i].omega);
+                    u.extend_from_slice(&[v.x, v.y, v.z, w.x, w.y, w.z]);
+                }
+                Joint::Hinge { .. } => u.push(st.bodies[i].theta_dot),
+                Joint::Slider { axis } => u.push(poses[i].vel.dot(&axis)),
+                Joint::Fixed => {}
+            }
+        }
+        u
+    }
+
+    /// Generalised displacement from `s0` to `s1` (DoF layout): the centre's (m) and the
+    /// rotation vector of `q₁ q₀⁻¹` (rad, world axes), the angle (rad), the slide (m).
+    fn displacement(&self, s0: &RigidState, s1: &RigidState) -> Vec<f64> {
+        let mut d = Vec::with_capacity(self.dofs());
+        for (i, b) in self.bodies.iter().enumerate() {
+            let (a, z) = (&s0.bodies[i], &s1.bodies[i]);
+            let dc = Vec3::from(z.c) - Vec3::from(a.c);
+            match b.joint {
+                Joint::Free => {
+                    let r = (quat(&z.q) * quat(&a.q).inverse()).scaled_axis();
+                    d.extend_from_slice(&[dc.x, dc.y, dc.z, r.x, r.y, r.z]);
+                }
+                Joint::Hinge { .. } => d.push(z.theta - a.theta),
+                Joint::Slider { axis } => d.push(dc.dot(&axis)),
+                Joint::Fixed => {}
+            }
+        }
+        d
+    }
+
+    /// Generalised forces of the wrenches `w` (DoF layout).
+    fn generalised(&self, w: &[Wrench]) -> Vec<f64> {
+        let mut q = Vec::with_capacity(self.dofs());
+        for (b, (f, tau)) in self.bodies.iter().zip(w) {
+            match b.joint {
+                Joint::Free => q.extend_from_slice(&[f.x, f.y, f.z, tau.x, tau.y, tau.z]),
+                Joint::Hinge { axis, .. } => q.push(tau.dot(&axis)),
+                Joint::Slider { axis } => q.push(f.dot(&axis)),
+                Joint::Fixed => {}
+            }
+        }
+        q
+    }
+
+    /// Complete a split step from `s0`: `s1` is the stage's end state, which takes the second
+    /// kick by `w.1` (the wrenches at its configuration; `w.0` those at `s0`). Sets
+    /// `s1.accel_mean` to the step's mean acceleration `(u₁ − u₀)/h` and `s1.h_last`, and
+    /// returns the work of the
+    /// wrenches by the trapezoidal rule (J) and the local error estimate in the error norm's
+    /// units (relative to R): the distance from the Taylor predictor with the last step's mean
+    /// acceleration, `Δq − h u₀ − h²/2 a`, filtered through the stage's Newton matrix `lu` (a
+    /// stiff tether or spring that the stage holds does not limit the step), before the
+    /// [`RigidSystem::order_factor`].
+    pub(crate) fn finish(
+        &self,
+        s0: &RigidState,
+        s1: &mut RigidState,
+        w: (&[Wrench], &[Wrench]),
+        h: f64,
+        lu: Option<&Lu>,
+    ) -> (f64, f64) {
+        self.kick(s1, w.1, 0.5 * h);
+        let (u0, u1) = (self.velocities(s0), self.velocities(s1));
+        let dq = self.displacement(s0, s1);
+        let (q0, q1) = (self.generalised(w.0), self.generalised(w.1));
+        let work: f64 = (0..dq.len()).map(|k| 0.5 * (q0[k] + q1[k]) * dq[k]).sum();
+        let nd = dq.len();
+        let mut e = DVector::from_fn(nd, |k, _| {
+            let a = s0.accel_mean.get(k).or(s0.accel.get(k)).copied();
+            dq[k] - h * u0[k] - 0.5 * h * h * a.unwrap_or(0.0)
+        });
+        if let Some(f) = lu.and_then(|lu| lu.solve(&e)) {
+            e = f;
+        }
+        let wt = self.weights();
+        let err = (0..nd).map(|k| e[k].abs() * wt[k]).fold(0.0, f64::max);
+        s1.accel_mean = (0..nd).map(|k| (u1[k] - u0[k]) / h).collect();
+        s1.h_last = h;
+        (work, err)
+    }
+
+    /// Kinetic energy (J) and the tethers' and springs' strain energy (J), without the O(N²)
+    /// magnetic energy.
+    pub fn mechanical_energy(&self, st: &RigidState) -> RigidEnergy {
         let poses = self.poses(st);
         let mut e = RigidEnergy::default();
         for (i, b) in self.bodies.iter().enumerate() {
@@ -1239,7 +1321,22 @@ impl RigidSystem {
             let d = st.bodies[s.b].theta - st.bodies[s.a].theta - s.natural_rad;
             e.spring_j += 0.5 * s.stiffness_n_m_rad * d * d;
         }
-        e.magnetic_j = self.magnetic_energy(&poses);
+        e
+    }
+
+    /// The smallest signed guard at `s` of a step from `st0`: positive before the first
+    /// crossing, zero at it.
+    pub(crate) fn event_fn(&self, st0: &RigidState, s: &RigidState) -> f64 {
+        self.signed_guards(st0, s)
+            .iter()
+            .map(|g| g.0)
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// Energies of a state.
+    pub fn energy(&self, st: &RigidState) -> RigidEnergy {
+        let mut e = self.mechanical_energy(st);
+        e.magnetic_j = self.magnetic_energy(&self.poses(st));
         e
     }
 

@@ -196,26 +196,66 @@ pub fn build(scen: &Scenario, path: &Path) -> Result<ExpandProblem> {
     let solver = scen.solver.resolve(Mode::Expand, path)?;
     let coils = scen.build_coils(path)?;
     let c = &coils[0];
-    // coils after the first are rigid: they move with it (`motion = "free"`) or are held
-    let (mut bodies, mut bodies0) = (Vec::new(), Vec::new());
+    if scen.hinge.is_some() {
+        return Err(bad(
+            "`hinge`: hinged panels are not available in mode = \"expand\" (use mode = \
+             \"unfold\")"
+                .into(),
+        ));
+    }
+    // coils after the first are rigid: they move with it (`motion = "free"` or `"axial"`) or
+    // are held
+    let (mut bodies, mut velocity, mut omega) = (Vec::new(), Vec::new(), Vec::new());
     for (i, ci) in coils.iter().enumerate().skip(1) {
         let joint = match ci.spec.motion.as_str() {
             "free" => crate::rigid::Joint::Free,
+            "axial" => crate::rigid::Joint::Slider {
+                axis: Vec3::from(ci.spec.normal).normalize(),
+            },
             "fixed" => crate::rigid::Joint::Fixed,
             other => {
                 return Err(bad(format!(
                     "`coil[{i}].motion`: `{other}` is not available in mode = \"expand\" \
-                     (coils after the first are rigid): expected `free` or `fixed`"
+                     (coils after the first are rigid): expected `free`, `axial` or `fixed`"
                 )))
             }
         };
         let (b, v0, w0) = crate::run_rigid::rigid_body(scen, i, ci, joint, path)?;
-        bodies0.push(crate::rigid::BodyState::initial(&b, v0, w0, 0.0, 0.0));
+        velocity.push(v0);
+        omega.push(w0);
         bodies.push(b);
     }
-    if !bodies.is_empty() {
-        let (d, i, j) = crate::bodies::clearance(c.geometry.nodes(), &bodies, &bodies0);
-        let two_a = 2.0 * c.wire_radius_m.max(bodies[j - 1].wire_radius_m);
+    let perimeter0: f64 = c.geometry.segment_lengths().iter().sum();
+    // `[tethers]` join consecutive rigid coils (coil 1 to 2, 2 to 3, ...), as in Separate; a
+    // tether on the flexible coil is not modelled
+    let tethers = if scen.tethers.is_some() {
+        if bodies.len() < 2 {
+            return Err(bad(
+                "`tethers`: in mode = \"expand\" tethers join rigid coils (coil 1 to 2, ...); \
+                 this scenario has fewer than two, and a tether on the flexible coil is not \
+                 modelled"
+                    .into(),
+            ));
+        }
+        let pairs: Vec<(usize, usize)> = (0..bodies.len() - 1).map(|k| (k, k + 1)).collect();
+        crate::run_rigid::chain_tethers(scen, &coils[1..], &bodies, &pairs, path)?
+    } else {
+        Vec::new()
+    };
+    let rigid = crate::rigid::RigidSystem {
+        bodies,
+        tethers,
+        springs: Vec::new(),
+        dampers: Vec::new(),
+        law: crate::scenario::ForceLaw::BiotSavart,
+        length_scale_m: perimeter0 / (2.0 * std::f64::consts::PI),
+        tolerance: solver.tolerance,
+        dt_max: solver.dt_max,
+    };
+    let rigid0 = rigid.initial_state(&velocity, &omega, &[], &[])?;
+    if !rigid.bodies.is_empty() {
+        let (d, i, j) = crate::bodies::clearance(c.geometry.nodes(), &rigid, &rigid0);
+        let two_a = 2.0 * c.wire_radius_m.max(rigid.bodies[j - 1].wire_radius_m);
         if d < two_a {
             return Err(bad(format!(
                 "`coil[{i}]` and `coil[{j}]` are {d:.3e} m apart at the start, closer than \
@@ -223,7 +263,7 @@ pub fn build(scen: &Scenario, path: &Path) -> Result<ExpandProblem> {
             )));
         }
     }
-    if !bodies.is_empty() && scen.current_mode == crate::integrate::CurrentMode::Persistent {
+    if !rigid.bodies.is_empty() && scen.current_mode == crate::integrate::CurrentMode::Persistent {
         return Err(bad(
             "`current_mode`: persistent current with more than one coil is not supported in \
              expand (the mutual inductances would couple the fluxes); use \"constant\""
@@ -280,8 +320,8 @@ pub fn build(scen: &Scenario, path: &Path) -> Result<ExpandProblem> {
         tolerance: solver.tolerance,
         dt_max: solver.dt_max,
         external: Vec::new(),
-        bodies,
-        bodies0,
+        rigid,
+        rigid0,
     };
     Ok(ExpandProblem {
         model,
@@ -366,11 +406,9 @@ pub fn diagnostics(p: &ExpandProblem, st: &State) -> Diagnostics {
         mom += vi * *mi;
         ang += xi.cross(&(vi * *mi));
     }
-    for (b, s) in m.bodies.iter().zip(&st.bodies) {
-        let (p, l) = crate::bodies::momentum(b, s);
-        mom += p;
-        ang += l;
-    }
+    let (p_rigid, l_rigid) = m.rigid.momentum(&st.rigid);
+    mom += p_rigid;
+    ang += l_rigid;
     let n = x.len();
     let mech_now = e.kinetic + e.elastic + st.dissipated - st.work_forces;
     let wb = (mech_now - st.energy0_mech).abs() / st.work_forces.abs().max(1e-3 * e_mag0);
@@ -562,7 +600,7 @@ pub fn run_expand(
     let n = prob.x0.len();
     let mut csv = Csv::open(&dir.join("timeseries.csv"), &COLUMNS, resume)?;
     // rigid coils of a mixed system: one row per coil and output
-    let mut body_csv = if m.bodies.is_empty() {
+    let mut body_csv = if m.rigid.bodies.is_empty() {
         None
     } else {
         Some(Csv::open(&dir.join("bodies.csv"), &BODY_COLUMNS, resume)?)
@@ -583,8 +621,9 @@ pub fn run_expand(
             let d = diagnostics(&prob, st);
             csv.row(&d.values())?;
             if let Some(bc) = body_csv.as_mut() {
-                for (k, (b, s)) in m.bodies.iter().zip(&st.bodies).enumerate() {
-                    let w = crate::bodies::omega(b, s);
+                let poses = m.rigid.poses(&st.rigid);
+                for (k, s) in st.rigid.bodies.iter().enumerate() {
+                    let w = poses[k].omega;
                     let mut row = vec![st.t, k as f64 + 1.0];
                     row.extend(s.c.iter().chain(&s.v).chain(&s.q));
                     row.extend([w.x, w.y, w.z]);
@@ -739,15 +778,17 @@ pub fn run_expand(
             "stress_exceeded": ck.peak_stress > HTS_STRESS_LIMIT_PA,
         },
     });
-    if !m.bodies.is_empty() {
+    if !m.rigid.bodies.is_empty() {
         // the rigid coils of a mixed system at the end (their histories are in bodies.csv)
+        let poses = m.rigid.poses(&st.rigid);
         let bodies: Vec<serde_json::Value> = m
+            .rigid
             .bodies
             .iter()
-            .zip(&st.bodies)
+            .zip(&st.rigid.bodies)
             .enumerate()
             .map(|(k, (b, s))| {
-                let w = crate::bodies::omega(b, s);
+                let w = poses[k].omega;
                 serde_json::json!({
                     "coil": k + 1,
                     "name": b.name,

@@ -163,6 +163,44 @@ fn check_hinge(h: &HingeSpec, path: &Path) -> Result<()> {
     Ok(())
 }
 
+/// The `[tethers]` between coil pairs `(i, j)` (indices into `coils` and `bodies`, which
+/// match): `count` tethers per pair at equal angles round the rims (seed §3.2.1), attached
+/// relative to each body's reference point.
+pub(crate) fn chain_tethers(
+    scen: &Scenario,
+    coils: &[crate::scenario::Coil],
+    bodies: &[Body],
+    pairs: &[(usize, usize)],
+    path: &Path,
+) -> Result<Vec<Tether>> {
+    let t = scen.tethers.clone().unwrap_or_default();
+    let model = check_tethers(&t, path)?;
+    let mut out = Vec::new();
+    for &(i, j) in pairs {
+        let (ca, cb) = (&coils[i], &coils[j]);
+        let ra = crate::scenario::rotation_z_to(Vec3::from(ca.spec.normal));
+        let rb = crate::scenario::rotation_z_to(Vec3::from(cb.spec.normal));
+        for k in 0..t.count {
+            let phi = 2.0 * std::f64::consts::PI * k as f64 / t.count as f64;
+            let rim = |c: &crate::scenario::Coil| {
+                let r = t.attach_radius.unwrap_or(c.spec.radius);
+                Vec3::new(r * phi.cos(), r * phi.sin(), 0.0)
+            };
+            out.push(Tether {
+                a: i,
+                b: j,
+                pa: ca.center + ra * rim(ca) - bodies[i].rho0,
+                pb: cb.center + rb * rim(cb) - bodies[j].rho0,
+                length_m: t.length,
+                stiffness_n_m: t.stiffness,
+                damping_kg_s: t.damping,
+                model,
+            });
+        }
+    }
+    Ok(out)
+}
+
 /// Build the rigid problem of a scenario (`path` names it in messages).
 pub fn build(scen: &Scenario, path: &Path) -> Result<RigidProblem> {
     let mode = scen.mode;
@@ -243,33 +281,8 @@ pub fn build(scen: &Scenario, path: &Path) -> Result<RigidProblem> {
                 bodies.push(b);
             }
             if mode == Mode::Separate {
-                let t = scen.tethers.clone().unwrap_or_default();
-                let model = check_tethers(&t, path)?;
-                for i in 0..coils.len() - 1 {
-                    let (ca, cb) = (&coils[i], &coils[i + 1]);
-                    let ra = crate::scenario::rotation_z_to(Vec3::from(ca.spec.normal));
-                    let rb = crate::scenario::rotation_z_to(Vec3::from(cb.spec.normal));
-                    for k in 0..t.count {
-                        let phi = 2.0 * std::f64::consts::PI * k as f64 / t.count as f64;
-                        let rim = |c: &crate::scenario::Coil| {
-                            let r = t.attach_radius.unwrap_or(c.spec.radius);
-                            Vec3::new(r * phi.cos(), r * phi.sin(), 0.0)
-                        };
-                        // attachment relative to each body's reference point (its centroid)
-                        let pa = ca.center + ra * rim(ca) - bodies[i].rho0;
-                        let pb = cb.center + rb * rim(cb) - bodies[i + 1].rho0;
-                        tethers.push(Tether {
-                            a: i,
-                            b: i + 1,
-                            pa,
-                            pb,
-                            length_m: t.length,
-                            stiffness_n_m: t.stiffness,
-                            damping_kg_s: t.damping,
-                            model,
-                        });
-                    }
-                }
+                let pairs: Vec<(usize, usize)> = (0..coils.len() - 1).map(|i| (i, i + 1)).collect();
+                tethers = chain_tethers(scen, &coils, &bodies, &pairs, path)?;
             }
         }
         Mode::Unfold => {

@@ -94,9 +94,10 @@ fn bad_run_input_is_refused() {
         ("[solver]\nt_ned = 1.0\n", "t_ned"),
         ("current_mode = \"pulsed\"\n", "pulsed"),
         ("mode = \"separate\"\n", "at least 2 [[coil]]"),
-        // mixed systems: a second coil is rigid, free or fixed, at constant current, apart
+        // mixed systems: a second coil is rigid (free, axial or fixed), at constant current,
+        // apart
         (
-            "[[coil]]\n[[coil]]\ncenter = [0.0, 0.0, 0.5]\nmotion = \"axial\"\n",
+            "[[coil]]\n[[coil]]\ncenter = [0.0, 0.0, 0.5]\nmotion = \"hinged\"\n",
             "coil[1].motion",
         ),
         (

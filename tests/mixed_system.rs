@@ -41,11 +41,9 @@ fn momenta(p: &hoop::run::ExpandProblem, st: &State) -> (Vec3, Vec3) {
         lin += pv;
         ang += Vec3::from(*x).cross(&pv);
     }
-    for (b, s) in m.bodies.iter().zip(&st.bodies) {
-        let (pl, pa) = hoop::bodies::momentum(b, s);
-        lin += pl;
-        ang += pa;
-    }
+    let (pl, pa) = m.rigid.momentum(&st.rigid);
+    lin += pl;
+    ang += pa;
     (lin, ang)
 }
 
@@ -66,14 +64,14 @@ fn a_flexible_and_a_tilted_rigid_coil_conserve_momentum() {
         perr = perr.max(lin.norm());
         lerr = lerr.max(ang.norm());
         // scales: the ring's own momentum and angular momentum
-        let (pb, lb) = hoop::bodies::momentum(&m.bodies[0], &st.bodies[0]);
+        let (pb, lb) = m.rigid.momentum(&st.rigid);
         pmax = pmax.max(pb.norm());
         lmax = lmax.max(lb.norm());
     }
-    let z = st.bodies[0].c[2];
+    let z = st.rigid.bodies[0].c[2];
     eprintln!("z {z} m, momentum {perr:e} / {pmax:e}, angular {lerr:e} / {lmax:e}");
     assert!(z > 0.5, "the ring was not pushed away: z = {z} m");
-    let w = hoop::bodies::omega(&m.bodies[0], &st.bodies[0]);
+    let w = m.rigid.poses(&st.rigid)[0].omega;
     assert!(w.norm() > 0.1, "the tilted ring did not turn: {w:?} rad/s");
     assert!(perr < 1e-9 * pmax, "momentum {perr:e} vs scale {pmax:e}");
     assert!(
@@ -119,7 +117,7 @@ motion = "free"
             .map(|(x, mi)| x[2] * mi)
             .sum::<f64>()
             / mf;
-    let d_expand = st.bodies[0].c[2] - zf;
+    let d_expand = st.rigid.bodies[0].c[2] - zf;
 
     let sr = scenario(&format!(
         "mode = \"free\"\n{}\n[solver]\nt_end = {t_end}\nsteady_hold = 1e9\n",
@@ -156,5 +154,88 @@ fn a_mixed_run_resumes_to_the_same_state() {
     common::resume(part.path());
     for file in ["timeseries.csv", "bodies.csv"] {
         common::same_last_row(full.path(), part.path(), file);
+    }
+}
+
+#[test]
+fn separate_through_the_expand_integrator_follows_the_rigid_mode() {
+    // the Separate baseline (two axial coils, three tethers) as the rigid part of an Expand
+    // run, beside a flexible coil 50 m away carrying 1 µA (no coupling to speak of): the same
+    // split step and rigid stage, so the same trajectory as the rigid mode, tether events and all
+    let base = hoop::presets::preset("separate-baseline").unwrap();
+    let flexible = "[[coil]]\nname = \"flexible\"\nshape = \"circle\"\nradius = 0.05\nnodes = 16\n\
+                    center = [50.0, 0.0, 0.0]\ncurrent = 1e-6\nturns = 1.0\n\n";
+    let k = base.find("[[coil]]").unwrap();
+    let t_end = 40.0;
+    let text = format!(
+        "{}{flexible}{}",
+        &base[..k],
+        &base[k..].replace("t_end = 400.0", "tolerance = 1e-7\ndt_max = 0.5\n")
+    )
+    .replace("mode = \"separate\"", "mode = \"expand\"");
+    let p = hoop::run::build(&scenario(&text), Path::new("<test>")).unwrap();
+    let m = &p.model;
+    assert_eq!(m.rigid.tethers.len(), 3);
+    let mut ws = Workspace::default();
+    let mut st = m.initial_state(&p.x0, &mut ws).unwrap();
+    while st.t < t_end - 1e-12 {
+        st.dt = st.dt.min(t_end - st.t);
+        m.step(&mut st, &mut ws).unwrap();
+    }
+    let d_expand = st.rigid.bodies[1].c[2] - st.rigid.bodies[0].c[2];
+
+    let sets = [
+        format!("solver.t_end={t_end}"),
+        "solver.steady_hold=1e9".into(),
+        "solver.tolerance=1e-7".into(),
+        "solver.dt_max=0.5".into(),
+    ];
+    let sr = Scenario::from_toml_with(base, Path::new("<test>"), &sets).unwrap();
+    let pr = hoop::run_rigid::build(&sr, Path::new("<test>")).unwrap();
+    let mut last = None;
+    hoop::run_rigid::simulate_observed(&pr, |_, s| last = Some(s.clone()));
+    let sr_end = last.unwrap();
+    let d_rigid = sr_end.bodies[1].c[2] - sr_end.bodies[0].c[2];
+    eprintln!(
+        "separation {d_expand} m (expand, {} events) vs {d_rigid} m (rigid, {} events)",
+        st.rigid.events, sr_end.events
+    );
+    // the coils pull the tethers taut (at 6 m, a located event) and stretch them
+    assert!(st.rigid.events >= 1 && st.rigid.events == sr_end.events);
+    assert!(d_rigid > 6.0 && d_rigid < 6.1, "{d_rigid}");
+    // both at a local tolerance of 1e-7 R (R = 0.5 m) per step: the global difference stays
+    // below that times the number of steps
+    let bound = 1e-7 * 0.5 * (st.steps.max(sr_end.steps) as f64);
+    assert!(
+        (d_expand - d_rigid).abs() < bound,
+        "separation {d_expand} m (expand) vs {d_rigid} m (rigid), bound {bound:.1e} m"
+    );
+}
+
+#[test]
+fn expand_refuses_hinges_and_tethers_it_cannot_attach() {
+    let d = tempfile::tempdir().unwrap();
+    let ring = "[[coil]]\nshape = \"circle\"\nradius = 0.3\nnodes = 24\ncenter = [0.0, 0.0, 0.5]\n\
+                current = -100.0\n";
+    for (file, extra, needle) in [
+        (
+            "hinge.toml",
+            format!("{ring}[hinge]\narm = 10.0\n"),
+            "`hinge`",
+        ),
+        (
+            "tether.toml",
+            format!("{ring}[tethers]\nlength = 6.0\n"),
+            "`tethers`",
+        ),
+    ] {
+        let text = format!("mode = \"expand\"\n[[coil]]\nshape = \"peanut\"\nnodes = 32\n{extra}");
+        std::fs::write(d.path().join(file), text).unwrap();
+        let (code, _, err) = common::hoop(&["run", file, "--out", "o"], d.path());
+        assert_eq!(code, 2, "{file}: exit {code}: {err}");
+        assert!(
+            err.contains(needle) && !err.contains("panicked"),
+            "{file}: {err}"
+        );
     }
 }

@@ -203,26 +203,41 @@ fn far_coaxial_coils_follow_the_dipole_solution_within_the_table4_error() {
 #[test]
 fn stiff_tethers_bounce_with_located_events_and_conserve_energy() {
     // k = 1e4 k0, undamped: the coils bounce elastically off the tethers for ever; every
-    // slack/taut switch is located, and the energy balance holds to the tolerance
-    let p = problem(
-        "separate-baseline",
-        &[
-            "tethers.stiffness=1000.0",
-            "tethers.damping=0.0",
-            "solver.t_end=200",
-            "solver.steady_hold=1e9",
-        ],
+    // slack/taut switch is located, and the energy balance error falls with the tolerance
+    // (the split step's error in the slack flight is O(h²), h ∝ tol^(1/3): tol^(2/3) expected)
+    let run = |tol: &str| {
+        let p = problem(
+            "separate-baseline",
+            &[
+                "tethers.stiffness=1000.0",
+                "tethers.damping=0.0",
+                "solver.t_end=200",
+                "solver.steady_hold=1e9",
+                &format!("solver.tolerance={tol}"),
+            ],
+        );
+        simulate(&p)
+    };
+    let (a, b) = (run("1e-7"), run("1e-8"));
+    for m in [&a, &b] {
+        assert_eq!(m.status, Status::Finished, "{:?}", m.message);
+        assert!(m.events >= 10, "slack/taut switches located: {}", m.events);
+        // elastic bounce: the peak stretch is the impact energy over the stiffness, a few mm
+        assert!(m.peak_separation_m < 6.01, "peak {}", m.peak_separation_m);
+    }
+    eprintln!(
+        "energy balance {:.2e} (tol 1e-7), {:.2e} (tol 1e-8)",
+        a.energy_balance_error_rel, b.energy_balance_error_rel
     );
-    let m = simulate(&p);
-    assert_eq!(m.status, Status::Finished, "{:?}", m.message);
-    assert!(m.events >= 10, "slack/taut switches located: {}", m.events);
+    assert!(a.energy_balance_error_rel < 1e-4);
     assert!(
-        m.energy_balance_error_rel < 1e-4,
-        "energy balance {:.2e}",
-        m.energy_balance_error_rel
+        b.energy_balance_error_rel < a.energy_balance_error_rel / 10f64.powf(2.0 / 3.0 * 0.8),
+        "energy balance {:.2e} -> {:.2e}: not falling with the tolerance",
+        a.energy_balance_error_rel,
+        b.energy_balance_error_rel
     );
-    // elastic bounce: the peak stretch is the impact energy over the stiffness, a few mm
-    assert!(m.peak_separation_m < 6.01, "peak {}", m.peak_separation_m);
+    // the same bounces at both tolerances
+    assert_eq!(a.events, b.events);
 }
 
 #[test]
@@ -394,8 +409,13 @@ fn deployment_time_converges_with_the_tolerance() {
         (m.deployment_time_s.unwrap(), m.steps)
     };
     let (a, na) = t("1e-7");
+    let (m, _) = t("1e-8");
     let (b, nb) = t("1e-9");
-    assert!(((a - b) / b).abs() < 1e-3, "{a} s vs {b} s");
+    eprintln!("deployment time {a} s, {m} s, {b} s at tolerance 1e-7, 1e-8, 1e-9");
+    // converging: the 1e-8 run is much closer to the 1e-9 one than the 1e-7 run is, and even
+    // that is far inside the seed's precision ("about 90 s")
+    assert!((m - b).abs() < (a - b).abs() / 3.0, "{a} s, {m} s, {b} s");
+    assert!(((a - b) / b).abs() < 5e-3, "{a} s vs {b} s");
     assert!(nb > 3 * na, "steps {na} -> {nb}");
     // seed Figure 19 region: tens of seconds, not hundreds
     assert!(a > 30.0 && a < 200.0, "{a}");

@@ -94,7 +94,8 @@ def run(preset, sets, nodes=17, stop=True, tilt=False):
                              float(np.nanmax(np.abs(ts["energy_balance_error_rel"]))))
         if kind == "curve":
             res["summary"] = summ
-            res["t"], res["sep"], res["angle"] = ts["t"], ts["separation_m"], ts["hinge_angle_deg"]
+            res["t"], res["sep"] = ts["t"], ts["separation_m"]
+            res["angle"] = ts["hinge_angle_deg"] if "hinge_angle_deg" in ts.dtype.names else None
             res["tension"] = ts["tether_tension_0_n"] if "tether_tension_0_n" in ts.dtype.names else None
             res["wall"] = summ["wall_s"] if summ else float("nan")
             pos = os.path.join(out, "positions.npy")
