@@ -646,7 +646,7 @@ pub fn run_expand(
             // output if the acceleration test failed for earlier windows.
             {
                 let r = m.radius;
-                let quiet = deformation_speed(st, &m.mech.mass) / r < eps;
+                let quiet = system_deformation_speed(m, st) / r < eps;
                 if !quiet {
                     ck.window.clear();
                     ck.last_unsteady = st.t;
@@ -731,7 +731,7 @@ pub fn run_expand(
             next.dt = next.dt.max(proposed);
         }
         ck.state = next;
-        if deformation_speed(&ck.state, &m.mech.mass) / m.radius >= eps {
+        if system_deformation_speed(m, &ck.state) / m.radius >= eps {
             // the quiet period restarts: the deployment time is resolved to the step
             ck.window.clear();
             ck.last_unsteady = ck.state.t;
@@ -802,6 +802,12 @@ pub fn run_expand(
             })
             .collect();
         summary["bodies"] = serde_json::Value::Array(bodies);
+        if !m.rigid.tethers.is_empty() {
+            let (tension, length): (Vec<f64>, Vec<f64>) =
+                m.rigid.tethers_now(&st.rigid).into_iter().unzip();
+            summary["final"]["tether_tension_n"] = serde_json::json!(tension);
+            summary["final"]["tether_length_m"] = serde_json::json!(length);
+        }
     }
     write_json(&dir.join("summary.json"), &summary)?;
     Ok(Outcome {
@@ -818,6 +824,28 @@ pub fn deformation_speed(st: &State, m: &[f64]) -> f64 {
     let x: Vec<Vec3> = st.x.iter().map(|r| Vec3::from(*r)).collect();
     let v: Vec<Vec3> = st.v.iter().map(|r| Vec3::from(*r)).collect();
     deformation_speed_of(&x, &v, m)
+}
+
+/// The steady-state test's speed (m/s) of a mixed system: [`deformation_speed`], and the
+/// largest speed of a rigid coil's nodes relative to the flexible coil's rigid motion (a
+/// rigid coil still moving against the flexible one keeps the system unsteady).
+pub fn system_deformation_speed(m: &crate::integrate::ExpandModel, st: &State) -> f64 {
+    let x: Vec<Vec3> = st.x.iter().map(|r| Vec3::from(*r)).collect();
+    let v: Vec<Vec3> = st.v.iter().map(|r| Vec3::from(*r)).collect();
+    let own = deformation_speed_of(&x, &v, &m.mech.mass);
+    if m.rigid.bodies.is_empty() {
+        return own;
+    }
+    let p: Vec<Vec3> = v.iter().zip(&m.mech.mass).map(|(v, m)| v * *m).collect();
+    let (xc, vc, om) = crate::integrate::rigid_fit(&x, &p, &m.mech.mass);
+    let poses = m.rigid.poses(&st.rigid);
+    let mut worst = own;
+    for (k, pose) in poses.iter().enumerate() {
+        for y in m.rigid.nodes(k, pose) {
+            worst = worst.max((pose.velocity(&y) - vc - om.cross(&(y - xc))).norm());
+        }
+    }
+    worst
 }
 
 /// [`deformation_speed`] of positions `x` (m), velocities `v` (m/s) and masses `m` (kg).

@@ -239,3 +239,21 @@ fn expand_refuses_hinges_and_tethers_it_cannot_attach() {
         );
     }
 }
+
+#[test]
+fn a_rigid_coil_still_moving_keeps_a_mixed_system_unsteady() {
+    // a circle at rest under current is steady at once; a rigid ring drifting past it 50 m away
+    // (1 µA: no force to speak of) is motion of the system, so the system is not steady
+    let s = |v: f64| {
+        scenario(&format!(
+            "mode = \"expand\"\n[[coil]]\nshape = \"circle\"\nradius = 0.5\nnodes = 32\n\
+             [[coil]]\nshape = \"circle\"\nradius = 0.3\nnodes = 16\ncenter = [50.0, 0.0, 0.0]\n\
+             current = 1e-6\nmotion = \"free\"\ninitial_velocity = [0.0, 0.0, {v}]\n\
+             [solver]\nt_end = 1.5\noutput_every = 0.05\nsteady_hold = 0.5\n"
+        ))
+    };
+    let (_d, rest) = common::run_full(&s(0.0));
+    assert_eq!(rest.summary["steady"], true, "{}", rest.summary);
+    let (_d, moving) = common::run_full(&s(0.01));
+    assert_eq!(moving.summary["steady"], false, "{}", moving.summary);
+}
