@@ -52,6 +52,7 @@ fn separate_equilibrium_is_the_root_of_the_elliptic_force_balance() {
         lt + 1.0,
     );
     let rel = (m.separation_m - l_eq).abs() / l_eq;
+    eprintln!("L = {} m vs root {l_eq} m (rel {rel:.2e})", m.separation_m);
     assert!(
         rel < 1e-4,
         "L = {} m vs root {l_eq} m (rel {rel:.2e})",
@@ -96,6 +97,7 @@ fn unfold_equilibrium_is_the_root_of_the_hinge_torque_balance_near_48_degrees() 
     let (kappa, th0) = (1.0, 45f64.to_radians());
     let eq = bisect(|d| kappa * (d - th0) - torque(d), th0, 1.5);
     let got = m.hinge_angle_deg.unwrap();
+    eprintln!("angle {got} deg vs root {} deg", eq.to_degrees());
     // decay rate β/2I ≈ 0.022 1/s leaves ~1e-5 deg at 600 s
     assert!(
         (got - eq.to_degrees()).abs() < 1e-4,
@@ -142,6 +144,11 @@ fn free_coils_conserve_momentum_and_keep_unit_quaternions() {
         let _ = poses;
     }
     let (p1, l1) = sys.momentum(&st);
+    eprintln!(
+        "momentum change {:.1e} of {pscale:.1e}, angular {:.1e} of {lscale:.1e}",
+        (p1 - p0).norm(),
+        (l1 - l0).norm()
+    );
     assert!(
         (p1 - p0).norm() <= 1e-9 * pscale,
         "{:e} vs {pscale:e}",
@@ -194,6 +201,7 @@ fn far_coaxial_coils_follow_the_dipole_solution_within_the_table4_error() {
     let e = (f_dp - f_bs) / f_dp;
     assert!(e > 0.0 && e < 0.02, "table-4 error {e}");
     let got = (dp - bs) / dp;
+    eprintln!("displacement error {got:.4e} vs Table-4 force error {e:.4e}");
     assert!(
         got > 0.5 * e && got < 1.5 * e,
         "displacement error {got:.3e} vs force error {e:.3e} (bs {bs}, dipole {dp})"
@@ -258,6 +266,12 @@ fn stiff_taut_tethers_take_steps_far_beyond_the_explicit_limit() {
     assert_eq!(m.status, Status::Finished, "{:?}", m.message);
     let omega: f64 = (3.0 * 1000.0 / (10.2 / 2.0_f64)).sqrt();
     let explicit_steps = m.t_end_s / (2.0 / omega);
+    eprintln!(
+        "stiff tethers: {} steps vs explicit {explicit_steps:.0}, energy {:.1e}, stretch {:.2e} m",
+        m.steps,
+        m.energy_balance_error_rel,
+        m.separation_m - 6.0
+    );
     assert!(
         (m.steps as f64) < 0.2 * explicit_steps,
         "{} steps vs explicit {explicit_steps:.0}",
@@ -289,15 +303,52 @@ fn stiff_hinge_spring_is_stable_and_energy_consistent() {
     // relative mode of two panels: ω = √(2κ/I)
     let omega = (2.0 * 1000.0 / i_h).sqrt();
     let explicit_steps = m.t_end_s / (2.0 / omega);
+    eprintln!(
+        "stiff hinge: {} steps vs explicit {explicit_steps:.0}, energy {:.1e}, angle {:?} deg",
+        m.steps, m.energy_balance_error_rel, m.hinge_angle_deg
+    );
     assert!(
         m.energy_balance_error_rel < 1e-3,
         "energy balance {:.2e}",
         m.energy_balance_error_rel
     );
-    assert!((m.steps as f64) > 0.0 && explicit_steps > 0.0);
-    // the spring holds the panels near θ0 = 45°: the static deflection is Q/κ ≈ 3e-3 deg
+    // the spring holds the panels near θ0 = 45°: the static deflection is Q/κ ≈ 4e-3 deg
     let a = m.hinge_angle_deg.unwrap();
     assert!((a - 45.0).abs() < 0.1, "angle {a}");
+    // undamped, the relative mode rings at ~1e4 times the tolerance for the whole run, and the
+    // error control resolves it; overdamped (β = 100 β0, ζ ≈ 1.8), it dies within seconds and
+    // the steps grow far beyond the explicit limit 2/ω
+    let p = problem(
+        "unfold-baseline",
+        &[
+            "hinge.stiffness=1000.0",
+            "hinge.damping=6000.0",
+            "solver.t_end=600",
+            "solver.steady_hold=1e9",
+            "solver.dt_max=50",
+        ],
+    );
+    let d = simulate(&p);
+    assert_eq!(d.status, Status::Finished, "{:?}", d.message);
+    eprintln!(
+        "stiff overdamped hinge: {} steps vs explicit {explicit_steps:.0}, energy {:.1e}, \
+         angle {:?} deg",
+        d.steps, d.energy_balance_error_rel, d.hinge_angle_deg
+    );
+    assert!(
+        (d.steps as f64) < 0.2 * explicit_steps,
+        "{} steps vs explicit {explicit_steps:.0}",
+        d.steps
+    );
+    assert!(d.energy_balance_error_rel < 1e-3);
+    // the static deflection δ = Q/κ > 0; released from θ0 the undamped panels swing between
+    // θ0 and θ0 + 2δ
+    let delta = d.hinge_angle_deg.unwrap() - 45.0;
+    assert!(delta > 0.0 && delta < 0.01, "deflection {delta} deg");
+    assert!(
+        a - 45.0 < 2.0 * delta + 1e-6,
+        "undamped {a} deg vs δ = {delta} deg"
+    );
 }
 
 #[test]
@@ -389,6 +440,7 @@ fn rigid_and_stiff_flexible_coils_follow_the_same_trajectory() {
             / mass;
     let z_flex = c.norm();
     let (d_rigid, d_flex) = (z_rigid - 1.5, z_flex - 1.5);
+    eprintln!("displacement rigid {d_rigid:.6e} m vs flexible {d_flex:.6e} m");
     assert!(d_rigid > 1e-3, "the coil must move: {d_rigid} m");
     assert!(
         ((d_flex - d_rigid) / d_rigid).abs() < 1e-4,
