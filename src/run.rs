@@ -598,6 +598,25 @@ pub fn run_expand(
         }
     };
     let n = prob.x0.len();
+    let r = &ck.state.rigid;
+    if ck.state.x.len() != n
+        || r.bodies.len() != m.rigid.bodies.len()
+        || r.taut.len() != m.rigid.tethers.len()
+    {
+        return Err(HoopError::Scenario {
+            path: ck_path.clone(),
+            reason: format!(
+                "the checkpoint holds {} nodes, {} rigid coils and {} tethers, the scenario {n}, \
+                 {} and {} (a checkpoint of another scenario, or of an older hoop): start the \
+                 run again without --resume",
+                ck.state.x.len(),
+                r.bodies.len(),
+                r.taut.len(),
+                m.rigid.bodies.len(),
+                m.rigid.tethers.len()
+            ),
+        });
+    }
     let mut csv = Csv::open(&dir.join("timeseries.csv"), &COLUMNS, resume)?;
     // rigid coils of a mixed system: one row per coil and output
     let mut body_csv = if m.rigid.bodies.is_empty() {

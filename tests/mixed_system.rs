@@ -257,3 +257,23 @@ fn a_rigid_coil_still_moving_keeps_a_mixed_system_unsteady() {
     let (_d, moving) = common::run_full(&s(0.01));
     assert_eq!(moving.summary["steady"], false, "{}", moving.summary);
 }
+
+#[test]
+fn a_checkpoint_without_the_rigid_coils_is_refused() {
+    // a checkpoint whose state lacks the rigid coils (another scenario, or an older hoop)
+    let s = peanut_under_a_ring(48, 32, "[solver]\nt_end = 0.2\noutput_every = 0.02\n");
+    let part = common::run_interrupted(&s, 0.05);
+    let ck = part.path().join("checkpoint.json");
+    let mut v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&ck).unwrap()).unwrap();
+    v["state"].as_object_mut().unwrap().remove("rigid");
+    std::fs::write(&ck, v.to_string()).unwrap();
+    let dir = part.path().to_str().unwrap();
+    let (code, _, err) = common::hoop(&["run", "--resume", dir], part.path());
+    assert_eq!(code, 2, "exit {code}: {err}");
+    assert!(
+        err.contains("checkpoint") && err.contains("rigid coils"),
+        "{err}"
+    );
+    assert!(!err.contains("panicked"), "{err}");
+}
