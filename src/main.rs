@@ -89,7 +89,7 @@ enum Cmd {
         #[arg(long = "set", value_name = "KEY=VALUE")]
         sets: Vec<String>,
     },
-    /// Parameter sweep of a rigid-mode scenario (docs/trades.md): every combination of the
+    /// Parameter sweep of a scenario of any mode (docs/trades.md): every combination of the
     /// axes of SWEEP.toml, in parallel; writes DIR/results.csv, DIR/sweep.json and, for a
     /// complete product sweep, DIR/<metric>.npy grids. Reruns skip finished runs.
     /// `hoop sweep merge DIR... --out DIR` joins shards.
@@ -126,6 +126,10 @@ struct SweepArgs {
     /// Run only shard I of N (1-based): the runs i with i % N == I - 1.
     #[arg(long, value_name = "I/N")]
     shard: Option<String>,
+    /// Override a scenario key in every run, after the sweep file's `set` (see `hoop run
+    /// --set`).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    sets: Vec<String>,
 }
 
 #[derive(Subcommand)]
@@ -189,9 +193,13 @@ fn run(cli: Cli) -> Result<ExitCode> {
         Cmd::Sweep(a) => match a.merge {
             Some(SweepCmd::Merge { dirs, out }) => cmd_sweep_merge(&dirs, &out),
             None => match (a.sweep, a.out) {
-                (Some(sweep), Some(out)) => cmd_sweep(&sweep, &out, a.jobs, a.shard.as_deref()),
+                (Some(sweep), Some(out)) => {
+                    cmd_sweep(&sweep, &a.sets, &out, a.jobs, a.shard.as_deref())
+                }
                 _ => {
-                    anyhow::bail!("usage: hoop sweep SWEEP.toml --out DIR [--jobs J] [--shard I/N]")
+                    anyhow::bail!(
+                        "usage: hoop sweep SWEEP.toml --out DIR [--jobs J] [--shard I/N] [--set KEY=VALUE ...]"
+                    )
                 }
             },
         },
@@ -581,7 +589,13 @@ fn progress_bar(len: u64, template: &str) -> (indicatif::ProgressBar, bool) {
     (bar, tty)
 }
 
-fn cmd_sweep(sweep: &Path, out: &Path, jobs: usize, shard: Option<&str>) -> Result<ExitCode> {
+fn cmd_sweep(
+    sweep: &Path,
+    sets: &[String],
+    out: &Path,
+    jobs: usize,
+    shard: Option<&str>,
+) -> Result<ExitCode> {
     let shard = shard.map(parse_shard).transpose()?;
     let (bar, tty) = progress_bar(
         0,
@@ -589,7 +603,7 @@ fn cmd_sweep(sweep: &Path, out: &Path, jobs: usize, shard: Option<&str>) -> Resu
     );
     let started = std::time::Instant::now();
     let last_log = std::sync::Mutex::new(0.0f64);
-    let o = hoop::sweep::run_sweep(sweep, out, jobs, shard, |done, total| {
+    let o = hoop::sweep::run_sweep_with(sweep, sets, out, jobs, shard, |done, total| {
         if tty {
             bar.set_length(total as u64);
             bar.set_position(done as u64);

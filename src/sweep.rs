@@ -876,6 +876,19 @@ pub fn run_sweep(
     shard: Option<(usize, usize)>,
     progress: impl Fn(usize, usize) + Sync,
 ) -> Result<SweepOutcome> {
+    run_sweep_with(sweep_path, &[], out, jobs, shard, progress)
+}
+
+/// [`run_sweep`] with overrides `sets` (`KEY=VALUE`, `hoop sweep --set`) applied to every run
+/// after the sweep file's `set`; they are part of the sweep's identity in `sweep.json`.
+pub fn run_sweep_with(
+    sweep_path: &Path,
+    sets: &[String],
+    out: &Path,
+    jobs: usize,
+    shard: Option<(usize, usize)>,
+    progress: impl Fn(usize, usize) + Sync,
+) -> Result<SweepOutcome> {
     if let Some((i, n)) = shard {
         if n == 0 || i == 0 || i > n {
             return Err(HoopError::param(
@@ -884,7 +897,8 @@ pub fn run_sweep(
             ));
         }
     }
-    let spec = SweepSpec::read(sweep_path)?;
+    let mut spec = SweepSpec::read(sweep_path)?;
+    spec.set.extend(sets.iter().cloned());
     let plans = plan(&spec)?;
     let runs = spec.len();
     let columns = spec.columns();

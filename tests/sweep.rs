@@ -2,6 +2,7 @@
 //! the group → `--set` mapping, sharding and merging, resuming, and the seed's equilibrium
 //! trends (Figures 32–34 and 39).
 
+mod common;
 use hoop::params::{groups, params_table, to_sets, varied_key};
 use hoop::presets::preset;
 use hoop::scenario::Scenario;
@@ -563,4 +564,33 @@ fn an_expand_sweep_over_the_current_deploys_every_design_to_the_same_circle() {
     let (shape, grid) = read_npy(&out.join("deployment_time_s.npy")).unwrap();
     assert_eq!(shape, vec![2]);
     assert!(grid.iter().all(|v| v.is_finite()));
+}
+
+#[test]
+fn command_line_overrides_reach_every_run_of_a_sweep() {
+    // `hoop sweep --set tethers.length=7.0`: every design's tethers are 1 m longer, so the
+    // equilibrium separation moves out by about 1 m; the override is part of the sweep's
+    // identity, so a rerun without it is refused
+    let d = tempfile::tempdir().unwrap();
+    let text = "base = \"separate-baseline\"\nset = [\"solver.t_end=400\"]\n\
+                [[axis]]\nkey = \"tethers.stiffness\"\nvalues = [0.1, 0.2]\n";
+    write(d.path(), "s.toml", text);
+    let sep = |dir: &str, sets: &[&str]| -> Vec<f64> {
+        let mut args = vec!["sweep", "s.toml", "--out", dir];
+        for s in sets {
+            args.extend(["--set", s]);
+        }
+        let (code, _, err) = common::hoop(&args, d.path());
+        assert_eq!(code, 0, "{err}");
+        let (head, rows) = csv(&d.path().join(dir).join("results.csv"));
+        let c = col(&head, "separation_m");
+        rows.iter().map(|r| num(&r[c])).collect()
+    };
+    let base = sep("a", &[]);
+    let longer = sep("b", &["tethers.length=7.0"]);
+    for (a, b) in base.iter().zip(&longer) {
+        assert!((b - a - 1.0).abs() < 0.05, "{a} m -> {b} m");
+    }
+    let (code, _, err) = common::hoop(&["sweep", "s.toml", "--out", "b"], d.path());
+    assert_eq!(code, 2, "a rerun without the override: {err}");
 }
