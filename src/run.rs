@@ -18,6 +18,10 @@ use std::sync::atomic::{AtomicBool, Ordering};
 /// HTS tape limits, defined in [`crate::hts`].
 pub use crate::hts::{HTS_MIN_BEND_DIAMETER_M, HTS_STRESS_LIMIT_PA};
 
+/// Column names of `tethers.csv` (mixed systems with `[tethers]`): the tether's index, the
+/// `[[coil]]` indices of the coils it joins, its tension (N, zero when slack) and length (m).
+pub const TETHER_COLUMNS: [&str; 6] = ["t", "tether", "coil_a", "coil_b", "tension_n", "length_m"];
+
 /// Column names of `bodies.csv` (mixed systems): the rigid coil's index in `[[coil]]`, its
 /// centre, velocity, orientation quaternion and angular velocity (world axes).
 pub const BODY_COLUMNS: [&str; 15] = [
@@ -624,6 +628,15 @@ pub fn run_expand(
     } else {
         Some(Csv::open(&dir.join("bodies.csv"), &BODY_COLUMNS, resume)?)
     };
+    let mut tether_csv = if m.rigid.tethers.is_empty() {
+        None
+    } else {
+        Some(Csv::open(
+            &dir.join("tethers.csv"),
+            &TETHER_COLUMNS,
+            resume,
+        )?)
+    };
     let mut npy = NpyFrames::open(&dir.join("positions.npy"), n, ck.frames.len())?;
     let wall0 = ck.wall_s;
     let sv = &prob.solver;
@@ -647,6 +660,14 @@ pub fn run_expand(
                     row.extend(s.c.iter().chain(&s.v).chain(&s.q));
                     row.extend([w.x, w.y, w.z]);
                     bc.row(&row)?;
+                }
+            }
+            if let Some(tc) = tether_csv.as_mut() {
+                let now = m.rigid.tethers_now(&st.rigid);
+                for (k, (t, (tension, length))) in m.rigid.tethers.iter().zip(now).enumerate() {
+                    // coil indices in [[coil]]: the rigid coils follow the flexible one
+                    let (a, b) = ((t.a + 1) as f64, (t.b + 1) as f64);
+                    tc.row(&[st.t, k as f64, a, b, tension, length])?;
                 }
             }
             let x: Vec<Vec3> = st.x.iter().map(|r| Vec3::from(*r)).collect();

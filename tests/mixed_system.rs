@@ -277,3 +277,55 @@ fn a_checkpoint_without_the_rigid_coils_is_refused() {
     );
     assert!(!err.contains("panicked"), "{err}");
 }
+
+#[test]
+fn tethered_rigid_coils_of_a_mixed_system_write_their_tensions() {
+    // a peanut pushes two tethered rings (opposite currents, so they repel) away: the tethers
+    // go taut and stay so; tethers.csv has a row per tether and output, and its last rows are
+    // the summary's final tensions
+    let s = scenario(
+        r#"
+mode = "expand"
+[[coil]]
+shape = "peanut"
+nodes = 48
+[[coil]]
+shape = "circle"
+radius = 0.3
+nodes = 24
+center = [0.0, 0.0, 0.4]
+current = -100.0
+motion = "axial"
+mass = 0.5
+[[coil]]
+shape = "circle"
+radius = 0.3
+nodes = 24
+center = [0.0, 0.0, 0.8]
+current = 100.0
+motion = "axial"
+mass = 0.5
+[tethers]
+length = 0.45
+stiffness = 50.0
+damping = 0.5
+[solver]
+t_end = 0.5
+output_every = 0.05
+"#,
+    );
+    let (d, o) = common::run_full(&s);
+    let text = std::fs::read_to_string(d.path().join("tethers.csv")).unwrap();
+    let rows: Vec<Vec<f64>> = text
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len(), 3 * 11, "3 tethers x 11 outputs");
+    let last = &rows[rows.len() - 3..];
+    let fin = o.summary["final"]["tether_tension_n"].as_array().unwrap();
+    for (r, f) in last.iter().zip(fin) {
+        assert!(r[4] > 0.0 && r[5] > 0.45, "taut: {r:?}");
+        assert!((r[4] - f.as_f64().unwrap()).abs() < 1e-9 * r[4]);
+    }
+}
