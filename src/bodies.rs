@@ -75,7 +75,9 @@ pub fn clearance(flex: &[Vec3], sys: &RigidSystem, st: &RigidState) -> (f64, usi
     best
 }
 
-/// Mutual magnetic energy `Σ I_a I_b M_ab` over the pairs of coils (flexible coil first), in J.
+/// Mutual magnetic energy `Σ I_a I_b M_ab` over the pairs of coils (flexible coil first), in J:
+/// the flexible coil's pairs here, those among the rigid coils from
+/// [`RigidSystem::magnetic_energy`] (the quadrature of their forces).
 pub fn mutual_energy(
     flex: &Polyline,
     i_flex: f64,
@@ -83,15 +85,11 @@ pub fn mutual_energy(
     sys: &RigidSystem,
     st: &RigidState,
 ) -> crate::error::Result<f64> {
-    let mut polys = vec![(flex.clone(), i_flex)];
-    for (b, nodes) in sys.bodies.iter().zip(node_loops(sys, st)) {
-        polys.push((Polyline::new_named(nodes, &b.name)?, b.current_eff_a));
-    }
-    let mut e = 0.0;
-    for a in 0..polys.len() {
-        for b in a + 1..polys.len() {
-            e += polys[a].1 * polys[b].1 * mutual_inductance(&polys[a].0, &polys[b].0, order);
-        }
+    let poses = sys.poses(st);
+    let mut e = -sys.magnetic_energy(&poses);
+    for (k, b) in sys.bodies.iter().enumerate() {
+        let p = Polyline::new_named(sys.nodes(k, &poses[k]), &b.name)?;
+        e += i_flex * b.current_eff_a * mutual_inductance(flex, &p, order);
     }
     Ok(e)
 }

@@ -216,58 +216,14 @@ pub(crate) fn controlled_step<S>(
                     });
                 }
                 // an event inside the step: cut it to land there
-                let (mut lo, mut hi) = (0.0, h);
-                let (mut flo, mut fhi) = (f64::INFINITY, guard(&s));
-                let first = guess(&s, h);
-                let mut side = 0;
-                for it in 0..60 {
-                    let hm = if it == 0 && first > lo && first < hi {
-                        first
-                    } else if flo.is_finite() && (fhi - flo).abs() > 0.0 {
-                        (lo - flo * (hi - lo) / (fhi - flo))
-                            .clamp(lo + 1e-3 * (hi - lo), hi - 1e-3 * (hi - lo))
-                    } else {
-                        0.5 * (lo + hi)
-                    };
-                    let sm = match attempt(hm) {
-                        Ok((sm, _)) => sm,
-                        Err(StepFail::Fatal(e)) => return Err(e),
-                        Err(StepFail::Reject(why)) => {
-                            return Err(HoopError::param(
-                                "solver",
-                                format!("event location failed at t = {t:.6} s ({why})"),
-                            ))
-                        }
-                    };
-                    let fm = guard(&sm);
-                    if fm.abs() <= guard_tol || hi - lo < 1e-12 * (1.0 + t) {
-                        return Ok(Accepted {
-                            state: sm,
-                            next_h: next_h.max(hm),
-                            event: true,
-                            rejected,
-                        });
-                    }
-                    if fm > 0.0 {
-                        lo = hm;
-                        flo = fm;
-                        if side == 1 {
-                            fhi *= 0.5;
-                        }
-                        side = 1;
-                    } else {
-                        hi = hm;
-                        fhi = fm;
-                        if side == -1 && flo.is_finite() {
-                            flo *= 0.5;
-                        }
-                        side = -1;
-                    }
-                }
-                return Err(HoopError::param(
-                    "solver",
-                    format!("event not located at t = {t:.6} s"),
-                ));
+                let (state, h_event) =
+                    locate_event(t, h, s, &mut attempt, &guard, guard_tol, &guess)?;
+                return Ok(Accepted {
+                    state,
+                    next_h: next_h.max(h_event),
+                    event: true,
+                    rejected,
+                });
             }
             Ok((_, err)) => {
                 rejected += 1;
@@ -286,6 +242,67 @@ pub(crate) fn controlled_step<S>(
             Err(StepFail::Fatal(e)) => return Err(e),
         }
     }
+}
+
+/// Cut a step of length `h` from time `t` (s) whose end state `s` has crossed an event
+/// (`guard(s) < −guard_tol`) so that it lands on it: the Illinois secant method on the step
+/// length from `guess(s, h)`, each trial a new `attempt`. Returns the state on the event and
+/// its step length.
+fn locate_event<S>(
+    t: f64,
+    h: f64,
+    s: S,
+    attempt: &mut impl FnMut(f64) -> std::result::Result<(S, f64), StepFail>,
+    guard: &impl Fn(&S) -> f64,
+    guard_tol: f64,
+    guess: &impl Fn(&S, f64) -> f64,
+) -> Result<(S, f64)> {
+    let (mut lo, mut hi) = (0.0, h);
+    let (mut flo, mut fhi) = (f64::INFINITY, guard(&s));
+    let first = guess(&s, h);
+    let mut side = 0;
+    for it in 0..60 {
+        let hm = if it == 0 && first > lo && first < hi {
+            first
+        } else if flo.is_finite() && (fhi - flo).abs() > 0.0 {
+            (lo - flo * (hi - lo) / (fhi - flo)).clamp(lo + 1e-3 * (hi - lo), hi - 1e-3 * (hi - lo))
+        } else {
+            0.5 * (lo + hi)
+        };
+        let sm = match attempt(hm) {
+            Ok((sm, _)) => sm,
+            Err(StepFail::Fatal(e)) => return Err(e),
+            Err(StepFail::Reject(why)) => {
+                return Err(HoopError::param(
+                    "solver",
+                    format!("event location failed at t = {t:.6} s ({why})"),
+                ))
+            }
+        };
+        let fm = guard(&sm);
+        if fm.abs() <= guard_tol || hi - lo < 1e-12 * (1.0 + t) {
+            return Ok((sm, hm));
+        }
+        if fm > 0.0 {
+            lo = hm;
+            flo = fm;
+            if side == 1 {
+                fhi *= 0.5;
+            }
+            side = 1;
+        } else {
+            hi = hm;
+            fhi = fm;
+            if side == -1 && flo.is_finite() {
+                flo *= 0.5;
+            }
+            side = -1;
+        }
+    }
+    Err(HoopError::param(
+        "solver",
+        format!("event not located at t = {t:.6} s"),
+    ))
 }
 
 /// Reusable scratch: symbolic factorisations (the sparsity never changes during a run).

@@ -403,6 +403,16 @@ fn sign3(v: &Vec3) -> Vec3 {
     })
 }
 
+/// Work (J) of generalised forces `q0` → `q1` over the displacement `dq` by the trapezoidal rule
+/// (none when the forces are empty).
+fn trapezoid_work(q0: &[f64], q1: &[f64], dq: &[f64]) -> f64 {
+    q0.iter()
+        .zip(q1)
+        .zip(dq)
+        .map(|((a, b), d)| 0.5 * (a + b) * d)
+        .sum()
+}
+
 /// The unit quaternion of a `[w, x, y, z]` array (normalised).
 pub(crate) fn quat(q: &[f64; 4]) -> UnitQuaternion<f64> {
     UnitQuaternion::new_normalize(Quaternion::new(q[0], q[1], q[2], q[3]))
@@ -1121,8 +1131,7 @@ impl RigidSystem {
         let (mut s1, diss, lu) = self
             .stage(st, h)
             .ok_or(StepFail::Reject("rigid stage: Newton did not converge"))?;
-        let none = vec![(Vec3::zeros(), Vec3::zeros()); self.bodies.len()];
-        let (_, err) = self.finish(st, &mut s1, (&none, &none), h, lu.as_ref());
+        let (_, err) = self.finish(st, &mut s1, (&[], &[]), h, lu.as_ref());
         s1.t = st.t + h;
         s1.dissipated_j = st.dissipated_j + diss;
         if !self.finite(&s1) {
@@ -1199,7 +1208,7 @@ impl RigidSystem {
         let dq = self.displacement(s0, s1);
         let q0 = self.generalised(&self.magnetic_wrenches(s0));
         let q1 = self.generalised(&self.magnetic_wrenches(s1));
-        (0..dq.len()).map(|k| 0.5 * (q0[k] + q1[k]) * dq[k]).sum()
+        trapezoid_work(&q0, &q1, &dq)
     }
 
     /// Generalised velocities (DoF layout): `v, ω` (free), `θ̇` (hinged), `v·a` (slider).
@@ -1255,7 +1264,8 @@ impl RigidSystem {
     }
 
     /// Complete a split step from `s0`: `s1` is the stage's end state, which takes the second
-    /// kick by `w.1` (the wrenches at its configuration; `w.0` those at `s0`). Sets
+    /// kick by `w.1` (the wrenches at its configuration; `w.0` those at `s0`; empty for
+    /// none). Sets
     /// `s1.accel_mean` to the step's mean acceleration `(u₁ − u₀)/h` and `s1.h_last`, and
     /// returns the work of the
     /// wrenches by the trapezoidal rule (J) and the local error estimate in the error norm's
@@ -1275,7 +1285,7 @@ impl RigidSystem {
         let (u0, u1) = (self.velocities(s0), self.velocities(s1));
         let dq = self.displacement(s0, s1);
         let (q0, q1) = (self.generalised(w.0), self.generalised(w.1));
-        let work: f64 = (0..dq.len()).map(|k| 0.5 * (q0[k] + q1[k]) * dq[k]).sum();
+        let work = trapezoid_work(&q0, &q1, &dq);
         let nd = dq.len();
         let mut e = DVector::from_fn(nd, |k, _| {
             let a = s0.accel_mean.get(k).or(s0.accel.get(k)).copied();

@@ -229,7 +229,8 @@ pub fn build(scen: &Scenario, path: &Path) -> Result<ExpandProblem> {
         omega.push(w0);
         bodies.push(b);
     }
-    let perimeter0: f64 = c.geometry.segment_lengths().iter().sum();
+    let perimeter: f64 = c.geometry.segment_lengths().iter().sum();
+    let radius = perimeter / (2.0 * std::f64::consts::PI);
     // `[tethers]` join consecutive rigid coils (coil 1 to 2, 2 to 3, ...), as in Separate; a
     // tether on the flexible coil is not modelled
     let tethers = if scen.tethers.is_some() {
@@ -252,7 +253,7 @@ pub fn build(scen: &Scenario, path: &Path) -> Result<ExpandProblem> {
         springs: Vec::new(),
         dampers: Vec::new(),
         law: crate::scenario::ForceLaw::BiotSavart,
-        length_scale_m: perimeter0 / (2.0 * std::f64::consts::PI),
+        length_scale_m: radius,
         tolerance: solver.tolerance,
         dt_max: solver.dt_max,
     };
@@ -287,7 +288,6 @@ pub fn build(scen: &Scenario, path: &Path) -> Result<ExpandProblem> {
         .iter()
         .map(|l| if s.inextensible { 0.0 } else { l / ea })
         .collect();
-    let perimeter: f64 = rest.iter().sum();
     // natural turning angle at node i: ℓ̄_i / R_n (sums to 2π for R_n = L/2π)
     let rest_turn = match s.natural_radius {
         Some(rn) => (0..n)
@@ -320,7 +320,7 @@ pub fn build(scen: &Scenario, path: &Path) -> Result<ExpandProblem> {
         magnetic,
         self_force: scen.self_force,
         mode: scen.current_mode,
-        radius: perimeter / (2.0 * std::f64::consts::PI),
+        radius,
         tolerance: solver.tolerance,
         dt_max: solver.dt_max,
         external: Vec::new(),
@@ -857,43 +857,43 @@ pub fn run_expand(
     })
 }
 
-/// Largest node speed relative to the best rigid motion of the whole coil (m/s): a free
-/// coil may drift or tumble with the momentum it started with; deployment is over when its
-/// shape stops changing (seed §4.3.2.1 uses the relative velocity).
-pub fn deformation_speed(st: &State, m: &[f64]) -> f64 {
-    let x: Vec<Vec3> = st.x.iter().map(|r| Vec3::from(*r)).collect();
-    let v: Vec<Vec3> = st.v.iter().map(|r| Vec3::from(*r)).collect();
-    deformation_speed_of(&x, &v, m)
-}
-
-/// The steady-state test's speed (m/s) of a mixed system: [`deformation_speed`], and the
-/// largest speed of a rigid coil's nodes relative to the flexible coil's rigid motion (a
-/// rigid coil still moving against the flexible one keeps the system unsteady).
+/// The steady-state test's speed (m/s): the largest node speed relative to the best rigid
+/// motion of the whole flexible coil (a free coil may drift or tumble with the momentum it
+/// started with; deployment is over when its shape stops changing, seed §4.3.2.1 uses the
+/// relative velocity), the nodes of the rigid coils of a mixed system included (a rigid coil
+/// still moving against the flexible one keeps the system unsteady).
 pub fn system_deformation_speed(m: &crate::integrate::ExpandModel, st: &State) -> f64 {
     let x: Vec<Vec3> = st.x.iter().map(|r| Vec3::from(*r)).collect();
     let v: Vec<Vec3> = st.v.iter().map(|r| Vec3::from(*r)).collect();
-    let own = deformation_speed_of(&x, &v, &m.mech.mass);
-    if m.rigid.bodies.is_empty() {
-        return own;
-    }
-    let p: Vec<Vec3> = v.iter().zip(&m.mech.mass).map(|(v, m)| v * *m).collect();
-    let (xc, vc, om) = crate::integrate::rigid_fit(&x, &p, &m.mech.mass);
     let poses = m.rigid.poses(&st.rigid);
-    let mut worst = own;
-    for (k, pose) in poses.iter().enumerate() {
-        for y in m.rigid.nodes(k, pose) {
-            worst = worst.max((pose.velocity(&y) - vc - om.cross(&(y - xc))).norm());
-        }
-    }
-    worst
+    let rigid: Vec<(Vec3, Vec3)> = poses
+        .iter()
+        .enumerate()
+        .flat_map(|(k, pose)| {
+            m.rigid
+                .nodes(k, pose)
+                .into_iter()
+                .map(move |y| (y, pose.velocity(&y)))
+        })
+        .collect();
+    speed_against_rigid_fit(&x, &v, &m.mech.mass, &rigid)
 }
 
-/// [`deformation_speed`] of positions `x` (m), velocities `v` (m/s) and masses `m` (kg).
+/// Largest node speed (m/s) of positions `x` (m), velocities `v` (m/s), masses `m` (kg)
+/// relative to their best rigid motion: the flexible coil's deformation speed.
 pub fn deformation_speed_of(x: &[Vec3], v: &[Vec3], m: &[f64]) -> f64 {
+    speed_against_rigid_fit(x, v, m, &[])
+}
+
+/// Largest speed (m/s) of the nodes `x, v` and of the further points `others` (position,
+/// velocity) relative to the rigid motion best fitting the nodes (masses `m`).
+fn speed_against_rigid_fit(x: &[Vec3], v: &[Vec3], m: &[f64], others: &[(Vec3, Vec3)]) -> f64 {
     let p: Vec<Vec3> = v.iter().zip(m).map(|(v, m)| v * *m).collect();
     let (xc, vc, om) = crate::integrate::rigid_fit(x, &p, m);
     x.iter()
         .zip(v)
+        .map(|(xi, vi)| (*xi, *vi))
+        .chain(others.iter().copied())
         .map(|(xi, vi)| (vi - vc - om.cross(&(xi - xc))).norm())
         .fold(0.0, f64::max)
 }
