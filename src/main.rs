@@ -550,7 +550,26 @@ fn cmd_figures(out: &Path, only: Option<&str>) -> Result<ExitCode> {
         }
     }
     let index = out.join("figures.json");
-    std::fs::write(&index, serde_json::to_string_pretty(&figs)?)
+    let mut entries: Vec<serde_json::Value> = figs
+        .iter()
+        .map(serde_json::to_value)
+        .collect::<std::result::Result<_, _>>()?;
+    if only.is_some() {
+        // one figure regenerated: keep the index's other entries, in the seed's order
+        let old: Vec<serde_json::Value> = std::fs::read_to_string(&index)
+            .ok()
+            .and_then(|t| serde_json::from_str(&t).ok())
+            .unwrap_or_default();
+        let number = |v: &serde_json::Value| v["number"].as_str().unwrap_or("").to_string();
+        let fresh: Vec<String> = entries.iter().map(number).collect();
+        entries.extend(old.into_iter().filter(|v| !fresh.contains(&number(v))));
+        let rank = |v: &serde_json::Value| {
+            let n = number(v);
+            hoop::figures::NUMBERS.iter().position(|k| n.starts_with(k))
+        };
+        entries.sort_by_key(rank);
+    }
+    std::fs::write(&index, serde_json::to_string_pretty(&entries)?)
         .with_context(|| format!("{}: cannot write", index.display()))?;
     println!(
         "{} figures in {:.1} s; index {}",

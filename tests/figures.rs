@@ -33,6 +33,9 @@ fn figures_write_png_and_svg() {
     }
     let index = std::fs::read_to_string(d.path().join("figures.json")).unwrap();
     assert!(index.contains("inflection points"), "{index}");
+    // a second `--only` keeps the index entries of the first, in the seed's order
+    let (i16, i24) = (index.find("dipole error"), index.find("inflection points"));
+    assert!(i16.is_some() && i16 < i24, "{index}");
     let out = Command::new(env!("CARGO_BIN_EXE_hoop"))
         .args(["figures", "--only", "99", "--out"])
         .arg(d.path())
