@@ -234,7 +234,7 @@ pub(crate) fn controlled_step<S>(
             }
             Err(StepFail::Reject(why)) => {
                 if debug {
-                    eprintln!("reject: h = {h:e} ({why})");
+                    eprintln!("reject: t = {t:.6}, h = {h:e} ({why})");
                 }
                 rejected += 1;
                 h *= 0.25;
@@ -309,6 +309,12 @@ fn locate_event<S>(
 #[derive(Default)]
 pub struct Workspace {
     kkt_kick: Option<KktSolver>,
+    /// `M + h/2 D` for the viscous end velocity, the blocks of `D`, and the positions (m)
+    /// and step (s) they were built at.
+    viscous: Option<KktSolver>,
+    viscous_blocks: Vec<(usize, usize, Matrix3<f64>)>,
+    viscous_dirs: Vec<Vec3>,
+    viscous_h: f64,
     f_cons: Option<Vec<Vec3>>,
     /// Force and moment about its reference point on each rigid coil at the current state.
     b_cons: Option<Vec<Wrench>>,
@@ -328,6 +334,7 @@ impl Workspace {
     /// a checkpoint of the current state.
     pub fn restart(&mut self) {
         self.jac_h = 0.0;
+        self.viscous_h = 0.0;
         self.internal_accel = None;
     }
 }
@@ -878,6 +885,107 @@ impl ExpandModel {
         Ok(converged)
     }
 
+    /// The end velocity of the viscous term, made L-stable: `v₁ ← v₁ − P²(v₁ − v̄)` with
+    /// `P = (M + h/2 D)⁻¹ h/2 D` (`v₁` the end velocity after the second magnetic half kick).
+    /// A mode with `h D/M ≫ 1` (`P → I`), which the midpoint rule flips each step at full
+    /// amplitude (`v₁ ≈ 2v̄ − v⁺`, amplification → −1), ends at its mean velocity `v̄`; for
+    /// `h D/M ≪ 1` the change is `O((h D/M)² h)`, so the step stays second order. `D`
+    /// annihilates rigid motion, and the correction's rigid part about `x₁` is removed:
+    /// momentum is unchanged.
+    fn viscous_end_velocity(
+        &self,
+        (x0, v0): (&[Vec3], &[Vec3]),
+        x1: &[Vec3],
+        vb: &[Vec3],
+        h: f64,
+        ws: &mut Workspace,
+        v1: &mut [Vec3],
+    ) -> std::result::Result<(), StepFail> {
+        let n = x0.len();
+        let m = &self.mech.mass;
+        // `D` and `M + h/2 D` are those of the Newton matrix's last refresh, used only while
+        // no segment has turned by more than 1e-3 rad since and the step is within 50% of
+        // theirs (a `D` whose quintuples have turned damps their rigid motion), and only on a
+        // nearly settled coil, deformation speed below 0.05 R/s: during a fast opening the
+        // ringing is slaved to the motion, and the correction there set off failed Newton
+        // solves (docs/expand.md, The step); the ringing builds up over long steps of a
+        // settled coil
+        if ws.viscous_dirs.len() != n || ws.viscous_h <= 0.0 || (h / ws.viscous_h - 1.0).abs() > 0.5
+        {
+            return Ok(());
+        }
+        if crate::run::deformation_speed_of(x0, v0, m) > 0.05 * self.radius {
+            return Ok(());
+        }
+        let dirs = Mechanics::directions(x0);
+        if (0..n).any(|j| (dirs[j] - ws.viscous_dirs[j]).norm() > 1e-3) {
+            return Ok(());
+        }
+        let w: Vec<Vec3> = (0..n).map(|i| v1[i] - vb[i]).collect();
+        // with the step size of the factorisation on both sides: the stiff limit P = I holds
+        let hv = ws.viscous_h;
+        let solver = ws.viscous.as_mut().ok_or(StepFail::Reject("workspace"))?;
+        let blocks = std::mem::take(&mut ws.viscous_blocks);
+        let mut apply = |u: &[Vec3]| -> std::result::Result<Vec<Vec3>, StepFail> {
+            let mut du = vec![Vec3::zeros(); n];
+            for (r, c, b) in &blocks {
+                du[*r] += b * u[*c];
+            }
+            let rhs: Vec<f64> = du.iter().flat_map(|f| (f * (0.5 * hv)).data.0[0]).collect();
+            let d = solver
+                .solve(&rhs)
+                .map_err(|_| StepFail::Reject("viscous end velocity"))?;
+            Ok((0..n)
+                .map(|i| Vec3::new(d[3 * i], d[3 * i + 1], d[3 * i + 2]))
+                .collect())
+        };
+        let pw = apply(&w)?;
+        let p2w = apply(&pw)?;
+        ws.viscous_blocks = blocks;
+        let mut imp: Vec<Vec3> = (0..n).map(|i| p2w[i] * m[i]).collect();
+        remove_rigid(&mut imp, x1, m);
+        for i in 0..n {
+            v1[i] -= imp[i] / m[i];
+        }
+        Ok(())
+    }
+
+    /// Factorise `M + h/2 D(x)` (quintuples `quint` of `x`) for [`Self::viscous_end_velocity`].
+    fn factorize_viscous(
+        &self,
+        quint: &Quintuples,
+        h: f64,
+        ws: &mut Workspace,
+    ) -> std::result::Result<(), StepFail> {
+        let m = &self.mech.mass;
+        let n = m.len();
+        let mut t = Vec::with_capacity(9 * 25 * n + 3 * n);
+        for (i, mi) in m.iter().enumerate() {
+            for c in 0..3 {
+                t.push(Triplet::new(3 * i + c, 3 * i + c, *mi));
+            }
+        }
+        let blocks = self.mech.damping_blocks(quint);
+        for (r, c, b) in &blocks {
+            for a in 0..3 {
+                for bb in 0..3 {
+                    t.push(Triplet::new(3 * r + a, 3 * c + bb, 0.5 * h * b[(a, bb)]));
+                }
+            }
+        }
+        ws.viscous_blocks = blocks;
+        let size = 3 * n;
+        if !ws.viscous.as_ref().is_some_and(|c| c.fits(size, &t)) {
+            let fwd: Vec<usize> = (0..size).collect();
+            ws.viscous = Some(KktSolver::new(size, &fwd, &t).map_err(StepFail::Fatal)?);
+        }
+        ws.viscous
+            .as_mut()
+            .ok_or(StepFail::Reject("workspace"))?
+            .factorize(&t)
+            .map_err(StepFail::Fatal)
+    }
+
     fn try_step(
         &self,
         st: &State,
@@ -952,6 +1060,11 @@ impl ExpandModel {
                 let q0 = self.mech.quintuples(&x0);
                 let jac = self.newton_matrix(&x0, &xp, &q0, &st.tension, h);
                 Self::factorize(&mut ws.kkt_kick, n, &jac).map_err(fatal)?;
+                if self.mech.damping > 0.0 {
+                    self.factorize_viscous(&q0, h, ws)?;
+                    ws.viscous_dirs = Mechanics::directions(&x0);
+                    ws.viscous_h = h;
+                }
                 ws.jac_h = h;
                 ws.jac_age = 0;
             }
@@ -1055,6 +1168,9 @@ impl ExpandModel {
             v1[i] += f1[i] * (0.5 * h / m[i]);
         }
         let before = ke(&v1);
+        if self.mech.damping > 0.0 {
+            self.viscous_end_velocity((&x0, &v0), &x1, &vb, h, ws, &mut v1)?;
+        }
         self.project_velocity(&x1, &mut v1);
         shape_damp(&x1, &mut v1, m, self.mech.shape_damping * 0.5 * h);
         dissipated += before - ke(&v1);

@@ -110,8 +110,10 @@ pub struct CoilSpec {
     /// winding is naturally straight).
     pub natural_radius: Option<f64>,
     /// Bending viscosity `c_b` (N m² s): dissipation `½ c_b ∫ (∂κ/∂t)² ds`, acting on
-    /// deformation only. Default 2e-3: it damps the grid-scale modes at once but relaxes a
-    /// bend over `c_b/EI` ≈ 0.4 s, so the tight bends of a stowed fold open freely.
+    /// deformation only. Default 2e-4: it damps the grid-scale modes at once (rate
+    /// `c_b k⁴/ρ` ≈ 2e5 /s at 128 nodes) and relaxes a bend over `c_b/EI` ≈ 0.04 s. The former
+    /// 2e-3 (0.4 s) made the opening of a fold's tips viscous, a flow that did not converge
+    /// under refinement (docs/expand.md, Convergence).
     pub damping: f64,
     /// Rate (1/s) of a Rayleigh mass-proportional damping of the velocity relative to the
     /// coil's rigid motion: the structural damping of the low modes, chiefly the out-of-plane
@@ -237,7 +239,7 @@ impl Default for CoilSpec {
             cross_section: 90.0 * 4e-7,
             bending_stiffness: 90.0 * 5e-5,
             natural_radius: None,
-            damping: 2e-3,
+            damping: 2e-4,
             shape_damping: 4.0,
             axial_damping: 0.0,
             mass: None,

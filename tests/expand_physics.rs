@@ -57,6 +57,11 @@ fn circle_at_rest_stays_a_circle_with_the_hoop_tension() {
     let exact = hoop::magnetics::exact::ring_hoop_tension(0.5, 0.002, 9000.0);
     assert!((t / exact - 1.0).abs() < 0.01, "tension {t} N vs {exact} N");
     let r = sum["final"]["radius_m"].as_f64().unwrap();
+    let cmin = circ.iter().cloned().fold(f64::INFINITY, f64::min);
+    println!(
+        "circularity min/start {:.9}, tension {t:.4} N vs {exact:.4} N",
+        cmin / c0
+    );
     assert!((r - 0.5).abs() < 1e-3, "{r}");
 }
 
@@ -96,6 +101,27 @@ fn lengths_momentum_and_clearance_during_a_deployment() {
     let dmin = sum["min_clearance_m"].as_f64().unwrap_or(f64::INFINITY);
     assert!(dmin > 2.0 * 0.002, "clearance {dmin}");
     assert!(sum["energy_balance_error_rel"].as_f64().unwrap() < 0.02);
+    let worst = |cols: &[&str]| {
+        cols.iter()
+            .flat_map(|c| series(d.path(), c))
+            .fold(0.0f64, |a, v| a.max(v.abs()))
+    };
+    let p = worst(&[
+        "momentum_x_kg_m_s",
+        "momentum_y_kg_m_s",
+        "momentum_z_kg_m_s",
+    ]);
+    let l = worst(&[
+        "angular_momentum_x_kg_m2_s",
+        "angular_momentum_y_kg_m2_s",
+        "angular_momentum_z_kg_m2_s",
+    ]);
+    let len = worst(&["length_error_max_rel"]);
+    println!(
+        "length error {len:.1e}; momentum {:.1e}, angular momentum {:.1e} of the scale",
+        p / p_scale,
+        l / (0.5 * p_scale)
+    );
 }
 
 #[test]
@@ -121,6 +147,16 @@ fn total_energy_error_falls_with_the_tolerance() {
         // measured (persistent) 1.7e-2, 2.5e-3, 4.8e-4 for tol 1e-4, 1e-5, 1e-6: about
         // tol^0.77 (the step grows as tol^(1/3) for a third-order local error, and the energy
         // error of the second-order scheme as h^2, so tol^(2/3))
+        let e: Vec<String> = errs
+            .iter()
+            .chain(&wbs)
+            .map(|v| format!("{v:.1e}"))
+            .collect();
+        println!(
+            "{mode:?}: energy balance {:?}, integrator balance {:?}",
+            &e[..3],
+            &e[3..]
+        );
         for e in [&errs, &wbs] {
             assert!(e[1] < 0.5 * e[0] && e[2] < 0.5 * e[1], "{mode:?}: {e:?}");
             assert!(e[2] < 1e-3, "{mode:?}: {e:?}");
@@ -248,6 +284,11 @@ fn stiff_elastic_string_steps_far_beyond_cfl() {
     );
     let circ = series(d.path(), "circularity");
     assert!(circ.iter().all(|&x| x > 0.99999 * circ[0]));
+    println!(
+        "last step {:.0}x, mean step {:.0}x the CFL limit",
+        last / dt_cfl,
+        mean / dt_cfl
+    );
 }
 
 #[test]
@@ -283,14 +324,17 @@ fn stowed_folds_open_into_circles_and_settle() {
         );
         let dmin = sum["min_clearance_m"].as_f64().unwrap_or(f64::INFINITY);
         assert!(dmin > 2.0 * 0.002, "{shape}: clearance {dmin}");
+        println!(
+            "{shape}: circularity {c:.6}, radius {r:.6} m (L/2π {r_exp:.6} m), deployment {} s",
+            sum["deployment_time_s"]
+        );
     }
 }
 
 #[test]
 fn peanut_deployment_converges_when_nodes_and_tolerance_are_refined_together() {
-    // measured: circularity at 0.1 s 0.962749, 0.964558, 0.965032, 0.964867 and deployment
-    // time 3.700 s for (48, 2e-5), (96, 1e-5), (192, 5e-6), (384, 2.5e-6); the half fold's
-    // sequence is in docs/expand.md
+    // measured: circularity at 0.1 s 0.953628, 0.955203, 0.955566, 0.955648 and deployment
+    // time 4.350 s for (48, 2e-5), (96, 1e-5), (192, 5e-6), (384, 2.5e-6)
     let mut out = Vec::new();
     for (nodes, tol) in [(48, 2e-5), (96, 1e-5)] {
         let mut s = scenario("peanut", nodes, 6.0);
@@ -311,6 +355,33 @@ fn peanut_deployment_converges_when_nodes_and_tolerance_are_refined_together() {
 }
 
 #[test]
+fn half_fold_deployment_converges_when_nodes_and_tolerance_are_refined_together() {
+    // the README's main job, (N, tolerance) = (128, 2e-5), (256, 1e-5), (512, 5e-6); measured:
+    // deployment time 4.920, 4.920, 4.910 s, circularity at 0.5 s 0.970662, 0.971167, 0.971220
+    // (the sequence to N = 4096 is in docs/expand.md, Convergence)
+    let mut rows = Vec::new();
+    for (nodes, tol) in [(128, 2e-5), (256, 1e-5), (512, 5e-6)] {
+        let mut s = scenario("half_fold", nodes, 8.0);
+        s.solver.output_every = Some(0.05);
+        s.solver.tolerance = Some(tol);
+        let (d, sum) = go(&s);
+        assert_eq!(sum["steady"], true, "N = {nodes}: {sum}");
+        let t = series(d.path(), "t");
+        let c = series(d.path(), "circularity");
+        let at = |tq: f64| c[t.iter().position(|&x| (x - tq).abs() < 1e-6).unwrap()];
+        let dep = sum["deployment_time_s"].as_f64().unwrap();
+        rows.push(([at(0.5), at(1.0), at(2.0)], dep));
+    }
+    for w in rows.windows(2) {
+        let ((c0, d0), (c1, d1)) = (w[0], w[1]);
+        for k in 0..3 {
+            assert!((c1[k] / c0[k] - 1.0).abs() < 0.01, "{c0:?} vs {c1:?}");
+        }
+        assert!((d1 / d0 - 1.0).abs() < 0.01, "{d0} s vs {d1} s");
+    }
+}
+
+#[test]
 fn a_winding_wound_on_its_circle_deploys_free_of_bending_energy() {
     // naturally straight: the deployed ring keeps U_b = ½ EI ∫ κ² ds = π EI / R; wound on the
     // circle of radius R (natural curvature 1/R): U_b → 0
@@ -327,5 +398,72 @@ fn a_winding_wound_on_its_circle_deploys_free_of_bending_energy() {
             None => assert!((ub / exact - 1.0).abs() < 0.01, "U_b {ub} J vs {exact} J"),
             Some(_) => assert!(ub < 1e-6 * exact, "U_b {ub} J (wound on its circle)"),
         }
+    }
+}
+
+#[test]
+fn an_overdamped_mode_creeps_back_without_ringing_at_long_steps() {
+    // a circle of 1024 nodes with a radial bump ε = 5e-5 m × cos(60θ), k = 120 /m (17 nodes
+    // per wavelength, so the continuum rates hold; a nearly settled coil, speeds below
+    // 0.05 R/s, where the end-velocity correction acts): the
+    // bending viscosity overdamps the mode (c_b k⁴/ρ ≈ 1.3e5 /s, h c_b k⁴/ρ ≈ 1300 at
+    // h = 0.01 s), which creeps back as ε e^{−λt}, λ = EI/c_b + (T − T_mag(k))/(c_b k²) with
+    // 0 ≤ T_mag ≤ T: the node speed is at most λ_max ε e^{−λ_min t}, λ_min = EI/c_b,
+    // λ_max = λ_min + T/(c_b k²), T the hoop tension. The midpoint rule alone flips the
+    // mode's end velocity each step (amplification → −1), and its speed rings above that
+    // bound (docs/expand.md, The step). Measured: 3.7e-5 m/s at 0.1 s, then decaying at
+    // 40 /s; without the correction 3.0e-3 m/s at 0.1 s, decaying at 8 /s
+    let d = tempfile::tempdir().unwrap();
+    let (n, r0, eps, m) = (1024usize, 0.5, 5e-5, 60.0);
+    let pts: Vec<[f64; 3]> = (0..n)
+        .map(|i| {
+            let th = 2.0 * std::f64::consts::PI * i as f64 / n as f64;
+            let r = r0 + eps * (m * th).cos();
+            [r * th.cos(), r * th.sin(), 0.0]
+        })
+        .collect();
+    let len: f64 = (0..n)
+        .map(|i| {
+            let (a, b) = (pts[i], pts[(i + 1) % n]);
+            ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt()
+        })
+        .sum();
+    let mut text = format!("# length_m: {len:.17e}\n");
+    for p in &pts {
+        text += &format!("{:.17e} {:.17e} {:.17e}\n", p[0], p[1], p[2]);
+    }
+    let mesh = d.path().join("bump.txt");
+    std::fs::write(&mesh, text).unwrap();
+    let mut s = scenario("circle", n, 0.5);
+    s.coil[0].shape = None;
+    s.coil[0].mesh = Some(mesh);
+    s.solver.output_every = Some(0.05);
+    s.solver.steady_eps = Some(1e-12);
+    let c = &s.coil[0];
+    let (ei, cb) = (c.bending_stiffness, c.damping);
+    let i_eff = c.current * c.turns;
+    let hoop = 1e-7 * i_eff * i_eff * ((8.0 * r0 / c.wire_radius).ln() - 0.75);
+    let k = m / r0;
+    let (lmin, lmax) = (ei / cb, ei / cb + hoop / (cb * k * k));
+    let (dir, sum) = go(&s);
+    let t = series(dir.path(), "t");
+    let speed = series(dir.path(), "max_speed_m_s");
+    let steps = sum["steps"].as_u64().unwrap();
+    let shown: Vec<String> = speed.iter().map(|v| format!("{v:.2e}")).collect();
+    println!(
+        "λ in [{lmin:.1}, {lmax:.1}] /s; max speed {} m/s; {steps} steps",
+        shown.join(" ")
+    );
+    assert!(
+        steps < 200,
+        "{steps} steps: the long steps this test needs were not taken"
+    );
+    // from 0.1 s: the correction engages once the Newton matrix it shares is current
+    for (t, v) in t.iter().zip(&speed).filter(|(t, _)| **t > 0.099) {
+        let bound = lmax * eps * (-lmin * t).exp();
+        assert!(
+            *v < bound,
+            "t = {t} s: speed {v:.3e} m/s above the creep's {bound:.3e}"
+        );
     }
 }
