@@ -458,7 +458,7 @@ fn an_overdamped_mode_creeps_back_without_ringing_at_long_steps() {
         steps < 200,
         "{steps} steps: the long steps this test needs were not taken"
     );
-    // from 0.1 s: the correction engages once the Newton matrix it shares is current
+    // from 0.1 s: the start from rest (to the first output) is not the creep
     for (t, v) in t.iter().zip(&speed).filter(|(t, _)| **t > 0.099) {
         let bound = lmax * eps * (-lmin * t).exp();
         assert!(
