@@ -309,8 +309,8 @@ fn locate_event<S>(
 #[derive(Default)]
 pub struct Workspace {
     kkt_kick: Option<KktSolver>,
-    /// `M + h/2 D` for the viscous end velocity, the blocks of `D`, and the positions (m)
-    /// and step (s) they were built at.
+    /// `M + h/2 D` for the viscous end velocity, the blocks of `D`, and the unit segment
+    /// directions and the step (s) they were built at.
     viscous: Option<KktSolver>,
     viscous_blocks: Vec<(usize, usize, Matrix3<f64>)>,
     viscous_dirs: Vec<Vec3>,
@@ -939,9 +939,9 @@ impl ExpandModel {
                 .map(|i| Vec3::new(d[3 * i], d[3 * i + 1], d[3 * i + 2]))
                 .collect())
         };
-        let pw = apply(&w)?;
-        let p2w = apply(&pw)?;
+        let p2w = apply(&w).and_then(|pw| apply(&pw));
         ws.viscous_blocks = blocks;
+        let p2w = p2w?;
         let mut imp: Vec<Vec3> = (0..n).map(|i| p2w[i] * m[i]).collect();
         remove_rigid(&mut imp, x1, m);
         for i in 0..n {
