@@ -20,7 +20,7 @@ use crate::error::{HoopError, Result};
 use crate::kkt::KktSolver;
 use crate::magnetics::consistent;
 use crate::magnetics::self_force::{self_force, self_inductance, SelfForceParams};
-use crate::mechanics::{Mechanics, Quintuples};
+use crate::mechanics::Mechanics;
 use crate::Vec3;
 use faer::sparse::Triplet;
 use nalgebra::Matrix3;
@@ -625,36 +625,22 @@ impl ExpandModel {
     /// The Newton matrix of the implicit stage,
     /// `[M + h/2 D + h²/4 (K_b + K_σ), Gᵀ; G, −4α/h²]` at `x` (the step's start; `G` along the
     /// segments of `x_rows`), as triplets:
-    /// `D` the damping, `K_b` the Gauss-Newton bending Hessian and `K_σ` the geometric stiffness of the tensions
+    /// `D` the damping (its blocks `damping`), `K_b` the Gauss-Newton bending Hessian and `K_σ` the geometric stiffness of the tensions
     /// `sigma`, `G` the segment rows, `α` the compliances. The pattern does not change in a run.
     fn newton_matrix(
         &self,
         x: &[Vec3],
         x_rows: &[Vec3],
-        quint: &Quintuples,
+        damping: &Blocks,
         sigma: &[f64],
         h: f64,
     ) -> Vec<Triplet<usize, usize, f64>> {
         let n = x.len();
-        let m = &self.mech.mass;
         let mut t = Vec::with_capacity(9 * 29 * n + 13 * n);
-        for (i, mi) in m.iter().enumerate() {
-            for c in 0..3 {
-                t.push(Triplet::new(3 * i + c, 3 * i + c, *mi));
-            }
-        }
-        let mut add_blocks = |blocks: &Blocks, s: f64| {
-            for (r, c, b) in blocks {
-                for a in 0..3 {
-                    for bb in 0..3 {
-                        t.push(Triplet::new(3 * r + a, 3 * c + bb, s * b[(a, bb)]));
-                    }
-                }
-            }
-        };
-        add_blocks(&self.mech.damping_blocks(quint), 0.5 * h);
-        add_blocks(&self.mech.bending_hessian(x), 0.25 * h * h);
-        add_blocks(&self.mech.geometric_blocks(x, sigma), 0.25 * h * h);
+        push_mass(&mut t, &self.mech.mass);
+        push_blocks(&mut t, damping, 0.5 * h);
+        push_blocks(&mut t, &self.mech.bending_hessian(x), 0.25 * h * h);
+        push_blocks(&mut t, &self.mech.geometric_blocks(x, sigma), 0.25 * h * h);
         let dirs = Mechanics::directions(x_rows);
         for (j, (e, al)) in dirs.iter().zip(&self.mech.compliance).enumerate() {
             let k = (j + 1) % n;
@@ -950,31 +936,19 @@ impl ExpandModel {
         Ok(())
     }
 
-    /// Factorise `M + h/2 D(x)` (quintuples `quint` of `x`) for [`Self::viscous_end_velocity`].
+    /// Factorise `M + h/2 D` (the damping blocks `blocks`) for [`Self::viscous_end_velocity`],
+    /// and keep the blocks.
     fn factorize_viscous(
         &self,
-        quint: &Quintuples,
+        blocks: Vec<(usize, usize, Matrix3<f64>)>,
         h: f64,
         ws: &mut Workspace,
     ) -> std::result::Result<(), StepFail> {
-        let m = &self.mech.mass;
-        let n = m.len();
-        let mut t = Vec::with_capacity(9 * 25 * n + 3 * n);
-        for (i, mi) in m.iter().enumerate() {
-            for c in 0..3 {
-                t.push(Triplet::new(3 * i + c, 3 * i + c, *mi));
-            }
-        }
-        let blocks = self.mech.damping_blocks(quint);
-        for (r, c, b) in &blocks {
-            for a in 0..3 {
-                for bb in 0..3 {
-                    t.push(Triplet::new(3 * r + a, 3 * c + bb, 0.5 * h * b[(a, bb)]));
-                }
-            }
-        }
+        let size = 3 * self.mech.mass.len();
+        let mut t = Vec::with_capacity(9 * blocks.len() + size);
+        push_mass(&mut t, &self.mech.mass);
+        push_blocks(&mut t, &blocks, 0.5 * h);
         ws.viscous_blocks = blocks;
-        let size = 3 * n;
         if !ws.viscous.as_ref().is_some_and(|c| c.fits(size, &t)) {
             let fwd: Vec<usize> = (0..size).collect();
             ws.viscous = Some(KktSolver::new(size, &fwd, &t).map_err(StepFail::Fatal)?);
@@ -1057,11 +1031,11 @@ impl ExpandModel {
             if fresh || stale {
                 // Jacobian at the step's start, segment rows along the predicted midpoint's
                 let xp: Vec<Vec3> = (0..n).map(|i| x0[i] + vp[i] * (0.5 * h)).collect();
-                let q0 = self.mech.quintuples(&x0);
-                let jac = self.newton_matrix(&x0, &xp, &q0, &st.tension, h);
+                let damping = self.mech.damping_blocks(&self.mech.quintuples(&x0));
+                let jac = self.newton_matrix(&x0, &xp, &damping, &st.tension, h);
                 Self::factorize(&mut ws.kkt_kick, n, &jac).map_err(fatal)?;
                 if self.mech.damping > 0.0 {
-                    self.factorize_viscous(&q0, h, ws)?;
+                    self.factorize_viscous(damping, h, ws)?;
                     ws.viscous_dirs = Mechanics::directions(&x0);
                     ws.viscous_h = h;
                 }
@@ -1226,6 +1200,26 @@ impl ExpandModel {
                 .map(|i| 0.5 * (f0[i] + f1[i]).dot(&(x1[i] - x0[i])))
                 .sum::<f64>();
         Ok((new, f1, fb1, err))
+    }
+}
+
+/// Push the lumped masses `m` (kg) as the diagonal of a 3N-row block of triplets.
+fn push_mass(t: &mut Vec<Triplet<usize, usize, f64>>, m: &[f64]) {
+    for (i, mi) in m.iter().enumerate() {
+        for c in 0..3 {
+            t.push(Triplet::new(3 * i + c, 3 * i + c, *mi));
+        }
+    }
+}
+
+/// Push `s` times the 3x3 node blocks `blocks` as triplets.
+fn push_blocks(t: &mut Vec<Triplet<usize, usize, f64>>, blocks: &Blocks, s: f64) {
+    for (r, c, b) in blocks {
+        for a in 0..3 {
+            for bb in 0..3 {
+                t.push(Triplet::new(3 * r + a, 3 * c + bb, s * b[(a, bb)]));
+            }
+        }
     }
 }
 

@@ -69,54 +69,33 @@ fn circle_at_rest_stays_a_circle_with_the_hoop_tension() {
 fn lengths_momentum_and_clearance_during_a_deployment() {
     let s = scenario("peanut", 64, 0.4);
     let (d, sum) = go(&s);
-    for l in series(d.path(), "length_error_max_rel") {
-        assert!(l < 1e-9, "segment length error {l}");
-    }
-    // momentum scale: total mass x max speed
-    let mass = 0.5 * 2.0 * std::f64::consts::PI * 90.0 * 4e-7 * 8940.0;
-    let vmax = series(d.path(), "max_speed_m_s")
-        .iter()
-        .cloned()
-        .fold(0.0, f64::max);
-    assert!(vmax > 0.1, "the coil did not move ({vmax} m/s)");
-    let p_scale = mass * vmax;
-    for c in [
-        "momentum_x_kg_m_s",
-        "momentum_y_kg_m_s",
-        "momentum_z_kg_m_s",
-    ] {
-        for p in series(d.path(), c) {
-            assert!(p.abs() < 1e-9 * p_scale, "{c} = {p}");
-        }
-    }
-    for c in [
-        "angular_momentum_x_kg_m2_s",
-        "angular_momentum_y_kg_m2_s",
-        "angular_momentum_z_kg_m2_s",
-    ] {
-        for l in series(d.path(), c) {
-            assert!(l.abs() < 1e-9 * p_scale * 0.5, "{c} = {l}");
-        }
-    }
-    let dmin = sum["min_clearance_m"].as_f64().unwrap_or(f64::INFINITY);
-    assert!(dmin > 2.0 * 0.002, "clearance {dmin}");
-    assert!(sum["energy_balance_error_rel"].as_f64().unwrap() < 0.02);
     let worst = |cols: &[&str]| {
         cols.iter()
             .flat_map(|c| series(d.path(), c))
             .fold(0.0f64, |a, v| a.max(v.abs()))
     };
+    let len = worst(&["length_error_max_rel"]);
+    assert!(len < 1e-9, "segment length error {len}");
+    // momentum scale: total mass x max speed
+    let mass = 0.5 * 2.0 * std::f64::consts::PI * 90.0 * 4e-7 * 8940.0;
+    let vmax = worst(&["max_speed_m_s"]);
+    assert!(vmax > 0.1, "the coil did not move ({vmax} m/s)");
+    let p_scale = mass * vmax;
     let p = worst(&[
         "momentum_x_kg_m_s",
         "momentum_y_kg_m_s",
         "momentum_z_kg_m_s",
     ]);
+    assert!(p < 1e-9 * p_scale, "momentum {p}");
     let l = worst(&[
         "angular_momentum_x_kg_m2_s",
         "angular_momentum_y_kg_m2_s",
         "angular_momentum_z_kg_m2_s",
     ]);
-    let len = worst(&["length_error_max_rel"]);
+    assert!(l < 1e-9 * p_scale * 0.5, "angular momentum {l}");
+    let dmin = sum["min_clearance_m"].as_f64().unwrap_or(f64::INFINITY);
+    assert!(dmin > 2.0 * 0.002, "clearance {dmin}");
+    assert!(sum["energy_balance_error_rel"].as_f64().unwrap() < 0.02);
     println!(
         "length error {len:.1e}; momentum {:.1e}, angular momentum {:.1e} of the scale",
         p / p_scale,
@@ -415,25 +394,16 @@ fn an_overdamped_mode_creeps_back_without_ringing_at_long_steps() {
     // 40 /s; without the correction 3.0e-3 m/s at 0.1 s, decaying at 8 /s
     let d = tempfile::tempdir().unwrap();
     let (n, r0, eps, m) = (1024usize, 0.5, 5e-5, 60.0);
-    let pts: Vec<[f64; 3]> = (0..n)
+    let nodes: Vec<hoop::Vec3> = (0..n)
         .map(|i| {
             let th = 2.0 * std::f64::consts::PI * i as f64 / n as f64;
             let r = r0 + eps * (m * th).cos();
-            [r * th.cos(), r * th.sin(), 0.0]
+            hoop::Vec3::new(r * th.cos(), r * th.sin(), 0.0)
         })
         .collect();
-    let len: f64 = (0..n)
-        .map(|i| {
-            let (a, b) = (pts[i], pts[(i + 1) % n]);
-            ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt()
-        })
-        .sum();
-    let mut text = format!("# length_m: {len:.17e}\n");
-    for p in &pts {
-        text += &format!("{:.17e} {:.17e} {:.17e}\n", p[0], p[1], p[2]);
-    }
     let mesh = d.path().join("bump.txt");
-    std::fs::write(&mesh, text).unwrap();
+    let bump = hoop::geometry::mesh::Mesh::new(Some("bump".into()), nodes);
+    hoop::geometry::mesh::write_mesh(&mesh, &bump).unwrap();
     let mut s = scenario("circle", n, 0.5);
     s.coil[0].shape = None;
     s.coil[0].mesh = Some(mesh);

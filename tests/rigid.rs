@@ -248,6 +248,15 @@ fn stiff_tethers_bounce_with_located_events_and_conserve_energy() {
     assert_eq!(a.events, b.events);
 }
 
+/// An implicit run takes fewer than a fifth of the steps an explicit method needs.
+fn assert_far_below_explicit(m: &hoop::run_rigid::RigidMetrics, explicit_steps: f64) {
+    assert!(
+        (m.steps as f64) < 0.2 * explicit_steps,
+        "{} steps vs explicit {explicit_steps:.0}",
+        m.steps
+    );
+}
+
 #[test]
 fn stiff_taut_tethers_take_steps_far_beyond_the_explicit_limit() {
     // k = 1e4 k0 with the baseline damping, starting taut at the tether length: once the
@@ -272,11 +281,7 @@ fn stiff_taut_tethers_take_steps_far_beyond_the_explicit_limit() {
         m.energy_balance_error_rel,
         m.separation_m - 6.0
     );
-    assert!(
-        (m.steps as f64) < 0.2 * explicit_steps,
-        "{} steps vs explicit {explicit_steps:.0}",
-        m.steps
-    );
+    assert_far_below_explicit(&m, explicit_steps);
     assert!(
         m.energy_balance_error_rel < 1e-3,
         "energy balance {:.2e}",
@@ -335,11 +340,7 @@ fn stiff_hinge_spring_is_stable_and_energy_consistent() {
          angle {:?} deg",
         d.steps, d.energy_balance_error_rel, d.hinge_angle_deg
     );
-    assert!(
-        (d.steps as f64) < 0.2 * explicit_steps,
-        "{} steps vs explicit {explicit_steps:.0}",
-        d.steps
-    );
+    assert_far_below_explicit(&d, explicit_steps);
     assert!(d.energy_balance_error_rel < 1e-3);
     // the static deflection δ = Q/κ > 0; released from θ0 the undamped panels swing between
     // θ0 and θ0 + 2δ
