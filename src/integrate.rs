@@ -3,7 +3,7 @@
 //! One step of length `h` from `(x₀, v₀)`, a Strang splitting of the explicit magnetic force `F`
 //! around an implicit midpoint stage for everything stiff (docs/expand.md):
 //! 1. shape damping over h/2; kick `v⁺ = v₀ + h/2 M⁻¹F(x₀)`;
-//! 2. `M(v̄ − v⁺) = h/2 (F_b + F_c)(x̄) − h/2 D(x₀) v̄ − Gᵀλ`, `x̄ = x₀ + h v̄/2`, `x₁ = x₀ + h v̄`, with
+//! 2. `M(v̄ − v⁺) = h/2 (F_b + F_c)(x̄) − h/2 D(x̄) v̄ − Gᵀλ`, `x̄ = x₀ + h v̄/2`, `x₁ = x₀ + h v̄`, with
 //!    discrete-gradient segment directions and `c(x₁) = 0` (inextensible) or `(c₀ + c₁)/2 = ασ`
 //!    (elastic), `λ = hσ/2`: chord Newton on the sparse saddle-point system ([`crate::kkt`],
 //!    O(N)), lengths restored after every update by an O(N) nonlinear projection;
@@ -737,7 +737,7 @@ impl ExpandModel {
         None
     }
 
-    /// The implicit midpoint stage: `M(v̄ − v⁺) = h/2 (F_b + F_c)(x̄) − h/2 D(x₀) v̄ − Gᵀλ` (the
+    /// The implicit midpoint stage: `M(v̄ − v⁺) = h/2 (F_b + F_c)(x̄) − h/2 D(x̄) v̄ − Gᵀλ` (the
     /// damping force's net torque about x̄ removed) with the
     /// discrete-gradient segment directions `(e₀ + e₁)/(|e₀| + |e₁|)`, `c(x₁) = 0` (inextensible)
     /// or `(c₀ + c₁)/2 = α σ` (elastic), `x̄ = x₀ + h v̄/2`, `x₁ = x₀ + h v̄`, `λ = h σ/2`; chord
@@ -796,9 +796,12 @@ impl ExpandModel {
             if !uc.is_finite() {
                 return Err(StepFail::Reject("contact at the midpoint"));
             }
-            // the damping matrix of the step's start (linear in v̄, so the Newton matrix has it
-            // exactly), its small net torque about the midpoint removed: momentum stays exact
-            let mut dv = self.mech.damping_force(x0, &vb);
+            // the damping matrix at the midpoint: its null space is the rigid motions of x̄, and
+            // a rotation's mean velocity is rigid about x̄ (with D(x₀) it is not: a group turning
+            // at ω saw a spurious curvature rate ∝ h ω² κ, a first-order time error growing with
+            // N, docs/expand.md); its small net torque about the midpoint removed: momentum
+            // stays exact
+            let mut dv = self.mech.damping_force(&xm, &vb);
             remove_rigid(&mut dv, &xm, m);
             let c1 = self.mech.constraint(&x1);
             let mut r = vec![0.0; 4 * n];
@@ -1029,14 +1032,16 @@ impl ExpandModel {
                 || ws.jac_iters > 12
                 || ws.jac_age >= 50;
             if fresh || stale {
-                // Jacobian at the step's start, segment rows along the predicted midpoint's
+                // Jacobian at the step's start, segment rows and damping at the predicted
+                // midpoint (the damping at x₀ here, against D(x̄) in the residual, mistook the
+                // quintuples' rotation for deformation and stalled the chord iteration)
                 let xp: Vec<Vec3> = (0..n).map(|i| x0[i] + vp[i] * (0.5 * h)).collect();
-                let damping = self.mech.damping_blocks(&self.mech.quintuples(&x0));
+                let damping = self.mech.damping_blocks(&self.mech.quintuples(&xp));
                 let jac = self.newton_matrix(&x0, &xp, &damping, &st.tension, h);
                 Self::factorize(&mut ws.kkt_kick, n, &jac).map_err(fatal)?;
                 if self.mech.damping > 0.0 {
                     self.factorize_viscous(damping, h, ws)?;
-                    ws.viscous_dirs = Mechanics::directions(&x0);
+                    ws.viscous_dirs = Mechanics::directions(&xp);
                     ws.viscous_h = h;
                 }
                 ws.jac_h = h;
