@@ -36,6 +36,7 @@ pub mod rigid;
 pub mod run;
 pub mod run_rigid;
 pub mod scenario;
+pub mod steady;
 pub mod sweep;
 pub mod validate;
 

@@ -461,8 +461,15 @@ pub struct Checkpoint {
     pub frames: Vec<(f64, String)>,
     /// Next output time (s).
     pub next_output: f64,
-    /// Last time at which the steady-state criterion failed (s).
+    /// Last time at which the steady-state criterion failed (s): the seed's rule read
+    /// literally.
     pub last_unsteady: f64,
+    /// The peaks of the deformation speed, for the envelope's crossing of ε.
+    #[serde(default)]
+    pub envelope: crate::steady::Envelope,
+    /// Last step at which the deformation speed was at or above ε (s).
+    #[serde(default)]
+    pub last_fast: Option<f64>,
     /// Outputs of the current quiet period within the steady-state window: (t, velocities).
     pub window: Vec<(f64, Vec<[f64; 3]>)>,
     /// The last failed window-mean acceleration test: (output time, `a_mean T²/R`).
@@ -592,6 +599,8 @@ pub fn run_expand(
             frames: Vec::new(),
             next_output: 0.0,
             last_unsteady: 0.0,
+            envelope: Default::default(),
+            last_fast: None,
             window: Vec::new(),
             accel_failed: None,
             max_balance: 0.0,
@@ -690,6 +699,7 @@ pub fn run_expand(
                 if !quiet {
                     ck.window.clear();
                     ck.last_unsteady = st.t;
+                    ck.last_fast = Some(st.t);
                 } else {
                     ck.window.push((st.t, st.v.clone()));
                     let mut slid = false;
@@ -771,11 +781,14 @@ pub fn run_expand(
             next.dt = next.dt.max(proposed);
         }
         ck.state = next;
-        if system_deformation_speed(m, &ck.state) / m.radius >= eps {
+        let speed = system_deformation_speed(m, &ck.state) / m.radius;
+        ck.envelope.push(ck.state.t, speed, eps);
+        if speed >= eps {
             // the quiet period restarts: the deployment time is resolved to the step
             ck.window.clear();
             ck.last_unsteady = ck.state.t;
             ck.accel_failed = None;
+            ck.last_fast = Some(ck.state.t);
         }
         progress(ck.state.t, sv.t_end);
     }
@@ -787,7 +800,8 @@ pub fn run_expand(
         "status": status,
         "message": message,
         "steady": steady_now,
-        "deployment_time_s": if steady_now { Some(ck.last_unsteady) } else { None },
+        "deployment_time_s": steady_now.then(|| deployment_time(&ck, eps)),
+        "deployment_time_last_exceedance_s": steady_now.then_some(ck.last_unsteady),
         "t_end_s": st.t,
         "steps": st.steps,
         "rejected_steps": st.rejected,
@@ -855,6 +869,15 @@ pub fn run_expand(
         message,
         summary,
     })
+}
+
+/// The deployment time (s) of a steady run: where the envelope of the deformation speed's peaks
+/// crosses ε ([`crate::steady`]), or the last step at which the speed was at or above ε when
+/// there is no envelope (a monotone decay). The window-mean acceleration test decides when the
+/// run stops, not this time: sampled at the outputs, it moves with the ringing's phase.
+fn deployment_time(ck: &Checkpoint, eps: f64) -> f64 {
+    let literal = ck.last_fast.unwrap_or(ck.last_unsteady);
+    ck.envelope.crossing(eps).unwrap_or(literal)
 }
 
 /// The steady-state test's speed (m/s): the largest node speed relative to the best rigid

@@ -380,6 +380,72 @@ fn a_winding_wound_on_its_circle_deploys_free_of_bending_energy() {
     }
 }
 
+/// A circle of radius `r0` (m) and `n` nodes with the radial bump `eps cos(m θ)` (m), written
+/// into `dir`, run to `t_end` (s).
+fn bumped_circle(dir: &Path, n: usize, r0: f64, eps: f64, m: f64, t_end: f64) -> Scenario {
+    let nodes: Vec<hoop::Vec3> = (0..n)
+        .map(|i| {
+            let th = 2.0 * std::f64::consts::PI * i as f64 / n as f64;
+            let r = r0 + eps * (m * th).cos();
+            hoop::Vec3::new(r * th.cos(), r * th.sin(), 0.0)
+        })
+        .collect();
+    let mesh = dir.join(format!("bump_{eps:e}.txt"));
+    let bump = hoop::geometry::mesh::Mesh::new(Some("bump".into()), nodes);
+    hoop::geometry::mesh::write_mesh(&mesh, &bump).unwrap();
+    let mut s = scenario("circle", n, t_end);
+    s.coil[0].shape = None;
+    s.coil[0].mesh = Some(mesh);
+    s
+}
+
+#[test]
+fn a_ringing_ring_deploys_where_its_envelope_falls_below_eps() {
+    // an ovalled circle (m = 2) rings down under the shape damping c_s = 4 /s: its speed is
+    // A e^{−λt}|cos ωt| with λ = c_s/2 plus the bending viscosity's share (c_b (m²−1)² m² /
+    // ((m²+1) ρ R⁴)/2 ≈ 0.02 /s), so T = ln(A/ε)/λ + const: over amplitudes 25% apart the
+    // deployment time steps by ln(1.25)/λ ≈ 0.11 s. The last step above ε (the seed's rule
+    // read literally) moves in steps of the peak spacing (0.133 s) instead, a staircase that
+    // leaves the line by up to half a spacing. Measured: MEASURED
+    let d = tempfile::tempdir().unwrap();
+    let (mut ln_a, mut dep, mut literal) = (Vec::new(), Vec::new(), Vec::new());
+    for k in 0..6 {
+        let a = 2e-3 * 1.25f64.powi(k);
+        let mut s = bumped_circle(d.path(), 96, 0.5, a, 2.0, 10.0);
+        s.solver.output_every = Some(0.05);
+        let (_, sum) = go(&s);
+        assert_eq!(sum["steady"], true, "{sum}");
+        ln_a.push(a.ln());
+        dep.push(sum["deployment_time_s"].as_f64().unwrap());
+        literal.push(sum["deployment_time_last_exceedance_s"].as_f64().unwrap());
+    }
+    // least-squares line T = c + ln(A)/λ
+    let nf = ln_a.len() as f64;
+    let (mx, my) = (ln_a.iter().sum::<f64>() / nf, dep.iter().sum::<f64>() / nf);
+    let sxy: f64 = ln_a
+        .iter()
+        .zip(&dep)
+        .map(|(x, y)| (x - mx) * (y - my))
+        .sum();
+    let sxx: f64 = ln_a.iter().map(|x| (x - mx).powi(2)).sum();
+    let lambda = sxx / sxy;
+    let resid = ln_a
+        .iter()
+        .zip(&dep)
+        .map(|(x, y)| (y - my - (x - mx) / lambda).abs())
+        .fold(0.0, f64::max);
+    println!(
+        "deployment {dep:.4?} s, literal {literal:.4?} s; λ {lambda:.3} /s, residual {resid:.1e} s"
+    );
+    assert!(
+        (1.95..2.2).contains(&lambda),
+        "λ = {lambda} /s from the deployment times, against c_s/2 = 2 /s"
+    );
+    // an eighth of the peak spacing (the late amplitude itself carries ~2% of step-to-step
+    // noise, 0.01 s); the literal rule's staircase fails it
+    assert!(resid < 0.133 / 8.0, "residual {resid} s: {dep:?}");
+}
+
 #[test]
 fn an_overdamped_mode_creeps_back_without_ringing_at_long_steps() {
     // a circle of 1024 nodes with a radial bump ε = 5e-5 m × cos(60θ), k = 120 /m (17 nodes
@@ -394,19 +460,7 @@ fn an_overdamped_mode_creeps_back_without_ringing_at_long_steps() {
     // 40 /s; without the correction 3.0e-3 m/s at 0.1 s, decaying at 8 /s
     let d = tempfile::tempdir().unwrap();
     let (n, r0, eps, m) = (1024usize, 0.5, 5e-5, 60.0);
-    let nodes: Vec<hoop::Vec3> = (0..n)
-        .map(|i| {
-            let th = 2.0 * std::f64::consts::PI * i as f64 / n as f64;
-            let r = r0 + eps * (m * th).cos();
-            hoop::Vec3::new(r * th.cos(), r * th.sin(), 0.0)
-        })
-        .collect();
-    let mesh = d.path().join("bump.txt");
-    let bump = hoop::geometry::mesh::Mesh::new(Some("bump".into()), nodes);
-    hoop::geometry::mesh::write_mesh(&mesh, &bump).unwrap();
-    let mut s = scenario("circle", n, 0.5);
-    s.coil[0].shape = None;
-    s.coil[0].mesh = Some(mesh);
+    let mut s = bumped_circle(d.path(), n, r0, eps, m, 0.5);
     s.solver.output_every = Some(0.05);
     s.solver.steady_eps = Some(1e-12);
     let c = &s.coil[0];

@@ -19,8 +19,8 @@ max_n = int(args[0]) if args else 1024
 out = args[1] if len(args) > 1 else "/tmp/conv"
 hoop = os.path.join("target", "release", "hoop")
 n, tol = 128, 2e-5
-print("| N | tolerance | steps | circ 0.25 s | 0.5 s | 1.0 s | 2.0 s | deployment (s) | "
-      "energy balance | wobble rate (1/s) | wobble at 2 s (m/s) | wall (s) |")
+print("| N | tolerance | steps | circ 0.1 s | 0.25 s | 0.5 s | 1.0 s | 2.0 s | deployment (s) | "
+      "last exceedance (s) | energy balance | wobble rate (1/s) | wobble at 2 s (m/s) | wall (s) |")
 while n <= max_n:
     d = os.path.join(out, f"N{n}")
     subprocess.run([hoop, "run", "--out", d, "--set", f"coil.nodes={n}",
@@ -39,8 +39,10 @@ while n <= max_n:
     pk = [i for i in range(1, len(tt) - 1) if vv[i] >= vv[i - 1] and vv[i] >= vv[i + 1]]
     a, b = np.polyfit(tt[pk], np.log(vv[pk]), 1) if len(pk) > 2 else (np.nan, np.nan)
     dep = s["deployment_time_s"]
-    print(f"| {n} | {tol:g} | {s['steps']} | {at(0.25):.6f} | {at(0.5):.6f} | {at(1.0):.6f} | "
-          f"{at(2.0):.6f} | {'not steady' if dep is None else f'{dep:.3f}'} | "
+    lit = s.get("deployment_time_last_exceedance_s")
+    print(f"| {n} | {tol:g} | {s['steps']} | {at(0.1):.6f} | {at(0.25):.6f} | {at(0.5):.6f} | "
+          f"{at(1.0):.6f} | {at(2.0):.6f} | {'not steady' if dep is None else f'{dep:.3f}'} | "
+          f"{'-' if lit is None else f'{lit:.3f}'} | "
           f"{s['energy_balance_error_rel']:.1e} | {-a:.2f} | {np.exp(2 * a + b):.4f} | "
           f"{s['wall_s']:.1f} |", flush=True)
     n, tol = 2 * n, tol / 2
