@@ -464,9 +464,9 @@ pub struct Checkpoint {
     /// Last time at which the steady-state criterion failed (s): the seed's rule read
     /// literally.
     pub last_unsteady: f64,
-    /// The peaks of the deformation speed, for the envelope's crossing of ε.
+    /// The deformation speed's running mean square, for the deployment time.
     #[serde(default)]
-    pub envelope: crate::steady::Envelope,
+    pub ring_down: crate::steady::RingDown,
     /// Last step at which the deformation speed was at or above ε (s).
     #[serde(default)]
     pub last_fast: Option<f64>,
@@ -599,7 +599,7 @@ pub fn run_expand(
             frames: Vec::new(),
             next_output: 0.0,
             last_unsteady: 0.0,
-            envelope: Default::default(),
+            ring_down: crate::steady::RingDown::new(prob.solver.steady_hold),
             last_fast: None,
             window: Vec::new(),
             accel_failed: None,
@@ -782,7 +782,7 @@ pub fn run_expand(
         }
         ck.state = next;
         let speed = system_deformation_speed(m, &ck.state) / m.radius;
-        ck.envelope.push(ck.state.t, speed, eps);
+        ck.ring_down.push(ck.state.t, speed, eps);
         if speed >= eps {
             // the quiet period restarts: the deployment time is resolved to the step
             ck.window.clear();
@@ -800,7 +800,7 @@ pub fn run_expand(
         "status": status,
         "message": message,
         "steady": steady_now,
-        "deployment_time_s": steady_now.then(|| deployment_time(&ck, eps)),
+        "deployment_time_s": steady_now.then(|| deployment_time(&ck)),
         "deployment_time_last_exceedance_s": steady_now.then_some(ck.last_unsteady),
         "t_end_s": st.t,
         "steps": st.steps,
@@ -871,13 +871,14 @@ pub fn run_expand(
     })
 }
 
-/// The deployment time (s) of a steady run: where the envelope of the deformation speed's peaks
-/// crosses ε ([`crate::steady`]), or the last step at which the speed was at or above ε when
-/// there is no envelope (a monotone decay). The window-mean acceleration test decides when the
-/// run stops, not this time: sampled at the outputs, it moves with the ringing's phase.
-fn deployment_time(ck: &Checkpoint, eps: f64) -> f64 {
+/// The deployment time (s) of a steady run: the last time at which √2 × the deformation speed's
+/// RMS over a centred window of `steady_hold` was at or above ε ([`crate::steady`]), or, when
+/// that never was (a coil starting nearly at rest) or the hold is zero, the last step at which
+/// the speed itself was. The window-mean acceleration test decides when the run stops, not
+/// this time: sampled at the outputs, it moves with the ringing's phase.
+fn deployment_time(ck: &Checkpoint) -> f64 {
     let literal = ck.last_fast.unwrap_or(ck.last_unsteady);
-    ck.envelope.crossing(eps).unwrap_or(literal)
+    ck.ring_down.crossing().unwrap_or(literal)
 }
 
 /// The steady-state test's speed (m/s): the largest node speed relative to the best rigid

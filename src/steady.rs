@@ -1,97 +1,146 @@
-//! The deployment time from the envelope of the deformation speed (seed §4.3.2.1, §4.3.3).
+//! The deployment time from the ring-down of the deformation speed (seed §4.3.2.1, §4.3.3).
 //!
-//! The seed's steady test asks for the largest node speed `s(t) T/R` below ε. Read literally,
-//! the deployment time is the last step at which it is not: for a coil ringing down,
-//! `s ≈ A e^{−λt} |cos ωt|`, that is the last peak above ε, so it jumps by a peak spacing
+//! The seed's steady test asks for the largest node speed `s(t)` (× T/R) below ε. Read
+//! literally, the deployment time is the last step at which it is not: for a coil ringing
+//! down, `s ≈ A e^{−λt}|cos ωt|`, that is the last *peak* above ε, so it jumps by a peak spacing
 //! `π/ω` whenever a peak crosses ε under a small change of the data (the "jagged" deployment
-//! curves of seed Figures 35-36, which §4.3.3 puts partly down to the criterion).
+//! curves of seed Figures 35-36, which §4.3.3 puts partly down to the criterion). Picking the
+//! peaks does not cure it: several modes ring at once and the peaks scatter by 10-20%.
 //!
-//! [`Envelope`] instead takes the time at which the peaks' envelope crosses ε: with `(t_a, p_a)`
-//! the last local maximum of `s` at or above ε and `(t_b, p_b)` the largest local maximum after
-//! it,
+//! [`RingDown`] instead takes the last time `c` at which the speed's mean square, weighted by
+//! a triangle of half-width `h = τ/2` about `c`, is at or above ε²/2:
 //!
-//! `T = t_a + (t_b − t_a) ln(p_a/ε) / ln(p_a/p_b)`,
+//! `r(c)² = 2 ∫ s²(c + u) (h − |u|)/h² du ≥ ε²`,  `|u| ≤ h`,
 //!
-//! exact for an exponential envelope. `T` is continuous in the data: as `p_a` falls to ε, `T`
-//! tends to `t_a` from either side. Without both peaks (a monotone decay, or no peak above ε)
-//! it is `None` and the literal rule applies.
+//! with τ the steady test's hold (0.5 s), evaluated as the second difference
+//! `(I₂(c + h) − 2 I₂(c) + I₂(c − h))/h²` of `I₂ = ∫∫ s²`. For a single ringing mode
+//! `r = A e^{−λc} (2(cosh λτ − 1))^{1/2}/λτ`, the envelope within 4% at λτ = 1 (a box window
+//! leaks the ringing into `r` at 1/(ωτ) and made it non-monotone; the triangle at 1/(ωτ)²); for
+//! a monotone decay it is the time `s` falls to about ε/√2. `r` is an integral of the data, so
+//! the time is continuous in them. Every window that ends after the last step above ε lies in
+//! the quiet window, so the crossing is known once the run has been quiet for τ: when it stops.
 
 use serde::{Deserialize, Serialize};
 
-/// Running record of the local maxima of a sampled signal against a threshold.
+/// Running integrals of `s²` of a sampled signal and the last downward crossing of ε by `r(c)`.
 #[derive(Debug, Clone, Default, Serialize, Deserialize, PartialEq)]
-pub struct Envelope {
-    /// The last two samples `(t, s)`, older first.
-    recent: Vec<(f64, f64)>,
-    /// The last local maximum at or above the threshold.
-    above: Option<(f64, f64)>,
-    /// The largest local maximum after `above`.
-    below: Option<(f64, f64)>,
+#[serde(default)]
+pub struct RingDown {
+    /// Window length τ (s).
+    tau: f64,
+    /// Samples `(t, I₁, I₂)`, `I₁ = ∫_0^t s²`, `I₂ = ∫_0^t I₁`, thinned to one per τ/400,
+    /// covering the last τ.
+    integral: Vec<(f64, f64, f64)>,
+    /// The last sample `(t, s², I₁, I₂)`.
+    last: Option<(f64, f64, f64, f64)>,
+    /// The last evaluation `(c, r(c))`.
+    prev: Option<(f64, f64)>,
+    /// The last downward crossing of ε by `r` (s), `None` while `r` is at or above ε.
+    crossing: Option<f64>,
+    /// Whether `r` has ever been evaluated at or above ε.
+    seen_above: bool,
 }
 
-impl Envelope {
+impl RingDown {
+    /// A tracker with window `tau_s` (s).
+    pub fn new(tau_s: f64) -> Self {
+        RingDown {
+            tau: tau_s,
+            ..Default::default()
+        }
+    }
+
     /// Record the sample `s` (same units as `eps`) at time `t` (s); samples in time order.
     pub fn push(&mut self, t: f64, s: f64, eps: f64) {
-        if let [(t0, s0), (t1, s1)] = self.recent[..] {
-            // a local maximum at the middle sample (a flat top counts once, at its start)
-            if s1 > s0 && s1 >= s {
-                let (tp, sp) = vertex([(t0, s0), (t1, s1), (t, s)]);
-                if sp >= eps {
-                    self.above = Some((tp, sp));
-                    self.below = None;
-                } else if self.above.is_some() && self.below.is_none_or(|(_, b)| sp > b) {
-                    self.below = Some((tp, sp));
-                }
+        if self.tau <= 0.0 || !self.tau.is_finite() || !t.is_finite() || !s.is_finite() {
+            return;
+        }
+        let f = s * s;
+        let (i1, i2) = match self.last {
+            Some((t0, _, _, _)) if t <= t0 => return,
+            // s² linear over the step: I₁ quadratic, I₂ cubic
+            Some((t0, f0, i1, i2)) => {
+                let d = t - t0;
+                (
+                    i1 + 0.5 * (f0 + f) * d,
+                    i2 + i1 * d + f0 * d * d / 2.0 + (f - f0) * d * d / 6.0,
+                )
+            }
+            None => (0.0, 0.0),
+        };
+        self.last = Some((t, f, i1, i2));
+        // the latest sample is kept exact; thinning merges the ones before it
+        let len = self.integral.len();
+        if len >= 2 && t - self.integral[len - 2].0 < self.tau / 400.0 {
+            self.integral[len - 1] = (t, i1, i2);
+        } else {
+            self.integral.push((t, i1, i2));
+        }
+        // drop what no window needs: keep one sample at or before t − τ
+        while self.integral.len() > 2 && self.integral[1].0 <= t - self.tau {
+            self.integral.remove(0);
+        }
+        if t - self.tau < self.integral[0].0 - 1e-12 {
+            return; // the window reaches before the first sample
+        }
+        let h = 0.5 * self.tau;
+        let c = t - h;
+        let m = (i2 - 2.0 * self.i2_at(c) + self.i2_at(t - self.tau)) / (h * h);
+        let r = (2.0 * m.max(0.0)).sqrt();
+        if r >= eps {
+            self.crossing = None;
+            self.seen_above = true;
+        } else if let Some((cp, rp)) = self.prev {
+            if rp >= eps {
+                self.crossing = Some(cp + (c - cp) * (rp - eps) / (rp - r));
             }
         }
-        if self.recent.len() == 2 {
-            self.recent.remove(0);
-        }
-        self.recent.push((t, s));
+        self.prev = Some((c, r));
     }
 
-    /// The envelope's crossing of `eps` (s), when a peak above it and one below it are known.
-    pub fn crossing(&self, eps: f64) -> Option<f64> {
-        let ((ta, pa), (tb, pb)) = (self.above?, self.below?);
-        if pb <= 0.0 {
-            return Some(ta);
+    /// `I₂(x)` by the cubic Hermite interpolant between the kept samples (`I₁` its slope).
+    fn i2_at(&self, x: f64) -> f64 {
+        let k = self.integral.partition_point(|&(t, _, _)| t <= x);
+        match (
+            k.checked_sub(1).map(|i| self.integral[i]),
+            self.integral.get(k),
+        ) {
+            (Some((t0, a0, b0)), Some(&(t1, a1, b1))) => {
+                let d = t1 - t0;
+                let u = (x - t0) / d;
+                let (h00, h10) = (1.0 + u * u * (2.0 * u - 3.0), u * (1.0 - u) * (1.0 - u));
+                let (h01, h11) = (u * u * (3.0 - 2.0 * u), u * u * (u - 1.0));
+                h00 * b0 + h10 * d * a0 + h01 * b1 + h11 * d * a1
+            }
+            (Some((t0, a0, b0)), None) => b0 + a0 * (x - t0),
+            (None, Some(&(_, _, b1))) => b1,
+            (None, None) => 0.0,
         }
-        let f = (pa / eps).ln() / (pa / pb).ln();
-        Some(ta + (tb - ta) * f.clamp(0.0, 1.0))
     }
-}
 
-/// The top `(t, s)` of the parabola through three samples whose middle one is the largest
-/// (the peak between steps: its value error falls from O(h²) to O(h³)); the middle sample when
-/// the parabola does not open downwards.
-fn vertex([(t0, s0), (t1, s1), (t2, s2)]: [(f64, f64); 3]) -> (f64, f64) {
-    let d1 = (s1 - s0) / (t1 - t0);
-    let d2 = (s2 - s1) / (t2 - t1);
-    let a = (d2 - d1) / (t2 - t0);
-    if !a.is_finite() || a >= 0.0 {
-        return (t1, s1);
+    /// The last downward crossing of ε by `r` (s), if `r` was ever at or above ε and is below
+    /// it now.
+    pub fn crossing(&self) -> Option<f64> {
+        self.crossing.filter(|_| self.seen_above)
     }
-    let t = (0.5 * (t0 + t1) - d1 / (2.0 * a)).clamp(t0, t2);
-    let s = s0 + d1 * (t - t0) + a * (t - t0) * (t - t1);
-    (t, s.max(s1))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    /// `A e^{−λt}|cos ωt|` sampled every `dt` from 0 to `t_end` (s).
-    fn ring_down(a: f64, lambda: f64, omega: f64, dt: f64, t_end: f64) -> Vec<(f64, f64)> {
+    /// `f(t)` sampled every `dt` from 0 to `t_end` (s).
+    fn sampled(f: impl Fn(f64) -> f64, dt: f64, t_end: f64) -> Vec<(f64, f64)> {
         (0..=(t_end / dt).round() as usize)
             .map(|k| {
                 let t = k as f64 * dt;
-                (t, a * (-lambda * t).exp() * (omega * t).cos().abs())
+                (t, f(t))
             })
             .collect()
     }
 
-    fn crossing_and_last(samples: &[(f64, f64)], eps: f64) -> (Option<f64>, f64) {
-        let mut e = Envelope::default();
+    fn crossing_and_last(samples: &[(f64, f64)], eps: f64, tau: f64) -> (Option<f64>, f64) {
+        let mut e = RingDown::new(tau);
         let mut last = 0.0;
         for &(t, s) in samples {
             e.push(t, s, eps);
@@ -99,41 +148,53 @@ mod tests {
                 last = t;
             }
         }
-        (e.crossing(eps), last)
+        (e.crossing(), last)
+    }
+
+    // the half fold's final wobble: 2 /s decay, speed peaks every 0.125 s, steps of 4.7 ms
+    const LAMBDA: f64 = 2.0;
+    const OMEGA: f64 = std::f64::consts::PI / 0.125;
+    const EPS: f64 = 5e-4;
+
+    fn ring(a: f64) -> Vec<(f64, f64)> {
+        sampled(
+            |t| a * (-LAMBDA * t).exp() * (OMEGA * t).cos().abs(),
+            0.0047,
+            6.0,
+        )
     }
 
     #[test]
-    fn a_ringing_decay_crosses_where_its_envelope_does() {
-        // the half fold's final wobble: 2 /s decay, speed peaks every 0.125 s, steps of 4.7 ms
-        let (lambda, omega, eps): (f64, f64, f64) = (2.0, std::f64::consts::PI / 0.125, 5e-4);
+    fn a_ringing_decay_crosses_where_its_mean_square_envelope_does() {
+        let tau = 0.5;
+        let lt = LAMBDA * tau;
+        let gain = (2.0 * (lt.cosh() - 1.0)).sqrt() / lt;
         for a in [0.1, 0.13, 0.2, 0.37] {
-            let exact = (a / eps).ln() / lambda;
-            let (t, _) = crossing_and_last(&ring_down(a, lambda, omega, 0.0047, 6.0), eps);
-            let t = t.expect("peaks on both sides of eps");
-            // a peak from three samples by a parabola: relative error O((ω dt)³) ≈ 3e-3 in p,
-            // 1.5e-3 s in T; the damped peaks sit off the envelope by (λ/ω)²/2 = 3e-3
-            assert!((t - exact).abs() < 3e-3, "a = {a}: {t} s against {exact} s");
+            let exact = (a * gain / EPS).ln() / LAMBDA;
+            let (t, _) = crossing_and_last(&ring(a), EPS, tau);
+            let t = t.expect("a crossing");
+            // cos² leaks through the triangle at (sin ωh/ωh)², zero at this ω; the samples'
+            // linear s² between steps of ω dt = 0.12 rad: r² off by ~(ω dt)²/12, 6e-4 s in T
+            assert!((t - exact).abs() < 2e-3, "a = {a}: {t} s against {exact} s");
         }
     }
 
     #[test]
     fn the_crossing_moves_continuously_where_the_last_exceedance_jumps() {
-        let (lambda, omega, eps): (f64, f64, f64) = (2.0, std::f64::consts::PI / 0.125, 5e-4);
-        let (mut worst_env, mut worst_last) = (0.0f64, 0.0f64);
+        let (mut worst, mut worst_last) = (0.0f64, 0.0f64);
         let mut prev: Option<(f64, f64)> = None;
-        // amplitudes 0.15 … 0.25 in steps of 0.1%: the envelope crossing moves by
-        // ln(1.001)/λ = 5e-4 s per step, the last exceedance by a peak spacing at times
+        // amplitudes 0.15 … 0.25 in steps of 0.1%: the crossing moves by ln(1.001)/λ = 5e-4 s
+        // per step, the last exceedance by a peak spacing at times
         for k in 0..=500 {
-            let a = 0.15 * 1.001f64.powi(k);
-            let (t, last) = crossing_and_last(&ring_down(a, lambda, omega, 0.005, 6.0), eps);
-            let t = t.expect("peaks on both sides of eps");
+            let (t, last) = crossing_and_last(&ring(0.15 * 1.001f64.powi(k)), EPS, 0.5);
+            let t = t.expect("a crossing");
             if let Some((t0, l0)) = prev {
-                worst_env = worst_env.max((t - t0).abs());
+                worst = worst.max((t - t0).abs());
                 worst_last = worst_last.max((last - l0).abs());
             }
             prev = Some((t, last));
         }
-        assert!(worst_env < 5e-3, "envelope crossing jumped {worst_env} s");
+        assert!(worst < 1.5e-3, "the crossing jumped {worst} s");
         assert!(
             worst_last > 0.1,
             "the literal rule did not jump ({worst_last} s)"
@@ -141,27 +202,39 @@ mod tests {
     }
 
     #[test]
-    fn a_monotone_decay_has_no_envelope_crossing() {
-        let s: Vec<(f64, f64)> = (0..1000)
-            .map(|k| (k as f64 * 0.01, (-(k as f64) * 0.01).exp()))
-            .collect();
-        assert_eq!(crossing_and_last(&s, 1e-3).0, None);
+    fn a_monotone_decay_crosses_where_its_mean_square_does() {
+        // s = e^{−t}: r(c)² = 2 e^{−2c} · 2(cosh 2h − 1)/(2h)², h = τ/2
+        let tau: f64 = 0.5;
+        let s = sampled(|t| (-t).exp(), 0.01, 10.0);
+        let exact = (2.0 * 2.0 * (tau.cosh() - 1.0) / (tau * tau)).sqrt().ln() - 1e-3f64.ln();
+        let t = crossing_and_last(&s, 1e-3, tau).0.expect("a crossing");
+        assert!((t - exact).abs() < 1e-3, "{t} s against {exact} s");
     }
 
     #[test]
-    fn the_envelope_resumes_from_its_serialised_state() {
-        let s = ring_down(0.2, 2.0, 25.0, 0.005, 6.0);
-        let mut whole = Envelope::default();
-        let mut split = Envelope::default();
+    fn no_crossing_before_the_quiet_window_or_without_a_window() {
+        let s = ring(0.2);
+        let cut: Vec<(f64, f64)> = s.iter().cloned().filter(|&(t, _)| t < 2.0).collect();
+        assert_eq!(crossing_and_last(&cut, EPS, 0.5).0, None);
+        assert_eq!(crossing_and_last(&s, EPS, 0.0).0, None);
+    }
+
+    #[test]
+    fn the_tracker_resumes_from_its_serialised_state() {
+        let s = ring(0.2);
+        let mut whole = RingDown::new(0.5);
+        let mut split = RingDown::new(0.5);
         for (k, &(t, v)) in s.iter().enumerate() {
-            whole.push(t, v, 5e-4);
-            split.push(t, v, 5e-4);
+            whole.push(t, v, EPS);
+            split.push(t, v, EPS);
             if k == 700 {
                 let json = serde_json::to_string(&split).unwrap();
                 split = serde_json::from_str(&json).unwrap();
             }
         }
         assert_eq!(whole, split);
-        assert!(whole.crossing(5e-4).is_some());
+        assert!(whole.crossing().is_some());
+        // thinned: one sample per τ/400 at most, plus the ends
+        assert!(whole.integral.len() <= 403, "{}", whole.integral.len());
     }
 }

@@ -312,8 +312,8 @@ fn stowed_folds_open_into_circles_and_settle() {
 
 #[test]
 fn peanut_deployment_converges_when_nodes_and_tolerance_are_refined_together() {
-    // measured: circularity at 0.1 s 0.953628, 0.955203, 0.955566, 0.955648 and deployment
-    // time 4.350 s for (48, 2e-5), (96, 1e-5), (192, 5e-6), (384, 2.5e-6)
+    // measured: circularity at 0.1 s 0.953626, 0.955194, 0.955539, 0.955587 and deployment
+    // time 4.393, 4.386, 4.386, 4.392 s for (48, 2e-5), (96, 1e-5), (192, 5e-6), (384, 2.5e-6)
     let mut out = Vec::new();
     for (nodes, tol) in [(48, 2e-5), (96, 1e-5)] {
         let mut s = scenario("peanut", nodes, 6.0);
@@ -336,7 +336,7 @@ fn peanut_deployment_converges_when_nodes_and_tolerance_are_refined_together() {
 #[test]
 fn half_fold_deployment_converges_when_nodes_and_tolerance_are_refined_together() {
     // the README's main job, (N, tolerance) = (128, 2e-5), (256, 1e-5), (512, 5e-6); measured:
-    // deployment time 4.920, 4.920, 4.910 s, circularity at 0.5 s 0.970662, 0.971167, 0.971220
+    // deployment time 5.106, 5.091, 5.093 s, circularity at 0.5 s 0.970683, 0.970899, 0.970168
     // (the sequence to N = 4096 is in docs/expand.md, Convergence)
     let mut rows = Vec::new();
     for (nodes, tol) in [(128, 2e-5), (256, 1e-5), (512, 5e-6)] {
@@ -403,10 +403,12 @@ fn bumped_circle(dir: &Path, n: usize, r0: f64, eps: f64, m: f64, t_end: f64) ->
 fn a_ringing_ring_deploys_where_its_envelope_falls_below_eps() {
     // an ovalled circle (m = 2) rings down under the shape damping c_s = 4 /s: its speed is
     // A e^{−λt}|cos ωt| with λ = c_s/2 plus the bending viscosity's share (c_b (m²−1)² m² /
-    // ((m²+1) ρ R⁴)/2 ≈ 0.02 /s), so T = ln(A/ε)/λ + const: over amplitudes 25% apart the
-    // deployment time steps by ln(1.25)/λ ≈ 0.11 s. The last step above ε (the seed's rule
-    // read literally) moves in steps of the peak spacing (0.133 s) instead, a staircase that
-    // leaves the line by up to half a spacing. Measured: MEASURED
+    // ((m²+1) ρ R⁴)/2 ≈ 0.04 /s), so the deployment time (src/steady.rs) is
+    // T = ln(A/ε)/λ + const: over amplitudes 25% apart it steps by ln(1.25)/λ ≈ 0.11 s. The
+    // last step above ε (the seed's rule read literally) moves in steps of the peak spacing
+    // (0.133 s) instead, a staircase that leaves the line by up to half a spacing. Measured:
+    // λ 2.06 /s, residual 4.9e-3 s; the literal times 2.22, 2.35, 2.37, 2.50, 2.63, 2.76 s
+    // (their line's residual 0.049 s)
     let d = tempfile::tempdir().unwrap();
     let (mut ln_a, mut dep, mut literal) = (Vec::new(), Vec::new(), Vec::new());
     for k in 0..6 {
