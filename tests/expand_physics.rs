@@ -458,8 +458,8 @@ fn an_overdamped_mode_creeps_back_without_ringing_at_long_steps() {
     // 0 ≤ T_mag ≤ T: the node speed is at most λ_max ε e^{−λ_min t}, λ_min = EI/c_b,
     // λ_max = λ_min + T/(c_b k²), T the hoop tension. The midpoint rule alone flips the
     // mode's end velocity each step (amplification → −1), and its speed rings above that
-    // bound (docs/expand.md, The step). Measured: 3.7e-5 m/s at 0.1 s, then decaying at
-    // 40 /s; without the correction 3.0e-3 m/s at 0.1 s, decaying at 8 /s
+    // bound (docs/expand.md, The step). Measured: 4.2e-5 m/s at 0.1 s, then decaying at
+    // 40-44 /s; without the correction 3.0e-3 m/s at 0.1 s, decaying at 8 /s
     let d = tempfile::tempdir().unwrap();
     let (n, r0, eps, m) = (1024usize, 0.5, 5e-5, 60.0);
     let mut s = bumped_circle(d.path(), n, r0, eps, m, 0.5);
