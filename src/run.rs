@@ -872,7 +872,8 @@ pub fn run_expand(
 }
 
 /// The deployment time (s) of a steady run: the last time at which √2 × the deformation speed's
-/// RMS over a centred window of `steady_hold` was at or above ε ([`crate::steady`]), or, when
+/// RMS, weighted by a triangle `steady_hold` wide centred on it, was at or above ε
+/// ([`crate::steady`]), or, when
 /// that never was (a coil starting nearly at rest) or the hold is zero, the last step at which
 /// the speed itself was. The window-mean acceleration test decides when the run stops, not
 /// this time: sampled at the outputs, it moves with the ringing's phase.
