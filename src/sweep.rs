@@ -24,8 +24,8 @@
 //! - Outputs in `OUT`: `results.csv` (one row per run: `run`, one column per axis named by its
 //!   key, then [`METRIC_COLUMNS`]; an empty cell is a missing value), `sweep.json` (the axes,
 //!   to check a rerun or a merge belongs to the same sweep) and, for a complete product sweep,
-//!   `<metric>.npy` for each of [`GRID_METRICS`]: float64, shape = the axis lengths, NaN where
-//!   the metric is missing.
+//!   `<metric>.npy` for each of [`GRID_METRICS`] ([`EXPAND_GRID_METRICS`] for an Expand sweep):
+//!   float64, shape = the axis lengths, NaN where the metric is missing.
 //! - Rows are appended as runs finish and the file is rewritten sorted at the end, so an
 //!   interrupted sweep keeps what it finished; a rerun into the same `OUT` skips the runs
 //!   already in `results.csv`.
@@ -64,8 +64,16 @@ pub const METRIC_COLUMNS: [&str; 15] = [
     "min_clearance_m",
 ];
 
-/// The metrics written as `<metric>.npy` grids by complete product sweeps.
+/// The metrics written as `<metric>.npy` grids by complete product sweeps of the rigid modes.
 pub const GRID_METRICS: [&str; 3] = ["deployment_time_s", "separation_m", "hinge_angle_deg"];
+
+/// The grids of an Expand sweep: the deployment time and the final ring's shape and tension.
+pub const EXPAND_GRID_METRICS: [&str; 4] = [
+    "deployment_time_s",
+    "circularity",
+    "radius_m",
+    "tension_max_n",
+];
 
 /// Where the runs' scenario comes from.
 #[derive(Debug, Clone, PartialEq)]
@@ -600,7 +608,7 @@ pub struct MergeOutcome {
 }
 
 /// `sweep.json`: what identifies a sweep's output (axis values as exact decimal strings).
-fn manifest(spec: &SweepSpec, shard: Option<(usize, usize)>) -> serde_json::Value {
+fn manifest(spec: &SweepSpec, shard: Option<(usize, usize)>, expand: bool) -> serde_json::Value {
     let base = match &spec.base {
         Base::Preset(n) => serde_json::json!({ "preset": n }),
         Base::Scenario(p) => serde_json::json!({ "scenario": p.display().to_string() }),
@@ -618,6 +626,8 @@ fn manifest(spec: &SweepSpec, shard: Option<(usize, usize)>) -> serde_json::Valu
         })).collect::<Vec<_>>(),
         "runs": spec.len(),
         "shard": shard.map(|(i, n)| format!("{i}/{n}")),
+        // which grids `finish` writes (the mode follows from the base and the overrides)
+        "mode": if expand { "expand" } else { "rigid" },
     })
 }
 
@@ -636,6 +646,8 @@ struct Layout {
     shape: Vec<usize>,
     runs: usize,
     product: bool,
+    /// An Expand sweep: [`EXPAND_GRID_METRICS`], else [`GRID_METRICS`].
+    expand: bool,
 }
 
 fn layout(path: &Path, m: &serde_json::Value) -> Result<Layout> {
@@ -664,11 +676,14 @@ fn layout(path: &Path, m: &serde_json::Value) -> Result<Layout> {
     }
     let runs = m.get("runs").and_then(|r| r.as_u64()).ok_or_else(bad)? as usize;
     let product = m.get("combine").and_then(|c| c.as_str()).ok_or_else(bad)? == "product";
+    // manifests before the field: the rigid grids
+    let expand = m.get("mode").and_then(|c| c.as_str()) == Some("expand");
     Ok(Layout {
         keys,
         shape,
         runs,
         product,
+        expand,
     })
 }
 
@@ -839,7 +854,12 @@ fn finish(
     let complete = rows.len() == lay.runs && (0..lay.runs).all(|i| rows.contains_key(&i));
     let mut grids = Vec::new();
     if complete && lay.product {
-        for metric in GRID_METRICS {
+        let metrics: &[&str] = if lay.expand {
+            &EXPAND_GRID_METRICS
+        } else {
+            &GRID_METRICS
+        };
+        for &metric in metrics {
             let col = columns
                 .iter()
                 .position(|c| c == metric)
@@ -903,7 +923,8 @@ pub fn run_sweep_with(
     let runs = spec.len();
     let columns = spec.columns();
     std::fs::create_dir_all(out).map_err(io_err(out))?;
-    let man = manifest(&spec, shard);
+    let expand = plans.iter().any(|p| p.scenario.mode == Mode::Expand);
+    let man = manifest(&spec, shard, expand);
     if let Some(old) = read_manifest(out)? {
         if identity(&old) != identity(&man) {
             return Err(sweep_err(

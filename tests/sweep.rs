@@ -561,9 +561,20 @@ fn an_expand_sweep_over_the_current_deploys_every_design_to_the_same_circle() {
     );
     // scratch folders of finished runs are removed
     assert!(!out.join("run_00000").exists());
-    let (shape, grid) = read_npy(&out.join("deployment_time_s.npy")).unwrap();
-    assert_eq!(shape, vec![2]);
-    assert!(grid.iter().all(|v| v.is_finite()));
+    // the grids are Expand's: the deployment time and the final ring, all filled
+    for metric in hoop::sweep::EXPAND_GRID_METRICS {
+        let (shape, grid) = read_npy(&out.join(format!("{metric}.npy"))).unwrap();
+        assert_eq!(shape, vec![2], "{metric}");
+        assert!(grid.iter().all(|v| v.is_finite()), "{metric}: {grid:?}");
+    }
+    let (_, radius) = read_npy(&out.join("radius_m.npy")).unwrap();
+    assert!(
+        radius.iter().all(|r| rel(*r, l_over_2pi) < 5e-3),
+        "{radius:?}"
+    );
+    // not the rigid modes' separation and hinge angle, which an Expand run does not have
+    assert!(!out.join("separation_m.npy").exists());
+    assert!(!out.join("hinge_angle_deg.npy").exists());
 }
 
 #[test]
