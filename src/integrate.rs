@@ -913,11 +913,11 @@ impl ExpandModel {
         let w: Vec<Vec3> = (0..n).map(|i| v1[i] - vb[i]).collect();
         // with the step size of the factorisation on both sides: the stiff limit P = I holds
         let hv = ws.viscous_h;
+        let blocks = &ws.viscous_blocks;
         let solver = ws.viscous.as_mut().ok_or(StepFail::Reject("workspace"))?;
-        let blocks = std::mem::take(&mut ws.viscous_blocks);
         let mut apply = |u: &[Vec3]| -> std::result::Result<Vec<Vec3>, StepFail> {
             let mut du = vec![Vec3::zeros(); n];
-            for (r, c, b) in &blocks {
+            for (r, c, b) in blocks {
                 du[*r] += b * u[*c];
             }
             let rhs: Vec<f64> = du.iter().flat_map(|f| (f * (0.5 * hv)).data.0[0]).collect();
@@ -928,9 +928,8 @@ impl ExpandModel {
                 .map(|i| Vec3::new(d[3 * i], d[3 * i + 1], d[3 * i + 2]))
                 .collect())
         };
-        let p2w = apply(&w).and_then(|pw| apply(&pw));
-        ws.viscous_blocks = blocks;
-        let p2w = p2w?;
+        let pw = apply(&w)?;
+        let p2w = apply(&pw)?;
         let mut imp: Vec<Vec3> = (0..n).map(|i| p2w[i] * m[i]).collect();
         remove_rigid(&mut imp, x1, m);
         for i in 0..n {

@@ -31,14 +31,13 @@ pub struct RingDown {
     /// Samples `(t, I₁, I₂)`, `I₁ = ∫_0^t s²`, `I₂ = ∫_0^t I₁`, thinned to one per τ/400,
     /// covering the last τ.
     integral: Vec<(f64, f64, f64)>,
-    /// The last sample `(t, s², I₁, I₂)`.
-    last: Option<(f64, f64, f64, f64)>,
+    /// `s²` of the last sample (its time and integrals are the last entry of `integral`).
+    last_f: f64,
     /// The last evaluation `(c, r(c))`.
     prev: Option<(f64, f64)>,
-    /// The last downward crossing of ε by `r` (s), `None` while `r` is at or above ε.
+    /// The last downward crossing of ε by `r` (s), `None` while `r` is at or above ε or never
+    /// was.
     crossing: Option<f64>,
-    /// Whether `r` has ever been evaluated at or above ε.
-    seen_above: bool,
 }
 
 impl RingDown {
@@ -55,11 +54,11 @@ impl RingDown {
         if self.tau <= 0.0 || !self.tau.is_finite() || !t.is_finite() || !s.is_finite() {
             return;
         }
-        let f = s * s;
-        let (i1, i2) = match self.last {
-            Some((t0, _, _, _)) if t <= t0 => return,
+        let (f, f0) = (s * s, self.last_f);
+        let (i1, i2) = match self.integral.last() {
+            Some(&(t0, _, _)) if t <= t0 => return,
             // s² linear over the step: I₁ quadratic, I₂ cubic
-            Some((t0, f0, i1, i2)) => {
+            Some(&(t0, i1, i2)) => {
                 let d = t - t0;
                 (
                     i1 + 0.5 * (f0 + f) * d,
@@ -68,7 +67,7 @@ impl RingDown {
             }
             None => (0.0, 0.0),
         };
-        self.last = Some((t, f, i1, i2));
+        self.last_f = f;
         // the latest sample is kept exact; thinning merges the ones before it
         let len = self.integral.len();
         if len >= 2 && t - self.integral[len - 2].0 < self.tau / 400.0 {
@@ -89,7 +88,6 @@ impl RingDown {
         let r = (2.0 * m.max(0.0)).sqrt();
         if r >= eps {
             self.crossing = None;
-            self.seen_above = true;
         } else if let Some((cp, rp)) = self.prev {
             if rp >= eps {
                 self.crossing = Some(cp + (c - cp) * (rp - eps) / (rp - r));
@@ -121,7 +119,7 @@ impl RingDown {
     /// The last downward crossing of ε by `r` (s), if `r` was ever at or above ε and is below
     /// it now.
     pub fn crossing(&self) -> Option<f64> {
-        self.crossing.filter(|_| self.seen_above)
+        self.crossing
     }
 }
 

@@ -310,27 +310,52 @@ fn stowed_folds_open_into_circles_and_settle() {
     }
 }
 
+/// The circularity at `times` (s) and the deployment time (s) of `shape` run to `t_end` (s) at
+/// each (nodes, tolerance) of `rows`, outputs every 0.05 s; each row must reach steady state.
+fn refinement_rows(
+    shape: &str,
+    t_end: f64,
+    rows: &[(usize, f64)],
+    times: &[f64],
+) -> Vec<(Vec<f64>, f64)> {
+    rows.iter()
+        .map(|&(nodes, tol)| {
+            let mut s = scenario(shape, nodes, t_end);
+            s.solver.output_every = Some(0.05);
+            s.solver.tolerance = Some(tol);
+            let (d, sum) = go(&s);
+            assert_eq!(sum["steady"], true, "{shape}, N = {nodes}: {sum}");
+            let t = series(d.path(), "t");
+            let c = series(d.path(), "circularity");
+            let at = |tq: f64| c[t.iter().position(|&x| (x - tq).abs() < 1e-6).unwrap()];
+            let dep = sum["deployment_time_s"].as_f64().unwrap();
+            (times.iter().map(|&tq| at(tq)).collect(), dep)
+        })
+        .collect()
+}
+
+/// Every quantity of consecutive rows of [`refinement_rows`] within 1%.
+fn assert_refinements_within_1pct(rows: &[(Vec<f64>, f64)]) {
+    for w in rows.windows(2) {
+        let ((c0, d0), (c1, d1)) = (&w[0], &w[1]);
+        for (a, b) in c0.iter().zip(c1) {
+            assert!((b / a - 1.0).abs() < 0.01, "{c0:?} vs {c1:?}");
+        }
+        assert!((d1 / d0 - 1.0).abs() < 0.01, "{d0} s vs {d1} s");
+    }
+}
+
 #[test]
 fn peanut_deployment_converges_when_nodes_and_tolerance_are_refined_together() {
     // measured: circularity at 0.1 s 0.953626, 0.955194, 0.955539, 0.955587 and deployment
     // time 4.393, 4.386, 4.386, 4.392 s for (48, 2e-5), (96, 1e-5), (192, 5e-6), (384, 2.5e-6)
-    let mut out = Vec::new();
-    for (nodes, tol) in [(48, 2e-5), (96, 1e-5)] {
-        let mut s = scenario("peanut", nodes, 6.0);
-        s.solver.output_every = Some(0.05);
-        s.solver.tolerance = Some(tol);
-        let (d, sum) = go(&s);
-        let t = series(d.path(), "t");
-        let c = series(d.path(), "circularity");
-        let at = |tq: f64| c[t.iter().position(|&x| (x - tq).abs() < 1e-6).unwrap()];
-        let dep = sum["deployment_time_s"].as_f64().unwrap();
-        out.push(([at(0.1), at(0.3), at(0.5), at(1.0)], dep));
-    }
-    let ((c0, d0), (c1, d1)) = (out[0], out[1]);
-    for k in 0..4 {
-        assert!((c1[k] / c0[k] - 1.0).abs() < 0.01, "{c0:?} vs {c1:?}");
-    }
-    assert!((d1 / d0 - 1.0).abs() < 0.01, "{d0} vs {d1}");
+    let rows = refinement_rows(
+        "peanut",
+        6.0,
+        &[(48, 2e-5), (96, 1e-5)],
+        &[0.1, 0.3, 0.5, 1.0],
+    );
+    assert_refinements_within_1pct(&rows);
 }
 
 #[test]
@@ -338,26 +363,13 @@ fn half_fold_deployment_converges_when_nodes_and_tolerance_are_refined_together(
     // the README's main job, (N, tolerance) = (128, 2e-5), (256, 1e-5), (512, 5e-6); measured:
     // deployment time 5.106, 5.091, 5.093 s, circularity at 0.5 s 0.970683, 0.970899, 0.970168
     // (the sequence to N = 4096 is in docs/expand.md, Convergence)
-    let mut rows = Vec::new();
-    for (nodes, tol) in [(128, 2e-5), (256, 1e-5), (512, 5e-6)] {
-        let mut s = scenario("half_fold", nodes, 8.0);
-        s.solver.output_every = Some(0.05);
-        s.solver.tolerance = Some(tol);
-        let (d, sum) = go(&s);
-        assert_eq!(sum["steady"], true, "N = {nodes}: {sum}");
-        let t = series(d.path(), "t");
-        let c = series(d.path(), "circularity");
-        let at = |tq: f64| c[t.iter().position(|&x| (x - tq).abs() < 1e-6).unwrap()];
-        let dep = sum["deployment_time_s"].as_f64().unwrap();
-        rows.push(([at(0.5), at(1.0), at(2.0)], dep));
-    }
-    for w in rows.windows(2) {
-        let ((c0, d0), (c1, d1)) = (w[0], w[1]);
-        for k in 0..3 {
-            assert!((c1[k] / c0[k] - 1.0).abs() < 0.01, "{c0:?} vs {c1:?}");
-        }
-        assert!((d1 / d0 - 1.0).abs() < 0.01, "{d0} s vs {d1} s");
-    }
+    let rows = refinement_rows(
+        "half_fold",
+        8.0,
+        &[(128, 2e-5), (256, 1e-5), (512, 5e-6)],
+        &[0.5, 1.0, 2.0],
+    );
+    assert_refinements_within_1pct(&rows);
 }
 
 #[test]
