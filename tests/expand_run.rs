@@ -1,6 +1,7 @@
 //! `hoop run` (Expand): outputs open in the usual tools, an interrupted run keeps its frames and
-//! resumes to the same result as an uninterrupted one, a folded peanut opens into a circle of
-//! radius L/2π and reaches steady state, and bad input is refused with exit code 2.
+//! resumes to the same result as an uninterrupted one, a run that diverges stops with its
+//! frames and says why, a folded peanut opens into a circle of radius L/2π and reaches steady
+//! state, and bad input is refused with exit code 2.
 mod common;
 use common::{hoop, same_last_row};
 use hoop::run::run;
@@ -49,6 +50,36 @@ fn interrupted_run_keeps_frames_and_resumes_to_the_same_state() {
     assert_eq!(npy.len(), 10 + hl + nf as usize * 48 * 3 * 8);
     let pvd = std::fs::read_to_string(part.path().join("coil.pvd")).unwrap();
     assert_eq!(pvd.matches("<DataSet").count() as u64, nf);
+}
+
+#[test]
+fn a_run_into_contact_stops_as_diverged_and_keeps_its_frames() {
+    // the half fold opens into a circle of radius 0.5 m in the plane x ≈ 0.31 m, through a
+    // fixed ring of radius 0.45 m in that plane: the wires meet (contact between coils is not
+    // modelled), measured at t = 0.051 s with 3 frames written
+    let d = tempfile::tempdir().unwrap();
+    let f = d.path().join("div.toml");
+    std::fs::write(
+        &f,
+        "[[coil]]\nnodes = 64\n[[coil]]\nradius = 0.45\ncenter = [0.31, 0.0, 0.0]\n\
+         normal = [1.0, 0.0, 0.0]\nmotion = \"fixed\"\nnodes = 64\n[solver]\nt_end = 3.0\n",
+    )
+    .unwrap();
+    let (code, _, err) = hoop(&["run", "div.toml", "--out", "o"], d.path());
+    assert_eq!(code, 3, "{err}");
+    assert!(err.contains("diverged at t =") && err.contains("closer than"), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+    let o = d.path().join("o");
+    let sum: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(o.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(sum["status"], "diverged", "{sum}");
+    assert_eq!(sum["steady"], false);
+    assert!(sum["message"].as_str().unwrap().contains("closer than"));
+    let frames = sum["frames"].as_u64().unwrap();
+    assert!(frames >= 1, "{sum}");
+    assert!(o.join(format!("frame_{:05}.vtp", frames - 1)).exists());
+    let rows = std::fs::read_to_string(o.join("timeseries.csv")).unwrap();
+    assert_eq!(rows.lines().count() as u64, frames + 1);
 }
 
 #[test]
