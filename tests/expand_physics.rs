@@ -224,6 +224,10 @@ fn kelvin_voigt_damping_decays_the_breathing_mode_at_its_rate() {
         // the dissipation is accounted for: the energy balance closes (measured 1.1e-5 damped,
         // 1.5e-4 undamped, where the oscillation keeps its amplitude)
         let eb = sum["energy_balance_error_rel"].as_f64().unwrap();
+        println!(
+            "c_a = {ca} N s: ω {w:.1} rad/s vs {omega:.1}, γ {g:.3} /s vs {gamma:.3}, \
+             energy balance {eb:.1e}"
+        );
         assert!(
             eb < if ca > 0.0 { 1e-4 } else { 1e-3 },
             "energy balance {eb}"
@@ -385,6 +389,7 @@ fn a_winding_wound_on_its_circle_deploys_free_of_bending_energy() {
         let (d, sum) = go(&s);
         assert_eq!(sum["steady"], true, "{natural:?}: {sum}");
         let ub = *series(d.path(), "bending_j").last().unwrap();
+        println!("natural radius {natural:?}: U_b {ub:.3e} J (π EI/R = {exact:.4} J)");
         match natural {
             None => assert!((ub / exact - 1.0).abs() < 0.01, "U_b {ub} J vs {exact} J"),
             Some(_) => assert!(ub < 1e-6 * exact, "U_b {ub} J (wound on its circle)"),

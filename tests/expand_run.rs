@@ -67,7 +67,10 @@ fn a_run_into_contact_stops_as_diverged_and_keeps_its_frames() {
     .unwrap();
     let (code, _, err) = hoop(&["run", "div.toml", "--out", "o"], d.path());
     assert_eq!(code, 3, "{err}");
-    assert!(err.contains("diverged at t =") && err.contains("closer than"), "{err}");
+    assert!(
+        err.contains("diverged at t =") && err.contains("closer than"),
+        "{err}"
+    );
     assert!(!err.contains("panicked"), "{err}");
     let o = d.path().join("o");
     let sum: serde_json::Value =
