@@ -12,8 +12,9 @@
 use criterion::{criterion_group, criterion_main, Criterion};
 use hoop::geometry::{folds, Polyline};
 use hoop::magnetics::mutual::mutual_force;
-use hoop::presets::preset;
-use hoop::run_rigid::{build, simulate, RigidProblem};
+use hoop::run::rigid::simulate;
+use hoop::scenario::build::{build_rigid as build, RigidProblem};
+use hoop::scenario::presets::preset;
 use hoop::scenario::Scenario;
 use hoop::Vec3;
 use std::hint::black_box;

@@ -18,27 +18,17 @@
 //! - [`report`]: the force summary behind `hoop force`, and [`validate`]: the validation table.
 #![warn(missing_docs)]
 
-pub mod bodies;
 pub mod error;
-pub mod figures;
 pub mod geometry;
 pub mod hts;
 pub mod integrate;
-pub mod kkt;
+pub mod linalg;
 pub mod magnetics;
 pub mod mechanics;
-pub mod output;
-pub mod overrides;
-pub mod params;
-pub mod presets;
-pub mod report;
-pub mod rigid;
 pub mod run;
-pub mod run_rigid;
 pub mod scenario;
-pub mod steady;
-pub mod sweep;
-pub mod validate;
+pub mod studies;
+pub mod system;
 
 pub use error::{HoopError, Result};
 

@@ -3,8 +3,8 @@
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 use hoop::geometry::{folds, mesh};
-use hoop::report::force_report;
 use hoop::scenario::{CoilSpec, Scenario};
+use hoop::studies::report::force_report;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -220,7 +220,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
                 &sets,
                 Scenario::default,
             )?;
-            print!("{}", hoop::params::params_table(&scen, &path)?);
+            print!("{}", hoop::scenario::params::params_table(&scen, &path)?);
             Ok(ExitCode::SUCCESS)
         }
     }
@@ -236,7 +236,7 @@ fn load_scenario(
     match (file, preset) {
         (Some(_), Some(_)) => anyhow::bail!("give either a scenario file or --preset, not both"),
         (None, Some(name)) => {
-            let text = hoop::presets::preset(name)?;
+            let text = hoop::scenario::presets::preset(name)?;
             let label = PathBuf::from(format!("<preset {name}>"));
             Ok((Scenario::from_toml_with(text, &label, sets)?, label))
         }
@@ -313,7 +313,7 @@ fn cmd_force(
         }
         _ => load_scenario(file, preset, sets, force_default)?,
     };
-    let coils = hoop::run_rigid::placed_coils(&scen, &path)?;
+    let coils = hoop::scenario::build::placed_coils(&scen, &path)?;
     let rep = force_report(&coils, scen.force_law);
     if json {
         println!("{}", serde_json::to_string_pretty(&rep)?);
@@ -360,7 +360,7 @@ fn cmd_force(
 }
 
 fn cmd_validate(json: bool, quick: bool) -> Result<ExitCode> {
-    let rows = hoop::validate::run_all(quick);
+    let rows = hoop::studies::validate::run_all(quick);
     let all = rows.iter().all(|r| r.pass);
     if json {
         println!("{}", serde_json::to_string_pretty(&rows)?);
@@ -436,11 +436,16 @@ fn cmd_run(
             if scenario.is_some() || preset.is_some() || !sets.is_empty() {
                 anyhow::bail!("--resume DIR continues the saved scenario; give no SCENARIO, --preset or --set");
             }
-            let (s, p) = hoop::run::saved_scenario(d)?;
+            let (s, p) = hoop::run::checkpoint::saved_scenario(d)?;
             (s, p, d.to_path_buf(), true)
         }
         None => {
-            let (s, p) = load_scenario(scenario, preset, sets, hoop::run::default_scenario)?;
+            let (s, p) = load_scenario(
+                scenario,
+                preset,
+                sets,
+                hoop::scenario::presets::default_scenario,
+            )?;
             (s, p, out.to_path_buf(), false)
         }
     };
@@ -535,12 +540,12 @@ fn cmd_run(
 fn cmd_figures(out: &Path, only: Option<&str>) -> Result<ExitCode> {
     std::fs::create_dir_all(out).with_context(|| format!("{}: cannot create", out.display()))?;
     let started = std::time::Instant::now();
-    let figs = hoop::figures::all(out, only, |n| eprintln!("hoop figures: figure {n}"))?;
+    let figs = hoop::studies::figures::all(out, only, |n| eprintln!("hoop figures: figure {n}"))?;
     if figs.is_empty() {
         anyhow::bail!(
             "--only {}: no such figure; the figures are {}",
             only.unwrap_or(""),
-            hoop::figures::NUMBERS.join(", ")
+            hoop::studies::figures::NUMBERS.join(", ")
         );
     }
     for f in &figs {
@@ -565,7 +570,9 @@ fn cmd_figures(out: &Path, only: Option<&str>) -> Result<ExitCode> {
         entries.extend(old.into_iter().filter(|v| !fresh.contains(&number(v))));
         let rank = |v: &serde_json::Value| {
             let n = number(v);
-            hoop::figures::NUMBERS.iter().position(|k| n.starts_with(k))
+            hoop::studies::figures::NUMBERS
+                .iter()
+                .position(|k| n.starts_with(k))
         };
         entries.sort_by_key(rank);
     }
@@ -622,7 +629,7 @@ fn cmd_sweep(
     );
     let started = std::time::Instant::now();
     let last_log = std::sync::Mutex::new(0.0f64);
-    let o = hoop::sweep::run_sweep_with(sweep, sets, out, jobs, shard, |done, total| {
+    let o = hoop::studies::sweep::run_sweep_with(sweep, sets, out, jobs, shard, |done, total| {
         if tty {
             bar.set_length(total as u64);
             bar.set_position(done as u64);
@@ -654,7 +661,7 @@ fn cmd_sweep(
 }
 
 fn cmd_sweep_merge(dirs: &[PathBuf], out: &Path) -> Result<ExitCode> {
-    let m = hoop::sweep::merge(dirs, out)?;
+    let m = hoop::studies::sweep::merge(dirs, out)?;
     println!(
         "{}: {} of {} runs from {} folders; {}",
         out.display(),

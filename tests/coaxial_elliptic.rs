@@ -1,7 +1,7 @@
 //! Biot-Savart force between coaxial loops (R = 0.5 m, 0.49 m, 2000 nodes each) equals Maxwell's
 //! elliptic-integral force to 1e-5 relative from 0.05 m to 10 m.
 use hoop::magnetics::exact::coaxial_force;
-use hoop::validate::coaxial_biot_savart;
+use hoop::studies::validate::coaxial_biot_savart;
 
 #[test]
 fn coaxial_force_matches_elliptic_integrals() {

@@ -2,7 +2,7 @@
 //! inextensible segments hold their length; linear and angular momentum are conserved with
 //! damping on; the integrator's energy error falls with the tolerance; stiff elastic segments
 //! run at steps far beyond the explicit CFL limit.
-use hoop::integrate::{CurrentMode, SelfForceModel};
+use hoop::magnetics::laws::{CurrentMode, SelfForceModel};
 use hoop::run::{run, Status};
 use hoop::scenario::{CoilSpec, Scenario};
 use std::path::Path;

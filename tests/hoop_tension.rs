@@ -3,7 +3,7 @@
 //! exclusion drifts by more than 10% over the same range.
 use hoop::magnetics::exact::ring_hoop_tension;
 use hoop::magnetics::self_force::Exclusion;
-use hoop::validate::ring_tension;
+use hoop::studies::validate::ring_tension;
 
 const NODES: [usize; 7] = [64, 128, 256, 512, 1024, 2048, 4096];
 

@@ -5,7 +5,7 @@
 use hoop::geometry::folds;
 use hoop::geometry::Polyline;
 use hoop::magnetics::self_force::{normal_force_density, self_force, SelfForceParams};
-use hoop::validate::inflection_offset_of;
+use hoop::studies::validate::inflection_offset_of;
 use std::f64::consts::PI;
 
 fn offset(shape: &str, n: usize, r_over_a: f64) -> f64 {

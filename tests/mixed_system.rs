@@ -2,8 +2,9 @@
 //! by the Expand step. Total linear and angular momentum are conserved; a rigid coil moved by
 //! the Expand integrator follows the rigid solver's trajectory for the same two coils.
 mod common;
-use hoop::integrate::{State, Workspace};
+use hoop::integrate::flexible::Workspace;
 use hoop::scenario::Scenario;
+use hoop::system::flexible::State;
 use hoop::Vec3;
 use std::path::Path;
 
@@ -33,7 +34,7 @@ mass = 0.5
     ))
 }
 
-fn momenta(p: &hoop::run::ExpandProblem, st: &State) -> (Vec3, Vec3) {
+fn momenta(p: &hoop::scenario::build::ExpandProblem, st: &State) -> (Vec3, Vec3) {
     let m = &p.model;
     let (mut lin, mut ang) = (Vec3::zeros(), Vec3::zeros());
     for ((x, v), mi) in st.x.iter().zip(&st.v).zip(&m.mech.mass) {
@@ -52,10 +53,10 @@ fn a_flexible_and_a_tilted_rigid_coil_conserve_momentum() {
     // a peanut opening under a tilted, off-centre ring with the opposite current: the ring is
     // pushed away and set turning, the peanut pushed the other way; damping on
     let s = peanut_under_a_ring(64, 48, "");
-    let p = hoop::run::build(&s, Path::new("<test>")).unwrap();
+    let p = hoop::scenario::build::build_expand(&s, Path::new("<test>")).unwrap();
     let m = &p.model;
     let mut ws = Workspace::default();
-    let mut st = m.initial_state(&p.x0, &mut ws).unwrap();
+    let mut st = m.initial_state(&p.x0).unwrap();
     let (mut pmax, mut lmax): (f64, f64) = (0.0, 0.0);
     let (mut perr, mut lerr): (f64, f64) = (0.0, 0.0);
     while st.t < 0.3 {
@@ -102,10 +103,10 @@ motion = "free"
     let se = scenario(&format!(
         "mode = \"expand\"\n{coils}\n[solver]\ntolerance = 1e-7\n"
     ));
-    let p = hoop::run::build(&se, Path::new("<test>")).unwrap();
+    let p = hoop::scenario::build::build_expand(&se, Path::new("<test>")).unwrap();
     let m = &p.model;
     let mut ws = Workspace::default();
-    let mut st = m.initial_state(&p.x0, &mut ws).unwrap();
+    let mut st = m.initial_state(&p.x0).unwrap();
     while st.t < t_end - 1e-12 {
         st.dt = st.dt.min(t_end - st.t);
         m.step(&mut st, &mut ws).unwrap();
@@ -123,9 +124,9 @@ motion = "free"
         "mode = \"free\"\n{}\n[solver]\nt_end = {t_end}\nsteady_hold = 1e9\n",
         coils.replace("motion = \"free\"", "")
     ));
-    let pr = hoop::run_rigid::build(&sr, Path::new("<test>")).unwrap();
+    let pr = hoop::scenario::build::build_rigid(&sr, Path::new("<test>")).unwrap();
     let mut last = None;
-    hoop::run_rigid::simulate_observed(&pr, |_, s| last = Some(s.clone()));
+    hoop::run::rigid::simulate_observed(&pr, |_, s| last = Some(s.clone()));
     let sr_end = last.unwrap();
     assert!(
         (sr_end.t - t_end).abs() < 1e-9,
@@ -148,7 +149,11 @@ fn a_mixed_run_resumes_to_the_same_state() {
     let (full, _) = common::run_full(&s);
     let part = common::run_interrupted(&s, 0.07);
     assert_eq!(
-        hoop::run::saved_scenario(part.path()).unwrap().0.coil.len(),
+        hoop::run::checkpoint::saved_scenario(part.path())
+            .unwrap()
+            .0
+            .coil
+            .len(),
         2
     );
     common::resume(part.path());
@@ -162,7 +167,7 @@ fn separate_through_the_expand_integrator_follows_the_rigid_mode() {
     // the Separate baseline (two axial coils, three tethers) as the rigid part of an Expand
     // run, beside a flexible coil 50 m away carrying 1 µA (no coupling to speak of): the same
     // split step and rigid stage, so the same trajectory as the rigid mode, tether events and all
-    let base = hoop::presets::preset("separate-baseline").unwrap();
+    let base = hoop::scenario::presets::preset("separate-baseline").unwrap();
     let flexible = "[[coil]]\nname = \"flexible\"\nshape = \"circle\"\nradius = 0.05\nnodes = 16\n\
                     center = [50.0, 0.0, 0.0]\ncurrent = 1e-6\nturns = 1.0\n\n";
     let k = base.find("[[coil]]").unwrap();
@@ -173,11 +178,11 @@ fn separate_through_the_expand_integrator_follows_the_rigid_mode() {
         &base[k..].replace("t_end = 400.0", "tolerance = 1e-7\ndt_max = 0.5\n")
     )
     .replace("mode = \"separate\"", "mode = \"expand\"");
-    let p = hoop::run::build(&scenario(&text), Path::new("<test>")).unwrap();
+    let p = hoop::scenario::build::build_expand(&scenario(&text), Path::new("<test>")).unwrap();
     let m = &p.model;
     assert_eq!(m.rigid.tethers.len(), 3);
     let mut ws = Workspace::default();
-    let mut st = m.initial_state(&p.x0, &mut ws).unwrap();
+    let mut st = m.initial_state(&p.x0).unwrap();
     while st.t < t_end - 1e-12 {
         st.dt = st.dt.min(t_end - st.t);
         m.step(&mut st, &mut ws).unwrap();
@@ -191,9 +196,9 @@ fn separate_through_the_expand_integrator_follows_the_rigid_mode() {
         "solver.dt_max=0.5".into(),
     ];
     let sr = Scenario::from_toml_with(base, Path::new("<test>"), &sets).unwrap();
-    let pr = hoop::run_rigid::build(&sr, Path::new("<test>")).unwrap();
+    let pr = hoop::scenario::build::build_rigid(&sr, Path::new("<test>")).unwrap();
     let mut last = None;
-    hoop::run_rigid::simulate_observed(&pr, |_, s| last = Some(s.clone()));
+    hoop::run::rigid::simulate_observed(&pr, |_, s| last = Some(s.clone()));
     let sr_end = last.unwrap();
     let d_rigid = sr_end.bodies[1].c[2] - sr_end.bodies[0].c[2];
     eprintln!(

@@ -4,9 +4,10 @@
 
 use hoop::geometry::Polyline;
 use hoop::magnetics::{dipole, exact, mutual};
-use hoop::presets::preset;
+use hoop::run::rigid::simulate;
 use hoop::run::Status;
-use hoop::run_rigid::{build, simulate, RigidProblem};
+use hoop::scenario::build::{build_rigid as build, RigidProblem};
+use hoop::scenario::presets::preset;
 use hoop::scenario::Scenario;
 use hoop::Vec3;
 use std::path::Path;
@@ -249,7 +250,7 @@ fn stiff_tethers_bounce_with_located_events_and_conserve_energy() {
 }
 
 /// An implicit run takes fewer than a fifth of the steps an explicit method needs.
-fn assert_far_below_explicit(m: &hoop::run_rigid::RigidMetrics, explicit_steps: f64) {
+fn assert_far_below_explicit(m: &hoop::run::rigid::RigidMetrics, explicit_steps: f64) {
     assert!(
         (m.steps as f64) < 0.2 * explicit_steps,
         "{} steps vs explicit {explicit_steps:.0}",
@@ -417,7 +418,7 @@ fn rigid_and_stiff_flexible_coils_follow_the_same_trajectory() {
     flex.coil[0].shape_damping = 0.0;
     flex.coil[0].damping = 0.0;
     flex.solver.tolerance = Some(1e-5);
-    let mut prob = hoop::run::build(&flex, path).unwrap();
+    let mut prob = hoop::scenario::build::build_expand(&flex, path).unwrap();
     let fixed_coil = Scenario {
         coil: vec![fixed],
         ..Scenario::default()
@@ -426,8 +427,8 @@ fn rigid_and_stiff_flexible_coils_follow_the_same_trajectory() {
     .unwrap()
     .remove(0);
     prob.model.external = vec![(fixed_coil.geometry.clone(), fixed_coil.current_eff_a)];
-    let mut ws = hoop::integrate::Workspace::default();
-    let mut st = prob.model.initial_state(&prob.x0, &mut ws).unwrap();
+    let mut ws = hoop::integrate::flexible::Workspace::default();
+    let mut st = prob.model.initial_state(&prob.x0).unwrap();
     while st.t < 2.0 - 1e-12 {
         st.dt = st.dt.min(2.0 - st.t);
         prob.model.step(&mut st, &mut ws).unwrap();

@@ -2,8 +2,8 @@
 //! resume after an interruption, and bad input.
 mod common;
 use common::hoop;
-use hoop::presets::preset;
 use hoop::run::{run, Status};
+use hoop::scenario::presets::preset;
 use hoop::scenario::Scenario;
 use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -109,7 +109,7 @@ fn an_interrupted_rigid_run_resumes_to_the_same_result() {
     .unwrap();
     assert_eq!(first.status, Status::Interrupted);
     assert_eq!(first.summary["status"], "interrupted");
-    let (saved, sp) = hoop::run::saved_scenario(&dir).unwrap();
+    let (saved, sp) = hoop::run::checkpoint::saved_scenario(&dir).unwrap();
     let second = run(&saved, &sp, &dir, true, &never, |_, _| {}).unwrap();
     assert_eq!(second.status, Status::Finished);
     let a = whole.summary["final"]["separation_m"].as_f64().unwrap();
@@ -232,7 +232,7 @@ fn seed_damping_formula_is_a_dashpot_of_b_over_root_3_for_coaxial_motion() {
         sets.extend(extra.iter().map(|s| s.to_string()));
         let s =
             Scenario::from_toml_with(preset("separate-baseline").unwrap(), path, &sets).unwrap();
-        hoop::run_rigid::simulate(&hoop::run_rigid::build(&s, path).unwrap())
+        hoop::run::rigid::simulate(&hoop::scenario::build::build_rigid(&s, path).unwrap())
     };
     let b = 2.0 / 3.0;
     let seed = go(&["tethers.damping_model=seed"]);
@@ -263,7 +263,7 @@ fn asymmetric_start_settles_at_the_symmetric_equilibrium() {
             "solver.steady_hold=1e9".to_string(),
         ];
         let s = Scenario::from_toml_with(preset("unfold-baseline").unwrap(), path, &sets).unwrap();
-        hoop::run_rigid::simulate(&hoop::run_rigid::build(&s, path).unwrap())
+        hoop::run::rigid::simulate(&hoop::scenario::build::build_rigid(&s, path).unwrap())
     };
     let (a, b) = (go("symmetric"), go("asymmetric"));
     let (ea, eb) = (a.hinge_angle_deg.unwrap(), b.hinge_angle_deg.unwrap());

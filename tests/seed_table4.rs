@@ -1,6 +1,6 @@
 //! Seed Table 4 (dipole vs Biot-Savart force between coils of 1 m and 0.98 m diameter)
 //! reproduced within 0.3 percentage points at every distance.
-use hoop::validate::table4;
+use hoop::studies::validate::table4;
 
 #[test]
 fn table4_within_three_tenths_of_a_point() {

@@ -3,10 +3,10 @@
 //! trends (Figures 32–34 and 39).
 
 mod common;
-use hoop::params::{groups, params_table, to_sets, varied_key};
-use hoop::presets::preset;
+use hoop::scenario::params::{groups, params_table, to_sets, varied_key};
+use hoop::scenario::presets::preset;
 use hoop::scenario::Scenario;
-use hoop::sweep::{merge, plan, read_npy, run_sweep, SweepSpec};
+use hoop::studies::sweep::{merge, plan, read_npy, run_sweep, SweepSpec};
 use std::path::{Path, PathBuf};
 
 fn scen(name: &str, sets: &[String]) -> Scenario {
@@ -49,7 +49,7 @@ fn num(cell: &str) -> f64 {
 fn groups_reproduce_the_seed_table_8_baselines() {
     let p = Path::new("<test>");
     let s = groups(&scen("separate-baseline", &[]), p).unwrap();
-    let get = |g: &hoop::params::Groups, k: &str| g.get(k).unwrap();
+    let get = |g: &hoop::scenario::params::Groups, k: &str| g.get(k).unwrap();
     // exact values from the presets: 9000 A, 10.2 kg, R = 0.5 m, k = 0.1, b = 2/3
     assert!(rel(get(&s, "gamma"), 1e-7 * 9000.0 * 9000.0 / (10.2 * 0.5)) < 1e-12);
     assert!(rel(get(&s, "k*"), 0.1 / 10.2) < 1e-12);
@@ -562,7 +562,7 @@ fn an_expand_sweep_over_the_current_deploys_every_design_to_the_same_circle() {
     // scratch folders of finished runs are removed
     assert!(!out.join("run_00000").exists());
     // the grids are Expand's: the deployment time and the final ring, all filled
-    for metric in hoop::sweep::EXPAND_GRID_METRICS {
+    for metric in hoop::studies::sweep::EXPAND_GRID_METRICS {
         let (shape, grid) = read_npy(&out.join(format!("{metric}.npy"))).unwrap();
         assert_eq!(shape, vec![2], "{metric}");
         assert!(grid.iter().all(|v| v.is_finite()), "{metric}: {grid:?}");

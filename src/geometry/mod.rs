@@ -5,6 +5,7 @@
 
 pub mod folds;
 pub mod mesh;
+pub mod rigid_motion;
 pub mod spline;
 
 use crate::error::{HoopError, Result};
@@ -384,6 +385,38 @@ pub fn min_clearance(coil: &Polyline, arc_gap_m: f64, search_radius_m: f64) -> O
         }
     }
     best
+}
+
+/// The turning angle between unit tangents `a` and `b` (rad, in [0, π]), by `atan2` (accurate
+/// near 0 and π).
+pub fn turning_angle(a: &Vec3, b: &Vec3) -> f64 {
+    a.cross(b).norm().atan2(a.dot(b))
+}
+
+/// Radius of the best-fit circle of points in the plane normal to `n` (algebraic fit), m.
+pub fn best_fit_radius(x: &[Vec3], n: Vec3) -> f64 {
+    let c: Vec3 = x.iter().sum::<Vec3>() / x.len() as f64;
+    let u = if n.x.abs() < 0.9 {
+        Vec3::x()
+    } else {
+        Vec3::y()
+    };
+    let e1 = (u - n * n.dot(&u)).normalize();
+    let e2 = n.cross(&e1);
+    let mut a = nalgebra::Matrix3::<f64>::zeros();
+    let mut b = nalgebra::Vector3::<f64>::zeros();
+    for p in x {
+        let d = p - c;
+        let (px, py) = (d.dot(&e1), d.dot(&e2));
+        let row = nalgebra::Vector3::new(px, py, 1.0);
+        let rhs = -(px * px + py * py);
+        a += row * row.transpose();
+        b += row * rhs;
+    }
+    match a.lu().solve(&b) {
+        Some(s) => (0.25 * (s[0] * s[0] + s[1] * s[1]) - s[2]).max(0.0).sqrt(),
+        None => f64::NAN,
+    }
 }
 
 #[cfg(test)]

@@ -378,7 +378,7 @@ mod tests {
     use super::*;
 
     fn ring(r: f64, n: usize) -> Vec<Vec3> {
-        crate::validate::circle_nodes(r, n, 0.0)
+        crate::studies::validate::circle_nodes(r, n, 0.0)
     }
 
     #[test]
@@ -407,7 +407,7 @@ mod tests {
     #[test]
     fn gradient_matches_finite_differences_on_a_fold() {
         // a perturbed half fold: near, blended and far pairs (the `hoop validate` row)
-        let rows = crate::validate::consistent(&[], &[]);
+        let rows = crate::studies::validate::consistent(&[], &[]);
         assert_eq!(rows.len(), 1);
         assert!(rows[0].pass, "{:?}", rows[0]);
     }

@@ -6,10 +6,13 @@
 //! - [`consistent`]: the energy-consistent self-force, the exact gradient of a discrete inductance.
 //! - [`dipole`]: point-dipole force and torque (seed §3.4.1, §3.4.5).
 //! - [`exact`]: closed-form references (elliptic integrals, on-axis field, hoop tension).
+//! - [`laws`]: the choices a scenario makes: force law between coils, self-force model,
+//!   current law.
 
 pub mod consistent;
 pub mod dipole;
 pub mod exact;
 pub mod kernel;
+pub mod laws;
 pub mod mutual;
 pub mod self_force;

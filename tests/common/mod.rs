@@ -64,7 +64,7 @@ pub fn run_interrupted(s: &hoop::scenario::Scenario, t_stop: f64) -> tempfile::T
 /// Resume the run in `dir` from its checkpoint to its end.
 pub fn resume(dir: &Path) -> hoop::run::Outcome {
     let never = std::sync::atomic::AtomicBool::new(false);
-    let (s, p) = hoop::run::saved_scenario(dir).expect("saved scenario");
+    let (s, p) = hoop::run::checkpoint::saved_scenario(dir).expect("saved scenario");
     let o = hoop::run::run(&s, &p, dir, true, &never, |_, _| {}).expect("resume");
     assert_eq!(o.status, hoop::run::Status::Finished, "{:?}", o.message);
     o

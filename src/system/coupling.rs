@@ -1,8 +1,8 @@
 //! Rigid coils moving with a flexible coil in the Expand integrator: a mixed system.
 //!
-//! A rigid coil is the same [`crate::rigid::Body`] as in the rigid modes (the Core node loop
+//! A rigid coil is the same [`crate::system::rigid::Body`] as in the rigid modes (the Core node loop
 //! moved by its centre and a unit quaternion, seed §3.1.2, or along its axis), collected with
-//! its tethers in a [`RigidSystem`]. Inside [`crate::integrate::ExpandModel::step`] it takes
+//! its tethers in a [`RigidSystem`]. Inside [`crate::system::flexible::ExpandModel::step`] it takes
 //! the Strang splitting's two half kicks by the flexible coil's forces and, between them, the
 //! implicit midpoint stage of the rigid coils ([`RigidSystem::stage`]: the forces among them,
 //! tethers, free rotation): the same stage that moves a rigid-only system. The node forces come from the same Biot-Savart engine
@@ -13,7 +13,7 @@
 
 use crate::geometry::Polyline;
 use crate::magnetics::mutual::{mutual_force, mutual_inductance};
-use crate::rigid::{RigidState, RigidSystem, Wrench};
+use crate::system::rigid::{RigidState, RigidSystem, Wrench};
 use crate::Vec3;
 
 /// World node positions (m) of every body.

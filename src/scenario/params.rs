@@ -6,7 +6,7 @@
 //! first two coils (equal to the coil mass when they are equal, so the relative coordinate obeys
 //! the seed's equation exactly), and `I_hinge` the mean moment of inertia of the hinged panels
 //! about the hinge (`I_hinge = m_coil (R²/2 + arm²) + panel_mass panel_length²/3`, as built from
-//! the nodes by [`crate::run_rigid::build`]). `I_eff,i = current × turns` of coil `i`; the groups
+//! the nodes by [`crate::scenario::build::build_rigid`]). `I_eff,i = current × turns` of coil `i`; the groups
 //! use `|I_eff,0 I_eff,1|` (the sign only chooses repulsion or attraction).
 //!
 //! | group | definition | mode | realised by varying (one key) |
@@ -149,7 +149,7 @@ pub fn dimensional(scen: &Scenario, path: &Path) -> Result<Dimensional> {
              (docs/trades.md derives the Expand groups)",
         ));
     }
-    let prob = crate::run_rigid::build(scen, path)?;
+    let prob = crate::scenario::build::build_rigid(scen, path)?;
     let bodies = &prob.system.bodies;
     let c = &scen.coil;
     let radius_m = c[0].radius;
@@ -165,7 +165,7 @@ pub fn dimensional(scen: &Scenario, path: &Path) -> Result<Dimensional> {
         let h = scen.hinge.clone().unwrap_or_default();
         let hinged: Vec<f64> = bodies
             .iter()
-            .filter(|b| matches!(b.joint, crate::rigid::Joint::Hinge { .. }))
+            .filter(|b| matches!(b.joint, crate::system::rigid::Joint::Hinge { .. }))
             .map(|b| b.inertia_hinge)
             .collect();
         let i_h = hinged.iter().sum::<f64>() / hinged.len().max(1) as f64;

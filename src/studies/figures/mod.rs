@@ -8,10 +8,11 @@
 use crate::error::{HoopError, Result};
 use crate::geometry::Polyline;
 use crate::magnetics::{dipole, mutual};
-use crate::presets::preset;
-use crate::rigid::{RigidState, RigidSystem};
-use crate::run_rigid::{build, hinge_angle, separation, simulate, simulate_observed};
+use crate::run::rigid::{hinge_angle, separation, simulate, simulate_observed};
+use crate::scenario::build::build_rigid as build;
+use crate::scenario::presets::preset;
 use crate::scenario::Scenario;
+use crate::system::rigid::{RigidState, RigidSystem};
 use crate::Vec3;
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -31,7 +32,7 @@ static FONT: std::sync::Once = std::sync::Once::new();
 
 fn register_font() {
     FONT.call_once(|| {
-        let bytes: &'static [u8] = include_bytes!("figures/DejaVuSans.ttf");
+        let bytes: &'static [u8] = include_bytes!("DejaVuSans.ttf");
         // a font that fails to parse leaves text undrawn; the plots themselves still work
         let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, bytes);
     });
@@ -537,7 +538,7 @@ pub fn fig18_22(out: &Path) -> Result<Vec<Figure>> {
 pub fn fig24(out: &Path) -> Result<Vec<Figure>> {
     let mut figs = Vec::new();
     for (k, shape) in ["peanut", "asymmetric"].iter().enumerate() {
-        let x = crate::scenario::builtin_shape(
+        let x = crate::scenario::build::builtin_shape(
             shape,
             0.5,
             128,
@@ -601,9 +602,9 @@ pub fn fig25(out: &Path) -> Result<Vec<Figure>> {
     s.coil[0].nodes = 64;
     s.solver.t_end = Some(3.0);
     let p = Path::new("<figures>");
-    let prob = crate::run::build(&s, p)?;
-    let mut ws = crate::integrate::Workspace::default();
-    let mut st = prob.model.initial_state(&prob.x0, &mut ws)?;
+    let prob = crate::scenario::build::build_expand(&s, p)?;
+    let mut ws = crate::integrate::flexible::Workspace::default();
+    let mut st = prob.model.initial_state(&prob.x0)?;
     let times = [0.0, 0.3, 0.6, 1.0, 1.5, 3.0];
     let mut lines = Vec::new();
     for (k, &t) in times.iter().enumerate() {
@@ -674,17 +675,17 @@ pub fn all(out: &Path, only: Option<&str>, started: impl Fn(&str)) -> Result<Vec
 }
 
 /// A metric of one rigid run, for the trade figures.
-type Metric = fn(&crate::run_rigid::RigidMetrics, f64) -> Option<f64>;
+type Metric = fn(&crate::run::rigid::RigidMetrics, f64) -> Option<f64>;
 
-fn deployment_time(m: &crate::run_rigid::RigidMetrics, _r: f64) -> Option<f64> {
+fn deployment_time(m: &crate::run::rigid::RigidMetrics, _r: f64) -> Option<f64> {
     m.deployment_time_s
 }
 
-fn l_eq(m: &crate::run_rigid::RigidMetrics, r: f64) -> Option<f64> {
+fn l_eq(m: &crate::run::rigid::RigidMetrics, r: f64) -> Option<f64> {
     m.steady.then_some(m.separation_m / r)
 }
 
-fn theta_eq(m: &crate::run_rigid::RigidMetrics, _r: f64) -> Option<f64> {
+fn theta_eq(m: &crate::run::rigid::RigidMetrics, _r: f64) -> Option<f64> {
     if m.steady {
         m.hinge_angle_deg
     } else {
@@ -692,7 +693,7 @@ fn theta_eq(m: &crate::run_rigid::RigidMetrics, _r: f64) -> Option<f64> {
     }
 }
 
-fn separation_time(m: &crate::run_rigid::RigidMetrics, _r: f64) -> Option<f64> {
+fn separation_time(m: &crate::run::rigid::RigidMetrics, _r: f64) -> Option<f64> {
     m.separation_time_s
 }
 
@@ -702,12 +703,12 @@ fn text_of(s: &Scenario) -> Result<String> {
 }
 
 /// One run of a trade: the preset with `fixed` overrides, then each `(group, value)` realised
-/// in order by [`crate::params::to_sets`].
+/// in order by [`crate::scenario::params::to_sets`].
 fn trade_run(name: &str, fixed: &[String], groups: &[(&str, f64)], metric: Metric) -> Result<f64> {
     let p = Path::new("<figures>");
     let mut s = scenario(name, fixed)?;
     for (g, v) in groups {
-        let sets = crate::params::to_sets(&s, p, g, *v)?;
+        let sets = crate::scenario::params::to_sets(&s, p, g, *v)?;
         s = Scenario::from_toml_with(&text_of(&s)?, p, &sets)?;
     }
     let prob = build(&s, p)?;
@@ -767,7 +768,7 @@ pub fn trades(out: &Path, only: Option<&str>, points: usize) -> Result<Vec<Figur
     let base = |preset_name: &str, g: &str| -> Result<f64> {
         let p = Path::new("<figures>");
         let s = scenario(preset_name, &[])?;
-        crate::params::groups(&s, p)?
+        crate::scenario::params::groups(&s, p)?
             .get(g)
             .ok_or_else(|| HoopError::param(g, "not a group of the preset"))
     };
@@ -1099,7 +1100,7 @@ pub fn trades(out: &Path, only: Option<&str>, points: usize) -> Result<Vec<Figur
                 text.push_str(&format!("\"{}\",{x:.9e},{y:.9e}\n", l.label));
             }
         }
-        std::fs::write(&csv, text).map_err(crate::output::io(&csv))?;
+        std::fs::write(&csv, text).map_err(crate::run::output::io(&csv))?;
         let mut files = files;
         files.push(csv);
         figs.push(Figure {

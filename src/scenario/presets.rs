@@ -5,6 +5,7 @@
 //! `0.1 (0.5²/2 + 10²) + 10 · 20²/3 = 1343.35 kg m²`. In both the currents of the two coils
 //! circulate in opposite senses, so the coils repel.
 
+use super::Scenario;
 use crate::error::{HoopError, Result};
 
 /// Names accepted by `--preset`.
@@ -133,4 +134,14 @@ pub fn preset(name: &str) -> Result<&'static str> {
             ),
         )),
     }
+}
+/// The default scenario of `hoop run`: the half fold of a 1 m coil.
+pub fn default_scenario() -> Scenario {
+    let mut s = Scenario::default();
+    s.coil[0].shape = Some("half_fold".into());
+    s.coil[0].nodes = 128;
+    s.coil[0].name = Some("half_fold".into());
+    s.solver.t_end = Some(6.0);
+    s.solver.output_every = Some(0.05);
+    s
 }

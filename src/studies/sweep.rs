@@ -1,6 +1,6 @@
 //! Parameter sweeps (seed chapter 4 trade studies): a `SWEEP.toml` names a base scenario and
 //! axes of values; every combination is run in parallel (rigid modes without outputs,
-//! [`crate::run_rigid::simulate`]; Expand as a full [`crate::run::run`] in a scratch folder
+//! [`crate::run::rigid::simulate`]; Expand as a full [`crate::run::run`] in a scratch folder
 //! `OUT/run_NNNNN`, removed unless the run diverged) and its metrics written to one CSV, plus
 //! NumPy grids of the main metrics for product sweeps.
 //!
@@ -9,7 +9,7 @@
 //! set = ["solver.steady_hold=1e9"]  # optional overrides applied to every run
 //! combine = "product"               # or "zip" (axes of equal length, taken together)
 //! [[axis]]
-//! key = "tethers.damping"           # a scenario key (as for --set) or a group (crate::params)
+//! key = "tethers.damping"           # a scenario key (as for --set) or a group (crate::scenario::params)
 //! values = [0.1, 0.2]               # or linspace = [a, b, n], or logspace = [a, b, n]
 //! [[axis]]
 //! key = "gamma"
@@ -19,7 +19,7 @@
 //! - Runs are numbered `0..N` in row-major order of the product (first axis slowest); with
 //!   `zip`, run `i` takes value `i` of every axis.
 //! - Each run's overrides are: `set`, then the axes that are scenario keys, then the group axes in
-//!   file order, each group realised by [`crate::params::to_sets`] on the scenario as modified by
+//!   file order, each group realised by [`crate::scenario::params::to_sets`] on the scenario as modified by
 //!   everything before it (so a group sees the masses and radius the run uses).
 //! - Outputs in `OUT`: `results.csv` (one row per run: `run`, one column per axis named by its
 //!   key, then [`METRIC_COLUMNS`]; an empty cell is a missing value), `sweep.json` (the axes,
@@ -33,9 +33,9 @@
 //!   joins the shards' folders.
 
 use crate::error::{HoopError, Result};
-use crate::params;
+use crate::run::rigid::RigidMetrics;
 use crate::run::Status;
-use crate::run_rigid::RigidMetrics;
+use crate::scenario::params;
 use crate::scenario::{Mode, Scenario};
 use serde::Deserialize;
 use std::collections::BTreeMap;
@@ -244,7 +244,7 @@ impl SweepSpec {
                 ))
             }
             (Some(name), None) => {
-                let text = crate::presets::preset(&name).map_err(|e| {
+                let text = crate::scenario::presets::preset(&name).map_err(|e| {
                     let why = match e {
                         HoopError::Parameter { reason, .. } => reason,
                         other => other.to_string(),
@@ -557,9 +557,9 @@ pub fn plan(spec: &SweepSpec) -> Result<Vec<RunPlan>> {
                 }
             }
             if scen.mode == Mode::Expand {
-                crate::run::build(&scen, &spec.base_path).map_err(run_err)?;
+                crate::scenario::build::build_expand(&scen, &spec.base_path).map_err(run_err)?;
             } else {
-                crate::run_rigid::build(&scen, &spec.base_path).map_err(run_err)?;
+                crate::scenario::build::build_rigid(&scen, &spec.base_path).map_err(run_err)?;
             }
             Ok(RunPlan {
                 index: i,
@@ -992,8 +992,9 @@ pub fn run_sweep_with(
             }
             expand_row(p.index, &p.values, &o.summary)
         } else {
-            let prob = crate::run_rigid::build(&p.scenario, &spec.base_path).map_err(run_err)?;
-            let m = crate::run_rigid::simulate(&prob);
+            let prob = crate::scenario::build::build_rigid(&p.scenario, &spec.base_path)
+                .map_err(run_err)?;
+            let m = crate::run::rigid::simulate(&prob);
             if m.status == Status::Diverged {
                 diverged.fetch_add(1, Ordering::Relaxed);
             }

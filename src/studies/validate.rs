@@ -8,7 +8,7 @@
 
 use crate::geometry::{folds, Polyline};
 use crate::magnetics::{dipole, exact, mutual, self_force};
-use crate::report::inflection_offset;
+use crate::studies::report::inflection_offset;
 use crate::{Vec3, MU0};
 use serde::Serialize;
 

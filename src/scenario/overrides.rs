@@ -702,7 +702,7 @@ stiffness = 0.1
         let text = toml::to_string(&d).expect("serialises");
         let s = crate::scenario::Scenario::from_toml(&text, std::path::Path::new("<test>"))
             .expect("deserialises");
-        assert_eq!(s.force_law, crate::scenario::ForceLaw::Dipole);
+        assert_eq!(s.force_law, crate::magnetics::laws::ForceLaw::Dipole);
         assert_eq!(s.coil[1].nodes, 9);
         assert_eq!(s.coil[0].turns, 10.0);
         assert_eq!(s.coil[1].center, [0.0, 0.0, 5.0]);

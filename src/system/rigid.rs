@@ -15,17 +15,17 @@
 //! total linear and angular momentum of a free system change only by round-off. Tethers are
 //! unilateral: each step runs in a fixed slack/taut mode and a slack↔taut switch is located as
 //! an event (the step is cut to land on `ℓ = L_t`). The step size comes from the shared
-//! controller ([`crate::integrate::controlled_step`]) and the same error estimate as the
+//! controller ([`crate::integrate::controller::controlled_step`]) and the same error estimate as the
 //! flexible coil's: the distance from a Taylor predictor, filtered through the stage's Newton
 //! matrix.
 
 use crate::error::Result;
 use crate::geometry::Polyline;
 use crate::magnetics::dipole::{dipole_field, dipole_force};
+use crate::magnetics::laws::ForceLaw;
 use crate::magnetics::mutual::{mutual_force, mutual_inductance};
-use crate::scenario::ForceLaw;
 use crate::Vec3;
-use nalgebra::{DMatrix, DVector, Matrix3, Quaternion, Unit, UnitQuaternion};
+use nalgebra::{Matrix3, Quaternion, Unit, UnitQuaternion};
 use serde::{Deserialize, Serialize};
 
 /// How a body moves.
@@ -158,7 +158,7 @@ impl Body {
         r.matrix() * self.inertia_local * r.matrix().transpose()
     }
 
-    fn dofs(&self) -> usize {
+    pub(crate) fn dofs(&self) -> usize {
         match self.joint {
             Joint::Free => 6,
             Joint::Hinge { .. } | Joint::Slider { .. } => 1,
@@ -353,18 +353,18 @@ impl Pose {
 
 /// Generalised loads on one body: force and moment about its reference point.
 #[derive(Debug, Clone, Copy, Default)]
-struct Load {
-    f: Vec3,
-    tau: Vec3,
+pub(crate) struct Load {
+    pub(crate) f: Vec3,
+    pub(crate) tau: Vec3,
 }
 
 /// Forces evaluated at one configuration.
-struct Eval {
-    loads: Vec<Load>,
+pub(crate) struct Eval {
+    pub(crate) loads: Vec<Load>,
     /// Power dissipated by dampers (W).
-    dissipation_w: f64,
+    pub(crate) dissipation_w: f64,
     /// Tether tensions (N), zero when slack.
-    tensions: Vec<f64>,
+    pub(crate) tensions: Vec<f64>,
 }
 
 /// Energies (J) of a state.
@@ -380,18 +380,14 @@ pub struct RigidEnergy {
     pub spring_j: f64,
 }
 
-pub(crate) type Lu = nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>;
-
 /// Force (N) and moment about the body's reference point (N m).
 pub type Wrench = (Vec3, Vec3);
 
 /// Relative speeds below this (m/s) count as zero in the seed's `sign(V)`.
 const SIGN_ZERO_M_S: f64 = 1e-9;
-/// Event location tolerance relative to the longest tether.
-const EVENT_TOL_REL: f64 = 1e-9;
 
 /// Component signs of `v`, zero for a component below [`SIGN_ZERO_M_S`].
-fn sign3(v: &Vec3) -> Vec3 {
+pub(crate) fn sign3(v: &Vec3) -> Vec3 {
     v.map(|x| {
         if x > SIGN_ZERO_M_S {
             1.0
@@ -401,16 +397,6 @@ fn sign3(v: &Vec3) -> Vec3 {
             0.0
         }
     })
-}
-
-/// Work (J) of generalised forces `q0` → `q1` over the displacement `dq` by the trapezoidal rule
-/// (none when the forces are empty).
-fn trapezoid_work(q0: &[f64], q1: &[f64], dq: &[f64]) -> f64 {
-    q0.iter()
-        .zip(q1)
-        .zip(dq)
-        .map(|((a, b), d)| 0.5 * (a + b) * d)
-        .sum()
 }
 
 /// The unit quaternion of a `[w, x, y, z]` array (normalised).
@@ -555,7 +541,7 @@ impl RigidSystem {
             .collect()
     }
 
-    fn inertia_world(&self, b: &Body, rot: &UnitQuaternion<f64>) -> Matrix3<f64> {
+    pub(crate) fn inertia_world(&self, b: &Body, rot: &UnitQuaternion<f64>) -> Matrix3<f64> {
         b.inertia_world(rot)
     }
 
@@ -570,7 +556,11 @@ impl RigidSystem {
     }
 
     /// Tether length (m) and its rate (m/s).
-    fn tether_geometry(&self, t: &Tether, poses: &[Pose]) -> (f64, f64, Vec3, Vec3, Vec3) {
+    pub(crate) fn tether_geometry(
+        &self,
+        t: &Tether,
+        poses: &[Pose],
+    ) -> (f64, f64, Vec3, Vec3, Vec3) {
         let pa = poses[t.a].point(&t.pa);
         let pb = poses[t.b].point(&t.pb);
         let d = pb - pa;
@@ -580,23 +570,8 @@ impl RigidSystem {
         (l, vrel.dot(&u), u, pa, pb)
     }
 
-    /// Set the tether modes from the geometry; `at_event`: a tether at its natural length
-    /// (within round-off) is taut when it is lengthening.
-    pub(crate) fn set_modes(&self, st: &mut RigidState, at_event: bool) {
-        let poses = self.poses(st);
-        for (k, t) in self.tethers.iter().enumerate() {
-            let (l, ldot, ..) = self.tether_geometry(t, &poses);
-            let g = l - t.length_m;
-            st.taut[k] = if at_event && g.abs() <= 1e-9 * t.length_m {
-                ldot > 0.0
-            } else {
-                g > 0.0
-            };
-        }
-    }
-
     /// Magnetic loads on every body (force, moment about its reference point).
-    fn magnetic(&self, poses: &[Pose], loads: &mut [Load]) {
+    pub(crate) fn magnetic(&self, poses: &[Pose], loads: &mut [Load]) {
         let nb = self.bodies.len();
         let polys: Vec<Option<Polyline>> = if self.law == ForceLaw::BiotSavart {
             (0..nb)
@@ -652,7 +627,7 @@ impl RigidSystem {
     /// velocity for the seed's damping formula, frozen over a step (its sign switches are then
     /// taken between steps, which keeps the step's equations smooth); `None` uses the current
     /// velocities.
-    fn eval(
+    pub(crate) fn eval(
         &self,
         poses: &[Pose],
         taut: &[bool],
@@ -718,7 +693,7 @@ impl RigidSystem {
         }
     }
 
-    fn angles(st: &RigidState) -> (Vec<f64>, Vec<f64>) {
+    pub(crate) fn angles(st: &RigidState) -> (Vec<f64>, Vec<f64>) {
         (
             st.bodies.iter().map(|b| b.theta).collect(),
             st.bodies.iter().map(|b| b.theta_dot).collect(),
@@ -727,7 +702,7 @@ impl RigidSystem {
 
     /// Generalised accelerations (DoF layout): `F/m` and `I_w⁻¹ τ` for free bodies, `Q/I` for
     /// hinged ones.
-    fn accelerations(
+    pub(crate) fn accelerations(
         &self,
         st: &RigidState,
         taut: &[bool],
@@ -738,7 +713,7 @@ impl RigidSystem {
 
     /// [`RigidSystem::accelerations`] with extra wrenches `extra` on the bodies (those of a
     /// flexible coil; empty for none).
-    fn accelerations_with(
+    pub(crate) fn accelerations_with(
         &self,
         st: &RigidState,
         taut: &[bool],
@@ -769,384 +744,6 @@ impl RigidSystem {
         a
     }
 
-    /// The trial end state and midpoint poses for the velocity unknowns `u` over a step `h`.
-    fn trial(
-        &self,
-        s0: &RigidState,
-        u: &[f64],
-        h: f64,
-    ) -> (RigidState, Vec<Pose>, Vec<f64>, Vec<f64>) {
-        let mut s1 = s0.clone();
-        let mut mid = Vec::with_capacity(self.bodies.len());
-        let mut th_mid = vec![0.0; self.bodies.len()];
-        let mut rate_mid = vec![0.0; self.bodies.len()];
-        let mut k = 0;
-        for (i, b) in self.bodies.iter().enumerate() {
-            let b0 = &s0.bodies[i];
-            match b.joint {
-                Joint::Free => {
-                    let v0 = Vec3::from(b0.v);
-                    let v1 = Vec3::new(u[k], u[k + 1], u[k + 2]);
-                    let w = Vec3::new(u[k + 3], u[k + 4], u[k + 5]);
-                    k += 6;
-                    let c0 = Vec3::from(b0.c);
-                    let c1 = c0 + (v0 + v1) * (0.5 * h);
-                    let q0 = quat(&b0.q);
-                    let qm = UnitQuaternion::from_scaled_axis(w * (0.5 * h)) * q0;
-                    let q1 = UnitQuaternion::from_scaled_axis(w * h) * q0;
-                    let iwm = self.inertia_world(b, &qm);
-                    let spin1 = (iwm * w) * 2.0 - Vec3::from(b0.spin);
-                    mid.push(Pose {
-                        rho: (c0 + c1) * 0.5,
-                        rot: qm,
-                        vel: (v0 + v1) * 0.5,
-                        omega: w,
-                    });
-                    let bs = &mut s1.bodies[i];
-                    bs.c = c1.into();
-                    bs.v = v1.into();
-                    bs.q = quat_arr(&q1);
-                    bs.spin = spin1.into();
-                }
-                Joint::Hinge { pivot, axis } => {
-                    let r1 = u[k];
-                    k += 1;
-                    let t1 = b0.theta + 0.5 * h * (b0.theta_dot + r1);
-                    let tm = 0.5 * (b0.theta + t1);
-                    let rm = 0.5 * (b0.theta_dot + r1);
-                    th_mid[i] = tm;
-                    rate_mid[i] = rm;
-                    mid.push(Pose {
-                        rho: pivot,
-                        rot: UnitQuaternion::from_axis_angle(&Unit::new_unchecked(axis), tm),
-                        vel: Vec3::zeros(),
-                        omega: axis * rm,
-                    });
-                    s1.bodies[i].theta = t1;
-                    s1.bodies[i].theta_dot = r1;
-                }
-                Joint::Slider { axis } => {
-                    let v0 = Vec3::from(b0.v).dot(&axis);
-                    let v1 = u[k];
-                    k += 1;
-                    let c0 = Vec3::from(b0.c);
-                    let c1 = c0 + axis * (0.5 * h * (v0 + v1));
-                    mid.push(Pose {
-                        rho: (c0 + c1) * 0.5,
-                        rot: UnitQuaternion::identity(),
-                        vel: axis * (0.5 * (v0 + v1)),
-                        omega: Vec3::zeros(),
-                    });
-                    s1.bodies[i].c = c1.into();
-                    s1.bodies[i].v = (axis * v1).into();
-                }
-                Joint::Fixed => {
-                    mid.push(Pose {
-                        rho: b0.c.into(),
-                        rot: UnitQuaternion::identity(),
-                        vel: Vec3::zeros(),
-                        omega: Vec3::zeros(),
-                    });
-                }
-            }
-        }
-        (s1, mid, th_mid, rate_mid)
-    }
-
-    /// Residual of the midpoint equations, scaled to velocity units (m/s, rad/s).
-    fn residual(&self, s0: &RigidState, u: &[f64], h: f64) -> (Vec<f64>, RigidState, f64) {
-        let (s1, mid, th, rate) = self.trial(s0, u, h);
-        let e = self.eval(&mid, &s0.taut, &th, &rate, Some(&s0.seed_signs));
-        let mut r = Vec::with_capacity(u.len());
-        for (i, b) in self.bodies.iter().enumerate() {
-            let (b0, b1) = (&s0.bodies[i], &s1.bodies[i]);
-            match b.joint {
-                Joint::Free => {
-                    let dv = Vec3::from(b1.v) - Vec3::from(b0.v) - e.loads[i].f * (h / b.mass_kg);
-                    let iwm = self.inertia_world(b, &mid[i].rot);
-                    let inv = iwm.try_inverse().unwrap_or_default();
-                    let dw = inv * (Vec3::from(b1.spin) - Vec3::from(b0.spin) - e.loads[i].tau * h);
-                    r.extend_from_slice(&[dv.x, dv.y, dv.z, dw.x, dw.y, dw.z]);
-                }
-                Joint::Hinge { axis, .. } => r.push(
-                    b1.theta_dot - b0.theta_dot - h * e.loads[i].tau.dot(&axis) / b.inertia_hinge,
-                ),
-                Joint::Slider { axis } => r.push(
-                    (Vec3::from(b1.v) - Vec3::from(b0.v)).dot(&axis)
-                        - h * e.loads[i].f.dot(&axis) / b.mass_kg,
-                ),
-                Joint::Fixed => {}
-            }
-        }
-        (r, s1, e.dissipation_w * h)
-    }
-
-    /// Weights turning generalised velocity errors into the dimensionless error norm
-    /// (R/T units for velocities; angles times the body's reach).
-    fn weights(&self) -> Vec<f64> {
-        let r = self.length_scale_m;
-        let mut w = Vec::with_capacity(self.dofs());
-        for b in &self.bodies {
-            match b.joint {
-                Joint::Free => {
-                    w.extend_from_slice(&[1.0 / r; 3]);
-                    w.extend_from_slice(&[b.reach_m.max(r) / r; 3]);
-                }
-                Joint::Hinge { .. } => w.push(b.reach_m.max(r) / r),
-                Joint::Slider { .. } => w.push(1.0 / r),
-                Joint::Fixed => {}
-            }
-        }
-        w
-    }
-
-    fn initial_guess(&self, s0: &RigidState, h: f64) -> Vec<f64> {
-        let poses = self.poses(s0);
-        let mut u = Vec::with_capacity(self.dofs());
-        let mut k = 0;
-        for (i, b) in self.bodies.iter().enumerate() {
-            match b.joint {
-                Joint::Free => {
-                    for d in 0..3 {
-                        u.push(s0.bodies[i].v[d] + h * s0.accel[k + d]);
-                    }
-                    for d in 0..3 {
-                        u.push(poses[i].omega[d] + 0.5 * h * s0.accel[k + 3 + d]);
-                    }
-                    k += 6;
-                }
-                Joint::Hinge { .. } => {
-                    u.push(s0.bodies[i].theta_dot + h * s0.accel[k]);
-                    k += 1;
-                }
-                Joint::Slider { axis } => {
-                    u.push(Vec3::from(s0.bodies[i].v).dot(&axis) + h * s0.accel[k]);
-                    k += 1;
-                }
-                Joint::Fixed => {}
-            }
-        }
-        u
-    }
-
-    /// Solve one midpoint step of size `h` from `s0` (Newton with a finite-difference
-    /// Jacobian). Returns the end state (accelerations not yet set) and the dissipated work.
-    fn solve_step(&self, s0: &RigidState, h: f64) -> Option<(RigidState, f64, Option<Lu>)> {
-        let n = self.dofs();
-        let w = self.weights();
-        let mut u = self.initial_guess(s0, h);
-        if n == 0 {
-            let (_, s1, diss) = self.residual(s0, &u, h);
-            return Some((s1, diss, None));
-        }
-        let tol_u = 1e-4 * self.tolerance;
-        let mut jac: Option<Lu> = None;
-        for it in 0..24 {
-            let (r, s1, diss) = self.residual(s0, &u, h);
-            if r.iter().any(|v| !v.is_finite()) {
-                return None;
-            }
-            if jac.is_none() || it == 8 || it == 16 {
-                let mut j = DMatrix::zeros(n, n);
-                for c in 0..n {
-                    let du = 1e-7 * (u[c].abs() + 1.0 / w[c].max(1e-300));
-                    let mut up = u.clone();
-                    up[c] += du;
-                    let (rp, ..) = self.residual(s0, &up, h);
-                    for row in 0..n {
-                        j[(row, c)] = (rp[row] - r[row]) / du;
-                    }
-                }
-                jac = Some(j.lu());
-            }
-            let lu = jac.as_ref()?;
-            let dx = lu.solve(&DVector::from_vec(r.clone()))?;
-            let mut norm: f64 = 0.0;
-            for c in 0..n {
-                u[c] -= dx[c];
-                norm = norm.max(dx[c].abs() * w[c]);
-            }
-            let rn = r
-                .iter()
-                .zip(&w)
-                .map(|(a, b)| a.abs() * b)
-                .fold(0.0, f64::max);
-            if norm < tol_u && rn < 1e3 * tol_u {
-                // the last correction is below the tolerance: its effect on the dissipated
-                // work is of the same order
-                let _ = s1;
-                let (s1b, ..) = self.trial(s0, &u, h);
-                return Some((s1b, diss, jac));
-            }
-        }
-        None
-    }
-
-    /// Guard values `ℓ − L_t` (m) of every tether.
-    fn guards(&self, st: &RigidState) -> Vec<f64> {
-        let poses = self.poses(st);
-        self.tethers
-            .iter()
-            .map(|t| self.tether_geometry(t, &poses).0 - t.length_m)
-            .collect()
-    }
-
-    /// Relative velocity (m/s) of each tether's attachment points, `b` against `a`.
-    fn relative_velocities(&self, st: &RigidState) -> Vec<Vec3> {
-        let poses = self.poses(st);
-        self.tethers
-            .iter()
-            .map(|t| {
-                let (.., pa, pb) = self.tether_geometry(t, &poses);
-                poses[t.b].velocity(&pb) - poses[t.a].velocity(&pa)
-            })
-            .collect()
-    }
-
-    /// Component signs of each tether's relative velocity.
-    pub(crate) fn seed_signs(&self, st: &RigidState) -> Vec<[f64; 3]> {
-        self.relative_velocities(st)
-            .iter()
-            .map(|v| sign3(v).into())
-            .collect()
-    }
-
-    /// Guard rates `dℓ/dt` (m/s) of every tether.
-    fn guard_rates(&self, st: &RigidState) -> Vec<f64> {
-        let poses = self.poses(st);
-        self.tethers
-            .iter()
-            .map(|t| self.tether_geometry(t, &poses).1)
-            .collect()
-    }
-
-    /// First guess of the event time within a step `h`: the earliest root of the cubic
-    /// Hermite interpolant of each crossing guard (values and rates at both ends).
-    pub(crate) fn event_guess(&self, st0: &RigidState, s1: &RigidState, h: f64) -> f64 {
-        let (g0, g1) = (self.guards(st0), self.guards(s1));
-        let (d0, d1) = (self.guard_rates(st0), self.guard_rates(s1));
-        let mut best = h;
-        for k in 0..self.tethers.len() {
-            let sign = if st0.taut[k] { 1.0 } else { -1.0 };
-            let (a, b) = (sign * g0[k], sign * g1[k]);
-            if b >= 0.0 {
-                continue;
-            }
-            let herm = |x: f64| {
-                let (x2, x3) = (x * x, x * x * x);
-                sign * ((2.0 * x3 - 3.0 * x2 + 1.0) * g0[k]
-                    + (x3 - 2.0 * x2 + x) * h * d0[k]
-                    + (-2.0 * x3 + 3.0 * x2) * g1[k]
-                    + (x3 - x2) * h * d1[k])
-            };
-            // the first sign change on a fine grid, then bisection
-            let (mut lo, mut hi) = (0.0, 1.0);
-            let mut prev = a.max(0.0);
-            for i in 1..=32 {
-                let x = i as f64 / 32.0;
-                let v = herm(x);
-                if v < 0.0 && prev >= 0.0 {
-                    lo = (i - 1) as f64 / 32.0;
-                    hi = x;
-                    break;
-                }
-                prev = v;
-            }
-            for _ in 0..50 {
-                let m = 0.5 * (lo + hi);
-                if herm(m) >= 0.0 {
-                    lo = m;
-                } else {
-                    hi = m;
-                }
-            }
-            best = best.min(0.5 * (lo + hi) * h);
-        }
-        best
-    }
-
-    /// Every event guard of a step from `st0`, at state `s`, signed to be positive before its
-    /// crossing, with the value below which it has crossed: each tether's stretch (m) for its
-    /// slack/taut mode. (The seed damping formula's `sign(V)` is frozen over a step and
-    /// refreshed between steps, not located: its lateral components of a tilting coil cross
-    /// zero many times a second.)
-    fn signed_guards(&self, st0: &RigidState, s: &RigidState) -> Vec<(f64, f64)> {
-        let g = self.guards(s);
-        let out: Vec<(f64, f64)> = g
-            .iter()
-            .zip(&self.tethers)
-            .enumerate()
-            .map(|(k, (&v, t))| {
-                let tol = EVENT_TOL_REL * t.length_m;
-                (if st0.taut[k] { v } else { -v }, -tol)
-            })
-            .collect();
-        out
-    }
-
-    /// Advance `st` by one accepted step: the split step of [`crate::integrate`] with no
-    /// flexible coil (so no kicks: the implicit midpoint stage of the rigid coils' forces,
-    /// magnetic, tethers, springs and dampers) under the shared step-size controller,
-    /// slack/taut switches located as events. Errors when the step size collapses or a state
-    /// is not finite.
-    pub fn step(&self, st: &mut RigidState) -> Result<()> {
-        let done = crate::integrate::controlled_step(
-            st.t,
-            st.dt.min(self.dt_max),
-            |h| self.split_attempt(st, h),
-            |s: &RigidState| self.event_fn(st, s),
-            self.event_tol(),
-            |s: &RigidState, h| self.event_guess(st, s, h),
-        )?;
-        let mut s1 = done.state;
-        s1.steps = st.steps + 1;
-        s1.rejected = st.rejected + done.rejected;
-        s1.events = st.events + done.event as u64;
-        self.settle(&mut s1, done.event, &[]);
-        s1.dt = done.next_h.min(self.dt_max);
-        *st = s1;
-        Ok(())
-    }
-
-    /// After an accepted step: the tether modes at an event, the seed damping's signs, and the
-    /// instantaneous accelerations (the steady-state test's) with the extra wrenches `extra`
-    /// (a flexible coil's).
-    pub(crate) fn settle(&self, s: &mut RigidState, event: bool, extra: &[Wrench]) {
-        if event {
-            self.set_modes(s, true);
-        }
-        s.seed_signs = self.seed_signs(s);
-        s.accel = self.accelerations_with(s, &s.taut, Some(&s.seed_signs), extra);
-    }
-
-    /// One attempt of the split step of length `h` from `st`: the candidate end state and its
-    /// error relative to the tolerance. With no flexible coil the kicks are empty (the forces
-    /// between rigid coils are in the stage).
-    fn split_attempt(
-        &self,
-        st: &RigidState,
-        h: f64,
-    ) -> std::result::Result<(RigidState, f64), crate::integrate::StepFail> {
-        use crate::integrate::StepFail;
-        let (mut s1, diss, lu) = self
-            .stage(st, h)
-            .ok_or(StepFail::Reject("rigid stage: Newton did not converge"))?;
-        let (_, err) = self.finish(st, &mut s1, (&[], &[]), h, lu.as_ref());
-        s1.t = st.t + h;
-        s1.dissipated_j = st.dissipated_j + diss;
-        if !self.finite(&s1) {
-            return Err(StepFail::Reject("rigid state not finite"));
-        }
-        Ok((s1, self.order_factor(st, h) * err / self.tolerance))
-    }
-
-    /// The predictor's order factor `h / (2h + 3h_prev)`: its distance is about
-    /// `h²(h/6 + h_prev/4) ȧ`, the method's local error about `h³ ȧ / 12`.
-    pub(crate) fn order_factor(&self, st: &RigidState, h: f64) -> f64 {
-        let h_prev = if st.h_last > 0.0 { st.h_last } else { h };
-        h / (2.0 * h + 3.0 * h_prev)
-    }
-
     /// Whether every coordinate of a state is finite.
     pub fn finite(&self, s: &RigidState) -> bool {
         s.bodies.iter().all(|b| {
@@ -1158,11 +755,6 @@ impl RigidSystem {
         })
     }
 
-    /// Event location tolerance (m): [`EVENT_TOL_REL`] of the longest tether.
-    pub fn event_tol(&self) -> f64 {
-        EVENT_TOL_REL * self.tethers.iter().map(|t| t.length_m).fold(0.0, f64::max)
-    }
-
     /// Magnetic force (N) and moment about the reference point (N m) on every body.
     pub fn magnetic_wrenches(&self, st: &RigidState) -> Vec<Wrench> {
         let poses = self.poses(st);
@@ -1171,48 +763,8 @@ impl RigidSystem {
         loads.iter().map(|l| (l.f, l.tau)).collect()
     }
 
-    /// Kick by the wrenches `w` over `dt` (s): `v += dt F/M`, `π += dt τ` (free),
-    /// `θ̇ += dt τ·a/I_hinge` (hinged), `v += dt (F·a) a/M` (slider).
-    pub fn kick(&self, st: &mut RigidState, w: &[Wrench], dt: f64) {
-        for ((b, s), (f, tau)) in self.bodies.iter().zip(st.bodies.iter_mut()).zip(w) {
-            match b.joint {
-                Joint::Free => {
-                    s.v = (Vec3::from(s.v) + f * (dt / b.mass_kg)).into();
-                    s.spin = (Vec3::from(s.spin) + tau * dt).into();
-                }
-                Joint::Hinge { axis, .. } => s.theta_dot += dt * tau.dot(&axis) / b.inertia_hinge,
-                Joint::Slider { axis } => {
-                    s.v = (Vec3::from(s.v) + axis * (dt * f.dot(&axis) / b.mass_kg)).into()
-                }
-                Joint::Fixed => {}
-            }
-        }
-    }
-
-    /// The implicit midpoint stage of the rigid coils over `h` (s) from `s0` (the state after
-    /// the first kick): the forces among them (magnetic, Biot-Savart or dipole, cheap for a
-    /// few bodies), tethers in the step's slack/taut modes, torsion springs, hinge dampers and
-    /// the free rotation, `u₁ = u₀ + h a(mid)`, Newton with a finite-difference Jacobian.
-    /// Returns the end state, the work dissipated (J) and the factorised Newton matrix
-    /// `J = ∂r/∂u` (the error filter).
-    pub(crate) fn stage(&self, s0: &RigidState, h: f64) -> Option<(RigidState, f64, Option<Lu>)> {
-        self.solve_step(s0, h)
-    }
-
-    /// Work (J) of the magnetic forces among the rigid coils from `s0` to `s1`, by the
-    /// trapezoidal rule (the integrator-only energy balance of a mixed system).
-    pub(crate) fn magnetic_work(&self, s0: &RigidState, s1: &RigidState) -> f64 {
-        if self.bodies.len() < 2 {
-            return 0.0;
-        }
-        let dq = self.displacement(s0, s1);
-        let q0 = self.generalised(&self.magnetic_wrenches(s0));
-        let q1 = self.generalised(&self.magnetic_wrenches(s1));
-        trapezoid_work(&q0, &q1, &dq)
-    }
-
     /// Generalised velocities (DoF layout): `v, ω` (free), `θ̇` (hinged), `v·a` (slider).
-    fn velocities(&self, st: &RigidState) -> Vec<f64> {
+    pub(crate) fn velocities(&self, st: &RigidState) -> Vec<f64> {
         let poses = self.poses(st);
         let mut u = Vec::with_capacity(self.dofs());
         for (i, b) in self.bodies.iter().enumerate() {
@@ -1231,7 +783,7 @@ impl RigidSystem {
 
     /// Generalised displacement from `s0` to `s1` (DoF layout): the centre's (m) and the
     /// rotation vector of `q₁ q₀⁻¹` (rad, world axes), the angle (rad), the slide (m).
-    fn displacement(&self, s0: &RigidState, s1: &RigidState) -> Vec<f64> {
+    pub(crate) fn displacement(&self, s0: &RigidState, s1: &RigidState) -> Vec<f64> {
         let mut d = Vec::with_capacity(self.dofs());
         for (i, b) in self.bodies.iter().enumerate() {
             let (a, z) = (&s0.bodies[i], &s1.bodies[i]);
@@ -1250,7 +802,7 @@ impl RigidSystem {
     }
 
     /// Generalised forces of the wrenches `w` (DoF layout).
-    fn generalised(&self, w: &[Wrench]) -> Vec<f64> {
+    pub(crate) fn generalised(&self, w: &[Wrench]) -> Vec<f64> {
         let mut q = Vec::with_capacity(self.dofs());
         for (b, (f, tau)) in self.bodies.iter().zip(w) {
             match b.joint {
@@ -1261,44 +813,6 @@ impl RigidSystem {
             }
         }
         q
-    }
-
-    /// Complete a split step from `s0`: `s1` is the stage's end state, which takes the second
-    /// kick by `w.1` (the wrenches at its configuration; `w.0` those at `s0`; empty for
-    /// none). Sets
-    /// `s1.accel_mean` to the step's mean acceleration `(u₁ − u₀)/h` and `s1.h_last`, and
-    /// returns the work of the
-    /// wrenches by the trapezoidal rule (J) and the local error estimate in the error norm's
-    /// units (relative to R): the distance from the Taylor predictor with the last step's mean
-    /// acceleration, `Δq − h u₀ − h²/2 a`, filtered through the stage's Newton matrix `lu` (a
-    /// stiff tether or spring that the stage holds does not limit the step), before the
-    /// [`RigidSystem::order_factor`].
-    pub(crate) fn finish(
-        &self,
-        s0: &RigidState,
-        s1: &mut RigidState,
-        w: (&[Wrench], &[Wrench]),
-        h: f64,
-        lu: Option<&Lu>,
-    ) -> (f64, f64) {
-        self.kick(s1, w.1, 0.5 * h);
-        let (u0, u1) = (self.velocities(s0), self.velocities(s1));
-        let dq = self.displacement(s0, s1);
-        let (q0, q1) = (self.generalised(w.0), self.generalised(w.1));
-        let work = trapezoid_work(&q0, &q1, &dq);
-        let nd = dq.len();
-        let mut e = DVector::from_fn(nd, |k, _| {
-            let a = s0.accel_mean.get(k).or(s0.accel.get(k)).copied();
-            dq[k] - h * u0[k] - 0.5 * h * h * a.unwrap_or(0.0)
-        });
-        if let Some(f) = lu.and_then(|lu| lu.solve(&e)) {
-            e = f;
-        }
-        let wt = self.weights();
-        let err = (0..nd).map(|k| e[k].abs() * wt[k]).fold(0.0, f64::max);
-        s1.accel_mean = (0..nd).map(|k| (u1[k] - u0[k]) / h).collect();
-        s1.h_last = h;
-        (work, err)
     }
 
     /// Kinetic energy (J) and the tethers' and springs' strain energy (J), without the O(N²)
@@ -1332,15 +846,6 @@ impl RigidSystem {
             e.spring_j += 0.5 * s.stiffness_n_m_rad * d * d;
         }
         e
-    }
-
-    /// The smallest signed guard at `s` of a step from `st0`: positive before the first
-    /// crossing, zero at it.
-    pub(crate) fn event_fn(&self, st0: &RigidState, s: &RigidState) -> f64 {
-        self.signed_guards(st0, s)
-            .iter()
-            .map(|g| g.0)
-            .fold(f64::INFINITY, f64::min)
     }
 
     /// Energies of a state.

@@ -1,22 +1,24 @@
 //! `hoop run` for the Expand configuration (seed §3.4.6): a folded flexible coil opens under its
-//! own magnetic force. Builds the model from a scenario, integrates with
+//! own magnetic force. Integrates the problem built by [`crate::scenario::build`] with
 //! [`crate::integrate`], writes diagnostics and frames as it goes, checkpoints at every output,
 //! detects the steady state (seed §4.3.2.1) and can resume.
 
+use super::checkpoint::{read_checkpoint, save_scenario, write_checkpoint};
+use super::output::{io, write_json, write_pvd, write_vtp, Csv, NpyFrames};
+use super::{Outcome, Status};
 use crate::error::{HoopError, Result};
-use crate::geometry::{min_clearance, Polyline};
-use crate::integrate::{ExpandModel, State, Workspace};
-use crate::magnetics::self_force::SelfForceParams;
-use crate::mechanics::Mechanics;
-use crate::output::{io, write_json, write_pvd, write_vtp, Csv, NpyFrames};
-use crate::scenario::{Mode, Scenario, Solver};
-use crate::{Vec3, MU0};
+use crate::geometry::rigid_motion::speed_against_rigid_fit;
+use crate::geometry::{best_fit_radius, min_clearance, Polyline};
+use crate::hts::{HTS_MIN_BEND_DIAMETER_M, HTS_STRESS_LIMIT_PA};
+use crate::integrate::flexible::Workspace;
+use crate::magnetics::laws::CurrentMode;
+use crate::scenario::build::ExpandProblem;
+use crate::scenario::Scenario;
+use crate::system::flexible::{ExpandModel, State};
+use crate::Vec3;
 use serde::{Deserialize, Serialize};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
-
-/// HTS tape limits, defined in [`crate::hts`].
-pub use crate::hts::{HTS_MIN_BEND_DIAMETER_M, HTS_STRESS_LIMIT_PA};
 
 /// Column names of `tethers.csv` (mixed systems with `[tethers]`): the tether's index, the
 /// `[[coil]]` indices of the coils it joins, its tension (N, zero when slack) and length (m).
@@ -168,199 +170,6 @@ impl Diagnostics {
     }
 }
 
-/// A built Expand problem.
-pub struct ExpandProblem {
-    /// The model.
-    pub model: ExpandModel,
-    /// Initial node positions (m).
-    pub x0: Vec<Vec3>,
-    /// Solver settings.
-    pub solver: Solver,
-    /// Cross-section for the stress diagnostic (m²).
-    pub cross_section: f64,
-}
-
-/// Build the Expand problem of a scenario (`path` names it in messages).
-pub fn build(scen: &Scenario, path: &Path) -> Result<ExpandProblem> {
-    let bad = |reason: String| HoopError::Scenario {
-        path: path.to_path_buf(),
-        reason,
-    };
-    if scen.mode != Mode::Expand {
-        return Err(bad(format!(
-            "`mode`: {:?} is a rigid-coil mode; build it with hoop::run_rigid",
-            scen.mode
-        )));
-    }
-    if scen.coil.is_empty() {
-        return Err(bad(
-            "`coil`: expand needs a [[coil]] (the flexible one)".into()
-        ));
-    }
-    let solver = scen.solver.resolve(Mode::Expand, path)?;
-    let coils = scen.build_coils(path)?;
-    let c = &coils[0];
-    if scen.hinge.is_some() {
-        return Err(bad(
-            "`hinge`: hinged panels are not available in mode = \"expand\" (use mode = \
-             \"unfold\")"
-                .into(),
-        ));
-    }
-    // coils after the first are rigid: they move with it (`motion = "free"` or `"axial"`) or
-    // are held
-    let (mut bodies, mut velocity, mut omega) = (Vec::new(), Vec::new(), Vec::new());
-    for (i, ci) in coils.iter().enumerate().skip(1) {
-        let joint = match ci.spec.motion.as_str() {
-            "free" => crate::rigid::Joint::Free,
-            "axial" => crate::rigid::Joint::Slider {
-                axis: Vec3::from(ci.spec.normal).normalize(),
-            },
-            "fixed" => crate::rigid::Joint::Fixed,
-            other => {
-                return Err(bad(format!(
-                    "`coil[{i}].motion`: `{other}` is not available in mode = \"expand\" \
-                     (coils after the first are rigid): expected `free`, `axial` or `fixed`"
-                )))
-            }
-        };
-        let (b, v0, w0) = crate::run_rigid::rigid_body(scen, i, ci, joint, path)?;
-        velocity.push(v0);
-        omega.push(w0);
-        bodies.push(b);
-    }
-    let perimeter: f64 = c.geometry.segment_lengths().iter().sum();
-    let radius = perimeter / (2.0 * std::f64::consts::PI);
-    // `[tethers]` join consecutive rigid coils (coil 1 to 2, 2 to 3, ...), as in Separate; a
-    // tether on the flexible coil is not modelled
-    let tethers = if scen.tethers.is_some() {
-        if bodies.len() < 2 {
-            return Err(bad(
-                "`tethers`: in mode = \"expand\" tethers join rigid coils (coil 1 to 2, ...); \
-                 this scenario has fewer than two, and a tether on the flexible coil is not \
-                 modelled"
-                    .into(),
-            ));
-        }
-        let pairs: Vec<(usize, usize)> = (0..bodies.len() - 1).map(|k| (k, k + 1)).collect();
-        crate::run_rigid::chain_tethers(scen, &coils[1..], &bodies, &pairs, path)?
-    } else {
-        Vec::new()
-    };
-    let rigid = crate::rigid::RigidSystem {
-        bodies,
-        tethers,
-        springs: Vec::new(),
-        dampers: Vec::new(),
-        law: crate::scenario::ForceLaw::BiotSavart,
-        length_scale_m: radius,
-        tolerance: solver.tolerance,
-        dt_max: solver.dt_max,
-    };
-    let rigid0 = rigid.initial_state(&velocity, &omega, &[], &[])?;
-    if !rigid.bodies.is_empty() {
-        let (d, i, j) = crate::bodies::clearance(c.geometry.nodes(), &rigid, &rigid0);
-        let two_a = 2.0 * c.wire_radius_m.max(rigid.bodies[j - 1].wire_radius_m);
-        if d < two_a {
-            return Err(bad(format!(
-                "`coil[{i}]` and `coil[{j}]` are {d:.3e} m apart at the start, closer than \
-                 2a = {two_a:.3e} m"
-            )));
-        }
-    }
-    if !rigid.bodies.is_empty() && scen.current_mode == crate::integrate::CurrentMode::Persistent {
-        return Err(bad(
-            "`current_mode`: persistent current with more than one coil is not supported in \
-             expand (the mutual inductances would couple the fluxes); use \"constant\""
-                .into(),
-        ));
-    }
-    let s = &c.spec;
-    let x0 = c.geometry.nodes().to_vec();
-    let n = x0.len();
-    let rest = c.geometry.segment_lengths();
-    let rho = s.linear_density + s.payload_density;
-    let mass: Vec<f64> = (0..n)
-        .map(|i| rho * 0.5 * (rest[(i + n - 1) % n] + rest[i]))
-        .collect();
-    let ea = s.youngs_modulus * s.cross_section;
-    let compliance = rest
-        .iter()
-        .map(|l| if s.inextensible { 0.0 } else { l / ea })
-        .collect();
-    // natural turning angle at node i: ℓ̄_i / R_n (sums to 2π for R_n = L/2π)
-    let rest_turn = match s.natural_radius {
-        Some(rn) => (0..n)
-            .map(|i| 0.5 * (rest[(i + n - 1) % n] + rest[i]) / rn)
-            .collect(),
-        None => Vec::new(),
-    };
-    let mut magnetic = SelfForceParams::new(c.current_eff_a, c.wire_radius_m);
-    magnetic.exclusion = c.exclusion;
-    magnetic.order = c.quadrature;
-    let i = c.current_eff_a;
-    let model = ExpandModel {
-        mech: Mechanics {
-            rest,
-            mass,
-            compliance,
-            ei: s.bending_stiffness,
-            rest_turn,
-            damping: s.damping,
-            shape_damping: s.shape_damping,
-            kv_time: if s.inextensible {
-                0.0
-            } else {
-                s.axial_damping / ea
-            },
-            wire_radius: c.wire_radius_m,
-            // barrier scale: 1e4 × the magnetic force scale μ0 I²/4π (N)
-            contact_scale: 1e4 * MU0 / (4.0 * std::f64::consts::PI) * i * i,
-        },
-        magnetic,
-        self_force: scen.self_force,
-        mode: scen.current_mode,
-        radius,
-        tolerance: solver.tolerance,
-        dt_max: solver.dt_max,
-        external: Vec::new(),
-        rigid,
-        rigid0,
-    };
-    Ok(ExpandProblem {
-        model,
-        x0,
-        solver,
-        cross_section: s.cross_section,
-    })
-}
-
-/// Radius of the best-fit circle of points in the plane normal to `n` (algebraic fit), m.
-pub fn best_fit_radius(x: &[Vec3], n: Vec3) -> f64 {
-    let c: Vec3 = x.iter().sum::<Vec3>() / x.len() as f64;
-    let u = if n.x.abs() < 0.9 {
-        Vec3::x()
-    } else {
-        Vec3::y()
-    };
-    let e1 = (u - n * n.dot(&u)).normalize();
-    let e2 = n.cross(&e1);
-    let mut a = nalgebra::Matrix3::<f64>::zeros();
-    let mut b = nalgebra::Vector3::<f64>::zeros();
-    for p in x {
-        let d = p - c;
-        let (px, py) = (d.dot(&e1), d.dot(&e2));
-        let row = nalgebra::Vector3::new(px, py, 1.0);
-        let rhs = -(px * px + py * py);
-        a += row * row.transpose();
-        b += row * rhs;
-    }
-    match a.lu().solve(&b) {
-        Some(s) => (0.25 * (s[0] * s[0] + s[1] * s[1]) - s[2]).max(0.0).sqrt(),
-        None => f64::NAN,
-    }
-}
-
 /// Diagnostics of a state.
 pub fn diagnostics(p: &ExpandProblem, st: &State) -> Diagnostics {
     let m = &p.model;
@@ -370,12 +179,8 @@ pub fn diagnostics(p: &ExpandProblem, st: &State) -> Diagnostics {
     let contact = m.mech.add_contact_force(&x, &mut scratch);
     let e = m.energy(st, contact);
     let released = match m.mode {
-        crate::integrate::CurrentMode::Constant => {
-            0.5 * st.current * st.current * (st.inductance - st.inductance0)
-        }
-        crate::integrate::CurrentMode::Persistent => {
-            st.flux * st.flux / (2.0 * st.inductance0) - e.magnetic
-        }
+        CurrentMode::Constant => 0.5 * st.current * st.current * (st.inductance - st.inductance0),
+        CurrentMode::Persistent => st.flux * st.flux / (2.0 * st.inductance0) - e.magnetic,
     };
     let e_mag0 = 0.5 * st.flux * st.flux / st.inductance0;
     let bal = (e.total - st.energy0).abs() / released.abs().max(1e-3 * e_mag0);
@@ -466,7 +271,7 @@ pub struct Checkpoint {
     pub last_unsteady: f64,
     /// The deformation speed's running mean square, for the deployment time.
     #[serde(default)]
-    pub ring_down: crate::steady::RingDown,
+    pub ring_down: crate::run::steady::RingDown,
     /// Last step at which the deformation speed was at or above ε (s).
     #[serde(default)]
     pub last_fast: Option<f64>,
@@ -487,92 +292,6 @@ pub struct Checkpoint {
     pub wall_s: f64,
 }
 
-/// How a run ended.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Status {
-    /// Reached t_end or the steady state.
-    Finished,
-    /// Stopped by the user (Ctrl-C).
-    Interrupted,
-    /// NaN, energy blow-up, step-size collapse or contact failure.
-    Diverged,
-}
-
-/// The outcome of [`run`].
-#[derive(Debug, Clone)]
-pub struct Outcome {
-    /// How it ended.
-    pub status: Status,
-    /// The reason when it did not finish.
-    pub message: Option<String>,
-    /// The summary written to `summary.json`.
-    pub summary: serde_json::Value,
-}
-
-/// Run (or resume) a scenario of any mode into `dir`: Expand here, the rigid modes in
-/// [`crate::run_rigid`]. `progress(t, t_end)` is called after every step; `stop` is polled to
-/// interrupt.
-pub fn run(
-    scen: &Scenario,
-    scen_path: &Path,
-    dir: &Path,
-    resume: bool,
-    stop: &AtomicBool,
-    progress: impl FnMut(f64, f64),
-) -> Result<Outcome> {
-    if scen.mode == Mode::Expand {
-        run_expand(scen, scen_path, dir, resume, stop, progress)
-    } else {
-        crate::run_rigid::run(scen, scen_path, dir, resume, stop, progress)
-    }
-}
-
-/// Read a run's checkpoint (`what` names the run kind in the message).
-pub fn read_checkpoint<T: serde::de::DeserializeOwned>(path: &Path, what: &str) -> Result<T> {
-    let text = std::fs::read_to_string(path).map_err(io(path))?;
-    serde_json::from_str::<T>(&text).map_err(|e| HoopError::Scenario {
-        path: path.to_path_buf(),
-        reason: format!("not a hoop {what} checkpoint: {e}"),
-    })
-}
-
-/// Write a run's checkpoint atomically.
-pub fn write_checkpoint<T: Serialize>(path: &Path, ck: &T) -> Result<()> {
-    let value = serde_json::to_value(ck).map_err(|e| HoopError::Io {
-        path: path.to_path_buf(),
-        source: std::io::Error::other(e),
-    })?;
-    write_json(path, &value)
-}
-
-/// Write the scenario into a run folder (`scenario.toml`, mesh paths made absolute so that
-/// `--resume DIR` finds them from DIR).
-pub fn save_scenario(scen: &Scenario, scen_path: &Path, dir: &Path) -> Result<()> {
-    let mut saved = scen.clone();
-    let base = scen_path.parent().unwrap_or(Path::new("."));
-    for c in saved.coil.iter_mut() {
-        if let Some(m) = &c.mesh {
-            if m.is_relative() {
-                let p = base.join(m);
-                c.mesh = Some(p.canonicalize().unwrap_or(p));
-            }
-        }
-        // the gap the fold was built with, so that a resume rebuilds the same shape
-        let folded = crate::scenario::FOLDED_SHAPES;
-        if c.mesh.is_none() && c.shape.as_deref().is_some_and(|s| folded.contains(&s)) {
-            c.fold_gap
-                .get_or_insert(crate::geometry::folds::DEFAULT_FOLD_GAP_M);
-        }
-    }
-    let text = toml::to_string(&saved).map_err(|e| HoopError::Scenario {
-        path: scen_path.to_path_buf(),
-        reason: format!("cannot serialise the scenario: {e}"),
-    })?;
-    let sp = dir.join("scenario.toml");
-    std::fs::write(&sp, text).map_err(io(&sp))
-}
-
 /// Run (or resume) an Expand scenario into `dir`.
 pub fn run_expand(
     scen: &Scenario,
@@ -582,7 +301,7 @@ pub fn run_expand(
     stop: &AtomicBool,
     mut progress: impl FnMut(f64, f64),
 ) -> Result<Outcome> {
-    let prob = build(scen, scen_path)?;
+    let prob = crate::scenario::build::build_expand(scen, scen_path)?;
 
     std::fs::create_dir_all(dir).map_err(io(dir))?;
     let started = std::time::Instant::now();
@@ -593,13 +312,13 @@ pub fn run_expand(
         read_checkpoint::<Checkpoint>(&ck_path, "Expand")?
     } else {
         save_scenario(scen, scen_path, dir)?;
-        let state = m.initial_state(&prob.x0, &mut ws)?;
+        let state = m.initial_state(&prob.x0)?;
         Checkpoint {
             state,
             frames: Vec::new(),
             next_output: 0.0,
             last_unsteady: 0.0,
-            ring_down: crate::steady::RingDown::new(prob.solver.steady_hold),
+            ring_down: crate::run::steady::RingDown::new(prob.solver.steady_hold),
             last_fast: None,
             window: Vec::new(),
             accel_failed: None,
@@ -846,7 +565,7 @@ pub fn run_expand(
                 serde_json::json!({
                     "coil": k + 1,
                     "name": b.name,
-                    "motion": if b.joint == crate::rigid::Joint::Free { "free" } else { "fixed" },
+                    "motion": if b.joint == crate::system::rigid::Joint::Free { "free" } else { "fixed" },
                     "mass_kg": b.mass_kg,
                     "center_m": s.c,
                     "velocity_m_s": s.v,
@@ -873,7 +592,7 @@ pub fn run_expand(
 
 /// The deployment time (s) of a steady run: the last time at which √2 × the deformation speed's
 /// RMS, weighted by a triangle `steady_hold` wide centred on it, was at or above ε
-/// ([`crate::steady`]), or, when
+/// ([`crate::run::steady`]), or, when
 /// that never was (a coil starting nearly at rest) or the hold is zero, the last step at which
 /// the speed itself was. The window-mean acceleration test decides when the run stops, not
 /// this time: sampled at the outputs, it moves with the ringing's phase.
@@ -887,7 +606,7 @@ fn deployment_time(ck: &Checkpoint) -> f64 {
 /// started with; deployment is over when its shape stops changing, seed §4.3.2.1 uses the
 /// relative velocity), the nodes of the rigid coils of a mixed system included (a rigid coil
 /// still moving against the flexible one keeps the system unsteady).
-pub fn system_deformation_speed(m: &crate::integrate::ExpandModel, st: &State) -> f64 {
+pub fn system_deformation_speed(m: &ExpandModel, st: &State) -> f64 {
     let x: Vec<Vec3> = st.x.iter().map(|r| Vec3::from(*r)).collect();
     let v: Vec<Vec3> = st.v.iter().map(|r| Vec3::from(*r)).collect();
     let poses = m.rigid.poses(&st.rigid);
@@ -902,40 +621,4 @@ pub fn system_deformation_speed(m: &crate::integrate::ExpandModel, st: &State) -
         })
         .collect();
     speed_against_rigid_fit(&x, &v, &m.mech.mass, &rigid)
-}
-
-/// Largest node speed (m/s) of positions `x` (m), velocities `v` (m/s), masses `m` (kg)
-/// relative to their best rigid motion: the flexible coil's deformation speed.
-pub fn deformation_speed_of(x: &[Vec3], v: &[Vec3], m: &[f64]) -> f64 {
-    speed_against_rigid_fit(x, v, m, &[])
-}
-
-/// Largest speed (m/s) of the nodes `x, v` and of the further points `others` (position,
-/// velocity) relative to the rigid motion best fitting the nodes (masses `m`).
-fn speed_against_rigid_fit(x: &[Vec3], v: &[Vec3], m: &[f64], others: &[(Vec3, Vec3)]) -> f64 {
-    let p: Vec<Vec3> = v.iter().zip(m).map(|(v, m)| v * *m).collect();
-    let (xc, vc, om) = crate::integrate::rigid_fit(x, &p, m);
-    x.iter()
-        .zip(v)
-        .map(|(xi, vi)| (*xi, *vi))
-        .chain(others.iter().copied())
-        .map(|(xi, vi)| (vi - vc - om.cross(&(xi - xc))).norm())
-        .fold(0.0, f64::max)
-}
-
-/// The default scenario of `hoop run`: the half fold of a 1 m coil.
-pub fn default_scenario() -> Scenario {
-    let mut s = Scenario::default();
-    s.coil[0].shape = Some("half_fold".into());
-    s.coil[0].nodes = 128;
-    s.coil[0].name = Some("half_fold".into());
-    s.solver.t_end = Some(6.0);
-    s.solver.output_every = Some(0.05);
-    s
-}
-
-/// Read the scenario saved in a run folder (for `--resume`).
-pub fn saved_scenario(dir: &Path) -> Result<(Scenario, PathBuf)> {
-    let p = dir.join("scenario.toml");
-    Ok((Scenario::read(&p)?, p))
 }

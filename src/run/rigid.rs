@@ -1,392 +1,20 @@
 //! `hoop run` for the rigid modes: Separate (tethers, seed §3.2.1), Unfold (hinged panels,
-//! seed §3.2.2) and free flight (seed §3.1.2). Builds a [`RigidSystem`] from a scenario,
-//! integrates it, writes the same outputs as Expand (summary.json, timeseries.csv,
+//! seed §3.2.2) and free flight (seed §3.1.2). Integrates a [`RigidProblem`] built by
+//! [`crate::scenario::build`], writes the same outputs as Expand (summary.json, timeseries.csv,
 //! positions.npy, ParaView series, checkpoint) and finds the deployment time by the seed's
 //! criterion (§4.3.2.1).
 
-use crate::error::{HoopError, Result};
-use crate::output::{io, write_json, write_pvd, write_vtp_loops, Csv, NpyFrames};
-use crate::rigid::{
-    Body, HingeDamper, HingeSpring, Joint, RigidEnergy, RigidState, RigidSystem, Tether,
-    TetherDamping,
-};
-use crate::run::{Outcome, Status};
-use crate::scenario::{Coil, HingeSpec, Mode, Scenario, Solver, TetherSpec};
+use super::checkpoint::{read_checkpoint, save_scenario, write_checkpoint};
+use super::output::{io, write_json, write_pvd, write_vtp_loops, Csv, NpyFrames};
+use super::{Outcome, Status};
+use crate::error::Result;
+use crate::scenario::build::RigidProblem;
+use crate::scenario::{Mode, Scenario};
+use crate::system::rigid::{Joint, RigidEnergy, RigidState, RigidSystem};
 use crate::Vec3;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
-
-/// A built rigid problem.
-pub struct RigidProblem {
-    /// The system.
-    pub system: RigidSystem,
-    /// Its initial state.
-    pub state0: RigidState,
-    /// Solver settings.
-    pub solver: Solver,
-    /// Mode.
-    pub mode: Mode,
-}
-
-fn scen_err(path: &Path, reason: impl Into<String>) -> HoopError {
-    HoopError::Scenario {
-        path: path.to_path_buf(),
-        reason: reason.into(),
-    }
-}
-
-/// Coil `i` of a scenario as a rigid body with `joint`: its mass ([`coil_mass`]), a checked
-/// initial velocity (m/s) and angular velocity (rad/s), no extra hinge inertia.
-pub fn rigid_body(
-    scen: &Scenario,
-    i: usize,
-    c: &Coil,
-    joint: Joint,
-    path: &Path,
-) -> Result<(Body, Vec3, Vec3)> {
-    for (k, v) in [
-        ("initial_velocity", c.spec.initial_velocity),
-        ("initial_angular_velocity", c.spec.initial_angular_velocity),
-    ] {
-        if v.iter().any(|x| !x.is_finite()) {
-            return Err(scen_err(path, format!("`coil[{i}].{k}`: must be finite")));
-        }
-    }
-    let m = coil_mass(scen, i, c.geometry.perimeter(), path)?;
-    let b = Body::new(
-        &c.name,
-        c.geometry.nodes(),
-        c.current_eff_a,
-        c.quadrature,
-        c.wire_radius_m,
-        m,
-        0.0,
-        joint,
-    )?;
-    Ok((
-        b,
-        c.spec.initial_velocity.into(),
-        c.spec.initial_angular_velocity.into(),
-    ))
-}
-
-/// Mass of a rigid coil (kg): `mass`, or `(linear_density + payload_density) × perimeter`.
-fn coil_mass(scen: &Scenario, i: usize, perimeter: f64, path: &Path) -> Result<f64> {
-    let s = &scen.coil[i];
-    let m = s
-        .mass
-        .unwrap_or((s.linear_density + s.payload_density) * perimeter);
-    if !(m.is_finite() && m > 0.0) {
-        return Err(scen_err(
-            path,
-            format!("`coil[{i}].mass`: must be a positive finite number, got {m}"),
-        ));
-    }
-    Ok(m)
-}
-
-fn check_tethers(t: &TetherSpec, path: &Path) -> Result<TetherDamping> {
-    let bad = |k: &str, why: String| scen_err(path, format!("`tethers.{k}`: {why}"));
-    if t.count == 0 {
-        return Err(bad("count", "must be at least 1".into()));
-    }
-    if !(t.length.is_finite() && t.length > 0.0) {
-        return Err(bad("length", format!("must be positive, got {}", t.length)));
-    }
-    for (k, v) in [("stiffness", t.stiffness), ("damping", t.damping)] {
-        if !(v.is_finite() && v >= 0.0) {
-            return Err(bad(k, format!("must be a finite number >= 0, got {v}")));
-        }
-    }
-    if let Some(r) = t.attach_radius {
-        if !(r.is_finite() && r >= 0.0) {
-            return Err(bad("attach_radius", format!("must be >= 0, got {r}")));
-        }
-    }
-    match t.damping_model.as_str() {
-        "dashpot" => Ok(TetherDamping::Dashpot),
-        "seed" => Ok(TetherDamping::Seed),
-        other => Err(bad(
-            "damping_model",
-            format!("unknown model `{other}`; expected `dashpot` or `seed`"),
-        )),
-    }
-}
-
-fn check_hinge(h: &HingeSpec, path: &Path) -> Result<()> {
-    let bad = |k: &str, why: String| scen_err(path, format!("`hinge.{k}`: {why}"));
-    for (k, v) in [("arm", h.arm), ("panel_length", h.panel_length)] {
-        if !(v.is_finite() && v > 0.0) {
-            return Err(bad(k, format!("must be positive, got {v}")));
-        }
-    }
-    for (k, v) in [
-        ("panel_mass", h.panel_mass),
-        ("stiffness", h.stiffness),
-        ("damping", h.damping),
-    ] {
-        if !(v.is_finite() && v >= 0.0) {
-            return Err(bad(k, format!("must be a finite number >= 0, got {v}")));
-        }
-    }
-    if !(h.initial_angle_deg.is_finite()
-        && h.initial_angle_deg > 0.0
-        && h.initial_angle_deg < 360.0)
-    {
-        return Err(bad(
-            "initial_angle_deg",
-            format!("must be in (0, 360), got {}", h.initial_angle_deg),
-        ));
-    }
-    if !h.natural_angle_deg.is_finite() {
-        return Err(bad("natural_angle_deg", "must be finite".into()));
-    }
-    if !matches!(h.damping_model.as_str(), "separate" | "connected") {
-        return Err(bad(
-            "damping_model",
-            format!(
-                "unknown model `{}`; expected `separate` or `connected`",
-                h.damping_model
-            ),
-        ));
-    }
-    if !matches!(h.start.as_str(), "symmetric" | "asymmetric") {
-        return Err(bad(
-            "start",
-            format!(
-                "unknown start `{}`; expected `symmetric` or `asymmetric`",
-                h.start
-            ),
-        ));
-    }
-    Ok(())
-}
-
-/// The `[tethers]` between coil pairs `(i, j)` (indices into `coils` and `bodies`, which
-/// match): `count` tethers per pair at equal angles round the rims (seed §3.2.1), attached
-/// relative to each body's reference point.
-pub(crate) fn chain_tethers(
-    scen: &Scenario,
-    coils: &[crate::scenario::Coil],
-    bodies: &[Body],
-    pairs: &[(usize, usize)],
-    path: &Path,
-) -> Result<Vec<Tether>> {
-    let t = scen.tethers.clone().unwrap_or_default();
-    let model = check_tethers(&t, path)?;
-    let mut out = Vec::new();
-    for &(i, j) in pairs {
-        let (ca, cb) = (&coils[i], &coils[j]);
-        let ra = crate::scenario::rotation_z_to(Vec3::from(ca.spec.normal));
-        let rb = crate::scenario::rotation_z_to(Vec3::from(cb.spec.normal));
-        for k in 0..t.count {
-            let phi = 2.0 * std::f64::consts::PI * k as f64 / t.count as f64;
-            let rim = |c: &crate::scenario::Coil| {
-                let r = t.attach_radius.unwrap_or(c.spec.radius);
-                Vec3::new(r * phi.cos(), r * phi.sin(), 0.0)
-            };
-            out.push(Tether {
-                a: i,
-                b: j,
-                pa: ca.center + ra * rim(ca) - bodies[i].rho0,
-                pb: cb.center + rb * rim(cb) - bodies[j].rho0,
-                length_m: t.length,
-                stiffness_n_m: t.stiffness,
-                damping_kg_s: t.damping,
-                model,
-            });
-        }
-    }
-    Ok(out)
-}
-
-/// Build the rigid problem of a scenario (`path` names it in messages).
-pub fn build(scen: &Scenario, path: &Path) -> Result<RigidProblem> {
-    let mode = scen.mode;
-    if mode == Mode::Expand {
-        return Err(scen_err(
-            path,
-            "`mode`: expand is a flexible coil (hoop::run)",
-        ));
-    }
-    let solver = scen.solver.resolve(mode, path)?;
-    if mode != Mode::Separate && scen.tethers.is_some() {
-        return Err(scen_err(
-            path,
-            format!("`tethers`: only used with mode = \"separate\", not {mode:?}"),
-        ));
-    }
-    if mode != Mode::Unfold && scen.hinge.is_some() {
-        return Err(scen_err(
-            path,
-            format!("`hinge`: only used with mode = \"unfold\", not {mode:?}"),
-        ));
-    }
-    let coils = scen.build_coils(path)?;
-    let need = match mode {
-        Mode::Unfold => Some(2),
-        _ => None,
-    };
-    if let Some(k) = need {
-        if coils.len() != k {
-            return Err(scen_err(
-                path,
-                format!(
-                    "`coil`: mode = \"unfold\" takes {k} [[coil]], found {}",
-                    coils.len()
-                ),
-            ));
-        }
-    }
-    if coils.len() < 2 {
-        return Err(scen_err(
-            path,
-            format!(
-                "`coil`: rigid modes need at least 2 [[coil]], found {}",
-                coils.len()
-            ),
-        ));
-    }
-    let mut bodies = Vec::new();
-    let mut tethers = Vec::new();
-    let mut springs = Vec::new();
-    let mut dampers = Vec::new();
-    let mut theta = vec![0.0; coils.len()];
-    let mut velocity = vec![Vec3::zeros(); coils.len()];
-    let mut omega = vec![Vec3::zeros(); coils.len()];
-    let radius = coils[0].spec.radius;
-    match mode {
-        Mode::Separate | Mode::Free => {
-            for (i, c) in coils.iter().enumerate() {
-                let joint = match c.spec.motion.as_str() {
-                    "free" => Joint::Free,
-                    "axial" => Joint::Slider {
-                        axis: Vec3::from(c.spec.normal).normalize(),
-                    },
-                    "fixed" => Joint::Fixed,
-                    other => {
-                        return Err(scen_err(
-                            path,
-                            format!(
-                                "`coil[{i}].motion`: unknown motion `{other}`; expected `free`, \
-                                 `axial` or `fixed`"
-                            ),
-                        ))
-                    }
-                };
-                let (b, v, w) = rigid_body(scen, i, c, joint, path)?;
-                velocity[i] = v;
-                omega[i] = w;
-                bodies.push(b);
-            }
-            if mode == Mode::Separate {
-                let pairs: Vec<(usize, usize)> = (0..coils.len() - 1).map(|i| (i, i + 1)).collect();
-                tethers = chain_tethers(scen, &coils, &bodies, &pairs, path)?;
-            }
-        }
-        Mode::Unfold => {
-            let h = scen.hinge.clone().unwrap_or_default();
-            check_hinge(&h, path)?;
-            let axis = Vec3::new(0.0, -1.0, 0.0);
-            let deg = std::f64::consts::PI / 180.0;
-            let init = h.initial_angle_deg * deg;
-            let asym = h.start == "asymmetric";
-            theta = if asym {
-                vec![0.0, init]
-            } else {
-                vec![-0.5 * init, 0.5 * init]
-            };
-            for (i, c) in coils.iter().enumerate() {
-                let s = &c.spec;
-                if s.center != [0.0; 3]
-                    || Vec3::from(s.normal).normalize() != Vec3::z()
-                    || s.motion != "free"
-                {
-                    return Err(scen_err(
-                        path,
-                        format!(
-                            "`coil[{i}].center`/`normal`/`motion`: not used with mode = \"unfold\" \
-                             (the hinge places each coil in its panel at `hinge.arm`); remove them"
-                        ),
-                    ));
-                }
-                let m = coil_mass(scen, i, c.geometry.perimeter(), path)?;
-                // reference pose (angle 0): panel along +x in the xy plane, coil centre at arm
-                let nodes: Vec<Vec3> = c
-                    .geometry
-                    .nodes()
-                    .iter()
-                    .map(|p| p + Vec3::new(h.arm, 0.0, 0.0))
-                    .collect();
-                let joint = if asym && i == 0 {
-                    Joint::Fixed
-                } else {
-                    Joint::Hinge {
-                        pivot: Vec3::zeros(),
-                        axis,
-                    }
-                };
-                let extra = h.panel_mass * h.panel_length * h.panel_length / 3.0;
-                bodies.push(Body::new(
-                    &c.name,
-                    &nodes,
-                    c.current_eff_a,
-                    c.quadrature,
-                    c.wire_radius_m,
-                    m,
-                    extra,
-                    joint,
-                )?);
-            }
-            springs.push(HingeSpring {
-                a: 0,
-                b: 1,
-                stiffness_n_m_rad: h.stiffness,
-                natural_rad: h.natural_angle_deg * deg,
-            });
-            let connected = h.damping_model == "connected";
-            for (i, b) in bodies.iter().enumerate() {
-                if matches!(b.joint, Joint::Hinge { .. }) {
-                    dampers.push(HingeDamper {
-                        body: i,
-                        other: connected.then_some(1 - i),
-                        damping: h.damping,
-                    });
-                }
-            }
-        }
-        Mode::Expand => unreachable!("checked above"),
-    }
-    let system = RigidSystem {
-        bodies,
-        tethers,
-        springs,
-        dampers,
-        law: scen.force_law,
-        length_scale_m: radius,
-        tolerance: solver.tolerance,
-        dt_max: solver.dt_max,
-    };
-    let rates = vec![0.0; coils.len()];
-    let state0 = system.initial_state(&velocity, &omega, &theta, &rates)?;
-    if let Some((d, two_a)) = system.closest_approach(&state0) {
-        if d < two_a {
-            return Err(scen_err(
-                path,
-                format!(
-                    "coils overlap at the start: {d:.3e} m apart, less than 2a = {two_a:.3e} m"
-                ),
-            ));
-        }
-    }
-    Ok(RigidProblem {
-        system,
-        state0,
-        solver,
-        mode,
-    })
-}
 
 /// Centre distance of the first two coils (m).
 pub fn separation(sys: &RigidSystem, st: &RigidState) -> f64 {
@@ -534,16 +162,16 @@ pub fn run(
     stop: &AtomicBool,
     mut progress: impl FnMut(f64, f64),
 ) -> Result<Outcome> {
-    let prob = build(scen, scen_path)?;
+    let prob = crate::scenario::build::build_rigid(scen, scen_path)?;
     std::fs::create_dir_all(dir).map_err(io(dir))?;
     let started = std::time::Instant::now();
     let sys = &prob.system;
     let sv = prob.solver;
     let ck_path = dir.join("checkpoint.json");
     let mut ck = if resume {
-        crate::run::read_checkpoint::<RigidCheckpoint>(&ck_path, "rigid-run")?
+        read_checkpoint::<RigidCheckpoint>(&ck_path, "rigid-run")?
     } else {
-        crate::run::save_scenario(scen, scen_path, dir)?;
+        save_scenario(scen, scen_path, dir)?;
         RigidCheckpoint::new(&prob)
     };
     let nt = sys.tethers.len();
@@ -623,7 +251,7 @@ pub fn run(
             write_pvd(&dir.join("coils.pvd"), &ck.frames)?;
             ck.next_output += sv.output_every;
             ck.wall_s = wall0 + started.elapsed().as_secs_f64();
-            crate::run::write_checkpoint(&ck_path, &ck)?;
+            write_checkpoint(&ck_path, &ck)?;
             last_row = row;
             if !balance.is_finite() || balance > 0.5 {
                 status = Status::Diverged;
@@ -865,20 +493,4 @@ pub fn simulate_observed(
         events: st.events,
         energy_balance_error_rel: balance,
     }
-}
-
-/// The scenario's coils placed where the run starts them: as built, except that in Unfold the
-/// hinge places each coil in its panel (for `hoop force`).
-pub fn placed_coils(scen: &Scenario, path: &Path) -> Result<Vec<crate::scenario::Coil>> {
-    let mut coils = scen.build_coils(path)?;
-    if scen.mode == Mode::Unfold {
-        let prob = build(scen, path)?;
-        let poses = prob.system.poses(&prob.state0);
-        for (i, c) in coils.iter_mut().enumerate() {
-            let nodes = prob.system.nodes(i, &poses[i]);
-            c.center = prob.system.centroid(i, &poses[i]);
-            c.geometry = crate::geometry::Polyline::new_named(nodes, &c.name)?;
-        }
-    }
-    Ok(coils)
 }

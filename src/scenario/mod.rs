@@ -3,7 +3,7 @@
 //! ```toml
 //! mode = "expand"              # expand | separate | unfold | free
 //! force_law = "biot-savart"    # or "dipole" (rigid coils)
-//! self_force = "consistent"    # or "spline" (expand: see crate::integrate::SelfForceModel)
+//! self_force = "consistent"    # or "spline" (expand: see crate::magnetics::laws::SelfForceModel)
 //! [[coil]]
 //! shape = "circle"             # or a fold from the library, or mesh = "meshes/half_fold.txt"
 //! radius = 0.5                 # m, for shape = "circle"
@@ -21,11 +21,13 @@
 //! rotating +z onto `normal` and translating by `center`. A mesh file's nodes are taken in that
 //! frame too (as written by `hoop mesh`).
 
+pub mod build;
+pub mod overrides;
+pub mod params;
+pub mod presets;
+
 use crate::error::{HoopError, Result};
-use crate::geometry::{folds, mesh, min_clearance, Polyline};
-use crate::magnetics::self_force::Exclusion;
-use crate::Vec3;
-use nalgebra::{Rotation3, Unit};
+pub use crate::magnetics::laws::{CurrentMode, ForceLaw, SelfForceModel};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -42,20 +44,6 @@ pub enum Mode {
     Unfold,
     /// Rigid coils free in six degrees of freedom (seed §3.1.2).
     Free,
-}
-
-/// The force model between coils.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
-#[serde(rename_all = "kebab-case")]
-pub enum ForceLaw {
-    /// Exact Biot-Savart on the node loops (default).
-    #[default]
-    BiotSavart,
-    /// Point dipoles (seed §3.4.1), rigid coils only: Schweighart's force and the couple
-    /// `m × B`, so the moment about a hinge includes the couple (PHYSICS.md §4).
-    Dipole,
-    /// The seed's dipole form (§3.4.5): the dipole force and its moment `r × F` only, no couple.
-    DipoleSeed,
 }
 
 /// One coil as written in the scenario file.
@@ -136,7 +124,7 @@ pub struct CoilSpec {
     /// Rigid modes `separate`/`free`: `free` (6 DoF), `axial` (translation along `normal`
     /// only, orientation held: the seed's Separate model) or `fixed`. Expand: the first coil is
     /// the flexible one; every later coil is rigid, `free` (moved by the same integrator,
-    /// [`crate::bodies`]) or `fixed`.
+    /// [`crate::system::coupling`]) or `fixed`.
     pub motion: String,
 }
 
@@ -259,10 +247,10 @@ pub struct Scenario {
     /// Force law between coils.
     pub force_law: ForceLaw,
     /// Current law during the motion.
-    pub current_mode: crate::integrate::CurrentMode,
+    pub current_mode: CurrentMode,
     /// Flexible coil's self-force discretisation (expand): `"consistent"` (default, the exact
     /// gradient of the discrete inductance) or `"spline"`.
-    pub self_force: crate::integrate::SelfForceModel,
+    pub self_force: SelfForceModel,
     /// The coils.
     pub coil: Vec<CoilSpec>,
     /// Integrator settings.
@@ -394,27 +382,6 @@ impl Default for Scenario {
     }
 }
 
-/// A coil ready for computation: geometry placed in space and electrical parameters.
-#[derive(Debug, Clone)]
-pub struct Coil {
-    /// Name.
-    pub name: String,
-    /// Centre-line (m).
-    pub geometry: Polyline,
-    /// Effective current `n I` (A), positive along the node order.
-    pub current_eff_a: f64,
-    /// Winding bundle radius (m).
-    pub wire_radius_m: f64,
-    /// Self-force exclusion rule.
-    pub exclusion: Exclusion,
-    /// Gauss points per target segment.
-    pub quadrature: usize,
-    /// The coil's centre as specified (m).
-    pub center: Vec3,
-    /// The specification it was built from (mechanical keys).
-    pub spec: CoilSpec,
-}
-
 impl Scenario {
     /// Parse a scenario from TOML text; `path` names the file in messages and anchors
     /// relative mesh paths.
@@ -425,7 +392,7 @@ impl Scenario {
         })
     }
 
-    /// Parse a scenario with `--set KEY=VALUE` overrides (see [`crate::overrides`]) applied to
+    /// Parse a scenario with `--set KEY=VALUE` overrides (see [`crate::scenario::overrides`]) applied to
     /// the document first.
     pub fn from_toml_with(text: &str, path: &Path, sets: &[String]) -> Result<Scenario> {
         if sets.is_empty() {
@@ -435,7 +402,7 @@ impl Scenario {
             path: path.to_path_buf(),
             reason: toml_message(text, &e),
         })?;
-        crate::overrides::apply_all(&mut doc, sets)?;
+        crate::scenario::overrides::apply_all(&mut doc, sets)?;
         toml::Value::Table(doc)
             .try_into()
             .map_err(|e: toml::de::Error| {
@@ -460,27 +427,9 @@ impl Scenario {
         })?;
         Self::from_toml(&text, path)
     }
-
-    /// Build the coils, validating every value (`path` names the scenario in messages).
-    pub fn build_coils(&self, path: &Path) -> Result<Vec<Coil>> {
-        if self.coil.is_empty() {
-            return Err(scen(path, "no [[coil]] given"));
-        }
-        let base = path.parent().unwrap_or(Path::new("."));
-        self.coil
-            .iter()
-            .enumerate()
-            .map(|(i, c)| {
-                c.build(i, path, base).map_err(|e| match e {
-                    HoopError::Geometry { .. } => scen(path, e.to_string()),
-                    other => other,
-                })
-            })
-            .collect()
-    }
 }
 
-fn scen(path: &Path, reason: impl Into<String>) -> HoopError {
+pub(crate) fn scen(path: &Path, reason: impl Into<String>) -> HoopError {
     HoopError::Scenario {
         path: path.to_path_buf(),
         reason: reason.into(),
@@ -495,317 +444,5 @@ fn toml_message(text: &str, e: &toml::de::Error) -> String {
             format!("line {line}: {msg}")
         }
         None => msg,
-    }
-}
-
-impl CoilSpec {
-    fn build(&self, i: usize, path: &Path, base: &Path) -> Result<Coil> {
-        let key = |k: &str| format!("coil[{i}].{k}");
-        let bad = |k: &str, why: String| scen(path, format!("`{}`: {why}", key(k)));
-        let finite_pos = |k: &str, v: f64| -> Result<()> {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(bad(k, format!("must be a positive finite number, got {v}")));
-            }
-            Ok(())
-        };
-        finite_pos("radius", self.radius)?;
-        finite_pos("turns", self.turns)?;
-        finite_pos("wire_radius", self.wire_radius)?;
-        finite_pos("linear_density", self.linear_density)?;
-        finite_pos("youngs_modulus", self.youngs_modulus)?;
-        finite_pos("cross_section", self.cross_section)?;
-        let non_neg = |k: &str, v: f64| -> Result<()> {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(bad(k, format!("must be a finite number >= 0, got {v}")));
-            }
-            Ok(())
-        };
-        non_neg("payload_density", self.payload_density)?;
-        non_neg("bending_stiffness", self.bending_stiffness)?;
-        if let Some(r) = self.natural_radius {
-            finite_pos("natural_radius", r)?;
-        }
-        if let Some(g) = self.fold_gap {
-            finite_pos("fold_gap", g)?;
-        }
-        non_neg("damping", self.damping)?;
-        non_neg("shape_damping", self.shape_damping)?;
-        non_neg("axial_damping", self.axial_damping)?;
-        if !self.current.is_finite() {
-            return Err(bad(
-                "current",
-                format!("must be finite, got {}", self.current),
-            ));
-        }
-        if self.center.iter().any(|v| !v.is_finite()) {
-            return Err(bad("center", "must be finite".into()));
-        }
-        let nrm = Vec3::from(self.normal);
-        if !(nrm.iter().all(|v| v.is_finite()) && nrm.norm() > 0.0) {
-            return Err(bad("normal", "must be a finite non-zero vector".into()));
-        }
-        if self.quadrature == 0 || self.quadrature > 32 {
-            return Err(bad(
-                "quadrature",
-                format!("must be 1..=32 Gauss points, got {}", self.quadrature),
-            ));
-        }
-        let exclusion: Exclusion = self.exclusion.parse().map_err(|e| bad("exclusion", e))?;
-        let name = self.name.clone().unwrap_or_else(|| format!("coil{i}"));
-        let local: Vec<Vec3> = match (&self.shape, &self.mesh) {
-            (Some(_), Some(_)) => {
-                return Err(bad(
-                    "mesh",
-                    "give either `shape` or `mesh`, not both".into(),
-                ))
-            }
-            (None, Some(m)) => {
-                let p = if m.is_absolute() {
-                    m.clone()
-                } else {
-                    base.join(m)
-                };
-                mesh::read_mesh(&p)?.nodes
-            }
-            (shape, None) => {
-                let shape = shape.as_deref().unwrap_or("circle");
-                if self.nodes < 3 {
-                    return Err(bad(
-                        "nodes",
-                        format!("a coil needs at least 3 nodes, got {}", self.nodes),
-                    ));
-                }
-                let gap = self.fold_gap.unwrap_or(folds::DEFAULT_FOLD_GAP_M);
-                builtin_shape(shape, self.radius, self.nodes, gap).map_err(|e| match e {
-                    HoopError::Parameter { key: k, reason }
-                        if k == "fold_gap" && self.fold_gap.is_none() =>
-                    {
-                        let why = format!(
-                            "{reason}; this is the default gap, the tape's minimum bend \
-                             diameter: give a smaller `fold_gap`"
-                        );
-                        bad(&k, why)
-                    }
-                    HoopError::Parameter { key: k, reason } => bad(&k, reason),
-                    other => other,
-                })?
-            }
-        };
-        let rot = rotation_z_to(nrm);
-        let c = Vec3::from(self.center);
-        let nodes: Vec<Vec3> = local.iter().map(|r| rot * r + c).collect();
-        let geometry = Polyline::new_named(nodes, &name)?;
-        let a = self.wire_radius;
-        if let Some(c) = min_clearance(&geometry, std::f64::consts::PI * a, 2.0 * a) {
-            if c.distance_m < 2.0 * a {
-                return Err(HoopError::geometry(
-                    &name,
-                    format!(
-                        "segments {} and {} are {:.3e} m apart, closer than twice the wire radius \
-                         (2a = {:.3e} m): the wire would cross or penetrate itself",
-                        c.segments.0,
-                        c.segments.1,
-                        c.distance_m,
-                        2.0 * a
-                    ),
-                ));
-            }
-        }
-        Ok(Coil {
-            name,
-            geometry,
-            current_eff_a: self.current * self.turns,
-            wire_radius_m: self.wire_radius,
-            exclusion,
-            quadrature: self.quadrature,
-            center: c,
-            spec: self.clone(),
-        })
-    }
-}
-
-/// The names accepted by `shape`.
-pub const SHAPES: [&str; 7] = [
-    "circle",
-    "half_fold",
-    "accordion3",
-    "accordion5",
-    "peanut",
-    "asymmetric",
-    "pop_up_tent",
-];
-
-/// The built-in shapes built with a gap between layers ([`CoilSpec::fold_gap`]).
-pub const FOLDED_SHAPES: [&str; 4] = ["half_fold", "accordion3", "accordion5", "pop_up_tent"];
-
-/// A built-in shape in the coil frame, with perimeter `2π radius` (a circle of that radius);
-/// the folds keep `gap_m` (m) between layers ([`CoilSpec::fold_gap`]). A gap too large for the
-/// fold is a [`HoopError::Parameter`] with key `fold_gap`.
-pub fn builtin_shape(shape: &str, radius: f64, nodes: usize, gap_m: f64) -> Result<Vec<Vec3>> {
-    let len = 2.0 * std::f64::consts::PI * radius;
-    let shape_result = match shape {
-        "circle" => folds::circle(radius, nodes),
-        "half_fold" => folds::half_fold(len, gap_m, nodes),
-        "accordion3" => folds::accordion_fold(len, 3, gap_m, nodes),
-        "accordion5" => folds::accordion_fold(len, 5, gap_m, nodes),
-        "peanut" => folds::peanut(len, nodes, 0.35),
-        "asymmetric" => folds::asymmetric(len, nodes),
-        "pop_up_tent" => folds::pop_up_tent(len, 3, gap_m, nodes),
-        other => Err(HoopError::param(
-            "shape",
-            format!(
-                "unknown shape `{other}`; expected one of {}",
-                SHAPES.join(", ")
-            ),
-        )),
-    };
-    shape_result.map_err(|e| match e {
-        HoopError::Parameter { key, reason } if key == "gap_m" => {
-            HoopError::param("fold_gap", format!("{reason} (shape `{shape}`)"))
-        }
-        other => other,
-    })
-}
-
-/// The rotation taking +z onto `n` (normalised); a half turn about x when `n` is −z.
-pub fn rotation_z_to(n: Vec3) -> Rotation3<f64> {
-    let z = Vec3::z();
-    let n = n.normalize();
-    Rotation3::rotation_between(&z, &n).unwrap_or_else(|| {
-        Rotation3::from_axis_angle(&Unit::new_normalize(Vec3::x()), std::f64::consts::PI)
-    })
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// Largest angle (rad) between consecutive segments of the closed loop `x`.
-    fn largest_turn(x: &[Vec3]) -> f64 {
-        let n = x.len();
-        (0..n)
-            .map(|i| {
-                crate::mechanics::turning_angle(
-                    &(x[i] - x[(i + n - 1) % n]),
-                    &(x[(i + 1) % n] - x[i]),
-                )
-            })
-            .fold(0.0, f64::max)
-    }
-
-    fn fold(shape: &str, nodes: usize, fold_gap: Option<f64>) -> Result<Vec<Coil>> {
-        let s = Scenario {
-            coil: vec![CoilSpec {
-                shape: Some(shape.into()),
-                nodes,
-                fold_gap,
-                ..CoilSpec::default()
-            }],
-            ..Scenario::default()
-        };
-        s.build_coils(Path::new("<test>"))
-    }
-
-    #[test]
-    fn the_default_fold_gap_is_the_tape_minimum_bend_diameter() {
-        assert_eq!(
-            folds::DEFAULT_FOLD_GAP_M,
-            crate::run::HTS_MIN_BEND_DIAMETER_M
-        );
-        assert_eq!(folds::DEFAULT_FOLD_GAP_M, 0.0254);
-        assert_eq!(CoilSpec::default().fold_gap, None);
-    }
-
-    #[test]
-    fn every_fold_builds_with_the_default_gap_at_every_resolution() {
-        // the scenario's own checks included: no two non-adjacent segments closer than 2a
-        for shape in ["half_fold", "accordion3", "accordion5", "pop_up_tent"] {
-            for nodes in [64, 128, 256, 512, 1024] {
-                let c = fold(shape, nodes, None)
-                    .unwrap_or_else(|e| panic!("{shape}, {nodes} nodes: {e}"));
-                assert_eq!(c[0].geometry.len(), nodes, "{shape}");
-            }
-        }
-    }
-
-    #[test]
-    fn the_default_half_fold_tips_are_resolved_at_256_nodes() {
-        // A tip is a half circle of radius r = gap/2 (12.7 mm, 39.9 mm of wire). Equal chords
-        // h = π m / 256 = 12.27 mm on it turn by 2 asin(h / 2r) = 57.8° each, three or four
-        // segments per tip; the bound allows chords 10% longer than h: 2 asin(1.1 h / 2r) =
-        // 64.2°. The old gap (10 mm, r = 5 mm < h/2) cannot be followed by chords of h: the
-        // tip is a single corner of 132°.
-        let n = 256;
-        let h = std::f64::consts::PI / n as f64;
-        let g = folds::DEFAULT_FOLD_GAP_M;
-        let bound = 2.0 * (1.1 * h / g).asin();
-        let c = fold("half_fold", n, None).unwrap();
-        let turn = largest_turn(c[0].geometry.nodes());
-        assert!(
-            turn < bound,
-            "{:.1}° >= {:.1}°",
-            turn.to_degrees(),
-            bound.to_degrees()
-        );
-        let old = fold("half_fold", n, Some(0.01)).unwrap();
-        let turn_old = largest_turn(old[0].geometry.nodes());
-        assert!(turn_old > bound, "{:.1}°", turn_old.to_degrees());
-    }
-
-    #[test]
-    fn fold_gap_can_be_set_on_the_command_line() {
-        let p = Path::new("<test>");
-        let text = "[[coil]]\nshape = \"half_fold\"\n";
-        let s = Scenario::from_toml_with(text, p, &["coil.fold_gap=0.03".into()]).unwrap();
-        assert_eq!(s.coil[0].fold_gap, Some(0.03));
-        let s = Scenario::from_toml_with(text, p, &["coil[0].fold_gap=1".into()]).unwrap();
-        assert_eq!(s.coil[0].fold_gap, Some(1.0));
-    }
-
-    #[test]
-    fn a_run_folder_records_the_gap_its_fold_was_built_with() {
-        let d = tempfile::tempdir().unwrap();
-        let mut s = crate::run::default_scenario();
-        s.coil.push(CoilSpec::default()); // a circle: no gap recorded
-        crate::run::save_scenario(&s, Path::new("<test>"), d.path()).unwrap();
-        let (back, _) = crate::run::saved_scenario(d.path()).unwrap();
-        assert_eq!(back.coil[0].fold_gap, Some(folds::DEFAULT_FOLD_GAP_M));
-        assert_eq!(back.coil[1].fold_gap, None);
-    }
-
-    #[test]
-    fn fold_gap_is_checked_and_named() {
-        for (gap, needle) in [
-            (0.0, "positive finite"),
-            (-0.01, "positive finite"),
-            (f64::NAN, "positive finite"),
-            (0.3, "too large"),
-        ] {
-            let e = fold("half_fold", 64, Some(gap)).unwrap_err().to_string();
-            assert!(e.contains("coil[0].fold_gap") && e.contains(needle), "{e}");
-        }
-        // the pop-up tent needs a loop radius of 6 gaps: R/3 >= 6 g, g <= 27.8 mm at R = 0.5 m
-        let e = fold("pop_up_tent", 64, Some(0.03)).unwrap_err().to_string();
-        assert!(
-            e.contains("coil[0].fold_gap") && e.contains("too large"),
-            "{e}"
-        );
-        assert!(fold("pop_up_tent", 64, Some(0.027)).is_ok());
-        // a gap too large only by default says so
-        let s = Scenario {
-            coil: vec![CoilSpec {
-                shape: Some("accordion5".into()),
-                radius: 0.15,
-                ..CoilSpec::default()
-            }],
-            ..Scenario::default()
-        };
-        let e = s.build_coils(Path::new("<test>")).unwrap_err().to_string();
-        assert!(
-            e.contains("coil[0].fold_gap") && e.contains("default"),
-            "{e}"
-        );
-        // shapes without layers ignore it
-        assert!(fold("peanut", 64, Some(0.3)).is_ok());
     }
 }

@@ -3,8 +3,9 @@
 //! the mean hoop tension (seed §3.4.6, Figure 24).
 
 use crate::geometry::{min_clearance, periodic_distance, sign_changes};
+use crate::magnetics::laws::ForceLaw;
 use crate::magnetics::{dipole, mutual, self_force};
-use crate::scenario::{Coil, ForceLaw};
+use crate::scenario::build::Coil;
 use crate::Vec3;
 use serde::Serialize;
 

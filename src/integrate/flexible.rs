@@ -1,12 +1,13 @@
-//! The implicit integrator of a flexible coil (seed §3.4.6, PHYSICS.md §2-3).
+//! The implicit step of a flexible coil (seed §3.4.6, PHYSICS.md §2-3).
 //!
 //! One step of length `h` from `(x₀, v₀)`, a Strang splitting of the explicit magnetic force `F`
 //! around an implicit midpoint stage for everything stiff (docs/expand.md):
 //! 1. shape damping over h/2; kick `v⁺ = v₀ + h/2 M⁻¹F(x₀)`;
 //! 2. `M(v̄ − v⁺) = h/2 (F_b + F_c)(x̄) − h/2 D(x̄) v̄ − Gᵀλ`, `x̄ = x₀ + h v̄/2`, `x₁ = x₀ + h v̄`, with
 //!    discrete-gradient segment directions and `c(x₁) = 0` (inextensible) or `(c₀ + c₁)/2 = ασ`
-//!    (elastic), `λ = hσ/2`: chord Newton on the sparse saddle-point system ([`crate::kkt`],
-//!    O(N)), lengths restored after every update by an O(N) nonlinear projection;
+//!    (elastic), `λ = hσ/2`: chord Newton on the sparse saddle-point system
+//!    ([`crate::linalg::kkt`], O(N)), lengths restored after every update by an O(N) nonlinear
+//!    projection;
 //! 3. `v₁ = 2v̄ − v⁺ + h/2 M⁻¹F(x₁)`, projected on `G(x₁) v = 0`; shape damping over h/2.
 //!
 //! Tension (axial and transverse), bending, contact and damping are implicit, so no wave speed
@@ -16,294 +17,17 @@
 //! the Newton matrix, against `tolerance × R`, `R = P/2π`; steps that bring non-adjacent wire
 //! closer than `2a` are rejected and retried at a quarter of the length.
 
+use super::controller::{controlled_step, StepFail};
 use crate::error::{HoopError, Result};
-use crate::kkt::KktSolver;
-use crate::magnetics::consistent;
-use crate::magnetics::self_force::{self_force, self_inductance, SelfForceParams};
-use crate::mechanics::Mechanics;
+use crate::geometry::rigid_motion::{deformation_speed_of, remove_rigid};
+use crate::linalg::kkt::KktSolver;
+use crate::linalg::tridiagonal::solve_cyclic_tridiagonal;
+use crate::mechanics::{shape_damp, Mechanics};
+use crate::system::flexible::{to_a, to_v, ExpandModel, State};
+use crate::system::rigid::Wrench;
 use crate::Vec3;
 use faer::sparse::Triplet;
 use nalgebra::Matrix3;
-
-/// How the flexible coil's self-force and self-inductance are discretised.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize, Default)]
-#[serde(rename_all = "lowercase")]
-pub enum SelfForceModel {
-    /// The exact gradient of the regularised polygon inductance
-    /// ([`crate::magnetics::consistent`]): `½ L I²` and the force's work balance exactly.
-    #[default]
-    Consistent,
-    /// Biot-Savart on the spline with the cutoff arc ([`crate::magnetics::self_force`]) and the
-    /// Neumann inductance with its own cutoff: the same physics as `hoop force`, but the force
-    /// is not the exact gradient of the inductance (an energy imbalance of a few per cent at
-    /// 128-256 nodes).
-    Spline,
-}
-
-/// Which current is held during the motion (PHYSICS.md §2).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize, Default)]
-#[serde(rename_all = "lowercase")]
-pub enum CurrentMode {
-    /// A supply holds the current: energy `KE + U − ½ L I²` is conserved (with supply work).
-    #[default]
-    Constant,
-    /// A closed superconducting loop: the flux `Φ = L I` is conserved, `I = Φ / L`.
-    Persistent,
-}
-
-/// Everything constant during a run of one flexible coil.
-#[derive(Debug, Clone)]
-pub struct ExpandModel {
-    /// Internal mechanics.
-    pub mech: Mechanics,
-    /// Magnetic parameters; `current_a` is the initial effective current.
-    pub magnetic: SelfForceParams,
-    /// Self-force discretisation (the spline model also when the exclusion is not the cutoff).
-    pub self_force: SelfForceModel,
-    /// Current law.
-    pub mode: CurrentMode,
-    /// Length scale `R = P / 2π` (m).
-    pub radius: f64,
-    /// Local error tolerance, relative to `R`.
-    pub tolerance: f64,
-    /// Largest step (s).
-    pub dt_max: f64,
-    /// Coils held fixed nearby, with their effective currents (A): their Biot-Savart force
-    /// ([`crate::magnetics::mutual::mutual_force`]) acts on the flexible coil. Their mutual
-    /// energy is not in the energy diagnostics.
-    pub external: Vec<(crate::geometry::Polyline, f64)>,
-    /// Rigid coils moving with the flexible one, with their tethers, springs and dampers
-    /// ([`crate::bodies`], [`crate::rigid`]): a mixed system in one integrator. Constant
-    /// current only; Biot-Savart between coils.
-    pub rigid: crate::rigid::RigidSystem,
-    /// Their state at t = 0.
-    pub rigid0: crate::rigid::RigidState,
-}
-
-/// The evolving state.
-#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
-pub struct State {
-    /// Time (s).
-    pub t: f64,
-    /// Node positions (m).
-    pub x: Vec<[f64; 3]>,
-    /// Node velocities (m/s).
-    pub v: Vec<[f64; 3]>,
-    /// Segment tensions (N), the multipliers of the last step.
-    pub tension: Vec<f64>,
-    /// Effective current (A).
-    pub current: f64,
-    /// Flux `L I` (Wb), conserved in persistent mode.
-    pub flux: f64,
-    /// Inductance at `x` (H); at constant current refreshed at outputs only
-    /// ([`ExpandModel::refresh`]).
-    pub inductance: f64,
-    /// Inductance at the start (H).
-    pub inductance0: f64,
-    /// Next step size (s).
-    pub dt: f64,
-    /// Accepted steps.
-    pub steps: u64,
-    /// Rejected steps.
-    pub rejected: u64,
-    /// Work done by the supply, `I² (L − L0)` at constant current (J); refreshed with
-    /// `inductance`.
-    pub supply_work: f64,
-    /// Energy dissipated by damping (J).
-    pub dissipated: f64,
-    /// Largest node acceleration over the last step, `|v₁ − v₀| / h` (m/s²).
-    pub max_accel: f64,
-    /// Energy balance reference: total energy at the start (J).
-    pub energy0: f64,
-    /// Kinetic + elastic energy at the start (J), the integrator-only balance reference.
-    pub energy0_mech: f64,
-    /// Work done on the nodes by the explicit forces (magnetic, bending, contact), by the
-    /// trapezoidal rule over each step (J): the integrator-only balance
-    /// `KE + U_el + W_diss − W_forces = const` isolates time-stepping error from the
-    /// force-versus-inductance consistency of the spatial discretisation.
-    pub work_forces: f64,
-    /// Mean node acceleration over the last step, `(v₁ − v₀)/h` (m/s²): the error estimate's
-    /// predictor.
-    #[serde(default)]
-    pub accel: Vec<[f64; 3]>,
-    /// Length of the last accepted step (s).
-    #[serde(default)]
-    pub h_last: f64,
-    /// State of the rigid coils ([`ExpandModel::rigid`]); its `accel` is the last step's mean
-    /// generalised acceleration.
-    #[serde(default)]
-    pub rigid: crate::rigid::RigidState,
-    /// Mutual magnetic energy `Σ I_a I_b M_ab` of all coil pairs (J), refreshed with
-    /// `inductance`, and at the start.
-    #[serde(default)]
-    pub mutual: f64,
-    /// See `mutual`.
-    #[serde(default)]
-    pub mutual0: f64,
-}
-
-/// Why a step attempt failed.
-pub(crate) enum StepFail {
-    /// Retry shorter; the reason is printed with `HOOP_DEBUG`.
-    Reject(&'static str),
-    /// Stop the run.
-    Fatal(HoopError),
-}
-
-/// An accepted step of [`controlled_step`].
-pub(crate) struct Accepted<S> {
-    /// The end state.
-    pub state: S,
-    /// The proposed next step (s).
-    pub next_h: f64,
-    /// Whether the step was cut to land on an event.
-    pub event: bool,
-    /// Attempts rejected on the way.
-    pub rejected: u64,
-}
-
-/// The adaptive step-size controller and event locator shared by every system: flexible,
-/// rigid and mixed. `attempt(h)` tries a step of length `h` and returns the candidate and its
-/// local error relative to the tolerance; a step is accepted when that is at most 1, and the
-/// next step is `h · 0.9 err^(-1/3)` (within 0.3-2; a rejected step retries with 0.1-0.7 of
-/// its length, a failed attempt with a quarter). `guard(s)` is positive before an event and
-/// zero at it (`+∞` when there are none): an accepted step whose guard has fallen below
-/// `-guard_tol` is cut to land on the event, `|guard| ≤ guard_tol`, by the Illinois secant
-/// method from the first guess `guess(s, h)`.
-pub(crate) fn controlled_step<S>(
-    t: f64,
-    h0: f64,
-    mut attempt: impl FnMut(f64) -> std::result::Result<(S, f64), StepFail>,
-    guard: impl Fn(&S) -> f64,
-    guard_tol: f64,
-    guess: impl Fn(&S, f64) -> f64,
-) -> Result<Accepted<S>> {
-    let debug = std::env::var_os("HOOP_DEBUG").is_some();
-    let mut h = h0;
-    let mut rejected = 0;
-    loop {
-        if h < 1e-14 * (1.0 + t) {
-            return Err(HoopError::param(
-                "solver",
-                format!(
-                    "step size fell below {:.1e} s at t = {t:.6e} s (stiffness or contact the \
-                     step control cannot resolve)",
-                    1e-14 * (1.0 + t)
-                ),
-            ));
-        }
-        match attempt(h) {
-            Ok((_, err)) if !err.is_finite() => {
-                if debug {
-                    eprintln!("non-finite error estimate at h = {h:e}");
-                }
-                rejected += 1;
-                h *= 0.25;
-            }
-            Ok((s, err)) if err <= 1.0 => {
-                let fac = if err > 0.0 {
-                    (0.9 * err.powf(-1.0 / 3.0)).clamp(0.3, 2.0)
-                } else {
-                    2.0
-                };
-                let next_h = h * fac;
-                if guard(&s) >= -guard_tol {
-                    return Ok(Accepted {
-                        state: s,
-                        next_h,
-                        event: false,
-                        rejected,
-                    });
-                }
-                // an event inside the step: cut it to land there
-                let (state, h_event) =
-                    locate_event(t, h, s, &mut attempt, &guard, guard_tol, &guess)?;
-                return Ok(Accepted {
-                    state,
-                    next_h: next_h.max(h_event),
-                    event: true,
-                    rejected,
-                });
-            }
-            Ok((_, err)) => {
-                rejected += 1;
-                if debug {
-                    eprintln!("reject: h = {h:e}, error {err:e} of the tolerance");
-                }
-                h *= (0.9 * err.powf(-1.0 / 3.0)).clamp(0.1, 0.7);
-            }
-            Err(StepFail::Reject(why)) => {
-                if debug {
-                    eprintln!("reject: t = {t:.6}, h = {h:e} ({why})");
-                }
-                rejected += 1;
-                h *= 0.25;
-            }
-            Err(StepFail::Fatal(e)) => return Err(e),
-        }
-    }
-}
-
-/// Cut a step of length `h` from time `t` (s) whose end state `s` has crossed an event
-/// (`guard(s) < −guard_tol`) so that it lands on it: the Illinois secant method on the step
-/// length from `guess(s, h)`, each trial a new `attempt`. Returns the state on the event and
-/// its step length.
-fn locate_event<S>(
-    t: f64,
-    h: f64,
-    s: S,
-    attempt: &mut impl FnMut(f64) -> std::result::Result<(S, f64), StepFail>,
-    guard: &impl Fn(&S) -> f64,
-    guard_tol: f64,
-    guess: &impl Fn(&S, f64) -> f64,
-) -> Result<(S, f64)> {
-    let (mut lo, mut hi) = (0.0, h);
-    let (mut flo, mut fhi) = (f64::INFINITY, guard(&s));
-    let first = guess(&s, h);
-    let mut side = 0;
-    for it in 0..60 {
-        let hm = if it == 0 && first > lo && first < hi {
-            first
-        } else if flo.is_finite() && (fhi - flo).abs() > 0.0 {
-            (lo - flo * (hi - lo) / (fhi - flo)).clamp(lo + 1e-3 * (hi - lo), hi - 1e-3 * (hi - lo))
-        } else {
-            0.5 * (lo + hi)
-        };
-        let sm = match attempt(hm) {
-            Ok((sm, _)) => sm,
-            Err(StepFail::Fatal(e)) => return Err(e),
-            Err(StepFail::Reject(why)) => {
-                return Err(HoopError::param(
-                    "solver",
-                    format!("event location failed at t = {t:.6} s ({why})"),
-                ))
-            }
-        };
-        let fm = guard(&sm);
-        if fm.abs() <= guard_tol || hi - lo < 1e-12 * (1.0 + t) {
-            return Ok((sm, hm));
-        }
-        if fm > 0.0 {
-            lo = hm;
-            flo = fm;
-            if side == 1 {
-                fhi *= 0.5;
-            }
-            side = 1;
-        } else {
-            hi = hm;
-            fhi = fm;
-            if side == -1 && flo.is_finite() {
-                flo *= 0.5;
-            }
-            side = -1;
-        }
-    }
-    Err(HoopError::param(
-        "solver",
-        format!("event not located at t = {t:.6} s"),
-    ))
-}
 
 /// Reusable scratch: symbolic factorisations (the sparsity never changes during a run).
 #[derive(Default)]
@@ -355,241 +79,9 @@ struct Midpoint {
     iters: usize,
 }
 
-pub use crate::rigid::Wrench;
-
 /// Sparse 3x3 blocks `(row node, column node, block)`.
 pub type Blocks = [(usize, usize, Matrix3<f64>)];
-
-fn to_v(a: &[[f64; 3]]) -> Vec<Vec3> {
-    a.iter().map(|p| Vec3::from(*p)).collect()
-}
-fn to_a(a: &[Vec3]) -> Vec<[f64; 3]> {
-    a.iter().map(|p| [p.x, p.y, p.z]).collect()
-}
-
 impl ExpandModel {
-    fn consistent(&self) -> bool {
-        self.self_force == SelfForceModel::Consistent
-            && self.magnetic.exclusion == crate::magnetics::self_force::Exclusion::Cutoff
-    }
-
-    /// Magnetic force at `x` for effective current `i_eff`, with net force and torque removed.
-    pub fn magnetic_force(&self, x: &[Vec3], i_eff: f64) -> Result<Vec<Vec3>> {
-        if self.consistent() {
-            let (_, g) = consistent::inductance_gradient(x, self.magnetic.wire_radius_m);
-            return self.finish_force(x, g, 0.5 * i_eff * i_eff, i_eff);
-        }
-        let coil = crate::geometry::Polyline::new(x.to_vec())?;
-        let mut p = self.magnetic;
-        p.current_a = i_eff;
-        let f = self_force(&coil, &p);
-        self.finish_force(x, f, 1.0, i_eff)
-    }
-
-    /// The self-force `scale · f` with net force and torque removed, plus the force of the
-    /// external coils on the coil at effective current `i_eff` (A).
-    fn finish_force(
-        &self,
-        x: &[Vec3],
-        mut f: Vec<Vec3>,
-        scale: f64,
-        i_eff: f64,
-    ) -> Result<Vec<Vec3>> {
-        if scale != 1.0 {
-            f.iter_mut().for_each(|g| *g *= scale);
-        }
-        remove_rigid(&mut f, x, &self.mech.mass);
-        if self.external.is_empty() {
-            return Ok(f);
-        }
-        let coil = crate::geometry::Polyline::new(x.to_vec())?;
-        for (src, i_src) in &self.external {
-            let m = crate::magnetics::mutual::mutual_force(
-                &coil,
-                i_eff,
-                src,
-                *i_src,
-                self.magnetic.order,
-                Vec3::zeros(),
-            );
-            for (a, b) in f.iter_mut().zip(&m.node_force) {
-                *a += b;
-            }
-        }
-        Ok(f)
-    }
-
-    /// Inductance at `x` (H).
-    pub fn inductance(&self, x: &[Vec3]) -> Result<f64> {
-        if self.consistent() {
-            return Ok(consistent::inductance_gradient(x, self.magnetic.wire_radius_m).0);
-        }
-        let coil = crate::geometry::Polyline::new(x.to_vec())?;
-        Ok(self_inductance(&coil, &self.magnetic))
-    }
-
-    /// The inductance (H), current (A) and magnetic force (N) at `x` in one pass where the model
-    /// allows.
-    fn magnetics_at(&self, x: &[Vec3], st: &State) -> Result<(f64, f64, Vec<Vec3>)> {
-        if self.consistent() {
-            let (l, g) = consistent::inductance_gradient(x, self.magnetic.wire_radius_m);
-            let i = self.current_for(st, l);
-            return Ok((l, i, self.finish_force(x, g, 0.5 * i * i, i)?));
-        }
-        let l = match self.mode {
-            CurrentMode::Persistent => self.inductance(x)?,
-            CurrentMode::Constant => st.inductance,
-        };
-        let i = self.current_for(st, l);
-        Ok((l, i, self.magnetic_force(x, i)?))
-    }
-
-    /// The flexible coil's force (N) with the rigid coils' contributions, and each rigid coil's
-    /// force (N) and moment about its reference point (N m), for flexible nodes `x` at effective
-    /// current `i_eff` and rigid coil state `rs`; `f` the flexible coil's own and external
-    /// force.
-    fn with_bodies(
-        &self,
-        x: &[Vec3],
-        i_eff: f64,
-        rs: &crate::rigid::RigidState,
-        mut f: Vec<Vec3>,
-    ) -> Result<(Vec<Vec3>, Vec<Wrench>)> {
-        if self.rigid.bodies.is_empty() {
-            return Ok((f, Vec::new()));
-        }
-        let coil = crate::geometry::Polyline::new(x.to_vec())?;
-        let fb = crate::bodies::interactions(
-            &coil,
-            i_eff,
-            self.magnetic.order,
-            &self.rigid,
-            rs,
-            &mut f,
-        )?;
-        Ok((f, fb))
-    }
-
-    /// Mutual magnetic energy of all coil pairs (J) at flexible nodes `x` and current `i_eff`.
-    fn mutual_energy(&self, x: &[Vec3], i_eff: f64, rs: &crate::rigid::RigidState) -> Result<f64> {
-        if self.rigid.bodies.is_empty() {
-            return Ok(0.0);
-        }
-        let coil = crate::geometry::Polyline::new(x.to_vec())?;
-        crate::bodies::mutual_energy(&coil, i_eff, self.magnetic.order, &self.rigid, rs)
-    }
-
-    /// Current for positions with inductance `l`.
-    fn current_for(&self, st: &State, l: f64) -> f64 {
-        match self.mode {
-            CurrentMode::Constant => self.magnetic.current_a,
-            CurrentMode::Persistent => st.flux / l,
-        }
-    }
-
-    /// The implicit internal forces at `x` (bending + contact, N) and the contact energy (J).
-    fn internal_forces(&self, x: &[Vec3], cands: &[(usize, usize)]) -> (Vec<Vec3>, f64) {
-        let mut f = vec![Vec3::zeros(); x.len()];
-        let uc = self.mech.add_contact_force_among(x, Some(cands), &mut f);
-        self.mech.add_bending_force(x, &mut f);
-        (f, uc)
-    }
-
-    /// A state at rest at `x` (m).
-    pub fn initial_state(&self, x: &[Vec3], ws: &mut Workspace) -> Result<State> {
-        let n = x.len();
-        let l = self.inductance(x)?;
-        let i0 = self.magnetic.current_a;
-        if !self.rigid.bodies.is_empty() && self.mode == CurrentMode::Persistent {
-            return Err(HoopError::param(
-                "current_mode",
-                "persistent current with other coils present is not supported (their mutual \
-                 inductance would couple the fluxes); use constant",
-            ));
-        }
-        let b0 = self.rigid0.clone();
-        let f = self.magnetic_force(x, i0)?;
-        let (f, fb) = self.with_bodies(x, i0, &b0, f)?;
-        let mutual = self.mutual_energy(x, i0, &b0)?;
-        let uc = self.mech.add_contact_force(x, &mut vec![Vec3::zeros(); n]);
-        ws.f_cons = Some(f);
-        ws.b_cons = Some(fb);
-        let mut st = State {
-            t: 0.0,
-            x: to_a(x),
-            v: vec![[0.0; 3]; n],
-            tension: vec![0.0; n],
-            current: i0,
-            flux: l * i0,
-            inductance: l,
-            inductance0: l,
-            dt: 1e-5 * self.radius.max(1e-3),
-            steps: 0,
-            rejected: 0,
-            supply_work: 0.0,
-            dissipated: 0.0,
-            max_accel: 0.0,
-            energy0: 0.0,
-            energy0_mech: 0.0,
-            work_forces: 0.0,
-            accel: Vec::new(),
-            h_last: 0.0,
-            rigid: b0,
-            mutual,
-            mutual0: mutual,
-        };
-        let e = self.energy(&st, uc);
-        st.energy0 = e.total;
-        st.energy0_mech = e.kinetic + e.elastic;
-        Ok(st)
-    }
-
-    /// Bring the inductance and the supply work of a state up to date (constant current keeps
-    /// them lazily; see [`ExpandModel::step`]).
-    pub fn refresh(&self, st: &mut State) -> Result<()> {
-        if self.mode == CurrentMode::Constant {
-            // the consistent model keeps the inductance of every step
-            if !self.consistent() {
-                st.inductance = self.inductance(&to_v(&st.x))?;
-            }
-            st.mutual = self.mutual_energy(&to_v(&st.x), st.current, &st.rigid)?;
-            // the supplies of all coils: Σ I_a ΔΦ_a = I² ΔL + 2 Δ(Σ I_a I_b M_ab)
-            st.supply_work = st.current * st.current * (st.inductance - st.inductance0)
-                + 2.0 * (st.mutual - st.mutual0);
-        }
-        Ok(())
-    }
-
-    /// Energies of a state; `contact` the contact barrier energy (J).
-    pub fn energy(&self, st: &State, contact: f64) -> Energy {
-        let x = to_v(&st.x);
-        let rigid = self.rigid.mechanical_energy(&st.rigid);
-        let kinetic: f64 =
-            st.v.iter()
-                .zip(&self.mech.mass)
-                .map(|(v, m)| 0.5 * m * Vec3::from(*v).norm_squared())
-                .sum::<f64>()
-                + rigid.kinetic_j;
-        // the rigid coils' tethers and torsion springs count as elastic
-        let elastic = self.mech.elastic_energy(&x) + rigid.tether_j + rigid.spring_j;
-        let bending = self.mech.bending_energy(&x);
-        let magnetic = match self.mode {
-            CurrentMode::Constant => 0.5 * st.inductance * st.current * st.current,
-            CurrentMode::Persistent => st.flux * st.flux / (2.0 * st.inductance),
-        } + st.mutual;
-        // with a supply, the magnetic potential energy is −½ L I² (the supply does I² ΔL)
-        let total =
-            kinetic + elastic + bending + contact + magnetic + st.dissipated - st.supply_work;
-        Energy {
-            kinetic,
-            elastic,
-            bending,
-            contact,
-            magnetic,
-            total,
-        }
-    }
-
     /// Advance by one accepted step (retrying with smaller steps as needed).
     pub fn step(&self, st: &mut State, ws: &mut Workspace) -> Result<()> {
         let tol = self.tolerance * self.radius;
@@ -693,7 +185,7 @@ impl ExpandModel {
         let e = Mechanics::directions(x);
         let [lo, di, up] = segment_schur(&e, &e, m);
         let b: Vec<f64> = (0..n).map(|j| e[j].dot(&(v[(j + 1) % n] - v[j]))).collect();
-        let mu = crate::geometry::spline::solve_cyclic_tridiagonal(&lo, &di, &up, &b);
+        let mu = solve_cyclic_tridiagonal(&lo, &di, &up, &b);
         if mu.iter().any(|x| !x.is_finite()) {
             return;
         }
@@ -726,7 +218,7 @@ impl ExpandModel {
             }
             // ∂c/∂μ = −G(x₁) M⁻¹ G_dirsᵀ
             let [lo, di, up] = segment_schur(&Mechanics::directions(&x1), dirs, m);
-            let d = crate::geometry::spline::solve_cyclic_tridiagonal(&lo, &di, &up, &c);
+            let d = solve_cyclic_tridiagonal(&lo, &di, &up, &c);
             if d.iter().any(|v| !v.is_finite()) {
                 return None;
             }
@@ -903,7 +395,7 @@ impl ExpandModel {
         {
             return Ok(());
         }
-        if crate::run::deformation_speed_of(x0, v0, m) > 0.05 * self.radius {
+        if deformation_speed_of(x0, v0, m) > 0.05 * self.radius {
             return Ok(());
         }
         let dirs = Mechanics::directions(x0);
@@ -983,7 +475,7 @@ impl ExpandModel {
         };
         // rigid coils: half kick by the flexible coil's forces, then the implicit stage of the
         // forces among them (magnetic, tethers, springs, dampers) and their free rotation
-        // ([`crate::rigid::RigidSystem::stage`]); their second half kick follows the flexible
+        // ([`crate::system::rigid::RigidSystem::stage`]); their second half kick follows the flexible
         // coil's
         let rig = &self.rigid;
         let mut bs = st.rigid.clone();
@@ -1116,7 +608,7 @@ impl ExpandModel {
         // (the spline model's inductance, O(N²), is needed every step only when it sets the
         // current)
         if !rig.bodies.is_empty() {
-            let (d, a, b) = crate::bodies::clearance(&x1, rig, &bs);
+            let (d, a, b) = crate::system::coupling::clearance(&x1, rig, &bs);
             let two_a = 2.0 * self.mech.wire_radius.max(rig.bodies[b - 1].wire_radius_m);
             if d < two_a {
                 return Err(fatal(HoopError::geometry(
@@ -1250,123 +742,5 @@ fn add_segment_impulses(dirs: &[Vec3], mu: &[f64], m: &[f64], u: &mut [Vec3]) {
         let k = (j + 1) % n;
         u[j] += dirs[j] * (mu[j] / m[j]);
         u[k] -= dirs[j] * (mu[j] / m[k]);
-    }
-}
-
-/// Energies of a state (J).
-#[derive(Debug, Clone, Copy, serde::Serialize)]
-pub struct Energy {
-    /// Kinetic.
-    pub kinetic: f64,
-    /// Elastic (segments).
-    pub elastic: f64,
-    /// Bending.
-    pub bending: f64,
-    /// Contact barrier.
-    pub contact: f64,
-    /// Magnetic, `½ L I²` (constant current) or `Φ²/2L` (persistent).
-    pub magnetic: f64,
-    /// Kinetic + elastic + bending + contact + magnetic + dissipated − supply work: conserved.
-    pub total: f64,
-}
-
-/// The rigid-body field carrying the totals of a mass-weighted nodal field `p_i` (momenta
-/// `m_i v_i`, or forces): the centre of mass `x_c`, the mean `ū = Σ p / Σ m` and the angular
-/// rate `ω = J⁻¹ Σ (x_i − x_c) × p_i` (`J` the inertia tensor about `x_c`; pseudo-inverse, so a
-/// collinear set is handled). The rigid field per unit mass at node i is `ū + ω × (x_i − x_c)`.
-pub fn rigid_fit(x: &[Vec3], p: &[Vec3], m: &[f64]) -> (Vec3, Vec3, Vec3) {
-    let mt: f64 = m.iter().sum();
-    let xc: Vec3 = x.iter().zip(m).map(|(x, m)| x * *m).sum::<Vec3>() / mt;
-    let mean: Vec3 = p.iter().sum::<Vec3>() / mt;
-    let mut j = Matrix3::zeros();
-    let mut l = Vec3::zeros();
-    for ((xi, pi), mi) in x.iter().zip(p).zip(m) {
-        let r = xi - xc;
-        j += (Matrix3::identity() * r.norm_squared() - r * r.transpose()) * *mi;
-        l += r.cross(&(pi - mean * *mi));
-    }
-    let om = j
-        .svd(true, true)
-        .solve(&l, 1e-12 * j.norm())
-        .unwrap_or_else(|_| Vec3::zeros());
-    (xc, mean, om)
-}
-
-/// Rayleigh mass-proportional damping of the velocity relative to the coil's rigid motion,
-/// integrated exactly over `c h`: `v ← v_rigid + e^{−c h} (v − v_rigid)`, `v_rigid` the
-/// mass-weighted best rigid motion. Momentum and angular momentum are unchanged (the rigid part
-/// carries all of both), and the constraints `G v = 0` still hold (both parts satisfy them).
-pub fn shape_damp(x: &[Vec3], v: &mut [Vec3], m: &[f64], ch: f64) {
-    if ch <= 0.0 {
-        return;
-    }
-    let p: Vec<Vec3> = v.iter().zip(m).map(|(v, m)| v * *m).collect();
-    let (xc, vc, om) = rigid_fit(x, &p, m);
-    let f = (-ch).exp();
-    for (xi, vi) in x.iter().zip(v.iter_mut()) {
-        let vr = vc + om.cross(&(xi - xc));
-        *vi = vr + (*vi - vr) * f;
-    }
-}
-
-/// Remove the net force and net torque (about the centre of mass) from a nodal force field by
-/// subtracting `m_i (a + α × (x_i − x_c))`, the rigid-body field that carries them.
-pub fn remove_rigid(f: &mut [Vec3], x: &[Vec3], m: &[f64]) {
-    let (xc, a, alpha) = rigid_fit(x, f, m);
-    for ((fi, xi), mi) in f.iter_mut().zip(x).zip(m) {
-        *fi -= (a + alpha.cross(&(xi - xc))) * *mi;
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn cloud() -> (Vec<Vec3>, Vec<Vec3>, Vec<f64>) {
-        let x: Vec<Vec3> = (0..9)
-            .map(|i| {
-                let t = i as f64;
-                Vec3::new(t.cos(), (1.3 * t).sin(), 0.2 * t)
-            })
-            .collect();
-        let v: Vec<Vec3> = (0..9)
-            .map(|i| Vec3::new((i as f64).sin(), 0.5, -(i as f64) * 0.1))
-            .collect();
-        let m: Vec<f64> = (0..9).map(|i| 1.0 + 0.1 * i as f64).collect();
-        (x, v, m)
-    }
-
-    #[test]
-    fn remove_rigid_leaves_no_net_force_or_torque() {
-        let (x, mut f, m) = cloud();
-        remove_rigid(&mut f, &x, &m);
-        let net: Vec3 = f.iter().sum();
-        let tq: Vec3 = x.iter().zip(&f).map(|(x, f)| x.cross(f)).sum();
-        assert!(net.norm() < 1e-13 && tq.norm() < 1e-13, "{net} {tq}");
-    }
-
-    #[test]
-    fn shape_damping_keeps_momentum_and_damps_deformation() {
-        let (x, mut v, m) = cloud();
-        let mom = |v: &[Vec3]| -> (Vec3, Vec3) {
-            (
-                v.iter().zip(&m).map(|(v, m)| v * *m).sum(),
-                x.iter()
-                    .zip(v)
-                    .zip(&m)
-                    .map(|((x, v), m)| x.cross(&(v * *m)))
-                    .sum(),
-            )
-        };
-        let (p0, l0) = mom(&v);
-        let before = crate::run::deformation_speed_of(&x, &v, &m);
-        shape_damp(&x, &mut v, &m, 0.7);
-        let (p1, l1) = mom(&v);
-        assert!((p1 - p0).norm() < 1e-13 && (l1 - l0).norm() < 1e-13);
-        let after = crate::run::deformation_speed_of(&x, &v, &m);
-        assert!(
-            (after / before - (-0.7f64).exp()).abs() < 1e-12,
-            "{before} {after}"
-        );
     }
 }

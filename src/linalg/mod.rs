@@ -1,0 +1,5 @@
+//! Linear algebra of the implicit steps: sparse symmetric saddle-point solves (faer) and the
+//! cyclic tridiagonal solve.
+
+pub mod kkt;
+pub mod tridiagonal;

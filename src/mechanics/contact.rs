@@ -1,0 +1,101 @@
+//! Contact between non-adjacent parts of the flexible coil: the barrier
+//! `U = κ_c (d − d̂)² ln((d̂ − 2a)/(d − 2a))` for `2a < d < d̂ = 3a`, infinite at the solid-wire
+//! distance `2a`, over candidate segment pairs found on a grid (O(N)).
+
+use super::Mechanics;
+use crate::geometry::{near_pairs, segment_segment_distance, Polyline};
+use crate::Vec3;
+
+impl Mechanics {
+    /// The arc-length gap beyond which two parts of the wire are non-adjacent (m):
+    /// `max(πa, 1.5 h_max)` (a hairpin of radius a, or more than one segment between them).
+    pub fn contact_gap(&self) -> f64 {
+        let hmax = self.rest.iter().cloned().fold(0.0, f64::max);
+        (std::f64::consts::PI * self.wire_radius).max(1.5 * hmax)
+    }
+
+    /// Segment pairs that may come within the barrier range `3a` while no node moves more than
+    /// `margin` (m): non-adjacent (arc gap above `max(πa, 1.5 h_max)`) and closer than
+    /// `3a + 2 margin` at `x`.
+    pub fn contact_candidates(&self, x: &[Vec3], margin: f64) -> Vec<(usize, usize)> {
+        let reach = 3.0 * self.wire_radius + 2.0 * margin;
+        let coil = match Polyline::new(x.to_vec()) {
+            Ok(c) => c,
+            Err(_) => return Vec::new(),
+        };
+        let n = x.len();
+        near_pairs(&coil, self.contact_gap(), reach)
+            .into_iter()
+            .filter(|&(i, j)| {
+                segment_segment_distance(x[i], x[(i + 1) % n], x[j], x[(j + 1) % n]).0 < reach
+            })
+            .collect()
+    }
+
+    /// Contact pairs closer than the barrier range `3a`: (segment i, segment j, distance,
+    /// closest-point parameters), among `cands` ([`Mechanics::contact_candidates`]) or, without
+    /// them, all non-adjacent pairs.
+    pub fn contact_pairs(
+        &self,
+        x: &[Vec3],
+        cands: Option<&[(usize, usize)]>,
+    ) -> Vec<(usize, usize, f64, f64, f64)> {
+        let dhat = 3.0 * self.wire_radius;
+        let n = x.len();
+        let own;
+        let cands = match cands {
+            Some(c) => c,
+            None => {
+                own = self.contact_candidates(x, 0.0);
+                &own
+            }
+        };
+        cands
+            .iter()
+            .filter_map(|&(i, j)| {
+                let (d, u, v) =
+                    segment_segment_distance(x[i], x[(i + 1) % n], x[j], x[(j + 1) % n]);
+                (d < dhat).then_some((i, j, d, u, v))
+            })
+            .collect()
+    }
+
+    /// Contact barrier energy (J) and force added to `f`; returns the energy.
+    pub fn add_contact_force(&self, x: &[Vec3], f: &mut [Vec3]) -> f64 {
+        self.add_contact_force_among(x, None, f)
+    }
+
+    /// [`Mechanics::add_contact_force`] over the candidate pairs `cands` only.
+    pub fn add_contact_force_among(
+        &self,
+        x: &[Vec3],
+        cands: Option<&[(usize, usize)]>,
+        f: &mut [Vec3],
+    ) -> f64 {
+        let a = self.wire_radius;
+        let (d0, dhat) = (2.0 * a, 3.0 * a);
+        let n = x.len();
+        let mut energy = 0.0;
+        for (i, j, d, u, v) in self.contact_pairs(x, cands) {
+            if d <= d0 {
+                energy = f64::INFINITY;
+                continue;
+            }
+            let k = self.contact_scale;
+            let s = d - dhat;
+            let lg = ((dhat - d0) / (d - d0)).ln();
+            energy += k * s * s * lg;
+            // dU/dd = k (2 s lg - s^2/(d - d0))
+            let du = k * (2.0 * s * lg - s * s / (d - d0));
+            let pi = x[i] + (x[(i + 1) % n] - x[i]) * u;
+            let pj = x[j] + (x[(j + 1) % n] - x[j]) * v;
+            let dir = (pi - pj) / d;
+            let fi = -dir * du; // force on the i side, away from j when du < 0
+            f[i] += fi * (1.0 - u);
+            f[(i + 1) % n] += fi * u;
+            f[j] -= fi * (1.0 - v);
+            f[(j + 1) % n] -= fi * v;
+        }
+        energy
+    }
+}

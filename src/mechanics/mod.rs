@@ -1,0 +1,281 @@
+//! Internal mechanics of a flexible coil (seed §3.4.6, PHYSICS.md §3): segment constraints
+//! (inextensible or elastic), bending, deformation-only damping, contact.
+//!
+//! Nodes `x_i` carry lumped masses; segment `j` joins `x_j` and `x_{j+1}` with rest length `L_j`.
+//! - Constraint `c_j = |x_{j+1} − x_j| − L_j`, gradient rows `G = ∂c/∂x`; the tension `σ_j` acts as
+//!   `F = −Gᵀσ`. Inextensible: `c = 0` (σ a Lagrange multiplier). Elastic: `σ = EA c / L`.
+//! - Bending: `U_b = Σ_i (EI / ℓ̄_i)(1 − t̂_{i−1}·t̂_i) = Σ_i ½ (EI/ℓ̄_i) |t̂_i − t̂_{i−1}|²`,
+//!   `ℓ̄_i = (L_{i−1} + L_i)/2`; equal to `½ EI ∫ κ² ds` to second order in the turning angle.
+//!   Wound on a circle of radius `R_n`: `U_b = Σ_i ½ (EI/ℓ̄_i)(θ_i − θ₀_i)²`, `θ₀_i = ℓ̄_i/R_n`.
+//! - Damping: a Rayleigh dissipation `R = ½ Σ_i (c_b / 3.5 ℓ̄_i³) |(I − P_i) v_{i−2..i+2}|²`, where
+//!   `P_i` projects the velocities of the node quintuple onto rigid motions of those five nodes.
+//!   It is `½ c_b ∫ (∂κ/∂t)² ds` for bending, in and out of plane, and vanishes for every rigid
+//!   motion, so the damping force `−D v` conserves linear and angular momentum exactly.
+//! - Contact: non-adjacent parts of the wire (arc gap above `max(πa, 1.5 h)`) closer than
+//!   `d̂ = 3a` repel with the barrier `U = κ_c (d − d̂)² ln((d̂ − 2a)/(d − 2a))`, infinite at the
+//!   solid-wire distance `2a`; the integrator rejects any step that would bring them closer.
+
+mod bending;
+mod contact;
+mod damping;
+mod segments;
+
+pub use damping::{shape_damp, Quintuples};
+
+/// Constant parameters of the internal mechanics.
+#[derive(Debug, Clone)]
+pub struct Mechanics {
+    /// Rest length of each segment (m).
+    pub rest: Vec<f64>,
+    /// Lumped node masses (kg).
+    pub mass: Vec<f64>,
+    /// Compliance `L_j/(EA)` of each segment (m/N); 0 when inextensible.
+    pub compliance: Vec<f64>,
+    /// Bending stiffness EI (N m²).
+    pub ei: f64,
+    /// Natural turning angle at each node (rad), `ℓ̄_i/R_n` for a winding wound on a circle of
+    /// radius `R_n`; empty for a naturally straight winding.
+    pub rest_turn: Vec<f64>,
+    /// Bending viscosity `c_b` (N m² s).
+    pub damping: f64,
+    /// Rate of the mass-proportional damping of the velocity relative to rigid motion (1/s).
+    pub shape_damping: f64,
+    /// Kelvin-Voigt retardation time `τ = c_a / EA` of elastic segments (s): the tension is
+    /// `σ = EA ε + c_a ε̇`; 0 for none (and for inextensible segments).
+    pub kv_time: f64,
+    /// Wire (bundle) radius a (m).
+    pub wire_radius: f64,
+    /// Contact barrier scale κ_c (N).
+    pub contact_scale: f64,
+}
+
+impl Mechanics {
+    /// Number of nodes.
+    pub fn len(&self) -> usize {
+        self.mass.len()
+    }
+
+    /// True when there are no nodes.
+    pub fn is_empty(&self) -> bool {
+        self.mass.is_empty()
+    }
+
+    /// Mean segment length around node `i`, `ℓ̄_i` (m).
+    pub fn node_length(&self, i: usize) -> f64 {
+        let n = self.len();
+        0.5 * (self.rest[(i + n - 1) % n] + self.rest[i])
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Vec3;
+
+    fn mech(n: usize, ei: f64) -> (Mechanics, Vec<Vec3>) {
+        let x: Vec<Vec3> = (0..n)
+            .map(|i| {
+                let t = 2.0 * std::f64::consts::PI * i as f64 / n as f64;
+                Vec3::new(
+                    0.5 * t.cos() * (1.0 + 0.1 * (2.0 * t).cos()),
+                    0.4 * t.sin(),
+                    0.05 * (3.0 * t).sin(),
+                )
+            })
+            .collect();
+        let rest = (0..n).map(|j| (x[(j + 1) % n] - x[j]).norm()).collect();
+        (
+            Mechanics {
+                rest,
+                mass: vec![0.01; n],
+                compliance: vec![0.0; n],
+                ei,
+                rest_turn: Vec::new(),
+                damping: 0.01,
+                shape_damping: 0.0,
+                kv_time: 0.0,
+                wire_radius: 0.002,
+                contact_scale: 1.0,
+            },
+            x,
+        )
+    }
+
+    #[test]
+    fn bending_force_is_minus_gradient() {
+        let (m, x) = mech(24, 0.3);
+        let mut f = vec![Vec3::zeros(); x.len()];
+        m.add_bending_force(&x, &mut f);
+        let h = 1e-6;
+        for i in [0usize, 5, 17] {
+            for c in 0..3 {
+                let mut xp = x.clone();
+                let mut xm = x.clone();
+                xp[i][c] += h;
+                xm[i][c] -= h;
+                let g = (m.bending_energy(&xp) - m.bending_energy(&xm)) / (2.0 * h);
+                assert!(
+                    (f[i][c] + g).abs() < 1e-6 * (1.0 + g.abs()),
+                    "{i} {c}: {} vs {}",
+                    f[i][c],
+                    -g
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn natural_curvature_force_is_minus_gradient_and_a_wound_circle_is_free() {
+        let (mut m, x) = mech(24, 0.3);
+        let n = x.len();
+        let len: f64 = m.rest.iter().sum();
+        m.rest_turn = (0..n)
+            .map(|i| m.node_length(i) * 2.0 * std::f64::consts::PI / len)
+            .collect();
+        let mut f = vec![Vec3::zeros(); n];
+        m.add_bending_force(&x, &mut f);
+        let h = 1e-6;
+        for i in [0usize, 5, 17] {
+            for c in 0..3 {
+                let (mut xp, mut xm) = (x.clone(), x.clone());
+                xp[i][c] += h;
+                xm[i][c] -= h;
+                let g = (m.bending_energy(&xp) - m.bending_energy(&xm)) / (2.0 * h);
+                assert!((f[i][c] + g).abs() < 1e-6 * (1.0 + g.abs()), "{i} {c}");
+            }
+        }
+        // the regular polygon wound on its own circle: no bending energy, no force
+        let r = 0.5;
+        let xc: Vec<Vec3> = (0..n)
+            .map(|i| {
+                let t = 2.0 * std::f64::consts::PI * i as f64 / n as f64;
+                Vec3::new(r * t.cos(), r * t.sin(), 0.0)
+            })
+            .collect();
+        let mut mc = m.clone();
+        mc.rest = (0..n).map(|j| (xc[(j + 1) % n] - xc[j]).norm()).collect();
+        let lc: f64 = mc.rest.iter().sum();
+        mc.rest_turn = (0..n)
+            .map(|i| mc.node_length(i) * 2.0 * std::f64::consts::PI / lc)
+            .collect();
+        assert!(mc.bending_energy(&xc).abs() < 1e-20);
+        let mut fc = vec![Vec3::zeros(); n];
+        mc.add_bending_force(&xc, &mut fc);
+        assert!(fc.iter().all(|v| v.norm() < 1e-9), "{:?}", fc[0]);
+    }
+
+    #[test]
+    fn bending_hessian_matches_the_force_derivative_on_a_smooth_curve() {
+        // Gauss-Newton drops terms of the order of the turning angle (2π/64 here)
+        let (m, x) = mech(64, 0.3);
+        let blocks = m.bending_hessian(&x);
+        let mut f0 = vec![Vec3::zeros(); x.len()];
+        m.add_bending_force(&x, &mut f0);
+        let (node, c, h) = (7usize, 1usize, 1e-7);
+        let mut xp = x.clone();
+        xp[node][c] += h;
+        let mut f1 = vec![Vec3::zeros(); x.len()];
+        m.add_bending_force(&xp, &mut f1);
+        let mut hcol = vec![Vec3::zeros(); x.len()];
+        for (r, col, b) in &blocks {
+            if *col == node {
+                hcol[*r] += b.column(c).into_owned();
+            }
+        }
+        let scale = hcol.iter().map(|v| v.norm()).fold(0.0, f64::max);
+        for i in 0..x.len() {
+            let fd = -(f1[i] - f0[i]) / h;
+            assert!(
+                (fd - hcol[i]).norm() < 0.15 * scale,
+                "node {i}: {fd} vs {}",
+                hcol[i]
+            );
+        }
+    }
+
+    #[test]
+    fn damping_annihilates_rigid_motion() {
+        let (m, x) = mech(16, 0.0);
+        let blocks = m.damping_blocks(&m.quintuples(&x));
+        let om = Vec3::new(0.3, -1.2, 0.7);
+        let vt = Vec3::new(1.0, 2.0, -0.5);
+        let v: Vec<Vec3> = x.iter().map(|r| vt + om.cross(r)).collect();
+        let mut dv = vec![Vec3::zeros(); x.len()];
+        for (r, c, b) in &blocks {
+            dv[*r] += b * v[*c];
+        }
+        let scale: f64 = blocks.iter().map(|(_, _, b)| b.norm()).fold(0.0, f64::max);
+        for d in dv {
+            assert!(d.norm() < 1e-9 * scale, "{}", d.norm());
+        }
+    }
+
+    #[test]
+    fn damping_force_equals_the_damping_matrix() {
+        let (m, x) = mech(16, 0.0);
+        let blocks = m.damping_blocks(&m.quintuples(&x));
+        let v: Vec<Vec3> = (0..x.len())
+            .map(|i| Vec3::new((i as f64).sin(), (0.7 * i as f64).cos(), 0.1 * i as f64))
+            .collect();
+        let mut dv = vec![Vec3::zeros(); x.len()];
+        for (r, c, b) in &blocks {
+            dv[*r] += b * v[*c];
+        }
+        let f = m.damping_force(&x, &v);
+        let scale = dv.iter().map(|d| d.norm()).fold(0.0, f64::max);
+        for (a, b) in f.iter().zip(&dv) {
+            assert!((a - b).norm() < 1e-12 * scale, "{a} vs {b}");
+        }
+    }
+
+    #[test]
+    fn contact_force_is_minus_gradient() {
+        // two parallel straight runs 2.5a apart, joined far away
+        let a = 0.002;
+        let mut x = Vec::new();
+        for k in 0..20 {
+            x.push(Vec3::new(0.01 * k as f64, 0.0, 0.0));
+        }
+        for k in (0..20).rev() {
+            x.push(Vec3::new(
+                0.01 * k as f64 + 0.003,
+                2.5 * a,
+                0.0001 * k as f64,
+            ));
+        }
+        let rest = (0..x.len())
+            .map(|j| (x[(j + 1) % x.len()] - x[j]).norm())
+            .collect();
+        let m = Mechanics {
+            rest,
+            mass: vec![0.01; x.len()],
+            compliance: vec![0.0; x.len()],
+            ei: 0.0,
+            rest_turn: Vec::new(),
+            damping: 0.0,
+            shape_damping: 0.0,
+            kv_time: 0.0,
+            wire_radius: a,
+            contact_scale: 1.0,
+        };
+        let mut f = vec![Vec3::zeros(); x.len()];
+        let e0 = m.add_contact_force(&x, &mut f);
+        assert!(e0 > 0.0 && e0.is_finite());
+        let h = 1e-8;
+        let i = 10;
+        let mut xp = x.clone();
+        xp[i].y += h;
+        let mut xm = x.clone();
+        xm[i].y -= h;
+        let mut tmp = vec![Vec3::zeros(); x.len()];
+        let g =
+            (m.add_contact_force(&xp, &mut tmp) - m.add_contact_force(&xm, &mut tmp)) / (2.0 * h);
+        assert!(
+            (f[i].y + g).abs() < 1e-4 * g.abs().max(1e-9),
+            "{} vs {}",
+            f[i].y,
+            -g
+        );
+        assert!(f[i].y < 0.0, "the lower run is pushed away from the upper");
+    }
+}

@@ -1,0 +1,76 @@
+//! Checkpoints and the saved scenario of a run folder: what `--resume DIR` reads back.
+
+use super::output::{io, write_json};
+use crate::error::{HoopError, Result};
+use crate::scenario::Scenario;
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+
+/// Read a run's checkpoint (`what` names the run kind in the message).
+pub fn read_checkpoint<T: serde::de::DeserializeOwned>(path: &Path, what: &str) -> Result<T> {
+    let text = std::fs::read_to_string(path).map_err(io(path))?;
+    serde_json::from_str::<T>(&text).map_err(|e| HoopError::Scenario {
+        path: path.to_path_buf(),
+        reason: format!("not a hoop {what} checkpoint: {e}"),
+    })
+}
+
+/// Write a run's checkpoint atomically.
+pub fn write_checkpoint<T: Serialize>(path: &Path, ck: &T) -> Result<()> {
+    let value = serde_json::to_value(ck).map_err(|e| HoopError::Io {
+        path: path.to_path_buf(),
+        source: std::io::Error::other(e),
+    })?;
+    write_json(path, &value)
+}
+
+/// Write the scenario into a run folder (`scenario.toml`, mesh paths made absolute so that
+/// `--resume DIR` finds them from DIR).
+pub fn save_scenario(scen: &Scenario, scen_path: &Path, dir: &Path) -> Result<()> {
+    let mut saved = scen.clone();
+    let base = scen_path.parent().unwrap_or(Path::new("."));
+    for c in saved.coil.iter_mut() {
+        if let Some(m) = &c.mesh {
+            if m.is_relative() {
+                let p = base.join(m);
+                c.mesh = Some(p.canonicalize().unwrap_or(p));
+            }
+        }
+        // the gap the fold was built with, so that a resume rebuilds the same shape
+        let folded = crate::scenario::build::FOLDED_SHAPES;
+        if c.mesh.is_none() && c.shape.as_deref().is_some_and(|s| folded.contains(&s)) {
+            c.fold_gap
+                .get_or_insert(crate::geometry::folds::DEFAULT_FOLD_GAP_M);
+        }
+    }
+    let text = toml::to_string(&saved).map_err(|e| HoopError::Scenario {
+        path: scen_path.to_path_buf(),
+        reason: format!("cannot serialise the scenario: {e}"),
+    })?;
+    let sp = dir.join("scenario.toml");
+    std::fs::write(&sp, text).map_err(io(&sp))
+}
+
+/// Read the scenario saved in a run folder (for `--resume`).
+pub fn saved_scenario(dir: &Path) -> Result<(Scenario, PathBuf)> {
+    let p = dir.join("scenario.toml");
+    Ok((Scenario::read(&p)?, p))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::folds;
+    use crate::scenario::CoilSpec;
+
+    #[test]
+    fn a_run_folder_records_the_gap_its_fold_was_built_with() {
+        let d = tempfile::tempdir().unwrap();
+        let mut s = crate::scenario::presets::default_scenario();
+        s.coil.push(CoilSpec::default()); // a circle: no gap recorded
+        crate::run::checkpoint::save_scenario(&s, Path::new("<test>"), d.path()).unwrap();
+        let (back, _) = crate::run::checkpoint::saved_scenario(d.path()).unwrap();
+        assert_eq!(back.coil[0].fold_gap, Some(folds::DEFAULT_FOLD_GAP_M));
+        assert_eq!(back.coil[1].fold_gap, None);
+    }
+}

@@ -1,0 +1,912 @@
+//! Scenario → system: the coils of a scenario built and checked ([`Coil`]), and the problems
+//! the run layer integrates: a flexible coil with any rigid coils moving with it
+//! ([`ExpandProblem`]) and a rigid-only system ([`RigidProblem`]).
+
+use super::{scen, CoilSpec, HingeSpec, Mode, Scenario, Solver, TetherSpec};
+use crate::error::{HoopError, Result};
+use crate::geometry::{folds, mesh, min_clearance, Polyline};
+use crate::magnetics::self_force::{Exclusion, SelfForceParams};
+use crate::mechanics::Mechanics;
+use crate::system::flexible::ExpandModel;
+use crate::system::rigid::{
+    Body, HingeDamper, HingeSpring, Joint, RigidState, RigidSystem, Tether, TetherDamping,
+};
+use crate::{Vec3, MU0};
+use nalgebra::{Rotation3, Unit};
+use std::path::Path;
+
+/// A coil ready for computation: geometry placed in space and electrical parameters.
+#[derive(Debug, Clone)]
+pub struct Coil {
+    /// Name.
+    pub name: String,
+    /// Centre-line (m).
+    pub geometry: Polyline,
+    /// Effective current `n I` (A), positive along the node order.
+    pub current_eff_a: f64,
+    /// Winding bundle radius (m).
+    pub wire_radius_m: f64,
+    /// Self-force exclusion rule.
+    pub exclusion: Exclusion,
+    /// Gauss points per target segment.
+    pub quadrature: usize,
+    /// The coil's centre as specified (m).
+    pub center: Vec3,
+    /// The specification it was built from (mechanical keys).
+    pub spec: CoilSpec,
+}
+impl Scenario {
+    /// Build the coils, validating every value (`path` names the scenario in messages).
+    pub fn build_coils(&self, path: &Path) -> Result<Vec<Coil>> {
+        if self.coil.is_empty() {
+            return Err(scen(path, "no [[coil]] given"));
+        }
+        let base = path.parent().unwrap_or(Path::new("."));
+        self.coil
+            .iter()
+            .enumerate()
+            .map(|(i, c)| {
+                c.build(i, path, base).map_err(|e| match e {
+                    HoopError::Geometry { .. } => scen(path, e.to_string()),
+                    other => other,
+                })
+            })
+            .collect()
+    }
+}
+
+impl CoilSpec {
+    fn build(&self, i: usize, path: &Path, base: &Path) -> Result<Coil> {
+        let key = |k: &str| format!("coil[{i}].{k}");
+        let bad = |k: &str, why: String| scen(path, format!("`{}`: {why}", key(k)));
+        let finite_pos = |k: &str, v: f64| -> Result<()> {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(bad(k, format!("must be a positive finite number, got {v}")));
+            }
+            Ok(())
+        };
+        finite_pos("radius", self.radius)?;
+        finite_pos("turns", self.turns)?;
+        finite_pos("wire_radius", self.wire_radius)?;
+        finite_pos("linear_density", self.linear_density)?;
+        finite_pos("youngs_modulus", self.youngs_modulus)?;
+        finite_pos("cross_section", self.cross_section)?;
+        let non_neg = |k: &str, v: f64| -> Result<()> {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(bad(k, format!("must be a finite number >= 0, got {v}")));
+            }
+            Ok(())
+        };
+        non_neg("payload_density", self.payload_density)?;
+        non_neg("bending_stiffness", self.bending_stiffness)?;
+        if let Some(r) = self.natural_radius {
+            finite_pos("natural_radius", r)?;
+        }
+        if let Some(g) = self.fold_gap {
+            finite_pos("fold_gap", g)?;
+        }
+        non_neg("damping", self.damping)?;
+        non_neg("shape_damping", self.shape_damping)?;
+        non_neg("axial_damping", self.axial_damping)?;
+        if !self.current.is_finite() {
+            return Err(bad(
+                "current",
+                format!("must be finite, got {}", self.current),
+            ));
+        }
+        if self.center.iter().any(|v| !v.is_finite()) {
+            return Err(bad("center", "must be finite".into()));
+        }
+        let nrm = Vec3::from(self.normal);
+        if !(nrm.iter().all(|v| v.is_finite()) && nrm.norm() > 0.0) {
+            return Err(bad("normal", "must be a finite non-zero vector".into()));
+        }
+        if self.quadrature == 0 || self.quadrature > 32 {
+            return Err(bad(
+                "quadrature",
+                format!("must be 1..=32 Gauss points, got {}", self.quadrature),
+            ));
+        }
+        let exclusion: Exclusion = self.exclusion.parse().map_err(|e| bad("exclusion", e))?;
+        let name = self.name.clone().unwrap_or_else(|| format!("coil{i}"));
+        let local: Vec<Vec3> = match (&self.shape, &self.mesh) {
+            (Some(_), Some(_)) => {
+                return Err(bad(
+                    "mesh",
+                    "give either `shape` or `mesh`, not both".into(),
+                ))
+            }
+            (None, Some(m)) => {
+                let p = if m.is_absolute() {
+                    m.clone()
+                } else {
+                    base.join(m)
+                };
+                mesh::read_mesh(&p)?.nodes
+            }
+            (shape, None) => {
+                let shape = shape.as_deref().unwrap_or("circle");
+                if self.nodes < 3 {
+                    return Err(bad(
+                        "nodes",
+                        format!("a coil needs at least 3 nodes, got {}", self.nodes),
+                    ));
+                }
+                let gap = self.fold_gap.unwrap_or(folds::DEFAULT_FOLD_GAP_M);
+                builtin_shape(shape, self.radius, self.nodes, gap).map_err(|e| match e {
+                    HoopError::Parameter { key: k, reason }
+                        if k == "fold_gap" && self.fold_gap.is_none() =>
+                    {
+                        let why = format!(
+                            "{reason}; this is the default gap, the tape's minimum bend \
+                             diameter: give a smaller `fold_gap`"
+                        );
+                        bad(&k, why)
+                    }
+                    HoopError::Parameter { key: k, reason } => bad(&k, reason),
+                    other => other,
+                })?
+            }
+        };
+        let rot = rotation_z_to(nrm);
+        let c = Vec3::from(self.center);
+        let nodes: Vec<Vec3> = local.iter().map(|r| rot * r + c).collect();
+        let geometry = Polyline::new_named(nodes, &name)?;
+        let a = self.wire_radius;
+        if let Some(c) = min_clearance(&geometry, std::f64::consts::PI * a, 2.0 * a) {
+            if c.distance_m < 2.0 * a {
+                return Err(HoopError::geometry(
+                    &name,
+                    format!(
+                        "segments {} and {} are {:.3e} m apart, closer than twice the wire radius \
+                         (2a = {:.3e} m): the wire would cross or penetrate itself",
+                        c.segments.0,
+                        c.segments.1,
+                        c.distance_m,
+                        2.0 * a
+                    ),
+                ));
+            }
+        }
+        Ok(Coil {
+            name,
+            geometry,
+            current_eff_a: self.current * self.turns,
+            wire_radius_m: self.wire_radius,
+            exclusion,
+            quadrature: self.quadrature,
+            center: c,
+            spec: self.clone(),
+        })
+    }
+}
+
+/// The names accepted by `shape`.
+pub const SHAPES: [&str; 7] = [
+    "circle",
+    "half_fold",
+    "accordion3",
+    "accordion5",
+    "peanut",
+    "asymmetric",
+    "pop_up_tent",
+];
+
+/// The built-in shapes built with a gap between layers ([`CoilSpec::fold_gap`]).
+pub const FOLDED_SHAPES: [&str; 4] = ["half_fold", "accordion3", "accordion5", "pop_up_tent"];
+
+/// A built-in shape in the coil frame, with perimeter `2π radius` (a circle of that radius);
+/// the folds keep `gap_m` (m) between layers ([`CoilSpec::fold_gap`]). A gap too large for the
+/// fold is a [`HoopError::Parameter`] with key `fold_gap`.
+pub fn builtin_shape(shape: &str, radius: f64, nodes: usize, gap_m: f64) -> Result<Vec<Vec3>> {
+    let len = 2.0 * std::f64::consts::PI * radius;
+    let shape_result = match shape {
+        "circle" => folds::circle(radius, nodes),
+        "half_fold" => folds::half_fold(len, gap_m, nodes),
+        "accordion3" => folds::accordion_fold(len, 3, gap_m, nodes),
+        "accordion5" => folds::accordion_fold(len, 5, gap_m, nodes),
+        "peanut" => folds::peanut(len, nodes, 0.35),
+        "asymmetric" => folds::asymmetric(len, nodes),
+        "pop_up_tent" => folds::pop_up_tent(len, 3, gap_m, nodes),
+        other => Err(HoopError::param(
+            "shape",
+            format!(
+                "unknown shape `{other}`; expected one of {}",
+                SHAPES.join(", ")
+            ),
+        )),
+    };
+    shape_result.map_err(|e| match e {
+        HoopError::Parameter { key, reason } if key == "gap_m" => {
+            HoopError::param("fold_gap", format!("{reason} (shape `{shape}`)"))
+        }
+        other => other,
+    })
+}
+
+/// The rotation taking +z onto `n` (normalised); a half turn about x when `n` is −z.
+pub fn rotation_z_to(n: Vec3) -> Rotation3<f64> {
+    let z = Vec3::z();
+    let n = n.normalize();
+    Rotation3::rotation_between(&z, &n).unwrap_or_else(|| {
+        Rotation3::from_axis_angle(&Unit::new_normalize(Vec3::x()), std::f64::consts::PI)
+    })
+}
+/// A built Expand problem.
+pub struct ExpandProblem {
+    /// The model.
+    pub model: ExpandModel,
+    /// Initial node positions (m).
+    pub x0: Vec<Vec3>,
+    /// Solver settings.
+    pub solver: Solver,
+    /// Cross-section for the stress diagnostic (m²).
+    pub cross_section: f64,
+}
+
+/// Build the Expand problem of a scenario (`path` names it in messages).
+pub fn build_expand(scen: &Scenario, path: &Path) -> Result<ExpandProblem> {
+    let bad = |reason: String| HoopError::Scenario {
+        path: path.to_path_buf(),
+        reason,
+    };
+    if scen.mode != Mode::Expand {
+        return Err(bad(format!(
+            "`mode`: {:?} is a rigid-coil mode; build it with hoop::run_rigid",
+            scen.mode
+        )));
+    }
+    if scen.coil.is_empty() {
+        return Err(bad(
+            "`coil`: expand needs a [[coil]] (the flexible one)".into()
+        ));
+    }
+    let solver = scen.solver.resolve(Mode::Expand, path)?;
+    let coils = scen.build_coils(path)?;
+    let c = &coils[0];
+    if scen.hinge.is_some() {
+        return Err(bad(
+            "`hinge`: hinged panels are not available in mode = \"expand\" (use mode = \
+             \"unfold\")"
+                .into(),
+        ));
+    }
+    // coils after the first are rigid: they move with it (`motion = "free"` or `"axial"`) or
+    // are held
+    let (mut bodies, mut velocity, mut omega) = (Vec::new(), Vec::new(), Vec::new());
+    for (i, ci) in coils.iter().enumerate().skip(1) {
+        let joint = match ci.spec.motion.as_str() {
+            "free" => crate::system::rigid::Joint::Free,
+            "axial" => crate::system::rigid::Joint::Slider {
+                axis: Vec3::from(ci.spec.normal).normalize(),
+            },
+            "fixed" => crate::system::rigid::Joint::Fixed,
+            other => {
+                return Err(bad(format!(
+                    "`coil[{i}].motion`: `{other}` is not available in mode = \"expand\" \
+                     (coils after the first are rigid): expected `free`, `axial` or `fixed`"
+                )))
+            }
+        };
+        let (b, v0, w0) = crate::scenario::build::rigid_body(scen, i, ci, joint, path)?;
+        velocity.push(v0);
+        omega.push(w0);
+        bodies.push(b);
+    }
+    let perimeter: f64 = c.geometry.segment_lengths().iter().sum();
+    let radius = perimeter / (2.0 * std::f64::consts::PI);
+    // `[tethers]` join consecutive rigid coils (coil 1 to 2, 2 to 3, ...), as in Separate; a
+    // tether on the flexible coil is not modelled
+    let tethers = if scen.tethers.is_some() {
+        if bodies.len() < 2 {
+            return Err(bad(
+                "`tethers`: in mode = \"expand\" tethers join rigid coils (coil 1 to 2, ...); \
+                 this scenario has fewer than two, and a tether on the flexible coil is not \
+                 modelled"
+                    .into(),
+            ));
+        }
+        let pairs: Vec<(usize, usize)> = (0..bodies.len() - 1).map(|k| (k, k + 1)).collect();
+        crate::scenario::build::chain_tethers(scen, &coils[1..], &bodies, &pairs, path)?
+    } else {
+        Vec::new()
+    };
+    let rigid = crate::system::rigid::RigidSystem {
+        bodies,
+        tethers,
+        springs: Vec::new(),
+        dampers: Vec::new(),
+        law: crate::magnetics::laws::ForceLaw::BiotSavart,
+        length_scale_m: radius,
+        tolerance: solver.tolerance,
+        dt_max: solver.dt_max,
+    };
+    let rigid0 = rigid.initial_state(&velocity, &omega, &[], &[])?;
+    if !rigid.bodies.is_empty() {
+        let (d, i, j) = crate::system::coupling::clearance(c.geometry.nodes(), &rigid, &rigid0);
+        let two_a = 2.0 * c.wire_radius_m.max(rigid.bodies[j - 1].wire_radius_m);
+        if d < two_a {
+            return Err(bad(format!(
+                "`coil[{i}]` and `coil[{j}]` are {d:.3e} m apart at the start, closer than \
+                 2a = {two_a:.3e} m"
+            )));
+        }
+    }
+    if !rigid.bodies.is_empty()
+        && scen.current_mode == crate::magnetics::laws::CurrentMode::Persistent
+    {
+        return Err(bad(
+            "`current_mode`: persistent current with more than one coil is not supported in \
+             expand (the mutual inductances would couple the fluxes); use \"constant\""
+                .into(),
+        ));
+    }
+    let s = &c.spec;
+    let x0 = c.geometry.nodes().to_vec();
+    let n = x0.len();
+    let rest = c.geometry.segment_lengths();
+    let rho = s.linear_density + s.payload_density;
+    let mass: Vec<f64> = (0..n)
+        .map(|i| rho * 0.5 * (rest[(i + n - 1) % n] + rest[i]))
+        .collect();
+    let ea = s.youngs_modulus * s.cross_section;
+    let compliance = rest
+        .iter()
+        .map(|l| if s.inextensible { 0.0 } else { l / ea })
+        .collect();
+    // natural turning angle at node i: ℓ̄_i / R_n (sums to 2π for R_n = L/2π)
+    let rest_turn = match s.natural_radius {
+        Some(rn) => (0..n)
+            .map(|i| 0.5 * (rest[(i + n - 1) % n] + rest[i]) / rn)
+            .collect(),
+        None => Vec::new(),
+    };
+    let mut magnetic = SelfForceParams::new(c.current_eff_a, c.wire_radius_m);
+    magnetic.exclusion = c.exclusion;
+    magnetic.order = c.quadrature;
+    let i = c.current_eff_a;
+    let model = ExpandModel {
+        mech: Mechanics {
+            rest,
+            mass,
+            compliance,
+            ei: s.bending_stiffness,
+            rest_turn,
+            damping: s.damping,
+            shape_damping: s.shape_damping,
+            kv_time: if s.inextensible {
+                0.0
+            } else {
+                s.axial_damping / ea
+            },
+            wire_radius: c.wire_radius_m,
+            // barrier scale: 1e4 × the magnetic force scale μ0 I²/4π (N)
+            contact_scale: 1e4 * MU0 / (4.0 * std::f64::consts::PI) * i * i,
+        },
+        magnetic,
+        self_force: scen.self_force,
+        mode: scen.current_mode,
+        radius,
+        tolerance: solver.tolerance,
+        dt_max: solver.dt_max,
+        external: Vec::new(),
+        rigid,
+        rigid0,
+    };
+    Ok(ExpandProblem {
+        model,
+        x0,
+        solver,
+        cross_section: s.cross_section,
+    })
+}
+/// A built rigid problem.
+pub struct RigidProblem {
+    /// The system.
+    pub system: RigidSystem,
+    /// Its initial state.
+    pub state0: RigidState,
+    /// Solver settings.
+    pub solver: Solver,
+    /// Mode.
+    pub mode: Mode,
+}
+
+fn scen_err(path: &Path, reason: impl Into<String>) -> HoopError {
+    HoopError::Scenario {
+        path: path.to_path_buf(),
+        reason: reason.into(),
+    }
+}
+
+/// Coil `i` of a scenario as a rigid body with `joint`: its mass ([`coil_mass`]), a checked
+/// initial velocity (m/s) and angular velocity (rad/s), no extra hinge inertia.
+pub fn rigid_body(
+    scen: &Scenario,
+    i: usize,
+    c: &Coil,
+    joint: Joint,
+    path: &Path,
+) -> Result<(Body, Vec3, Vec3)> {
+    for (k, v) in [
+        ("initial_velocity", c.spec.initial_velocity),
+        ("initial_angular_velocity", c.spec.initial_angular_velocity),
+    ] {
+        if v.iter().any(|x| !x.is_finite()) {
+            return Err(scen_err(path, format!("`coil[{i}].{k}`: must be finite")));
+        }
+    }
+    let m = coil_mass(scen, i, c.geometry.perimeter(), path)?;
+    let b = Body::new(
+        &c.name,
+        c.geometry.nodes(),
+        c.current_eff_a,
+        c.quadrature,
+        c.wire_radius_m,
+        m,
+        0.0,
+        joint,
+    )?;
+    Ok((
+        b,
+        c.spec.initial_velocity.into(),
+        c.spec.initial_angular_velocity.into(),
+    ))
+}
+
+/// Mass of a rigid coil (kg): `mass`, or `(linear_density + payload_density) × perimeter`.
+fn coil_mass(scen: &Scenario, i: usize, perimeter: f64, path: &Path) -> Result<f64> {
+    let s = &scen.coil[i];
+    let m = s
+        .mass
+        .unwrap_or((s.linear_density + s.payload_density) * perimeter);
+    if !(m.is_finite() && m > 0.0) {
+        return Err(scen_err(
+            path,
+            format!("`coil[{i}].mass`: must be a positive finite number, got {m}"),
+        ));
+    }
+    Ok(m)
+}
+
+fn check_tethers(t: &TetherSpec, path: &Path) -> Result<TetherDamping> {
+    let bad = |k: &str, why: String| scen_err(path, format!("`tethers.{k}`: {why}"));
+    if t.count == 0 {
+        return Err(bad("count", "must be at least 1".into()));
+    }
+    if !(t.length.is_finite() && t.length > 0.0) {
+        return Err(bad("length", format!("must be positive, got {}", t.length)));
+    }
+    for (k, v) in [("stiffness", t.stiffness), ("damping", t.damping)] {
+        if !(v.is_finite() && v >= 0.0) {
+            return Err(bad(k, format!("must be a finite number >= 0, got {v}")));
+        }
+    }
+    if let Some(r) = t.attach_radius {
+        if !(r.is_finite() && r >= 0.0) {
+            return Err(bad("attach_radius", format!("must be >= 0, got {r}")));
+        }
+    }
+    match t.damping_model.as_str() {
+        "dashpot" => Ok(TetherDamping::Dashpot),
+        "seed" => Ok(TetherDamping::Seed),
+        other => Err(bad(
+            "damping_model",
+            format!("unknown model `{other}`; expected `dashpot` or `seed`"),
+        )),
+    }
+}
+
+fn check_hinge(h: &HingeSpec, path: &Path) -> Result<()> {
+    let bad = |k: &str, why: String| scen_err(path, format!("`hinge.{k}`: {why}"));
+    for (k, v) in [("arm", h.arm), ("panel_length", h.panel_length)] {
+        if !(v.is_finite() && v > 0.0) {
+            return Err(bad(k, format!("must be positive, got {v}")));
+        }
+    }
+    for (k, v) in [
+        ("panel_mass", h.panel_mass),
+        ("stiffness", h.stiffness),
+        ("damping", h.damping),
+    ] {
+        if !(v.is_finite() && v >= 0.0) {
+            return Err(bad(k, format!("must be a finite number >= 0, got {v}")));
+        }
+    }
+    if !(h.initial_angle_deg.is_finite()
+        && h.initial_angle_deg > 0.0
+        && h.initial_angle_deg < 360.0)
+    {
+        return Err(bad(
+            "initial_angle_deg",
+            format!("must be in (0, 360), got {}", h.initial_angle_deg),
+        ));
+    }
+    if !h.natural_angle_deg.is_finite() {
+        return Err(bad("natural_angle_deg", "must be finite".into()));
+    }
+    if !matches!(h.damping_model.as_str(), "separate" | "connected") {
+        return Err(bad(
+            "damping_model",
+            format!(
+                "unknown model `{}`; expected `separate` or `connected`",
+                h.damping_model
+            ),
+        ));
+    }
+    if !matches!(h.start.as_str(), "symmetric" | "asymmetric") {
+        return Err(bad(
+            "start",
+            format!(
+                "unknown start `{}`; expected `symmetric` or `asymmetric`",
+                h.start
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// The `[tethers]` between coil pairs `(i, j)` (indices into `coils` and `bodies`, which
+/// match): `count` tethers per pair at equal angles round the rims (seed §3.2.1), attached
+/// relative to each body's reference point.
+pub(crate) fn chain_tethers(
+    scen: &Scenario,
+    coils: &[crate::scenario::build::Coil],
+    bodies: &[Body],
+    pairs: &[(usize, usize)],
+    path: &Path,
+) -> Result<Vec<Tether>> {
+    let t = scen.tethers.clone().unwrap_or_default();
+    let model = check_tethers(&t, path)?;
+    let mut out = Vec::new();
+    for &(i, j) in pairs {
+        let (ca, cb) = (&coils[i], &coils[j]);
+        let ra = crate::scenario::build::rotation_z_to(Vec3::from(ca.spec.normal));
+        let rb = crate::scenario::build::rotation_z_to(Vec3::from(cb.spec.normal));
+        for k in 0..t.count {
+            let phi = 2.0 * std::f64::consts::PI * k as f64 / t.count as f64;
+            let rim = |c: &crate::scenario::build::Coil| {
+                let r = t.attach_radius.unwrap_or(c.spec.radius);
+                Vec3::new(r * phi.cos(), r * phi.sin(), 0.0)
+            };
+            out.push(Tether {
+                a: i,
+                b: j,
+                pa: ca.center + ra * rim(ca) - bodies[i].rho0,
+                pb: cb.center + rb * rim(cb) - bodies[j].rho0,
+                length_m: t.length,
+                stiffness_n_m: t.stiffness,
+                damping_kg_s: t.damping,
+                model,
+            });
+        }
+    }
+    Ok(out)
+}
+
+/// Build the rigid problem of a scenario (`path` names it in messages).
+pub fn build_rigid(scen: &Scenario, path: &Path) -> Result<RigidProblem> {
+    let mode = scen.mode;
+    if mode == Mode::Expand {
+        return Err(scen_err(
+            path,
+            "`mode`: expand is a flexible coil (hoop::run)",
+        ));
+    }
+    let solver = scen.solver.resolve(mode, path)?;
+    if mode != Mode::Separate && scen.tethers.is_some() {
+        return Err(scen_err(
+            path,
+            format!("`tethers`: only used with mode = \"separate\", not {mode:?}"),
+        ));
+    }
+    if mode != Mode::Unfold && scen.hinge.is_some() {
+        return Err(scen_err(
+            path,
+            format!("`hinge`: only used with mode = \"unfold\", not {mode:?}"),
+        ));
+    }
+    let coils = scen.build_coils(path)?;
+    let need = match mode {
+        Mode::Unfold => Some(2),
+        _ => None,
+    };
+    if let Some(k) = need {
+        if coils.len() != k {
+            return Err(scen_err(
+                path,
+                format!(
+                    "`coil`: mode = \"unfold\" takes {k} [[coil]], found {}",
+                    coils.len()
+                ),
+            ));
+        }
+    }
+    if coils.len() < 2 {
+        return Err(scen_err(
+            path,
+            format!(
+                "`coil`: rigid modes need at least 2 [[coil]], found {}",
+                coils.len()
+            ),
+        ));
+    }
+    let mut bodies = Vec::new();
+    let mut tethers = Vec::new();
+    let mut springs = Vec::new();
+    let mut dampers = Vec::new();
+    let mut theta = vec![0.0; coils.len()];
+    let mut velocity = vec![Vec3::zeros(); coils.len()];
+    let mut omega = vec![Vec3::zeros(); coils.len()];
+    let radius = coils[0].spec.radius;
+    match mode {
+        Mode::Separate | Mode::Free => {
+            for (i, c) in coils.iter().enumerate() {
+                let joint = match c.spec.motion.as_str() {
+                    "free" => Joint::Free,
+                    "axial" => Joint::Slider {
+                        axis: Vec3::from(c.spec.normal).normalize(),
+                    },
+                    "fixed" => Joint::Fixed,
+                    other => {
+                        return Err(scen_err(
+                            path,
+                            format!(
+                                "`coil[{i}].motion`: unknown motion `{other}`; expected `free`, \
+                                 `axial` or `fixed`"
+                            ),
+                        ))
+                    }
+                };
+                let (b, v, w) = rigid_body(scen, i, c, joint, path)?;
+                velocity[i] = v;
+                omega[i] = w;
+                bodies.push(b);
+            }
+            if mode == Mode::Separate {
+                let pairs: Vec<(usize, usize)> = (0..coils.len() - 1).map(|i| (i, i + 1)).collect();
+                tethers = chain_tethers(scen, &coils, &bodies, &pairs, path)?;
+            }
+        }
+        Mode::Unfold => {
+            let h = scen.hinge.clone().unwrap_or_default();
+            check_hinge(&h, path)?;
+            let axis = Vec3::new(0.0, -1.0, 0.0);
+            let deg = std::f64::consts::PI / 180.0;
+            let init = h.initial_angle_deg * deg;
+            let asym = h.start == "asymmetric";
+            theta = if asym {
+                vec![0.0, init]
+            } else {
+                vec![-0.5 * init, 0.5 * init]
+            };
+            for (i, c) in coils.iter().enumerate() {
+                let s = &c.spec;
+                if s.center != [0.0; 3]
+                    || Vec3::from(s.normal).normalize() != Vec3::z()
+                    || s.motion != "free"
+                {
+                    return Err(scen_err(
+                        path,
+                        format!(
+                            "`coil[{i}].center`/`normal`/`motion`: not used with mode = \"unfold\" \
+                             (the hinge places each coil in its panel at `hinge.arm`); remove them"
+                        ),
+                    ));
+                }
+                let m = coil_mass(scen, i, c.geometry.perimeter(), path)?;
+                // reference pose (angle 0): panel along +x in the xy plane, coil centre at arm
+                let nodes: Vec<Vec3> = c
+                    .geometry
+                    .nodes()
+                    .iter()
+                    .map(|p| p + Vec3::new(h.arm, 0.0, 0.0))
+                    .collect();
+                let joint = if asym && i == 0 {
+                    Joint::Fixed
+                } else {
+                    Joint::Hinge {
+                        pivot: Vec3::zeros(),
+                        axis,
+                    }
+                };
+                let extra = h.panel_mass * h.panel_length * h.panel_length / 3.0;
+                bodies.push(Body::new(
+                    &c.name,
+                    &nodes,
+                    c.current_eff_a,
+                    c.quadrature,
+                    c.wire_radius_m,
+                    m,
+                    extra,
+                    joint,
+                )?);
+            }
+            springs.push(HingeSpring {
+                a: 0,
+                b: 1,
+                stiffness_n_m_rad: h.stiffness,
+                natural_rad: h.natural_angle_deg * deg,
+            });
+            let connected = h.damping_model == "connected";
+            for (i, b) in bodies.iter().enumerate() {
+                if matches!(b.joint, Joint::Hinge { .. }) {
+                    dampers.push(HingeDamper {
+                        body: i,
+                        other: connected.then_some(1 - i),
+                        damping: h.damping,
+                    });
+                }
+            }
+        }
+        Mode::Expand => unreachable!("checked above"),
+    }
+    let system = RigidSystem {
+        bodies,
+        tethers,
+        springs,
+        dampers,
+        law: scen.force_law,
+        length_scale_m: radius,
+        tolerance: solver.tolerance,
+        dt_max: solver.dt_max,
+    };
+    let rates = vec![0.0; coils.len()];
+    let state0 = system.initial_state(&velocity, &omega, &theta, &rates)?;
+    if let Some((d, two_a)) = system.closest_approach(&state0) {
+        if d < two_a {
+            return Err(scen_err(
+                path,
+                format!(
+                    "coils overlap at the start: {d:.3e} m apart, less than 2a = {two_a:.3e} m"
+                ),
+            ));
+        }
+    }
+    Ok(RigidProblem {
+        system,
+        state0,
+        solver,
+        mode,
+    })
+}
+
+/// The scenario's coils placed where the run starts them: as built, except that in Unfold the
+/// hinge places each coil in its panel (for `hoop force`).
+pub fn placed_coils(scen: &Scenario, path: &Path) -> Result<Vec<crate::scenario::build::Coil>> {
+    let mut coils = scen.build_coils(path)?;
+    if scen.mode == Mode::Unfold {
+        let prob = build_rigid(scen, path)?;
+        let poses = prob.system.poses(&prob.state0);
+        for (i, c) in coils.iter_mut().enumerate() {
+            let nodes = prob.system.nodes(i, &poses[i]);
+            c.center = prob.system.centroid(i, &poses[i]);
+            c.geometry = crate::geometry::Polyline::new_named(nodes, &c.name)?;
+        }
+    }
+    Ok(coils)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scenario::CoilSpec;
+
+    /// Largest angle (rad) between consecutive segments of the closed loop `x`.
+    fn largest_turn(x: &[Vec3]) -> f64 {
+        let n = x.len();
+        (0..n)
+            .map(|i| {
+                crate::geometry::turning_angle(
+                    &(x[i] - x[(i + n - 1) % n]),
+                    &(x[(i + 1) % n] - x[i]),
+                )
+            })
+            .fold(0.0, f64::max)
+    }
+
+    fn fold(shape: &str, nodes: usize, fold_gap: Option<f64>) -> Result<Vec<Coil>> {
+        let s = Scenario {
+            coil: vec![CoilSpec {
+                shape: Some(shape.into()),
+                nodes,
+                fold_gap,
+                ..CoilSpec::default()
+            }],
+            ..Scenario::default()
+        };
+        s.build_coils(Path::new("<test>"))
+    }
+
+    #[test]
+    fn the_default_fold_gap_is_the_tape_minimum_bend_diameter() {
+        assert_eq!(
+            folds::DEFAULT_FOLD_GAP_M,
+            crate::hts::HTS_MIN_BEND_DIAMETER_M
+        );
+        assert_eq!(folds::DEFAULT_FOLD_GAP_M, 0.0254);
+        assert_eq!(CoilSpec::default().fold_gap, None);
+    }
+
+    #[test]
+    fn every_fold_builds_with_the_default_gap_at_every_resolution() {
+        // the scenario's own checks included: no two non-adjacent segments closer than 2a
+        for shape in ["half_fold", "accordion3", "accordion5", "pop_up_tent"] {
+            for nodes in [64, 128, 256, 512, 1024] {
+                let c = fold(shape, nodes, None)
+                    .unwrap_or_else(|e| panic!("{shape}, {nodes} nodes: {e}"));
+                assert_eq!(c[0].geometry.len(), nodes, "{shape}");
+            }
+        }
+    }
+
+    #[test]
+    fn the_default_half_fold_tips_are_resolved_at_256_nodes() {
+        // A tip is a half circle of radius r = gap/2 (12.7 mm, 39.9 mm of wire). Equal chords
+        // h = π m / 256 = 12.27 mm on it turn by 2 asin(h / 2r) = 57.8° each, three or four
+        // segments per tip; the bound allows chords 10% longer than h: 2 asin(1.1 h / 2r) =
+        // 64.2°. The old gap (10 mm, r = 5 mm < h/2) cannot be followed by chords of h: the
+        // tip is a single corner of 132°.
+        let n = 256;
+        let h = std::f64::consts::PI / n as f64;
+        let g = folds::DEFAULT_FOLD_GAP_M;
+        let bound = 2.0 * (1.1 * h / g).asin();
+        let c = fold("half_fold", n, None).unwrap();
+        let turn = largest_turn(c[0].geometry.nodes());
+        assert!(
+            turn < bound,
+            "{:.1}° >= {:.1}°",
+            turn.to_degrees(),
+            bound.to_degrees()
+        );
+        let old = fold("half_fold", n, Some(0.01)).unwrap();
+        let turn_old = largest_turn(old[0].geometry.nodes());
+        assert!(turn_old > bound, "{:.1}°", turn_old.to_degrees());
+    }
+
+    #[test]
+    fn fold_gap_can_be_set_on_the_command_line() {
+        let p = Path::new("<test>");
+        let text = "[[coil]]\nshape = \"half_fold\"\n";
+        let s = Scenario::from_toml_with(text, p, &["coil.fold_gap=0.03".into()]).unwrap();
+        assert_eq!(s.coil[0].fold_gap, Some(0.03));
+        let s = Scenario::from_toml_with(text, p, &["coil[0].fold_gap=1".into()]).unwrap();
+        assert_eq!(s.coil[0].fold_gap, Some(1.0));
+    }
+
+    #[test]
+    fn fold_gap_is_checked_and_named() {
+        for (gap, needle) in [
+            (0.0, "positive finite"),
+            (-0.01, "positive finite"),
+            (f64::NAN, "positive finite"),
+            (0.3, "too large"),
+        ] {
+            let e = fold("half_fold", 64, Some(gap)).unwrap_err().to_string();
+            assert!(e.contains("coil[0].fold_gap") && e.contains(needle), "{e}");
+        }
+        // the pop-up tent needs a loop radius of 6 gaps: R/3 >= 6 g, g <= 27.8 mm at R = 0.5 m
+        let e = fold("pop_up_tent", 64, Some(0.03)).unwrap_err().to_string();
+        assert!(
+            e.contains("coil[0].fold_gap") && e.contains("too large"),
+            "{e}"
+        );
+        assert!(fold("pop_up_tent", 64, Some(0.027)).is_ok());
+        // a gap too large only by default says so
+        let s = Scenario {
+            coil: vec![CoilSpec {
+                shape: Some("accordion5".into()),
+                radius: 0.15,
+                ..CoilSpec::default()
+            }],
+            ..Scenario::default()
+        };
+        let e = s.build_coils(Path::new("<test>")).unwrap_err().to_string();
+        assert!(
+            e.contains("coil[0].fold_gap") && e.contains("default"),
+            "{e}"
+        );
+        // shapes without layers ignore it
+        assert!(fold("peanut", 64, Some(0.3)).is_ok());
+    }
+}

@@ -1,0 +1,353 @@
+//! The flexible coil as a model (seed §3.4.6, PHYSICS.md §2-3): everything constant during a
+//! run ([`ExpandModel`]), the evolving [`State`], and what both give without time stepping:
+//! the magnetic force (the consistent gradient of `L_h`, or the spline cutoff force, with the
+//! forces of the rigid coils of a mixed system), the inductance and current law, and the
+//! energies. The step is in [`crate::integrate::flexible`].
+
+use crate::error::{HoopError, Result};
+use crate::geometry::rigid_motion::remove_rigid;
+use crate::magnetics::consistent;
+use crate::magnetics::laws::{CurrentMode, SelfForceModel};
+use crate::magnetics::self_force::{self_force, self_inductance, SelfForceParams};
+use crate::mechanics::Mechanics;
+use crate::system::rigid::Wrench;
+use crate::Vec3;
+
+/// Everything constant during a run of one flexible coil.
+#[derive(Debug, Clone)]
+pub struct ExpandModel {
+    /// Internal mechanics.
+    pub mech: Mechanics,
+    /// Magnetic parameters; `current_a` is the initial effective current.
+    pub magnetic: SelfForceParams,
+    /// Self-force discretisation (the spline model also when the exclusion is not the cutoff).
+    pub self_force: SelfForceModel,
+    /// Current law.
+    pub mode: CurrentMode,
+    /// Length scale `R = P / 2π` (m).
+    pub radius: f64,
+    /// Local error tolerance, relative to `R`.
+    pub tolerance: f64,
+    /// Largest step (s).
+    pub dt_max: f64,
+    /// Coils held fixed nearby, with their effective currents (A): their Biot-Savart force
+    /// ([`crate::magnetics::mutual::mutual_force`]) acts on the flexible coil. Their mutual
+    /// energy is not in the energy diagnostics.
+    pub external: Vec<(crate::geometry::Polyline, f64)>,
+    /// Rigid coils moving with the flexible one, with their tethers, springs and dampers
+    /// ([`crate::system::coupling`], [`crate::system::rigid`]): a mixed system in one integrator. Constant
+    /// current only; Biot-Savart between coils.
+    pub rigid: crate::system::rigid::RigidSystem,
+    /// Their state at t = 0.
+    pub rigid0: crate::system::rigid::RigidState,
+}
+
+/// The evolving state.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+pub struct State {
+    /// Time (s).
+    pub t: f64,
+    /// Node positions (m).
+    pub x: Vec<[f64; 3]>,
+    /// Node velocities (m/s).
+    pub v: Vec<[f64; 3]>,
+    /// Segment tensions (N), the multipliers of the last step.
+    pub tension: Vec<f64>,
+    /// Effective current (A).
+    pub current: f64,
+    /// Flux `L I` (Wb), conserved in persistent mode.
+    pub flux: f64,
+    /// Inductance at `x` (H); at constant current refreshed at outputs only
+    /// ([`ExpandModel::refresh`]).
+    pub inductance: f64,
+    /// Inductance at the start (H).
+    pub inductance0: f64,
+    /// Next step size (s).
+    pub dt: f64,
+    /// Accepted steps.
+    pub steps: u64,
+    /// Rejected steps.
+    pub rejected: u64,
+    /// Work done by the supply, `I² (L − L0)` at constant current (J); refreshed with
+    /// `inductance`.
+    pub supply_work: f64,
+    /// Energy dissipated by damping (J).
+    pub dissipated: f64,
+    /// Largest node acceleration over the last step, `|v₁ − v₀| / h` (m/s²).
+    pub max_accel: f64,
+    /// Energy balance reference: total energy at the start (J).
+    pub energy0: f64,
+    /// Kinetic + elastic energy at the start (J), the integrator-only balance reference.
+    pub energy0_mech: f64,
+    /// Work done on the nodes by the explicit forces (magnetic, bending, contact), by the
+    /// trapezoidal rule over each step (J): the integrator-only balance
+    /// `KE + U_el + W_diss − W_forces = const` isolates time-stepping error from the
+    /// force-versus-inductance consistency of the spatial discretisation.
+    pub work_forces: f64,
+    /// Mean node acceleration over the last step, `(v₁ − v₀)/h` (m/s²): the error estimate's
+    /// predictor.
+    #[serde(default)]
+    pub accel: Vec<[f64; 3]>,
+    /// Length of the last accepted step (s).
+    #[serde(default)]
+    pub h_last: f64,
+    /// State of the rigid coils ([`ExpandModel::rigid`]); its `accel` is the last step's mean
+    /// generalised acceleration.
+    #[serde(default)]
+    pub rigid: crate::system::rigid::RigidState,
+    /// Mutual magnetic energy `Σ I_a I_b M_ab` of all coil pairs (J), refreshed with
+    /// `inductance`, and at the start.
+    #[serde(default)]
+    pub mutual: f64,
+    /// See `mutual`.
+    #[serde(default)]
+    pub mutual0: f64,
+}
+
+pub(crate) fn to_v(a: &[[f64; 3]]) -> Vec<Vec3> {
+    a.iter().map(|p| Vec3::from(*p)).collect()
+}
+pub(crate) fn to_a(a: &[Vec3]) -> Vec<[f64; 3]> {
+    a.iter().map(|p| [p.x, p.y, p.z]).collect()
+}
+impl ExpandModel {
+    pub(crate) fn consistent(&self) -> bool {
+        self.self_force == SelfForceModel::Consistent
+            && self.magnetic.exclusion == crate::magnetics::self_force::Exclusion::Cutoff
+    }
+
+    /// Magnetic force at `x` for effective current `i_eff`, with net force and torque removed.
+    pub fn magnetic_force(&self, x: &[Vec3], i_eff: f64) -> Result<Vec<Vec3>> {
+        if self.consistent() {
+            let (_, g) = consistent::inductance_gradient(x, self.magnetic.wire_radius_m);
+            return self.finish_force(x, g, 0.5 * i_eff * i_eff, i_eff);
+        }
+        let coil = crate::geometry::Polyline::new(x.to_vec())?;
+        let mut p = self.magnetic;
+        p.current_a = i_eff;
+        let f = self_force(&coil, &p);
+        self.finish_force(x, f, 1.0, i_eff)
+    }
+
+    /// The self-force `scale · f` with net force and torque removed, plus the force of the
+    /// external coils on the coil at effective current `i_eff` (A).
+    fn finish_force(
+        &self,
+        x: &[Vec3],
+        mut f: Vec<Vec3>,
+        scale: f64,
+        i_eff: f64,
+    ) -> Result<Vec<Vec3>> {
+        if scale != 1.0 {
+            f.iter_mut().for_each(|g| *g *= scale);
+        }
+        remove_rigid(&mut f, x, &self.mech.mass);
+        if self.external.is_empty() {
+            return Ok(f);
+        }
+        let coil = crate::geometry::Polyline::new(x.to_vec())?;
+        for (src, i_src) in &self.external {
+            let m = crate::magnetics::mutual::mutual_force(
+                &coil,
+                i_eff,
+                src,
+                *i_src,
+                self.magnetic.order,
+                Vec3::zeros(),
+            );
+            for (a, b) in f.iter_mut().zip(&m.node_force) {
+                *a += b;
+            }
+        }
+        Ok(f)
+    }
+
+    /// Inductance at `x` (H).
+    pub fn inductance(&self, x: &[Vec3]) -> Result<f64> {
+        if self.consistent() {
+            return Ok(consistent::inductance_gradient(x, self.magnetic.wire_radius_m).0);
+        }
+        let coil = crate::geometry::Polyline::new(x.to_vec())?;
+        Ok(self_inductance(&coil, &self.magnetic))
+    }
+
+    /// The inductance (H), current (A) and magnetic force (N) at `x` in one pass where the model
+    /// allows.
+    pub(crate) fn magnetics_at(&self, x: &[Vec3], st: &State) -> Result<(f64, f64, Vec<Vec3>)> {
+        if self.consistent() {
+            let (l, g) = consistent::inductance_gradient(x, self.magnetic.wire_radius_m);
+            let i = self.current_for(st, l);
+            return Ok((l, i, self.finish_force(x, g, 0.5 * i * i, i)?));
+        }
+        let l = match self.mode {
+            CurrentMode::Persistent => self.inductance(x)?,
+            CurrentMode::Constant => st.inductance,
+        };
+        let i = self.current_for(st, l);
+        Ok((l, i, self.magnetic_force(x, i)?))
+    }
+
+    /// The flexible coil's force (N) with the rigid coils' contributions, and each rigid coil's
+    /// force (N) and moment about its reference point (N m), for flexible nodes `x` at effective
+    /// current `i_eff` and rigid coil state `rs`; `f` the flexible coil's own and external
+    /// force.
+    pub(crate) fn with_bodies(
+        &self,
+        x: &[Vec3],
+        i_eff: f64,
+        rs: &crate::system::rigid::RigidState,
+        mut f: Vec<Vec3>,
+    ) -> Result<(Vec<Vec3>, Vec<Wrench>)> {
+        if self.rigid.bodies.is_empty() {
+            return Ok((f, Vec::new()));
+        }
+        let coil = crate::geometry::Polyline::new(x.to_vec())?;
+        let fb = crate::system::coupling::interactions(
+            &coil,
+            i_eff,
+            self.magnetic.order,
+            &self.rigid,
+            rs,
+            &mut f,
+        )?;
+        Ok((f, fb))
+    }
+
+    /// Mutual magnetic energy of all coil pairs (J) at flexible nodes `x` and current `i_eff`.
+    pub(crate) fn mutual_energy(
+        &self,
+        x: &[Vec3],
+        i_eff: f64,
+        rs: &crate::system::rigid::RigidState,
+    ) -> Result<f64> {
+        if self.rigid.bodies.is_empty() {
+            return Ok(0.0);
+        }
+        let coil = crate::geometry::Polyline::new(x.to_vec())?;
+        crate::system::coupling::mutual_energy(&coil, i_eff, self.magnetic.order, &self.rigid, rs)
+    }
+
+    /// Current for positions with inductance `l`.
+    pub(crate) fn current_for(&self, st: &State, l: f64) -> f64 {
+        match self.mode {
+            CurrentMode::Constant => self.magnetic.current_a,
+            CurrentMode::Persistent => st.flux / l,
+        }
+    }
+
+    /// The implicit internal forces at `x` (bending + contact, N) and the contact energy (J).
+    pub(crate) fn internal_forces(&self, x: &[Vec3], cands: &[(usize, usize)]) -> (Vec<Vec3>, f64) {
+        let mut f = vec![Vec3::zeros(); x.len()];
+        let uc = self.mech.add_contact_force_among(x, Some(cands), &mut f);
+        self.mech.add_bending_force(x, &mut f);
+        (f, uc)
+    }
+
+    /// A state at rest at `x` (m).
+    pub fn initial_state(&self, x: &[Vec3]) -> Result<State> {
+        let n = x.len();
+        let l = self.inductance(x)?;
+        let i0 = self.magnetic.current_a;
+        if !self.rigid.bodies.is_empty() && self.mode == CurrentMode::Persistent {
+            return Err(HoopError::param(
+                "current_mode",
+                "persistent current with other coils present is not supported (their mutual \
+                 inductance would couple the fluxes); use constant",
+            ));
+        }
+        let b0 = self.rigid0.clone();
+        let mutual = self.mutual_energy(x, i0, &b0)?;
+        let uc = self.mech.add_contact_force(x, &mut vec![Vec3::zeros(); n]);
+        let mut st = State {
+            t: 0.0,
+            x: to_a(x),
+            v: vec![[0.0; 3]; n],
+            tension: vec![0.0; n],
+            current: i0,
+            flux: l * i0,
+            inductance: l,
+            inductance0: l,
+            dt: 1e-5 * self.radius.max(1e-3),
+            steps: 0,
+            rejected: 0,
+            supply_work: 0.0,
+            dissipated: 0.0,
+            max_accel: 0.0,
+            energy0: 0.0,
+            energy0_mech: 0.0,
+            work_forces: 0.0,
+            accel: Vec::new(),
+            h_last: 0.0,
+            rigid: b0,
+            mutual,
+            mutual0: mutual,
+        };
+        let e = self.energy(&st, uc);
+        st.energy0 = e.total;
+        st.energy0_mech = e.kinetic + e.elastic;
+        Ok(st)
+    }
+
+    /// Bring the inductance and the supply work of a state up to date (constant current keeps
+    /// them lazily; see [`ExpandModel::step`]).
+    pub fn refresh(&self, st: &mut State) -> Result<()> {
+        if self.mode == CurrentMode::Constant {
+            // the consistent model keeps the inductance of every step
+            if !self.consistent() {
+                st.inductance = self.inductance(&to_v(&st.x))?;
+            }
+            st.mutual = self.mutual_energy(&to_v(&st.x), st.current, &st.rigid)?;
+            // the supplies of all coils: Σ I_a ΔΦ_a = I² ΔL + 2 Δ(Σ I_a I_b M_ab)
+            st.supply_work = st.current * st.current * (st.inductance - st.inductance0)
+                + 2.0 * (st.mutual - st.mutual0);
+        }
+        Ok(())
+    }
+
+    /// Energies of a state; `contact` the contact barrier energy (J).
+    pub fn energy(&self, st: &State, contact: f64) -> Energy {
+        let x = to_v(&st.x);
+        let rigid = self.rigid.mechanical_energy(&st.rigid);
+        let kinetic: f64 =
+            st.v.iter()
+                .zip(&self.mech.mass)
+                .map(|(v, m)| 0.5 * m * Vec3::from(*v).norm_squared())
+                .sum::<f64>()
+                + rigid.kinetic_j;
+        // the rigid coils' tethers and torsion springs count as elastic
+        let elastic = self.mech.elastic_energy(&x) + rigid.tether_j + rigid.spring_j;
+        let bending = self.mech.bending_energy(&x);
+        let magnetic = match self.mode {
+            CurrentMode::Constant => 0.5 * st.inductance * st.current * st.current,
+            CurrentMode::Persistent => st.flux * st.flux / (2.0 * st.inductance),
+        } + st.mutual;
+        // with a supply, the magnetic potential energy is −½ L I² (the supply does I² ΔL)
+        let total =
+            kinetic + elastic + bending + contact + magnetic + st.dissipated - st.supply_work;
+        Energy {
+            kinetic,
+            elastic,
+            bending,
+            contact,
+            magnetic,
+            total,
+        }
+    }
+}
+
+/// Energies of a state (J).
+#[derive(Debug, Clone, Copy, serde::Serialize)]
+pub struct Energy {
+    /// Kinetic.
+    pub kinetic: f64,
+    /// Elastic (segments).
+    pub elastic: f64,
+    /// Bending.
+    pub bending: f64,
+    /// Contact barrier.
+    pub contact: f64,
+    /// Magnetic, `½ L I²` (constant current) or `Φ²/2L` (persistent).
+    pub magnetic: f64,
+    /// Kinetic + elastic + bending + contact + magnetic + dissipated − supply work: conserved.
+    pub total: f64,
+}
