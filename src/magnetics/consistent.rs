@@ -378,7 +378,7 @@ mod tests {
     use super::*;
 
     fn ring(r: f64, n: usize) -> Vec<Vec3> {
-        crate::studies::validate::circle_nodes(r, n, 0.0)
+        crate::geometry::folds::circle(r, n).unwrap()
     }
 
     #[test]
@@ -402,14 +402,6 @@ mod tests {
                 assert!((t / tx - 1.0).abs() < tol, "R/a {ra} N {n}: T {t} vs {tx}");
             }
         }
-    }
-
-    #[test]
-    fn gradient_matches_finite_differences_on_a_fold() {
-        // a perturbed half fold: near, blended and far pairs (the `hoop validate` row)
-        let rows = crate::studies::validate::consistent(&[], &[]);
-        assert_eq!(rows.len(), 1);
-        assert!(rows[0].pass, "{:?}", rows[0]);
     }
 
     #[test]

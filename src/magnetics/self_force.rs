@@ -373,7 +373,7 @@ mod tests {
     use super::*;
 
     fn ring(n: usize) -> Polyline {
-        Polyline::new(crate::studies::validate::circle_nodes(0.5, n, 0.0)).unwrap()
+        Polyline::new(crate::geometry::folds::circle(0.5, n).unwrap()).unwrap()
     }
 
     #[test]
@@ -403,11 +403,11 @@ mod tests {
             .sum();
         let dr = 1e-5;
         let lp = self_inductance(
-            &Polyline::new(crate::studies::validate::circle_nodes(0.5 + dr, n, 0.0)).unwrap(),
+            &Polyline::new(crate::geometry::folds::circle(0.5 + dr, n).unwrap()).unwrap(),
             &p,
         );
         let lm = self_inductance(
-            &Polyline::new(crate::studies::validate::circle_nodes(0.5 - dr, n, 0.0)).unwrap(),
+            &Polyline::new(crate::geometry::folds::circle(0.5 - dr, n).unwrap()).unwrap(),
             &p,
         );
         let dl = (lp - lm) / (2.0 * dr);
