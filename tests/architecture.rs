@@ -122,7 +122,7 @@ fn layers_only_look_down_and_modules_form_no_cycle() {
     let resolve = |path: &[String]| -> Vec<String> {
         // the longest prefix that is a module file
         for k in (1..=path.len()).rev() {
-            if modules.contains(&path[..k].to_vec()) {
+            if modules.contains(&path[..k]) {
                 return path[..k].to_vec();
             }
         }
