@@ -3,7 +3,7 @@
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 use hoop::geometry::{folds, mesh};
-use hoop::scenario::{CoilSpec, Scenario};
+use hoop::scenario::{CoilSpec, Scenario, Shape};
 use hoop::studies::report::force_report;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -257,7 +257,7 @@ fn load_scenario(
 fn force_default() -> Scenario {
     Scenario {
         coil: vec![CoilSpec {
-            shape: Some("half_fold".into()),
+            shape: Some(Shape::HalfFold),
             nodes: 256,
             name: Some("half_fold".into()),
             ..CoilSpec::default()

@@ -178,3 +178,46 @@ fn fold_gap_errors_name_the_option() {
     let (code, _, err) = hoop(&["force", "--set", "coil.fold_gap=0.02"], p);
     assert_eq!(code, 0, "{err}");
 }
+
+#[test]
+fn a_misspelt_choice_fails_when_read_naming_the_file_line_and_key() {
+    // every string-typed key is an enum of the schema: the file's line and the full key, or the
+    // key after an override
+    let d = tempfile::tempdir().unwrap();
+    let p = d.path();
+    for (file, text, needles) in [
+        (
+            "motion.toml",
+            "mode = \"separate\"\n[[coil]]\n[[coil]]\ncenter = [0.0, 0.0, 5.0]\nmotion = \"spin\"\n",
+            vec!["motion.toml", "line 5", "`coil[1].motion`", "spin", "`axial`"],
+        ),
+        (
+            "tether.toml",
+            "mode = \"separate\"\n[tethers]\ndamping_model = \"viscous\"\n",
+            vec!["line 3", "`tethers.damping_model`", "viscous"],
+        ),
+        (
+            "start.toml",
+            "mode = \"unfold\"\n[hinge]\nstart = \"sideways\"\n",
+            vec!["line 3", "`hinge.start`", "sideways"],
+        ),
+        (
+            "excl.toml",
+            "[[coil]]\nexclusion = \"neighbours:x\"\n",
+            vec!["line 2", "`coil[0].exclusion`", "whole number"],
+        ),
+    ] {
+        expect_error(p, file, text, &needles);
+    }
+    std::fs::write(
+        p.join("ok.toml"),
+        "mode = \"separate\"\n[[coil]]\n[[coil]]\n",
+    )
+    .unwrap();
+    let (code, _, err) = hoop(&["force", "ok.toml", "--set", "coil[1].motion=\"spin\""], p);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("ok.toml") && err.contains("(after --set) `coil[1].motion`"),
+        "{err}"
+    );
+}

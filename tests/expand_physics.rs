@@ -11,7 +11,7 @@ use std::sync::atomic::AtomicBool;
 fn scenario(shape: &str, nodes: usize, t_end: f64) -> Scenario {
     let mut s = Scenario {
         coil: vec![CoilSpec {
-            shape: Some(shape.into()),
+            shape: Some(shape.parse().unwrap()),
             nodes,
             ..CoilSpec::default()
         }],

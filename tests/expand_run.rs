@@ -12,7 +12,7 @@ use std::sync::atomic::AtomicBool;
 fn peanut(nodes: usize, t_end: f64) -> Scenario {
     let mut s = Scenario {
         coil: vec![CoilSpec {
-            shape: Some("peanut".into()),
+            shape: Some("peanut".parse().unwrap()),
             nodes,
             ..CoilSpec::default()
         }],

@@ -334,3 +334,25 @@ output_every = 0.05
         assert!((r[4] - f.as_f64().unwrap()).abs() < 1e-9 * r[4]);
     }
 }
+
+#[test]
+fn the_summary_names_each_rigid_coils_motion() {
+    // an axial (slider) and a free rigid coil with the flexible one: summary.json reports each
+    // coil's own motion (an axial coil was once reported as "fixed")
+    let s = scenario(
+        "mode = \"expand\"\n[[coil]]\nshape = \"circle\"\nradius = 0.5\nnodes = 32\n\
+         [[coil]]\nshape = \"circle\"\nradius = 0.3\nnodes = 16\ncenter = [0.0, 0.0, 0.6]\n\
+         motion = \"axial\"\n[[coil]]\nshape = \"circle\"\nradius = 0.3\nnodes = 16\n\
+         center = [0.0, 0.0, -0.6]\nmotion = \"free\"\n[[coil]]\nshape = \"circle\"\n\
+         radius = 0.3\nnodes = 16\ncenter = [0.0, 0.0, 1.2]\nmotion = \"fixed\"\n\
+         [solver]\nt_end = 0.02\noutput_every = 0.01\n",
+    );
+    let (_d, out) = common::run_full(&s);
+    let motions: Vec<&str> = out.summary["bodies"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|b| b["motion"].as_str().unwrap())
+        .collect();
+    assert_eq!(motions, ["axial", "free", "fixed"], "{}", out.summary);
+}

@@ -28,10 +28,13 @@ use crate::geometry::Polyline;
 use crate::{Vec3, MU0};
 use rayon::prelude::*;
 
-/// How the singular self-interaction is excluded.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+/// How the singular self-interaction is excluded. In scenario files a string: `"cutoff"` or
+/// `"neighbours:K"`.
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(try_from = "String", into = "String")]
 pub enum Exclusion {
     /// Exclude the arc `|s' − s| < l`, `l = (a/2) e^{3/4}` (physical, convergent; default).
+    #[default]
     Cutoff,
     /// Legacy: skip the target segment and this many neighbour segments on each side.
     Neighbours(usize),
@@ -53,6 +56,22 @@ impl std::str::FromStr for Exclusion {
                 .map_err(|_| format!("`{s}`: expected neighbours:K with K a whole number"));
         }
         Err(format!("`{s}`: expected \"cutoff\" or \"neighbours:K\""))
+    }
+}
+
+impl TryFrom<String> for Exclusion {
+    type Error = String;
+    fn try_from(s: String) -> std::result::Result<Self, String> {
+        s.parse()
+    }
+}
+
+impl From<Exclusion> for String {
+    fn from(e: Exclusion) -> String {
+        match e {
+            Exclusion::Cutoff => "cutoff".into(),
+            Exclusion::Neighbours(k) => format!("neighbours:{k}"),
+        }
     }
 }
 

@@ -37,8 +37,7 @@ pub fn save_scenario(scen: &Scenario, scen_path: &Path, dir: &Path) -> Result<()
             }
         }
         // the gap the fold was built with, so that a resume rebuilds the same shape
-        let folded = crate::scenario::build::FOLDED_SHAPES;
-        if c.mesh.is_none() && c.shape.as_deref().is_some_and(|s| folded.contains(&s)) {
+        if c.mesh.is_none() && c.shape.is_some_and(|s| s.is_layered()) {
             c.fold_gap
                 .get_or_insert(crate::geometry::folds::DEFAULT_FOLD_GAP_M);
         }

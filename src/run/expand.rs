@@ -565,7 +565,7 @@ pub fn run_expand(
                 serde_json::json!({
                     "coil": k + 1,
                     "name": b.name,
-                    "motion": if b.joint == crate::system::rigid::Joint::Free { "free" } else { "fixed" },
+                    "motion": b.joint.name(),
                     "mass_kg": b.mass_kg,
                     "center_m": s.c,
                     "velocity_m_s": s.v,

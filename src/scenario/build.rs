@@ -2,14 +2,17 @@
 //! the run layer integrates: a flexible coil with any rigid coils moving with it
 //! ([`ExpandProblem`]) and a rigid-only system ([`RigidProblem`]).
 
-use super::{scen, CoilSpec, HingeSpec, Mode, Scenario, Solver, TetherSpec};
+use super::{
+    scen, CoilSpec, HingeDampingModel, HingeSpec, HingeStart, Keys, Mode, Motion, Scenario, Shape,
+    Solver, TetherSpec,
+};
 use crate::error::{HoopError, Result};
 use crate::geometry::{folds, mesh, min_clearance, Polyline};
 use crate::magnetics::self_force::{Exclusion, SelfForceParams};
 use crate::mechanics::Mechanics;
 use crate::system::flexible::ExpandModel;
 use crate::system::rigid::{
-    Body, HingeDamper, HingeSpring, Joint, RigidState, RigidSystem, Tether, TetherDamping,
+    Body, HingeDamper, HingeSpring, Joint, RigidState, RigidSystem, Tether,
 };
 use crate::{Vec3, MU0};
 use nalgebra::{Rotation3, Unit};
@@ -57,46 +60,31 @@ impl Scenario {
 
 impl CoilSpec {
     fn build(&self, i: usize, path: &Path, base: &Path) -> Result<Coil> {
-        let key = |k: &str| format!("coil[{i}].{k}");
-        let bad = |k: &str, why: String| scen(path, format!("`{}`: {why}", key(k)));
-        let finite_pos = |k: &str, v: f64| -> Result<()> {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(bad(k, format!("must be a positive finite number, got {v}")));
-            }
-            Ok(())
-        };
-        finite_pos("radius", self.radius)?;
-        finite_pos("turns", self.turns)?;
-        finite_pos("wire_radius", self.wire_radius)?;
-        finite_pos("linear_density", self.linear_density)?;
-        finite_pos("youngs_modulus", self.youngs_modulus)?;
-        finite_pos("cross_section", self.cross_section)?;
-        let non_neg = |k: &str, v: f64| -> Result<()> {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(bad(k, format!("must be a finite number >= 0, got {v}")));
-            }
-            Ok(())
-        };
-        non_neg("payload_density", self.payload_density)?;
-        non_neg("bending_stiffness", self.bending_stiffness)?;
+        let k = Keys::new(path, format!("coil[{i}]"));
+        let bad = |key: &str, why: String| k.err(key, why);
+        for (key, v) in [
+            ("radius", self.radius),
+            ("turns", self.turns),
+            ("wire_radius", self.wire_radius),
+            ("linear_density", self.linear_density),
+            ("youngs_modulus", self.youngs_modulus),
+            ("cross_section", self.cross_section),
+        ] {
+            k.positive(key, v)?;
+        }
+        k.non_negative("payload_density", self.payload_density)?;
+        k.non_negative("bending_stiffness", self.bending_stiffness)?;
         if let Some(r) = self.natural_radius {
-            finite_pos("natural_radius", r)?;
+            k.positive("natural_radius", r)?;
         }
         if let Some(g) = self.fold_gap {
-            finite_pos("fold_gap", g)?;
+            k.positive("fold_gap", g)?;
         }
-        non_neg("damping", self.damping)?;
-        non_neg("shape_damping", self.shape_damping)?;
-        non_neg("axial_damping", self.axial_damping)?;
-        if !self.current.is_finite() {
-            return Err(bad(
-                "current",
-                format!("must be finite, got {}", self.current),
-            ));
-        }
-        if self.center.iter().any(|v| !v.is_finite()) {
-            return Err(bad("center", "must be finite".into()));
-        }
+        k.non_negative("damping", self.damping)?;
+        k.non_negative("shape_damping", self.shape_damping)?;
+        k.non_negative("axial_damping", self.axial_damping)?;
+        k.finite("current", &[self.current])?;
+        k.finite("center", &self.center)?;
         let nrm = Vec3::from(self.normal);
         if !(nrm.iter().all(|v| v.is_finite()) && nrm.norm() > 0.0) {
             return Err(bad("normal", "must be a finite non-zero vector".into()));
@@ -107,7 +95,7 @@ impl CoilSpec {
                 format!("must be 1..=32 Gauss points, got {}", self.quadrature),
             ));
         }
-        let exclusion: Exclusion = self.exclusion.parse().map_err(|e| bad("exclusion", e))?;
+        let exclusion = self.exclusion;
         let name = self.name.clone().unwrap_or_else(|| format!("coil{i}"));
         let local: Vec<Vec3> = match (&self.shape, &self.mesh) {
             (Some(_), Some(_)) => {
@@ -125,7 +113,7 @@ impl CoilSpec {
                 mesh::read_mesh(&p)?.nodes
             }
             (shape, None) => {
-                let shape = shape.as_deref().unwrap_or("circle");
+                let shape = shape.unwrap_or_default();
                 if self.nodes < 3 {
                     return Err(bad(
                         "nodes",
@@ -181,44 +169,23 @@ impl CoilSpec {
     }
 }
 
-/// The names accepted by `shape`.
-pub const SHAPES: [&str; 7] = [
-    "circle",
-    "half_fold",
-    "accordion3",
-    "accordion5",
-    "peanut",
-    "asymmetric",
-    "pop_up_tent",
-];
-
-/// The built-in shapes built with a gap between layers ([`CoilSpec::fold_gap`]).
-pub const FOLDED_SHAPES: [&str; 4] = ["half_fold", "accordion3", "accordion5", "pop_up_tent"];
-
 /// A built-in shape in the coil frame, with perimeter `2π radius` (a circle of that radius);
 /// the folds keep `gap_m` (m) between layers ([`CoilSpec::fold_gap`]). A gap too large for the
 /// fold is a [`HoopError::Parameter`] with key `fold_gap`.
-pub fn builtin_shape(shape: &str, radius: f64, nodes: usize, gap_m: f64) -> Result<Vec<Vec3>> {
+pub fn builtin_shape(shape: Shape, radius: f64, nodes: usize, gap_m: f64) -> Result<Vec<Vec3>> {
     let len = 2.0 * std::f64::consts::PI * radius;
     let shape_result = match shape {
-        "circle" => folds::circle(radius, nodes),
-        "half_fold" => folds::half_fold(len, gap_m, nodes),
-        "accordion3" => folds::accordion_fold(len, 3, gap_m, nodes),
-        "accordion5" => folds::accordion_fold(len, 5, gap_m, nodes),
-        "peanut" => folds::peanut(len, nodes, 0.35),
-        "asymmetric" => folds::asymmetric(len, nodes),
-        "pop_up_tent" => folds::pop_up_tent(len, 3, gap_m, nodes),
-        other => Err(HoopError::param(
-            "shape",
-            format!(
-                "unknown shape `{other}`; expected one of {}",
-                SHAPES.join(", ")
-            ),
-        )),
+        Shape::Circle => folds::circle(radius, nodes),
+        Shape::HalfFold => folds::half_fold(len, gap_m, nodes),
+        Shape::Accordion3 => folds::accordion_fold(len, 3, gap_m, nodes),
+        Shape::Accordion5 => folds::accordion_fold(len, 5, gap_m, nodes),
+        Shape::Peanut => folds::peanut(len, nodes, 0.35),
+        Shape::Asymmetric => folds::asymmetric(len, nodes),
+        Shape::PopUpTent => folds::pop_up_tent(len, 3, gap_m, nodes),
     };
     shape_result.map_err(|e| match e {
         HoopError::Parameter { key, reason } if key == "gap_m" => {
-            HoopError::param("fold_gap", format!("{reason} (shape `{shape}`)"))
+            HoopError::param("fold_gap", format!("{reason} (shape `{}`)", shape.name()))
         }
         other => other,
     })
@@ -275,20 +242,8 @@ pub fn build_expand(scen: &Scenario, path: &Path) -> Result<ExpandProblem> {
     // are held
     let (mut bodies, mut velocity, mut omega) = (Vec::new(), Vec::new(), Vec::new());
     for (i, ci) in coils.iter().enumerate().skip(1) {
-        let joint = match ci.spec.motion.as_str() {
-            "free" => crate::system::rigid::Joint::Free,
-            "axial" => crate::system::rigid::Joint::Slider {
-                axis: Vec3::from(ci.spec.normal).normalize(),
-            },
-            "fixed" => crate::system::rigid::Joint::Fixed,
-            other => {
-                return Err(bad(format!(
-                    "`coil[{i}].motion`: `{other}` is not available in mode = \"expand\" \
-                     (coils after the first are rigid): expected `free`, `axial` or `fixed`"
-                )))
-            }
-        };
-        let (b, v0, w0) = crate::scenario::build::rigid_body(scen, i, ci, joint, path)?;
+        let joint = joint_of(ci.spec.motion, ci.spec.normal);
+        let (b, v0, w0) = rigid_body(scen, i, ci, joint, path)?;
         velocity.push(v0);
         omega.push(w0);
         bodies.push(b);
@@ -419,6 +374,17 @@ fn scen_err(path: &Path, reason: impl Into<String>) -> HoopError {
     }
 }
 
+/// The joint of a rigid coil that moves by `motion`, its axis along `normal`.
+fn joint_of(motion: Motion, normal: [f64; 3]) -> Joint {
+    match motion {
+        Motion::Free => Joint::Free,
+        Motion::Axial => Joint::Slider {
+            axis: Vec3::from(normal).normalize(),
+        },
+        Motion::Fixed => Joint::Fixed,
+    }
+}
+
 /// Coil `i` of a scenario as a rigid body with `joint`: its mass ([`coil_mass`]), a checked
 /// initial velocity (m/s) and angular velocity (rad/s), no extra hinge inertia.
 pub fn rigid_body(
@@ -428,14 +394,9 @@ pub fn rigid_body(
     joint: Joint,
     path: &Path,
 ) -> Result<(Body, Vec3, Vec3)> {
-    for (k, v) in [
-        ("initial_velocity", c.spec.initial_velocity),
-        ("initial_angular_velocity", c.spec.initial_angular_velocity),
-    ] {
-        if v.iter().any(|x| !x.is_finite()) {
-            return Err(scen_err(path, format!("`coil[{i}].{k}`: must be finite")));
-        }
-    }
+    let k = Keys::new(path, format!("coil[{i}]"));
+    k.finite("initial_velocity", &c.spec.initial_velocity)?;
+    k.finite("initial_angular_velocity", &c.spec.initial_angular_velocity)?;
     let m = coil_mass(scen, i, c.geometry.perimeter(), path)?;
     let b = Body::new(
         &c.name,
@@ -460,89 +421,41 @@ fn coil_mass(scen: &Scenario, i: usize, perimeter: f64, path: &Path) -> Result<f
     let m = s
         .mass
         .unwrap_or((s.linear_density + s.payload_density) * perimeter);
-    if !(m.is_finite() && m > 0.0) {
-        return Err(scen_err(
-            path,
-            format!("`coil[{i}].mass`: must be a positive finite number, got {m}"),
-        ));
-    }
+    Keys::new(path, format!("coil[{i}]")).positive("mass", m)?;
     Ok(m)
 }
 
-fn check_tethers(t: &TetherSpec, path: &Path) -> Result<TetherDamping> {
-    let bad = |k: &str, why: String| scen_err(path, format!("`tethers.{k}`: {why}"));
+fn check_tethers(t: &TetherSpec, path: &Path) -> Result<()> {
+    let k = Keys::new(path, "tethers");
     if t.count == 0 {
-        return Err(bad("count", "must be at least 1".into()));
+        return Err(k.err("count", "must be at least 1"));
     }
-    if !(t.length.is_finite() && t.length > 0.0) {
-        return Err(bad("length", format!("must be positive, got {}", t.length)));
-    }
-    for (k, v) in [("stiffness", t.stiffness), ("damping", t.damping)] {
-        if !(v.is_finite() && v >= 0.0) {
-            return Err(bad(k, format!("must be a finite number >= 0, got {v}")));
-        }
-    }
+    k.positive("length", t.length)?;
+    k.non_negative("stiffness", t.stiffness)?;
+    k.non_negative("damping", t.damping)?;
     if let Some(r) = t.attach_radius {
-        if !(r.is_finite() && r >= 0.0) {
-            return Err(bad("attach_radius", format!("must be >= 0, got {r}")));
-        }
+        k.non_negative("attach_radius", r)?;
     }
-    match t.damping_model.as_str() {
-        "dashpot" => Ok(TetherDamping::Dashpot),
-        "seed" => Ok(TetherDamping::Seed),
-        other => Err(bad(
-            "damping_model",
-            format!("unknown model `{other}`; expected `dashpot` or `seed`"),
-        )),
-    }
+    Ok(())
 }
 
 fn check_hinge(h: &HingeSpec, path: &Path) -> Result<()> {
-    let bad = |k: &str, why: String| scen_err(path, format!("`hinge.{k}`: {why}"));
-    for (k, v) in [("arm", h.arm), ("panel_length", h.panel_length)] {
-        if !(v.is_finite() && v > 0.0) {
-            return Err(bad(k, format!("must be positive, got {v}")));
-        }
-    }
-    for (k, v) in [
-        ("panel_mass", h.panel_mass),
-        ("stiffness", h.stiffness),
-        ("damping", h.damping),
-    ] {
-        if !(v.is_finite() && v >= 0.0) {
-            return Err(bad(k, format!("must be a finite number >= 0, got {v}")));
-        }
-    }
+    let k = Keys::new(path, "hinge");
+    k.positive("arm", h.arm)?;
+    k.positive("panel_length", h.panel_length)?;
+    k.non_negative("panel_mass", h.panel_mass)?;
+    k.non_negative("stiffness", h.stiffness)?;
+    k.non_negative("damping", h.damping)?;
     if !(h.initial_angle_deg.is_finite()
         && h.initial_angle_deg > 0.0
         && h.initial_angle_deg < 360.0)
     {
-        return Err(bad(
+        return Err(k.err(
             "initial_angle_deg",
             format!("must be in (0, 360), got {}", h.initial_angle_deg),
         ));
     }
-    if !h.natural_angle_deg.is_finite() {
-        return Err(bad("natural_angle_deg", "must be finite".into()));
-    }
-    if !matches!(h.damping_model.as_str(), "separate" | "connected") {
-        return Err(bad(
-            "damping_model",
-            format!(
-                "unknown model `{}`; expected `separate` or `connected`",
-                h.damping_model
-            ),
-        ));
-    }
-    if !matches!(h.start.as_str(), "symmetric" | "asymmetric") {
-        return Err(bad(
-            "start",
-            format!(
-                "unknown start `{}`; expected `symmetric` or `asymmetric`",
-                h.start
-            ),
-        ));
-    }
+    k.finite("natural_angle_deg", &[h.natural_angle_deg])?;
     Ok(())
 }
 
@@ -557,7 +470,8 @@ pub(crate) fn chain_tethers(
     path: &Path,
 ) -> Result<Vec<Tether>> {
     let t = scen.tethers.clone().unwrap_or_default();
-    let model = check_tethers(&t, path)?;
+    check_tethers(&t, path)?;
+    let model = t.damping_model;
     let mut out = Vec::new();
     for &(i, j) in pairs {
         let (ca, cb) = (&coils[i], &coils[j]);
@@ -642,22 +556,7 @@ pub fn build_rigid(scen: &Scenario, path: &Path) -> Result<RigidProblem> {
     match mode {
         Mode::Separate | Mode::Free => {
             for (i, c) in coils.iter().enumerate() {
-                let joint = match c.spec.motion.as_str() {
-                    "free" => Joint::Free,
-                    "axial" => Joint::Slider {
-                        axis: Vec3::from(c.spec.normal).normalize(),
-                    },
-                    "fixed" => Joint::Fixed,
-                    other => {
-                        return Err(scen_err(
-                            path,
-                            format!(
-                                "`coil[{i}].motion`: unknown motion `{other}`; expected `free`, \
-                                 `axial` or `fixed`"
-                            ),
-                        ))
-                    }
-                };
+                let joint = joint_of(c.spec.motion, c.spec.normal);
                 let (b, v, w) = rigid_body(scen, i, c, joint, path)?;
                 velocity[i] = v;
                 omega[i] = w;
@@ -674,7 +573,7 @@ pub fn build_rigid(scen: &Scenario, path: &Path) -> Result<RigidProblem> {
             let axis = Vec3::new(0.0, -1.0, 0.0);
             let deg = std::f64::consts::PI / 180.0;
             let init = h.initial_angle_deg * deg;
-            let asym = h.start == "asymmetric";
+            let asym = h.start == HingeStart::Asymmetric;
             theta = if asym {
                 vec![0.0, init]
             } else {
@@ -684,7 +583,7 @@ pub fn build_rigid(scen: &Scenario, path: &Path) -> Result<RigidProblem> {
                 let s = &c.spec;
                 if s.center != [0.0; 3]
                     || Vec3::from(s.normal).normalize() != Vec3::z()
-                    || s.motion != "free"
+                    || s.motion != Motion::Free
                 {
                     return Err(scen_err(
                         path,
@@ -728,7 +627,7 @@ pub fn build_rigid(scen: &Scenario, path: &Path) -> Result<RigidProblem> {
                 stiffness_n_m_rad: h.stiffness,
                 natural_rad: h.natural_angle_deg * deg,
             });
-            let connected = h.damping_model == "connected";
+            let connected = h.damping_model == HingeDampingModel::Connected;
             for (i, b) in bodies.iter().enumerate() {
                 if matches!(b.joint, Joint::Hinge { .. }) {
                     dampers.push(HingeDamper {
@@ -805,10 +704,10 @@ mod tests {
             .fold(0.0, f64::max)
     }
 
-    fn fold(shape: &str, nodes: usize, fold_gap: Option<f64>) -> Result<Vec<Coil>> {
+    fn fold(shape: Shape, nodes: usize, fold_gap: Option<f64>) -> Result<Vec<Coil>> {
         let s = Scenario {
             coil: vec![CoilSpec {
-                shape: Some(shape.into()),
+                shape: Some(shape),
                 nodes,
                 fold_gap,
                 ..CoilSpec::default()
@@ -831,7 +730,12 @@ mod tests {
     #[test]
     fn every_fold_builds_with_the_default_gap_at_every_resolution() {
         // the scenario's own checks included: no two non-adjacent segments closer than 2a
-        for shape in ["half_fold", "accordion3", "accordion5", "pop_up_tent"] {
+        for shape in [
+            Shape::HalfFold,
+            Shape::Accordion3,
+            Shape::Accordion5,
+            Shape::PopUpTent,
+        ] {
             for nodes in [64, 128, 256, 512, 1024] {
                 let c = fold(shape, nodes, None)
                     .unwrap_or_else(|e| panic!("{shape}, {nodes} nodes: {e}"));
@@ -851,7 +755,7 @@ mod tests {
         let h = std::f64::consts::PI / n as f64;
         let g = folds::DEFAULT_FOLD_GAP_M;
         let bound = 2.0 * (1.1 * h / g).asin();
-        let c = fold("half_fold", n, None).unwrap();
+        let c = fold(Shape::HalfFold, n, None).unwrap();
         let turn = largest_turn(c[0].geometry.nodes());
         assert!(
             turn < bound,
@@ -859,7 +763,7 @@ mod tests {
             turn.to_degrees(),
             bound.to_degrees()
         );
-        let old = fold("half_fold", n, Some(0.01)).unwrap();
+        let old = fold(Shape::HalfFold, n, Some(0.01)).unwrap();
         let turn_old = largest_turn(old[0].geometry.nodes());
         assert!(turn_old > bound, "{:.1}°", turn_old.to_degrees());
     }
@@ -882,20 +786,24 @@ mod tests {
             (f64::NAN, "positive finite"),
             (0.3, "too large"),
         ] {
-            let e = fold("half_fold", 64, Some(gap)).unwrap_err().to_string();
+            let e = fold(Shape::HalfFold, 64, Some(gap))
+                .unwrap_err()
+                .to_string();
             assert!(e.contains("coil[0].fold_gap") && e.contains(needle), "{e}");
         }
         // the pop-up tent needs a loop radius of 6 gaps: R/3 >= 6 g, g <= 27.8 mm at R = 0.5 m
-        let e = fold("pop_up_tent", 64, Some(0.03)).unwrap_err().to_string();
+        let e = fold(Shape::PopUpTent, 64, Some(0.03))
+            .unwrap_err()
+            .to_string();
         assert!(
             e.contains("coil[0].fold_gap") && e.contains("too large"),
             "{e}"
         );
-        assert!(fold("pop_up_tent", 64, Some(0.027)).is_ok());
+        assert!(fold(Shape::PopUpTent, 64, Some(0.027)).is_ok());
         // a gap too large only by default says so
         let s = Scenario {
             coil: vec![CoilSpec {
-                shape: Some("accordion5".into()),
+                shape: Some(Shape::Accordion5),
                 radius: 0.15,
                 ..CoilSpec::default()
             }],
@@ -907,6 +815,6 @@ mod tests {
             "{e}"
         );
         // shapes without layers ignore it
-        assert!(fold("peanut", 64, Some(0.3)).is_ok());
+        assert!(fold(Shape::Peanut, 64, Some(0.3)).is_ok());
     }
 }

@@ -28,6 +28,8 @@ pub mod presets;
 
 use crate::error::{HoopError, Result};
 pub use crate::magnetics::laws::{CurrentMode, ForceLaw, SelfForceModel};
+pub use crate::magnetics::self_force::Exclusion;
+pub use crate::system::rigid::TetherDamping;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -46,6 +48,127 @@ pub enum Mode {
     Free,
 }
 
+/// A built-in coil shape (`[[coil]] shape`): the circle or a fold of the stowed-fold library
+/// ([`crate::geometry::folds`]), scaled to perimeter `2π radius`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Shape {
+    /// A circle of `radius` (the deployed state).
+    #[default]
+    Circle,
+    /// The circle folded in half about a diameter.
+    HalfFold,
+    /// A three-layer accordion (zigzag) fold.
+    Accordion3,
+    /// A five-layer accordion fold.
+    Accordion5,
+    /// A peanut (two lobes, two inflection points).
+    Peanut,
+    /// An asymmetric planar fold with inflection points.
+    Asymmetric,
+    /// Three stacked coaxial loops with current in the same sense (need not deploy).
+    PopUpTent,
+}
+
+impl Shape {
+    /// Every shape, in the library's order.
+    pub const ALL: [Shape; 7] = [
+        Shape::Circle,
+        Shape::HalfFold,
+        Shape::Accordion3,
+        Shape::Accordion5,
+        Shape::Peanut,
+        Shape::Asymmetric,
+        Shape::PopUpTent,
+    ];
+
+    /// The name in scenario files (`half_fold`, ...).
+    pub fn name(self) -> &'static str {
+        match self {
+            Shape::Circle => "circle",
+            Shape::HalfFold => "half_fold",
+            Shape::Accordion3 => "accordion3",
+            Shape::Accordion5 => "accordion5",
+            Shape::Peanut => "peanut",
+            Shape::Asymmetric => "asymmetric",
+            Shape::PopUpTent => "pop_up_tent",
+        }
+    }
+
+    /// Whether the shape is built with a gap between layers ([`CoilSpec::fold_gap`]).
+    pub fn is_layered(self) -> bool {
+        matches!(
+            self,
+            Shape::HalfFold | Shape::Accordion3 | Shape::Accordion5 | Shape::PopUpTent
+        )
+    }
+}
+
+impl std::fmt::Display for Shape {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::str::FromStr for Shape {
+    type Err = String;
+    fn from_str(s: &str) -> std::result::Result<Self, String> {
+        Shape::ALL
+            .into_iter()
+            .find(|k| k.name() == s)
+            .ok_or_else(|| {
+                let names: Vec<&str> = Shape::ALL.iter().map(|k| k.name()).collect();
+                format!("unknown shape `{s}`; expected one of {}", names.join(", "))
+            })
+    }
+}
+
+/// How a rigid coil moves (`[[coil]] motion`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum Motion {
+    /// Six degrees of freedom (centre and orientation).
+    #[default]
+    Free,
+    /// Translation along the coil's `normal` only, orientation held (the seed's Separate model).
+    Axial,
+    /// Held in place.
+    Fixed,
+}
+
+impl Motion {
+    /// The name in scenario files and summaries.
+    pub fn name(self) -> &'static str {
+        match self {
+            Motion::Free => "free",
+            Motion::Axial => "axial",
+            Motion::Fixed => "fixed",
+        }
+    }
+}
+
+/// How the hinge dampers act (`[hinge] damping_model`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum HingeDampingModel {
+    /// Each panel `−β θ̇_i` (the seed's form).
+    #[default]
+    Separate,
+    /// One damper on the relative rate, `∓β (θ̇_2 − θ̇_1)`.
+    Connected,
+}
+
+/// How the Unfold panels start (`[hinge] start`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum HingeStart {
+    /// Both panels move, opening symmetrically.
+    #[default]
+    Symmetric,
+    /// Panel 0 is held fixed (mounted on the spacecraft) and panel 1 moves.
+    Asymmetric,
+}
+
 /// One coil as written in the scenario file.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -54,7 +177,7 @@ pub struct CoilSpec {
     pub name: Option<String>,
     /// Built-in shape: `circle` or a fold of the library (`half_fold`, `accordion3`,
     /// `accordion5`, `peanut`, `asymmetric`, `pop_up_tent`), scaled to perimeter 2π·radius.
-    pub shape: Option<String>,
+    pub shape: Option<Shape>,
     /// Mesh file (see `meshes/README.md`); relative paths are taken from the scenario's folder.
     pub mesh: Option<PathBuf>,
     /// Radius of the deployed circle (m): the circle's radius, or perimeter / 2π of a fold.
@@ -64,7 +187,7 @@ pub struct CoilSpec {
     /// Gap between the layers of a built-in fold (`half_fold`, `accordion3`, `accordion5`,
     /// `pop_up_tent`) in m, which is also the bend diameter at the tips of the half fold and
     /// the accordions. Default: the HTS tape's minimum bend diameter, 25.4 mm
-    /// ([`folds::DEFAULT_FOLD_GAP_M`]). Ignored by the other shapes and by `mesh`.
+    /// ([`crate::geometry::folds::DEFAULT_FOLD_GAP_M`]). Ignored by the other shapes and by `mesh`.
     pub fold_gap: Option<f64>,
     /// Centre (m).
     pub center: [f64; 3],
@@ -77,7 +200,7 @@ pub struct CoilSpec {
     /// Radius of the winding bundle `a` (m).
     pub wire_radius: f64,
     /// `cutoff` (physical) or `neighbours:K` (legacy).
-    pub exclusion: String,
+    pub exclusion: Exclusion,
     /// Gauss points per target segment for forces.
     pub quadrature: usize,
     /// Linear density of the whole winding (kg/m); default 90 turns × 4e-7 m² × 8940 kg/m³.
@@ -123,9 +246,10 @@ pub struct CoilSpec {
     pub initial_angular_velocity: [f64; 3],
     /// Rigid modes `separate`/`free`: `free` (6 DoF), `axial` (translation along `normal`
     /// only, orientation held: the seed's Separate model) or `fixed`. Expand: the first coil is
-    /// the flexible one; every later coil is rigid, `free` (moved by the same integrator,
-    /// [`crate::system::coupling`]) or `fixed`.
-    pub motion: String,
+    /// the flexible one; every later coil is rigid, `free` or `axial` (moved by the same
+    /// integrator, [`crate::system::coupling`]) or `fixed`. Unfold: the hinge moves the coils
+    /// (keep the default).
+    pub motion: Motion,
 }
 
 /// Tethers between consecutive coils in `mode = "separate"` (seed §3.2.1).
@@ -142,7 +266,7 @@ pub struct TetherSpec {
     pub damping: f64,
     /// `dashpot` (physical, along the tether: `−b (V·P̂) P̂`) or `seed` (the seed's literal
     /// `−b |V| [sign(V)/√3 · P̂] P̂`, for reproducing its figures). Both act only when taut.
-    pub damping_model: String,
+    pub damping_model: TetherDamping,
     /// Radius of the attachment circle (m); default the coil radius.
     pub attach_radius: Option<f64>,
 }
@@ -154,7 +278,7 @@ impl Default for TetherSpec {
             length: 6.0,
             stiffness: 0.1,
             damping: 2.0 / 3.0,
-            damping_model: "dashpot".into(),
+            damping_model: TetherDamping::Dashpot,
             attach_radius: None,
         }
     }
@@ -183,9 +307,9 @@ pub struct HingeSpec {
     pub damping: f64,
     /// `separate` (each panel `−β θ̇_i`, the seed's form) or `connected` (one damper on the
     /// relative rate, `∓β (θ̇_2 − θ̇_1)`).
-    pub damping_model: String,
+    pub damping_model: HingeDampingModel,
     /// `symmetric` or `asymmetric` (panel 0 fixed).
-    pub start: String,
+    pub start: HingeStart,
 }
 
 impl Default for HingeSpec {
@@ -198,8 +322,8 @@ impl Default for HingeSpec {
             natural_angle_deg: 45.0,
             initial_angle_deg: 45.0,
             damping: 60.0,
-            damping_model: "separate".into(),
-            start: "symmetric".into(),
+            damping_model: HingeDampingModel::Separate,
+            start: HingeStart::Symmetric,
         }
     }
 }
@@ -218,7 +342,7 @@ impl Default for CoilSpec {
             current: 100.0,
             turns: 90.0,
             wire_radius: 0.002,
-            exclusion: "cutoff".into(),
+            exclusion: Exclusion::Cutoff,
             quadrature: 2,
             linear_density: 90.0 * 4e-7 * 8940.0,
             payload_density: 0.0,
@@ -233,7 +357,7 @@ impl Default for CoilSpec {
             mass: None,
             initial_velocity: [0.0; 3],
             initial_angular_velocity: [0.0; 3],
-            motion: "free".into(),
+            motion: Motion::Free,
         }
     }
 }
@@ -330,37 +454,20 @@ impl SolverSpec {
             dt_max: pick(self.dt_max, 0.01, 5.0),
             stop_separation: self.stop_separation,
         };
-        let pos = |k: &str, v: f64| -> Result<()> {
-            if v.is_finite() && v > 0.0 {
-                Ok(())
-            } else {
-                Err(scen(
-                    path,
-                    format!("`solver.{k}`: must be a positive finite number, got {v}"),
-                ))
-            }
-        };
-        pos("t_end", s.t_end)?;
-        pos("tolerance", s.tolerance)?;
-        pos("output_every", s.output_every)?;
-        pos("steady_eps", s.steady_eps)?;
-        pos("dt_max", s.dt_max)?;
+        let k = Keys::new(path, "solver");
+        k.positive("t_end", s.t_end)?;
+        k.positive("tolerance", s.tolerance)?;
+        k.positive("output_every", s.output_every)?;
+        k.positive("steady_eps", s.steady_eps)?;
+        k.positive("dt_max", s.dt_max)?;
         if let Some(d) = s.stop_separation {
-            pos("stop_separation", d)?;
+            k.positive("stop_separation", d)?;
         }
-        if !(s.steady_hold.is_finite() && s.steady_hold >= 0.0) {
-            return Err(scen(
-                path,
-                format!("`solver.steady_hold`: must be >= 0, got {}", s.steady_hold),
-            ));
-        }
+        k.non_negative("steady_hold", s.steady_hold)?;
         if s.tolerance >= 1.0 {
-            return Err(scen(
-                path,
-                format!(
-                    "`solver.tolerance`: {} is not a relative tolerance (must be < 1)",
-                    s.tolerance
-                ),
+            return Err(k.err(
+                "tolerance",
+                format!("{} is not a relative tolerance (must be < 1)", s.tolerance),
             ));
         }
         Ok(s)
@@ -402,12 +509,26 @@ impl Scenario {
             path: path.to_path_buf(),
             reason: toml_message(text, &e),
         })?;
-        crate::scenario::overrides::apply_all(&mut doc, sets)?;
-        toml::Value::Table(doc)
-            .try_into()
-            .map_err(|e: toml::de::Error| {
-                scen(path, format!("(after --set) {}", e.message().trim()))
-            })
+        overrides::apply_all(&mut doc, sets)?;
+        // read back from text, so that an error has a span and names its key
+        let edited = toml::to_string(&doc).map_err(|e| scen(path, format!("(after --set) {e}")))?;
+        toml::from_str::<Scenario>(&edited).map_err(|e| {
+            // an error the file has without the overrides keeps the file's line
+            if let Err(own) = toml::from_str::<Scenario>(text) {
+                let (k0, k1) = (
+                    own.span().and_then(|s| key_at(text, s.start)),
+                    e.span().and_then(|s| key_at(&edited, s.start)),
+                );
+                if k0 == k1 {
+                    return scen(path, toml_message(text, &own));
+                }
+            }
+            let msg = e.message().trim();
+            match e.span().and_then(|s| key_at(&edited, s.start)) {
+                Some(key) => scen(path, format!("(after --set) `{key}`: {msg}")),
+                None => scen(path, format!("(after --set) {msg}")),
+            }
+        })
     }
 
     /// Read a scenario file with `--set` overrides.
@@ -436,13 +557,126 @@ pub(crate) fn scen(path: &Path, reason: impl Into<String>) -> HoopError {
     }
 }
 
-fn toml_message(text: &str, e: &toml::de::Error) -> String {
+/// The checks of scenario values, one error form for all: each failure is a
+/// [`HoopError::Scenario`] naming the file and the key, "`coil[0].radius`: must be a positive
+/// finite number, got -0.5".
+pub(crate) struct Keys<'a> {
+    path: &'a Path,
+    prefix: String,
+}
+
+impl<'a> Keys<'a> {
+    /// Keys of the table `prefix` (`"coil[0]"`, `"tethers"`; `""` for the top level) of the
+    /// scenario `path`.
+    pub(crate) fn new(path: &'a Path, prefix: impl Into<String>) -> Self {
+        Keys {
+            path,
+            prefix: prefix.into(),
+        }
+    }
+
+    /// The full name of `key`.
+    pub(crate) fn name(&self, key: &str) -> String {
+        if self.prefix.is_empty() {
+            key.to_string()
+        } else {
+            format!("{}.{key}", self.prefix)
+        }
+    }
+
+    /// `key` is wrong: `why`.
+    pub(crate) fn err(&self, key: &str, why: impl std::fmt::Display) -> HoopError {
+        scen(self.path, format!("`{}`: {why}", self.name(key)))
+    }
+
+    /// `v` must be finite and > 0.
+    pub(crate) fn positive(&self, key: &str, v: f64) -> Result<()> {
+        if v.is_finite() && v > 0.0 {
+            Ok(())
+        } else {
+            Err(self.err(key, format!("must be a positive finite number, got {v}")))
+        }
+    }
+
+    /// `v` must be finite and >= 0.
+    pub(crate) fn non_negative(&self, key: &str, v: f64) -> Result<()> {
+        if v.is_finite() && v >= 0.0 {
+            Ok(())
+        } else {
+            Err(self.err(key, format!("must be a finite number >= 0, got {v}")))
+        }
+    }
+
+    /// Every component of `v` must be finite.
+    pub(crate) fn finite(&self, key: &str, v: &[f64]) -> Result<()> {
+        if v.iter().all(|x| x.is_finite()) {
+            Ok(())
+        } else {
+            Err(self.err(key, format!("must be finite, got {v:?}")))
+        }
+    }
+}
+
+/// A TOML error of `text` as one line: `line N: `key`: message` (the line and the dotted key of
+/// the error's span, [`key_at`]), or the message alone where it has no span.
+pub(crate) fn toml_message(text: &str, e: &toml::de::Error) -> String {
     let msg = e.message().trim().to_string();
     match e.span() {
         Some(span) => {
             let line = text[..span.start.min(text.len())].matches('\n').count() + 1;
-            format!("line {line}: {msg}")
+            match key_at(text, span.start) {
+                Some(key) if !msg.contains(&format!("`{key}`")) => {
+                    format!("line {line}: `{key}`: {msg}")
+                }
+                _ => format!("line {line}: {msg}"),
+            }
         }
         None => msg,
     }
+}
+
+/// The dotted key (`coil[1].motion`, `solver.t_end`) of the line holding byte `offset` of the
+/// TOML document `text`: the key before `=` on that line (or the header on a header line),
+/// under the last table header above it, arrays of tables indexed from 0.
+pub(crate) fn key_at(text: &str, offset: usize) -> Option<String> {
+    let offset = offset.min(text.len());
+    let start = text[..offset].rfind('\n').map_or(0, |i| i + 1);
+    let end = text[offset..].find('\n').map_or(text.len(), |i| offset + i);
+    let header = |l: &str| -> Option<(String, bool)> {
+        let t = l.trim();
+        if let Some(r) = t.strip_prefix("[[") {
+            return r
+                .split_once("]]")
+                .map(|(n, _)| (n.trim().to_string(), true));
+        }
+        t.strip_prefix('[')
+            .and_then(|r| r.split_once(']'))
+            .map(|(n, _)| (n.trim().to_string(), false))
+    };
+    let mut table = String::new();
+    let mut counts = std::collections::HashMap::<String, usize>::new();
+    for l in text[..end].lines() {
+        if let Some((name, array)) = header(l) {
+            table = if array {
+                let c = counts.entry(name.clone()).or_insert(0);
+                *c += 1;
+                format!("{name}[{}]", *c - 1)
+            } else {
+                name
+            };
+        }
+    }
+    let line = &text[start..end];
+    if header(line).is_some() {
+        return (!table.is_empty()).then_some(table);
+    }
+    let key = line.split_once('=')?.0.trim().trim_matches('"').to_string();
+    if key.is_empty() {
+        return None;
+    }
+    Some(if table.is_empty() {
+        key
+    } else {
+        format!("{table}.{key}")
+    })
 }

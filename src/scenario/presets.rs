@@ -138,7 +138,7 @@ pub fn preset(name: &str) -> Result<&'static str> {
 /// The default scenario of `hoop run`: the half fold of a 1 m coil.
 pub fn default_scenario() -> Scenario {
     let mut s = Scenario::default();
-    s.coil[0].shape = Some("half_fold".into());
+    s.coil[0].shape = Some(super::Shape::HalfFold);
     s.coil[0].nodes = 128;
     s.coil[0].name = Some("half_fold".into());
     s.solver.t_end = Some(6.0);

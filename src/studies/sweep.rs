@@ -219,17 +219,8 @@ impl SweepSpec {
 
     /// Parse a sweep file's text (`path` names it in messages and anchors `scenario`).
     pub fn from_toml(text: &str, path: &Path) -> Result<SweepSpec> {
-        let f: SweepFile = toml::from_str(text).map_err(|e| {
-            let msg = e.message().trim().to_string();
-            let reason = match e.span() {
-                Some(s) => {
-                    let line = text[..s.start.min(text.len())].matches('\n').count() + 1;
-                    format!("line {line}: {msg}")
-                }
-                None => msg,
-            };
-            sweep_err(path, reason)
-        })?;
+        let f: SweepFile = toml::from_str(text)
+            .map_err(|e| sweep_err(path, crate::scenario::toml_message(text, &e)))?;
         let (base, base_text, base_path) = match (f.base, f.scenario) {
             (Some(_), Some(_)) => {
                 return Err(sweep_err(

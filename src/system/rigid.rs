@@ -51,6 +51,19 @@ pub enum Joint {
     Fixed,
 }
 
+impl Joint {
+    /// The motion's name in outputs: `free`, `hinge`, `axial` (a slider along the coil's axis)
+    /// or `fixed`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Joint::Free => "free",
+            Joint::Hinge { .. } => "hinge",
+            Joint::Slider { .. } => "axial",
+            Joint::Fixed => "fixed",
+        }
+    }
+}
+
 /// One rigid coil.
 #[derive(Debug, Clone)]
 pub struct Body {

@@ -11,7 +11,7 @@ use crate::magnetics::{dipole, mutual};
 use crate::run::rigid::{hinge_angle, separation, simulate, simulate_observed};
 use crate::scenario::build::build_rigid as build;
 use crate::scenario::presets::preset;
-use crate::scenario::Scenario;
+use crate::scenario::{Scenario, Shape};
 use crate::system::rigid::{RigidState, RigidSystem};
 use crate::Vec3;
 use plotters::coord::Shift;
@@ -537,9 +537,10 @@ pub fn fig18_22(out: &Path) -> Result<Vec<Figure>> {
 /// Seed Figure 24: self-force on two coil shapes, arrows, inflection points marked.
 pub fn fig24(out: &Path) -> Result<Vec<Figure>> {
     let mut figs = Vec::new();
-    for (k, shape) in ["peanut", "asymmetric"].iter().enumerate() {
+    for (k, kind) in [Shape::Peanut, Shape::Asymmetric].into_iter().enumerate() {
+        let shape = kind.name();
         let x = crate::scenario::build::builtin_shape(
-            shape,
+            kind,
             0.5,
             128,
             crate::geometry::folds::DEFAULT_FOLD_GAP_M,
@@ -598,7 +599,7 @@ pub fn fig24(out: &Path) -> Result<Vec<Figure>> {
 /// Seed Figure 25: snapshots of a half fold opening (Expand).
 pub fn fig25(out: &Path) -> Result<Vec<Figure>> {
     let mut s = Scenario::default();
-    s.coil[0].shape = Some("half_fold".into());
+    s.coil[0].shape = Some(Shape::HalfFold);
     s.coil[0].nodes = 64;
     s.solver.t_end = Some(3.0);
     let p = Path::new("<figures>");
