@@ -32,20 +32,20 @@ fn rigid(c: &mut Criterion) {
     let mut g = c.benchmark_group("rigid");
     g.sample_size(20).measurement_time(Duration::from_secs(8));
     let sep = problem("separate-baseline", &["solver.steady_hold=1e9"]);
-    let m = simulate(&sep);
+    let m = simulate(&sep).expect("run");
     eprintln!(
         "separate_baseline_400s: {} steps, final separation {:.10} m",
-        m.steps, m.separation_m
+        m.steps, m.final_state.separation_m
     );
     g.bench_function("separate_baseline_400s", |b| {
         b.iter(|| black_box(simulate(&sep)))
     });
     let unf = problem("unfold-baseline", &["solver.steady_hold=1e9"]);
-    let m = simulate(&unf);
+    let m = simulate(&unf).expect("run");
     eprintln!(
         "unfold_baseline_600s: {} steps, final angle {:.7} deg",
         m.steps,
-        m.hinge_angle_deg.unwrap_or(f64::NAN)
+        m.final_state.hinge_angle_deg.unwrap_or(f64::NAN)
     );
     g.bench_function("unfold_baseline_600s", |b| {
         b.iter(|| black_box(simulate(&unf)))
@@ -58,7 +58,7 @@ fn rigid(c: &mut Criterion) {
             "coil[1].center=[0.0, 0.0, 6.0]",
         ],
     );
-    let m = simulate(&stiff);
+    let m = simulate(&stiff).expect("run");
     eprintln!("separate_stiff_1e4k0_400s: {} steps", m.steps);
     g.bench_function("separate_stiff_1e4k0_400s", |b| {
         b.iter(|| black_box(simulate(&stiff)))

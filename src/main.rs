@@ -478,41 +478,43 @@ fn cmd_run(
         }
     })?;
     bar.finish_and_clear();
-    let s = &outcome.summary;
-    let num = |v: &serde_json::Value| v.as_f64().unwrap_or(f64::NAN);
-    let dep = s["deployment_time_s"]
-        .as_f64()
-        .map_or("-".to_string(), |t| format!("{t:.4} s"));
-    let head = format!(
-        "{}: status {}, t = {:.4} s, {} steps, steady {}, deployment time {dep}",
-        dir.display(),
-        s["status"].as_str().unwrap_or("?"),
-        num(&s["t_end_s"]),
-        s["steps"],
-        s["steady"],
-    );
-    match s["mode"].as_str() {
-        Some("expand") => println!(
-            "{head}, circularity {:.6}, radius {:.6} m (L/2pi = {:.6} m), energy balance error {:.2e}, wall {:.1} s",
-            num(&s["final"]["circularity"]),
-            num(&s["final"]["radius_m"]),
-            num(&s["final"]["radius_expected_m"]),
-            num(&s["energy_balance_error_rel"]),
-            num(&s["wall_s"]),
+    let line = |status: hoop::run::Status, t: f64, steps: u64, steady: bool, dep: Option<f64>| {
+        let status = match status {
+            hoop::run::Status::Finished => "finished",
+            hoop::run::Status::Interrupted => "interrupted",
+            hoop::run::Status::Diverged => "diverged",
+        };
+        let dep = dep.map_or("-".to_string(), |t| format!("{t:.4} s"));
+        format!(
+            "{}: status {status}, t = {t:.4} s, {steps} steps, steady {steady}, deployment time {dep}",
+            dir.display()
+        )
+    };
+    match &outcome.summary {
+        hoop::run::Summary::Expand(s) => println!(
+            "{}, circularity {:.6}, radius {:.6} m (L/2pi = {:.6} m), energy balance error {:.2e}, wall {:.1} s",
+            line(s.status, s.t_end_s, s.steps, s.steady, s.deployment_time_s),
+            s.final_state.circularity,
+            s.final_state.radius_m,
+            s.final_state.radius_expected_m,
+            s.energy_balance_error_rel,
+            s.wall_s,
         ),
-        Some("unfold") => println!(
-            "{head}, hinge angle {:.6} deg (peak {:.6}), energy balance error {:.2e}, wall {:.2} s",
-            num(&s["final"]["hinge_angle_deg"]),
-            num(&s["peak"]["hinge_angle_deg"]),
-            num(&s["energy_balance_error_rel"]),
-            num(&s["wall_s"]),
+        hoop::run::Summary::Rigid(s) if s.mode == "unfold" => println!(
+            "{}, hinge angle {:.6} deg (peak {:.6}), energy balance error {:.2e}, wall {:.2} s",
+            line(s.status, s.t_end_s, s.steps, s.steady, s.deployment_time_s),
+            s.final_state.hinge_angle_deg.unwrap_or(f64::NAN),
+            s.peak.hinge_angle_deg.unwrap_or(f64::NAN),
+            s.energy_balance_error_rel,
+            s.wall_s,
         ),
-        _ => println!(
-            "{head}, separation {:.6} m (peak {:.6} m), energy balance error {:.2e}, wall {:.2} s",
-            num(&s["final"]["separation_m"]),
-            num(&s["peak"]["separation_m"]),
-            num(&s["energy_balance_error_rel"]),
-            num(&s["wall_s"]),
+        hoop::run::Summary::Rigid(s) => println!(
+            "{}, separation {:.6} m (peak {:.6} m), energy balance error {:.2e}, wall {:.2} s",
+            line(s.status, s.t_end_s, s.steps, s.steady, s.deployment_time_s),
+            s.final_state.separation_m,
+            s.peak.separation_m,
+            s.energy_balance_error_rel,
+            s.wall_s,
         ),
     }
     match outcome.status {

@@ -40,7 +40,7 @@ fn go(s: &Scenario) -> (tempfile::TempDir, serde_json::Value) {
     let stop = AtomicBool::new(false);
     let out = run(s, Path::new("<test>"), d.path(), false, &stop, |_, _| {}).unwrap();
     assert_eq!(out.status, Status::Finished, "{:?}", out.message);
-    (d, out.summary)
+    (d, out.json())
 }
 
 #[test]

@@ -45,7 +45,7 @@ fn interrupted_run_keeps_frames_and_resumes_to_the_same_state() {
     let npy = std::fs::read(part.path().join("positions.npy")).unwrap();
     let hl = u16::from_le_bytes([npy[8], npy[9]]) as usize;
     let header = std::str::from_utf8(&npy[10..10 + hl]).unwrap();
-    let nf = a.summary["frames"].as_u64().unwrap();
+    let nf = a.json()["frames"].as_u64().unwrap();
     assert!(header.contains(&format!("({nf}, 48, 3)")), "{header}");
     assert_eq!(npy.len(), 10 + hl + nf as usize * 48 * 3 * 8);
     let pvd = std::fs::read_to_string(part.path().join("coil.pvd")).unwrap();
@@ -92,15 +92,15 @@ fn peanut_opens_into_a_circle_and_settles() {
     let d = tempfile::tempdir().unwrap();
     let never = AtomicBool::new(false);
     let o = run(&s, Path::new("<t>"), d.path(), false, &never, |_, _| {}).unwrap();
-    let f = &o.summary["final"];
+    let f = &o.json()["final"];
     let circ = f["circularity"].as_f64().unwrap();
     // a regular 64-gon has circularity (pi/N) cot(pi/N) = 0.999197
     assert!(circ > 0.999, "circularity {circ}");
     let r = f["radius_m"].as_f64().unwrap();
     let l_over_2pi = std::f64::consts::PI / (2.0 * std::f64::consts::PI);
     assert!((r / l_over_2pi - 1.0).abs() < 5e-3, "radius {r}");
-    assert_eq!(o.summary["steady"], true, "{}", o.summary);
-    let td = o.summary["deployment_time_s"].as_f64().unwrap();
+    assert_eq!(o.json()["steady"], true, "{}", o.json());
+    let td = o.json()["deployment_time_s"].as_f64().unwrap();
     assert!(td > 0.1 && td < 6.0, "{td}");
     let tension = f["tension_mean_n"].as_f64().unwrap();
     let exact = hoop::magnetics::exact::ring_hoop_tension(0.5, 0.002, 9000.0);
@@ -161,4 +161,29 @@ fn bad_run_input_is_refused() {
     let (code, _, err) = hoop(&["run", "m.toml", "--out", "o"], p);
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("m.txt") && err.contains("length"), "{err}");
+}
+
+#[test]
+fn a_checkpoint_of_an_older_format_or_another_kind_is_refused() {
+    // the checkpoint of an older hoop (no `format`) or of a rigid run: a clear refusal, exit 2
+    let s = peanut(32, 0.2);
+    let part = common::run_interrupted(&s, 0.05);
+    let ck = part.path().join("checkpoint.json");
+    let good = std::fs::read_to_string(&ck).unwrap();
+    let dir = part.path().to_str().unwrap();
+    for (edit, needle) in [
+        ("format", "older hoop"),
+        ("kind", "of a `` run, not of a `expand` run"),
+    ] {
+        let mut v: serde_json::Value = serde_json::from_str(&good).unwrap();
+        v.as_object_mut().unwrap().remove(edit);
+        std::fs::write(&ck, v.to_string()).unwrap();
+        let (code, _, err) = common::hoop(&["run", "--resume", dir], part.path());
+        assert_eq!(code, 2, "{edit}: exit {code}: {err}");
+        assert!(
+            err.contains("checkpoint.json") && err.contains(needle),
+            "{edit}: {err}"
+        );
+        assert!(!err.contains("panicked"), "{err}");
+    }
 }

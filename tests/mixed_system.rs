@@ -56,7 +56,7 @@ fn a_flexible_and_a_tilted_rigid_coil_conserve_momentum() {
     let p = hoop::scenario::build::build_expand(&s, Path::new("<test>")).unwrap();
     let m = &p.model;
     let mut ws = Workspace::default();
-    let mut st = m.initial_state(&p.x0).unwrap();
+    let mut st = p.initial_state().unwrap();
     let (mut pmax, mut lmax): (f64, f64) = (0.0, 0.0);
     let (mut perr, mut lerr): (f64, f64) = (0.0, 0.0);
     while st.t < 0.3 {
@@ -106,7 +106,7 @@ motion = "free"
     let p = hoop::scenario::build::build_expand(&se, Path::new("<test>")).unwrap();
     let m = &p.model;
     let mut ws = Workspace::default();
-    let mut st = m.initial_state(&p.x0).unwrap();
+    let mut st = p.initial_state().unwrap();
     while st.t < t_end - 1e-12 {
         st.dt = st.dt.min(t_end - st.t);
         m.step(&mut st, &mut ws).unwrap();
@@ -126,7 +126,7 @@ motion = "free"
     ));
     let pr = hoop::scenario::build::build_rigid(&sr, Path::new("<test>")).unwrap();
     let mut last = None;
-    hoop::run::rigid::simulate_observed(&pr, |_, s| last = Some(s.clone()));
+    hoop::run::rigid::simulate_observed(&pr, |_, s| last = Some(s.clone())).unwrap();
     let sr_end = last.unwrap();
     assert!(
         (sr_end.t - t_end).abs() < 1e-9,
@@ -182,10 +182,13 @@ fn separate_through_the_expand_integrator_follows_the_rigid_mode() {
     let m = &p.model;
     assert_eq!(m.rigid.tethers.len(), 3);
     let mut ws = Workspace::default();
-    let mut st = m.initial_state(&p.x0).unwrap();
+    let mut st = p.initial_state().unwrap();
+    let (mut steps, mut events) = (0u64, 0u64);
     while st.t < t_end - 1e-12 {
         st.dt = st.dt.min(t_end - st.t);
-        m.step(&mut st, &mut ws).unwrap();
+        let stats = m.step(&mut st, &mut ws).unwrap();
+        steps += 1;
+        events += stats.event as u64;
     }
     let d_expand = st.rigid.bodies[1].c[2] - st.rigid.bodies[0].c[2];
 
@@ -198,19 +201,19 @@ fn separate_through_the_expand_integrator_follows_the_rigid_mode() {
     let sr = Scenario::from_toml_with(base, Path::new("<test>"), &sets).unwrap();
     let pr = hoop::scenario::build::build_rigid(&sr, Path::new("<test>")).unwrap();
     let mut last = None;
-    hoop::run::rigid::simulate_observed(&pr, |_, s| last = Some(s.clone()));
+    let sum = hoop::run::rigid::simulate_observed(&pr, |_, s| last = Some(s.clone())).unwrap();
     let sr_end = last.unwrap();
     let d_rigid = sr_end.bodies[1].c[2] - sr_end.bodies[0].c[2];
     eprintln!(
         "separation {d_expand} m (expand, {} events) vs {d_rigid} m (rigid, {} events)",
-        st.rigid.events, sr_end.events
+        events, sum.events
     );
     // the coils pull the tethers taut (at 6 m, a located event) and stretch them
-    assert!(st.rigid.events >= 1 && st.rigid.events == sr_end.events);
+    assert!(events >= 1 && events == sum.events);
     assert!(d_rigid > 6.0 && d_rigid < 6.1, "{d_rigid}");
     // both at a local tolerance of 1e-7 R (R = 0.5 m) per step: the global difference stays
     // below that times the number of steps
-    let bound = 1e-7 * 0.5 * (st.steps.max(sr_end.steps) as f64);
+    let bound = 1e-7 * 0.5 * (steps.max(sum.steps) as f64);
     assert!(
         (d_expand - d_rigid).abs() < bound,
         "separation {d_expand} m (expand) vs {d_rigid} m (rigid), bound {bound:.1e} m"
@@ -258,9 +261,9 @@ fn a_rigid_coil_still_moving_keeps_a_mixed_system_unsteady() {
         ))
     };
     let (_d, rest) = common::run_full(&s(0.0));
-    assert_eq!(rest.summary["steady"], true, "{}", rest.summary);
+    assert_eq!(rest.json()["steady"], true, "{}", rest.json());
     let (_d, moving) = common::run_full(&s(0.01));
-    assert_eq!(moving.summary["steady"], false, "{}", moving.summary);
+    assert_eq!(moving.json()["steady"], false, "{}", moving.json());
 }
 
 #[test]
@@ -328,7 +331,8 @@ output_every = 0.05
         .collect();
     assert_eq!(rows.len(), 3 * 11, "3 tethers x 11 outputs");
     let last = &rows[rows.len() - 3..];
-    let fin = o.summary["final"]["tether_tension_n"].as_array().unwrap();
+    let summary = o.json();
+    let fin = summary["final"]["tether_tension_n"].as_array().unwrap();
     for (r, f) in last.iter().zip(fin) {
         assert!(r[4] > 0.0 && r[5] > 0.45, "taut: {r:?}");
         assert!((r[4] - f.as_f64().unwrap()).abs() < 1e-9 * r[4]);
@@ -348,11 +352,12 @@ fn the_summary_names_each_rigid_coils_motion() {
          [solver]\nt_end = 0.02\noutput_every = 0.01\n",
     );
     let (_d, out) = common::run_full(&s);
-    let motions: Vec<&str> = out.summary["bodies"]
+    let summary = out.json();
+    let motions: Vec<&str> = summary["bodies"]
         .as_array()
         .unwrap()
         .iter()
         .map(|b| b["motion"].as_str().unwrap())
         .collect();
-    assert_eq!(motions, ["axial", "free", "fixed"], "{}", out.summary);
+    assert_eq!(motions, ["axial", "free", "fixed"], "{}", out.json());
 }

@@ -43,7 +43,7 @@ fn separate_equilibrium_is_the_root_of_the_elliptic_force_balance() {
         "separate-baseline",
         &["coil.nodes=96", "solver.steady_hold=30"],
     );
-    let m = simulate(&p);
+    let m = simulate(&p).unwrap();
     assert_eq!(m.status, Status::Finished, "{:?}", m.message);
     assert!(m.steady, "not steady by {} s", m.t_end_s);
     let (k, lt, r, i) = (0.1, 6.0, 0.5, 9000.0);
@@ -52,22 +52,25 @@ fn separate_equilibrium_is_the_root_of_the_elliptic_force_balance() {
         lt,
         lt + 1.0,
     );
-    let rel = (m.separation_m - l_eq).abs() / l_eq;
-    eprintln!("L = {} m vs root {l_eq} m (rel {rel:.2e})", m.separation_m);
+    let rel = (m.final_state.separation_m - l_eq).abs() / l_eq;
+    eprintln!(
+        "L = {} m vs root {l_eq} m (rel {rel:.2e})",
+        m.final_state.separation_m
+    );
     assert!(
         rel < 1e-4,
         "L = {} m vs root {l_eq} m (rel {rel:.2e})",
-        m.separation_m
+        m.final_state.separation_m
     );
     // the tether must be taut and the overshoot physical
-    assert!(m.peak_separation_m > m.separation_m);
+    assert!(m.peak.separation_m > m.final_state.separation_m);
     assert!(m.events >= 1);
 }
 
 #[test]
 fn unfold_equilibrium_is_the_root_of_the_hinge_torque_balance_near_48_degrees() {
     let p = problem("unfold-baseline", &["solver.steady_hold=1e9"]);
-    let m = simulate(&p);
+    let m = simulate(&p).unwrap();
     assert_eq!(m.status, Status::Finished, "{:?}", m.message);
     // static torque of coil 0 on coil 1 about the hinge, symmetric pose at angle Δ, from the
     // node loops built here (not the solver's bodies)
@@ -97,7 +100,7 @@ fn unfold_equilibrium_is_the_root_of_the_hinge_torque_balance_near_48_degrees() 
     );
     let (kappa, th0) = (1.0, 45f64.to_radians());
     let eq = bisect(|d| kappa * (d - th0) - torque(d), th0, 1.5);
-    let got = m.hinge_angle_deg.unwrap();
+    let got = m.final_state.hinge_angle_deg.unwrap();
     eprintln!("angle {got} deg vs root {} deg", eq.to_degrees());
     // decay rate β/2I ≈ 0.022 1/s leaves ~1e-5 deg at 600 s
     assert!(
@@ -107,7 +110,7 @@ fn unfold_equilibrium_is_the_root_of_the_hinge_torque_balance_near_48_degrees() 
     );
     assert!((got - 48.0).abs() < 1.0, "seed: near 48 degrees, got {got}");
     // about two oscillations: the peak overshoots the equilibrium
-    assert!(m.peak_hinge_angle_deg.unwrap() > got + 0.1);
+    assert!(m.peak.hinge_angle_deg.unwrap() > got + 0.1);
 }
 
 #[test]
@@ -185,7 +188,11 @@ fn far_coaxial_coils_follow_the_dipole_solution_within_the_table4_error() {
         let path = Path::new("<test>");
         let s =
             Scenario::from_toml_with(preset("free-baseline").unwrap(), path, &sets(law)).unwrap();
-        simulate(&build(&s, path).unwrap()).separation_m - 10.0
+        simulate(&build(&s, path).unwrap())
+            .unwrap()
+            .final_state
+            .separation_m
+            - 10.0
     };
     let (bs, dp) = (run("biot-savart"), run("dipole"));
     // the Table 4 error at 20 R for these 17-node coils, from the static forces
@@ -225,14 +232,14 @@ fn stiff_tethers_bounce_with_located_events_and_conserve_energy() {
                 &format!("solver.tolerance={tol}"),
             ],
         );
-        simulate(&p)
+        simulate(&p).unwrap()
     };
     let (a, b) = (run("1e-7"), run("1e-8"));
     for m in [&a, &b] {
         assert_eq!(m.status, Status::Finished, "{:?}", m.message);
         assert!(m.events >= 10, "slack/taut switches located: {}", m.events);
         // elastic bounce: the peak stretch is the impact energy over the stiffness, a few mm
-        assert!(m.peak_separation_m < 6.01, "peak {}", m.peak_separation_m);
+        assert!(m.peak.separation_m < 6.01, "peak {}", m.peak.separation_m);
     }
     eprintln!(
         "energy balance {:.2e} (tol 1e-7), {:.2e} (tol 1e-8)",
@@ -250,7 +257,7 @@ fn stiff_tethers_bounce_with_located_events_and_conserve_energy() {
 }
 
 /// An implicit run takes fewer than a fifth of the steps an explicit method needs.
-fn assert_far_below_explicit(m: &hoop::run::rigid::RigidMetrics, explicit_steps: f64) {
+fn assert_far_below_explicit(m: &hoop::run::rigid::RigidSummary, explicit_steps: f64) {
     assert!(
         (m.steps as f64) < 0.2 * explicit_steps,
         "{} steps vs explicit {explicit_steps:.0}",
@@ -272,7 +279,7 @@ fn stiff_taut_tethers_take_steps_far_beyond_the_explicit_limit() {
             "solver.steady_hold=1e9",
         ],
     );
-    let m = simulate(&p);
+    let m = simulate(&p).unwrap();
     assert_eq!(m.status, Status::Finished, "{:?}", m.message);
     let omega: f64 = (3.0 * 1000.0 / (10.2 / 2.0_f64)).sqrt();
     let explicit_steps = m.t_end_s / (2.0 / omega);
@@ -280,7 +287,7 @@ fn stiff_taut_tethers_take_steps_far_beyond_the_explicit_limit() {
         "stiff tethers: {} steps vs explicit {explicit_steps:.0}, energy {:.1e}, stretch {:.2e} m",
         m.steps,
         m.energy_balance_error_rel,
-        m.separation_m - 6.0
+        m.final_state.separation_m - 6.0
     );
     assert_far_below_explicit(&m, explicit_steps);
     assert!(
@@ -289,7 +296,7 @@ fn stiff_taut_tethers_take_steps_far_beyond_the_explicit_limit() {
         m.energy_balance_error_rel
     );
     // equilibrium: 3k (L − L_t) = F, a stretch of F/3k ≈ 7 µm
-    assert!((m.separation_m - 6.0) > 0.0 && (m.separation_m - 6.0) < 2e-5);
+    assert!((m.final_state.separation_m - 6.0) > 0.0 && (m.final_state.separation_m - 6.0) < 2e-5);
 }
 
 #[test]
@@ -303,7 +310,7 @@ fn stiff_hinge_spring_is_stable_and_energy_consistent() {
             "solver.steady_hold=1e9",
         ],
     );
-    let m = simulate(&p);
+    let m = simulate(&p).unwrap();
     assert_eq!(m.status, Status::Finished, "{:?}", m.message);
     let i_h = p.system.bodies[1].inertia_hinge;
     // relative mode of two panels: ω = √(2κ/I)
@@ -311,7 +318,7 @@ fn stiff_hinge_spring_is_stable_and_energy_consistent() {
     let explicit_steps = m.t_end_s / (2.0 / omega);
     eprintln!(
         "stiff hinge: {} steps vs explicit {explicit_steps:.0}, energy {:.1e}, angle {:?} deg",
-        m.steps, m.energy_balance_error_rel, m.hinge_angle_deg
+        m.steps, m.energy_balance_error_rel, m.final_state.hinge_angle_deg
     );
     assert!(
         m.energy_balance_error_rel < 1e-3,
@@ -319,7 +326,7 @@ fn stiff_hinge_spring_is_stable_and_energy_consistent() {
         m.energy_balance_error_rel
     );
     // the spring holds the panels near θ0 = 45°: the static deflection is Q/κ ≈ 4e-3 deg
-    let a = m.hinge_angle_deg.unwrap();
+    let a = m.final_state.hinge_angle_deg.unwrap();
     assert!((a - 45.0).abs() < 0.1, "angle {a}");
     // undamped, the relative mode rings at ~1e4 times the tolerance for the whole run, and the
     // error control resolves it; overdamped (β = 100 β0, ζ ≈ 1.8), it dies within seconds and
@@ -334,18 +341,18 @@ fn stiff_hinge_spring_is_stable_and_energy_consistent() {
             "solver.dt_max=50",
         ],
     );
-    let d = simulate(&p);
+    let d = simulate(&p).unwrap();
     assert_eq!(d.status, Status::Finished, "{:?}", d.message);
     eprintln!(
         "stiff overdamped hinge: {} steps vs explicit {explicit_steps:.0}, energy {:.1e}, \
          angle {:?} deg",
-        d.steps, d.energy_balance_error_rel, d.hinge_angle_deg
+        d.steps, d.energy_balance_error_rel, d.final_state.hinge_angle_deg
     );
     assert_far_below_explicit(&d, explicit_steps);
     assert!(d.energy_balance_error_rel < 1e-3);
     // the static deflection δ = Q/κ > 0; released from θ0 the undamped panels swing between
     // θ0 and θ0 + 2δ
-    let delta = d.hinge_angle_deg.unwrap() - 45.0;
+    let delta = d.final_state.hinge_angle_deg.unwrap() - 45.0;
     assert!(delta > 0.0 && delta < 0.01, "deflection {delta} deg");
     assert!(
         a - 45.0 < 2.0 * delta + 1e-6,
@@ -406,9 +413,9 @@ fn rigid_and_stiff_flexible_coils_follow_the_same_trajectory() {
         c.mass = None; // (linear_density + payload) × perimeter, as the flexible coil
     }
     let rigid = build(&scen, path).unwrap();
-    let m = simulate(&rigid);
+    let m = simulate(&rigid).unwrap();
     assert_eq!(m.status, Status::Finished, "{:?}", m.message);
-    let z_rigid = m.separation_m;
+    let z_rigid = m.final_state.separation_m;
 
     // the flexible coil: coil 1 of the same scenario as an Expand model
     let mut flex = scen.clone();
@@ -426,9 +433,9 @@ fn rigid_and_stiff_flexible_coils_follow_the_same_trajectory() {
     .build_coils(path)
     .unwrap()
     .remove(0);
-    prob.model.external = vec![(fixed_coil.geometry.clone(), fixed_coil.current_eff_a)];
+    prob.add_fixed_coil(&fixed_coil).unwrap();
     let mut ws = hoop::integrate::flexible::Workspace::default();
-    let mut st = prob.model.initial_state(&prob.x0).unwrap();
+    let mut st = prob.initial_state().unwrap();
     while st.t < 2.0 - 1e-12 {
         st.dt = st.dt.min(2.0 - st.t);
         prob.model.step(&mut st, &mut ws).unwrap();
@@ -458,7 +465,8 @@ fn deployment_time_converges_with_the_tolerance() {
         let m = simulate(&problem(
             "separate-baseline",
             &[&format!("solver.tolerance={tol}")],
-        ));
+        ))
+        .unwrap();
         assert!(m.steady);
         (m.deployment_time_s.unwrap(), m.steps)
     };

@@ -108,12 +108,12 @@ fn an_interrupted_rigid_run_resumes_to_the_same_result() {
     })
     .unwrap();
     assert_eq!(first.status, Status::Interrupted);
-    assert_eq!(first.summary["status"], "interrupted");
+    assert_eq!(first.json()["status"], "interrupted");
     let (saved, sp) = hoop::run::checkpoint::saved_scenario(&dir).unwrap();
     let second = run(&saved, &sp, &dir, true, &never, |_, _| {}).unwrap();
     assert_eq!(second.status, Status::Finished);
-    let a = whole.summary["final"]["separation_m"].as_f64().unwrap();
-    let b = second.summary["final"]["separation_m"].as_f64().unwrap();
+    let a = whole.json()["final"]["separation_m"].as_f64().unwrap();
+    let b = second.json()["final"]["separation_m"].as_f64().unwrap();
     assert!((a - b).abs() < 1e-9 * a, "{a} vs {b}");
     let rows = std::fs::read_to_string(dir.join("timeseries.csv"))
         .unwrap()
@@ -232,7 +232,7 @@ fn seed_damping_formula_is_a_dashpot_of_b_over_root_3_for_coaxial_motion() {
         sets.extend(extra.iter().map(|s| s.to_string()));
         let s =
             Scenario::from_toml_with(preset("separate-baseline").unwrap(), path, &sets).unwrap();
-        hoop::run::rigid::simulate(&hoop::scenario::build::build_rigid(&s, path).unwrap())
+        hoop::run::rigid::simulate(&hoop::scenario::build::build_rigid(&s, path).unwrap()).unwrap()
     };
     let b = 2.0 / 3.0;
     let seed = go(&["tethers.damping_model=seed"]);
@@ -242,14 +242,14 @@ fn seed_damping_formula_is_a_dashpot_of_b_over_root_3_for_coaxial_motion() {
     // turning point one step damps with the old sign: a force error below b|V| ≈ b h |a|
     // for one step h, a displacement of ~1e-6 m at these h ≈ 0.5 s and |a| ≈ 1e-2 m/s²
     assert!(
-        (seed.peak_separation_m - dash.peak_separation_m).abs() < 1e-4,
+        (seed.peak.separation_m - dash.peak.separation_m).abs() < 1e-4,
         "{} vs {}",
-        seed.peak_separation_m,
-        dash.peak_separation_m
+        seed.peak.separation_m,
+        dash.peak.separation_m
     );
-    assert!((seed.separation_m - dash.separation_m).abs() < 1e-6);
+    assert!((seed.final_state.separation_m - dash.final_state.separation_m).abs() < 1e-6);
     // and less damping than the physical dashpot: a larger overshoot
-    assert!(seed.peak_separation_m > full.peak_separation_m + 1e-3);
+    assert!(seed.peak.separation_m > full.peak.separation_m + 1e-3);
 }
 
 #[test]
@@ -263,10 +263,13 @@ fn asymmetric_start_settles_at_the_symmetric_equilibrium() {
             "solver.steady_hold=1e9".to_string(),
         ];
         let s = Scenario::from_toml_with(preset("unfold-baseline").unwrap(), path, &sets).unwrap();
-        hoop::run::rigid::simulate(&hoop::scenario::build::build_rigid(&s, path).unwrap())
+        hoop::run::rigid::simulate(&hoop::scenario::build::build_rigid(&s, path).unwrap()).unwrap()
     };
     let (a, b) = (go("symmetric"), go("asymmetric"));
-    let (ea, eb) = (a.hinge_angle_deg.unwrap(), b.hinge_angle_deg.unwrap());
+    let (ea, eb) = (
+        a.final_state.hinge_angle_deg.unwrap(),
+        b.final_state.hinge_angle_deg.unwrap(),
+    );
     assert!((ea - eb).abs() < 1e-4, "{ea} vs {eb}");
 }
 

@@ -3,6 +3,21 @@
 
 use crate::error::{HoopError, Result};
 
+/// What an accepted step did, for the run's books (the state itself keeps no totals).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct StepStats {
+    /// Energy dissipated over the step (J): the flexible coil's damping and the rigid coils'
+    /// dampers.
+    pub dissipated_j: f64,
+    /// Work of the flexible coil's explicit forces over the step, by the trapezoidal rule (J):
+    /// the integrator-only energy balance.
+    pub work_j: f64,
+    /// Attempts rejected on the way.
+    pub rejected: u64,
+    /// Whether the step was cut to land on an event (a tether going slack or taut).
+    pub event: bool,
+}
+
 /// Why a step attempt failed.
 pub(crate) enum StepFail {
     /// Retry shorter; the reason is printed with `HOOP_DEBUG`.

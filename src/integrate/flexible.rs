@@ -17,7 +17,7 @@
 //! the Newton matrix, against `tolerance × R`, `R = P/2π`; steps that bring non-adjacent wire
 //! closer than `2a` are rejected and retried at a quarter of the length.
 
-use super::controller::{controlled_step, StepFail};
+use super::controller::{controlled_step, StepFail, StepStats};
 use crate::error::{HoopError, Result};
 use crate::geometry::rigid_motion::{deformation_speed_of, remove_rigid};
 use crate::linalg::kkt::KktSolver;
@@ -63,6 +63,16 @@ impl Workspace {
     }
 }
 
+/// A step attempt's end state, the magnetic forces there (the flexible coil's, N, and the
+/// rigid coils' wrenches), the energy dissipated (J) and the explicit forces' work (J).
+struct Trial {
+    state: State,
+    f1: Vec<Vec3>,
+    fb1: Vec<Wrench>,
+    dissipated: f64,
+    work: f64,
+}
+
 /// The solution of the implicit midpoint stage.
 struct Midpoint {
     /// Mean velocity over the step (m/s).
@@ -82,8 +92,9 @@ struct Midpoint {
 /// Sparse 3x3 blocks `(row node, column node, block)`.
 pub type Blocks = [(usize, usize, Matrix3<f64>)];
 impl ExpandModel {
-    /// Advance by one accepted step (retrying with smaller steps as needed).
-    pub fn step(&self, st: &mut State, ws: &mut Workspace) -> Result<()> {
+    /// Advance by one accepted step (retrying with smaller steps as needed): what the step
+    /// dissipated, the explicit forces' work, rejections and whether it landed on an event.
+    pub fn step(&self, st: &mut State, ws: &mut Workspace) -> Result<StepStats> {
         let tol = self.tolerance * self.radius;
         let rig = &self.rigid;
         let s0 = &st.rigid;
@@ -92,26 +103,32 @@ impl ExpandModel {
             st.dt.min(self.dt_max),
             |h| {
                 self.try_step(st, ws, h)
-                    .map(|(new, f, b, err)| ((new, f, b), err / tol))
+                    .map(|(trial, err)| (trial, err / tol))
             },
-            |(new, ..): &(State, Vec<Vec3>, Vec<Wrench>)| rig.event_fn(s0, &new.rigid),
+            |trial: &Trial| rig.event_fn(s0, &trial.state.rigid),
             rig.event_tol(),
-            |(new, ..): &(State, Vec<Vec3>, Vec<Wrench>), h| rig.event_guess(s0, &new.rigid, h),
+            |trial: &Trial, h| rig.event_guess(s0, &trial.state.rigid, h),
         )?;
-        let (mut new, f_new, b_new) = done.state;
-        new.steps = st.steps + 1;
-        new.rejected = st.rejected + done.rejected;
+        let Trial {
+            state: mut new,
+            f1,
+            fb1,
+            dissipated,
+            work,
+        } = done.state;
         new.dt = done.next_h.min(self.dt_max);
         let r = &mut new.rigid;
-        r.steps = new.steps;
-        r.rejected = new.rejected;
-        r.events += done.event as u64;
-        rig.settle(r, done.event, &b_new);
+        rig.settle(r, done.event, &fb1);
         r.dt = new.dt;
         *st = new;
-        ws.f_cons = Some(f_new);
-        ws.b_cons = Some(b_new);
-        Ok(())
+        ws.f_cons = Some(f1);
+        ws.b_cons = Some(fb1);
+        Ok(StepStats {
+            dissipated_j: dissipated,
+            work_j: work,
+            rejected: done.rejected,
+            event: done.event,
+        })
     }
 
     /// The Newton matrix of the implicit stage,
@@ -459,7 +476,7 @@ impl ExpandModel {
         st: &State,
         ws: &mut Workspace,
         h: f64,
-    ) -> std::result::Result<(State, Vec<Vec3>, Vec<Wrench>, f64), StepFail> {
+    ) -> std::result::Result<(Trial, f64), StepFail> {
         let n = st.x.len();
         let x0 = to_v(&st.x);
         let v0 = to_v(&st.v);
@@ -629,7 +646,6 @@ impl ExpandModel {
             rig.finish(&st.rigid, &mut bs, (&fb0, &fb1), h, body_lu.as_ref());
         let body_work = kick_work + rig.magnetic_work(&st.rigid, &bs);
         bs.t = st.t + h;
-        bs.dissipated_j += body_diss;
         dissipated += body_diss;
         if !rig.finite(&bs) {
             return Err(StepFail::Reject("rigid state not finite"));
@@ -666,12 +682,10 @@ impl ExpandModel {
             .solve(&rhs)
             .map_err(|_| StepFail::Reject("error filter"))?;
         let mut err: f64 = 0.0;
-        let mut amax: f64 = 0.0;
         let mut accel = Vec::with_capacity(n);
         for i in 0..n {
             err = err.max(Vec3::new(ef[3 * i], ef[3 * i + 1], ef[3 * i + 2]).norm());
             let a = (v1[i] - v0[i]) / h;
-            amax = amax.max(a.norm());
             accel.push([a.x, a.y, a.z]);
         }
         // rigid coils: the same predictor, filtered through their stage's Newton matrix
@@ -685,17 +699,22 @@ impl ExpandModel {
         new.tension = lam.iter().map(|l| 2.0 * l / h).collect();
         new.current = i1;
         new.inductance = l1;
-        new.dissipated += dissipated;
-        new.max_accel = amax;
         new.accel = accel;
         new.h_last = h;
         new.rigid = bs;
-        new.work_forces += body_work
+        let work = body_work
             + work_internal
             + (0..n)
                 .map(|i| 0.5 * (f0[i] + f1[i]).dot(&(x1[i] - x0[i])))
                 .sum::<f64>();
-        Ok((new, f1, fb1, err))
+        let trial = Trial {
+            state: new,
+            f1,
+            fb1,
+            dissipated,
+            work,
+        };
+        Ok((trial, err))
     }
 }
 

@@ -4,7 +4,7 @@
 //! by a flexible coil's wrenches; the error estimate (the Taylor predictor's distance filtered
 //! through the stage's Newton matrix); a rigid-only accepted step under the shared controller.
 
-use super::controller::{controlled_step, StepFail};
+use super::controller::{controlled_step, StepFail, StepStats};
 use crate::error::Result;
 use crate::system::rigid::{quat, quat_arr, Joint, Pose, RigidState, RigidSystem, Wrench};
 use crate::Vec3;
@@ -250,23 +250,25 @@ impl RigidSystem {
     /// magnetic, tethers, springs and dampers) under the shared step-size controller,
     /// slack/taut switches located as events. Errors when the step size collapses or a state
     /// is not finite.
-    pub fn step(&self, st: &mut RigidState) -> Result<()> {
+    pub fn step(&self, st: &mut RigidState) -> Result<StepStats> {
         let done = controlled_step(
             st.t,
             st.dt.min(self.dt_max),
             |h| self.split_attempt(st, h),
-            |s: &RigidState| self.event_fn(st, s),
+            |s: &(RigidState, f64)| self.event_fn(st, &s.0),
             self.event_tol(),
-            |s: &RigidState, h| self.event_guess(st, s, h),
+            |s: &(RigidState, f64), h| self.event_guess(st, &s.0, h),
         )?;
-        let mut s1 = done.state;
-        s1.steps = st.steps + 1;
-        s1.rejected = st.rejected + done.rejected;
-        s1.events = st.events + done.event as u64;
+        let (mut s1, dissipated_j) = done.state;
         self.settle(&mut s1, done.event, &[]);
         s1.dt = done.next_h.min(self.dt_max);
         *st = s1;
-        Ok(())
+        Ok(StepStats {
+            dissipated_j,
+            work_j: 0.0,
+            rejected: done.rejected,
+            event: done.event,
+        })
     }
 
     /// After an accepted step: the tether modes at an event, the seed damping's signs, and the
@@ -280,24 +282,24 @@ impl RigidSystem {
         s.accel = self.accelerations_with(s, &s.taut, Some(&s.seed_signs), extra);
     }
 
-    /// One attempt of the split step of length `h` from `st`: the candidate end state and its
-    /// error relative to the tolerance. With no flexible coil the kicks are empty (the forces
-    /// between rigid coils are in the stage).
+    /// One attempt of the split step of length `h` from `st`: the candidate end state with the
+    /// work dissipated over it (J), and its error relative to the tolerance. With no flexible
+    /// coil the kicks are empty (the forces between rigid coils are in the stage).
+    #[allow(clippy::type_complexity)]
     pub(crate) fn split_attempt(
         &self,
         st: &RigidState,
         h: f64,
-    ) -> std::result::Result<(RigidState, f64), crate::integrate::controller::StepFail> {
+    ) -> std::result::Result<((RigidState, f64), f64), StepFail> {
         let (mut s1, diss, lu) = self
             .stage(st, h)
             .ok_or(StepFail::Reject("rigid stage: Newton did not converge"))?;
         let (_, err) = self.finish(st, &mut s1, (&[], &[]), h, lu.as_ref());
         s1.t = st.t + h;
-        s1.dissipated_j = st.dissipated_j + diss;
         if !self.finite(&s1) {
             return Err(StepFail::Reject("rigid state not finite"));
         }
-        Ok((s1, self.order_factor(st, h) * err / self.tolerance))
+        Ok(((s1, diss), self.order_factor(st, h) * err / self.tolerance))
     }
 
     /// The predictor's order factor `h / (2h + 3h_prev)`: its distance is about

@@ -1,28 +1,10 @@
-//! Checkpoints and the saved scenario of a run folder: what `--resume DIR` reads back.
+//! The saved scenario of a run folder: what `--resume DIR` rebuilds the run from (the
+//! checkpoint itself is the run loop's, [`super::driver::Checkpoint`]).
 
-use super::output::{io, write_json};
+use super::output::io;
 use crate::error::{HoopError, Result};
 use crate::scenario::Scenario;
-use serde::Serialize;
 use std::path::{Path, PathBuf};
-
-/// Read a run's checkpoint (`what` names the run kind in the message).
-pub fn read_checkpoint<T: serde::de::DeserializeOwned>(path: &Path, what: &str) -> Result<T> {
-    let text = std::fs::read_to_string(path).map_err(io(path))?;
-    serde_json::from_str::<T>(&text).map_err(|e| HoopError::Scenario {
-        path: path.to_path_buf(),
-        reason: format!("not a hoop {what} checkpoint: {e}"),
-    })
-}
-
-/// Write a run's checkpoint atomically.
-pub fn write_checkpoint<T: Serialize>(path: &Path, ck: &T) -> Result<()> {
-    let value = serde_json::to_value(ck).map_err(|e| HoopError::Io {
-        path: path.to_path_buf(),
-        source: std::io::Error::other(e),
-    })?;
-    write_json(path, &value)
-}
 
 /// Write the scenario into a run folder (`scenario.toml`, mesh paths made absolute so that
 /// `--resume DIR` finds them from DIR).

@@ -1,24 +1,22 @@
 //! `hoop run` for the Expand configuration (seed §3.4.6): a folded flexible coil opens under its
-//! own magnetic force. Integrates the problem built by [`crate::scenario::build`] with
-//! [`crate::integrate`], writes diagnostics and frames as it goes, checkpoints at every output,
-//! detects the steady state (seed §4.3.2.1) and can resume.
+//! own magnetic force, with any rigid coils of a mixed system moving with it. The problem built
+//! by [`crate::scenario::build`] as a [`Simulation`] of the one run loop
+//! ([`super::driver`]): the books of the energy balance, the diagnostics row of every output,
+//! the steady state (seed §4.3.2.1) and the deployment time, and the typed summary.
 
-use super::checkpoint::{read_checkpoint, save_scenario, write_checkpoint};
-use super::output::{io, write_json, write_pvd, write_vtp, Csv, NpyFrames};
-use super::{Outcome, Status};
-use crate::error::{HoopError, Result};
+use super::driver::{End, Layout, Output, Restart, Simulation, Status};
+use super::steady::RingDown;
+use crate::error::Result;
 use crate::geometry::rigid_motion::speed_against_rigid_fit;
 use crate::geometry::{best_fit_radius, min_clearance, Polyline};
 use crate::hts::{HTS_MIN_BEND_DIAMETER_M, HTS_STRESS_LIMIT_PA};
 use crate::integrate::flexible::Workspace;
 use crate::magnetics::laws::CurrentMode;
 use crate::scenario::build::ExpandProblem;
-use crate::scenario::Scenario;
+use crate::scenario::Solver;
 use crate::system::flexible::{ExpandModel, State};
 use crate::Vec3;
 use serde::{Deserialize, Serialize};
-use std::path::Path;
-use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Column names of `tethers.csv` (mixed systems with `[tethers]`): the tether's index, the
 /// `[[coil]]` indices of the coils it joins, its tension (N, zero when slack) and length (m).
@@ -170,20 +168,552 @@ impl Diagnostics {
     }
 }
 
-/// Diagnostics of a state.
-pub fn diagnostics(p: &ExpandProblem, st: &State) -> Diagnostics {
+/// The run's books of an Expand run: the energy balance's references and integrals, step
+/// counts, the steady-state test and the extremes over the outputs.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct ExpandBooks {
+    /// Total energy at the start (J), the balance's reference.
+    pub energy0_j: f64,
+    /// Kinetic + elastic energy at the start (J), the integrator-only balance's reference.
+    pub energy0_mech_j: f64,
+    /// Inductance at the start (H).
+    pub inductance0_h: f64,
+    /// Mutual magnetic energy of all coil pairs at the start (J).
+    pub mutual0_j: f64,
+    /// Work done by the supplies, `I² (L − L₀) + 2 Δ(Σ I_a I_b M_ab)` at constant current
+    /// (J), brought up to date at outputs.
+    pub supply_work_j: f64,
+    /// Energy dissipated by damping (J).
+    pub dissipated_j: f64,
+    /// Work done on the nodes by the explicit forces (magnetic, bending, contact), by the
+    /// trapezoidal rule over each step (J): the integrator-only balance
+    /// `KE + U_el + W_diss − W_forces = const` isolates time-stepping error from the
+    /// force-versus-inductance consistency of the spatial discretisation.
+    pub work_j: f64,
+    /// Accepted steps.
+    pub steps: u64,
+    /// Rejected steps.
+    pub rejected: u64,
+    /// Whether the steady state has been reached.
+    pub steady: bool,
+    /// Last time at which the steady-state criterion failed (s): the seed's rule read
+    /// literally.
+    pub last_unsteady: f64,
+    /// The deformation speed's running mean square, for the deployment time.
+    pub ring_down: RingDown,
+    /// Last step at which the deformation speed was at or above ε (s).
+    pub last_fast: Option<f64>,
+    /// Outputs of the current quiet period within the steady-state window: (t, velocities).
+    pub window: Vec<(f64, Vec<[f64; 3]>)>,
+    /// The last failed window-mean acceleration test: (output time, `a_mean T²/R`).
+    pub accel_failed: Option<(f64, f64)>,
+    /// Largest energy-balance error so far.
+    pub max_balance: f64,
+    /// Smallest clearance so far (m).
+    pub min_clearance: f64,
+    /// Largest curvature so far (1/m).
+    pub peak_curvature: f64,
+    /// Largest stress so far (Pa).
+    pub peak_stress: f64,
+}
+
+/// The final shape in an Expand summary.
+#[derive(Debug, Clone, Serialize)]
+pub struct ExpandFinal {
+    /// `4πA/P²` at the last output.
+    pub circularity: f64,
+    /// Radius of the best-fit circle (m).
+    pub radius_m: f64,
+    /// `L/2π` (m), the radius of the circle of the wire's length.
+    pub radius_expected_m: f64,
+    /// Mean segment tension (N).
+    pub tension_mean_n: f64,
+    /// Largest segment tension (N).
+    pub tension_max_n: f64,
+    /// Enclosed area (m²).
+    pub area_m2: f64,
+    /// Tether tensions (N) of a mixed system's rigid coils.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub tether_tension_n: Option<Vec<f64>>,
+    /// Tether lengths (m).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub tether_length_m: Option<Vec<f64>>,
+}
+
+/// The HTS tape's limits against the run's extremes.
+#[derive(Debug, Clone, Serialize)]
+pub struct HtsLimits {
+    /// Minimum bend diameter (m).
+    pub min_bend_diameter_m: f64,
+    /// The curvature it allows (1/m).
+    pub curvature_limit_per_m: f64,
+    /// Whether the peak curvature exceeded it.
+    pub curvature_exceeded: bool,
+    /// Stress before irreversible degradation (Pa).
+    pub stress_limit_pa: f64,
+    /// Whether the peak stress exceeded it.
+    pub stress_exceeded: bool,
+}
+
+/// A rigid coil of a mixed system at the end.
+#[derive(Debug, Clone, Serialize)]
+pub struct BodySummary {
+    /// Its index in `[[coil]]`.
+    pub coil: usize,
+    /// Name.
+    pub name: String,
+    /// How it moves: `free`, `axial` or `fixed`.
+    pub motion: String,
+    /// Mass (kg).
+    pub mass_kg: f64,
+    /// Centre (m).
+    pub center_m: [f64; 3],
+    /// Velocity (m/s).
+    pub velocity_m_s: [f64; 3],
+    /// Orientation (w, x, y, z).
+    pub quaternion_wxyz: [f64; 4],
+    /// Angular velocity, world axes (rad/s).
+    pub angular_velocity_rad_s: [f64; 3],
+}
+
+/// The summary of an Expand run (summary.json).
+#[derive(Debug, Clone, Serialize)]
+pub struct ExpandSummary {
+    /// `"expand"`.
+    pub mode: String,
+    /// How the run ended.
+    pub status: Status,
+    /// Why, when it did not finish.
+    pub message: Option<String>,
+    /// Whether it reached the steady state.
+    pub steady: bool,
+    /// The deployment time (s): the last crossing of ε by the deformation speed's running
+    /// mean square ([`RingDown`]), when steady.
+    pub deployment_time_s: Option<f64>,
+    /// The seed's rule read literally: the last time the criterion failed (s), when steady.
+    pub deployment_time_last_exceedance_s: Option<f64>,
+    /// Time at the end (s).
+    pub t_end_s: f64,
+    /// Accepted steps.
+    pub steps: u64,
+    /// Rejected steps.
+    pub rejected_steps: u64,
+    /// Wall time (s), resumed parts included.
+    pub wall_s: f64,
+    /// Frames written.
+    pub frames: usize,
+    /// Nodes of the flexible coil.
+    pub nodes: usize,
+    /// The current law.
+    pub current_mode: CurrentMode,
+    /// The final shape.
+    #[serde(rename = "final")]
+    pub final_state: ExpandFinal,
+    /// Largest energy-balance error over the outputs.
+    pub energy_balance_error_rel: f64,
+    /// The integrator-only balance at the last output.
+    pub work_balance_error_rel: f64,
+    /// Smallest clearance between non-adjacent parts (m); none within 10a: null.
+    pub min_clearance_m: Option<f64>,
+    /// Winding bundle radius (m).
+    pub wire_radius_m: f64,
+    /// Largest curvature (1/m).
+    pub peak_curvature_per_m: f64,
+    /// Largest axial stress (Pa).
+    pub peak_stress_pa: f64,
+    /// Effective current at the end (A).
+    pub current_final_a: f64,
+    /// The tape's limits.
+    pub hts_limits: HtsLimits,
+    /// The rigid coils of a mixed system at the end (their histories are in bodies.csv).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub bodies: Option<Vec<BodySummary>>,
+}
+
+/// An Expand run: the built problem as a [`Simulation`].
+pub struct ExpandRun<'a> {
+    /// The problem.
+    pub prob: &'a ExpandProblem,
+}
+
+impl Restart for Workspace {
+    fn restart(&mut self) {
+        Workspace::restart(self);
+    }
+}
+
+impl ExpandRun<'_> {
+    /// Energies of `st` with the books: (total, kinetic + elastic) (J), the balances'
+    /// quantities.
+    fn totals(&self, st: &State, books: &ExpandBooks, contact: f64) -> (f64, f64, [f64; 5]) {
+        let e = self.prob.model.energy(st, contact);
+        // with a supply, the magnetic potential energy is −½ L I² (the supply does I² ΔL)
+        let total = e.kinetic + e.elastic + e.bending + e.contact + e.magnetic + books.dissipated_j
+            - books.supply_work_j;
+        (
+            total,
+            e.kinetic + e.elastic,
+            [e.kinetic, e.elastic, e.bending, e.contact, e.magnetic],
+        )
+    }
+
+    /// The deployment time (s) of a steady run: the last time at which √2 × the deformation
+    /// speed's RMS, weighted by a triangle `steady_hold` wide centred on it, was at or above ε
+    /// ([`crate::run::steady`]), or, when that never was (a coil starting nearly at rest) or
+    /// the hold is zero, the last step at which the speed itself was. The window-mean
+    /// acceleration test decides when the run stops, not this time: sampled at the outputs, it
+    /// moves with the ringing's phase.
+    fn deployment_time(books: &ExpandBooks) -> f64 {
+        let literal = books.last_fast.unwrap_or(books.last_unsteady);
+        books.ring_down.crossing().unwrap_or(literal)
+    }
+
+    /// The steady-state test at an output (seed §4.3.2.1), over a sliding window of
+    /// `steady_hold` seconds: the deformation speed · T/R below ε at every step in the window
+    /// (checked after each step, [`Simulation::after_step`]), and the mean acceleration across
+    /// the window `|v(t) − v(t − hold)| / hold · T²/R` below ε (T = 1 s; the window mean filters
+    /// grid-scale jitter), from the outputs. The deployment time is the start of the first
+    /// window that passes: the last step that was not quiet, or the window's first output if
+    /// the acceleration test failed for earlier windows.
+    fn steady_at_output(&self, st: &State, books: &mut ExpandBooks) {
+        let m = &self.prob.model;
+        let sv = &self.prob.solver;
+        let (r, eps) = (m.radius, sv.steady_eps);
+        let quiet = system_deformation_speed(m, st) / r < eps;
+        if !quiet {
+            books.window.clear();
+            books.last_unsteady = st.t;
+            books.last_fast = Some(st.t);
+            return;
+        }
+        books.window.push((st.t, st.v.clone()));
+        let mut slid = false;
+        while books.window.len() > 1 && st.t - books.window[1].0 >= sv.steady_hold - 1e-12 {
+            books.window.remove(0);
+            slid = true;
+        }
+        let (t0, v0) = &books.window[0];
+        let span = st.t - t0;
+        if span < sv.steady_hold - 1e-12 {
+            return;
+        }
+        let a_mean =
+            st.v.iter()
+                .zip(v0)
+                .map(|(a, b)| (Vec3::from(*a) - Vec3::from(*b)).norm() / span)
+                .fold(0.0, f64::max);
+        let a = a_mean / r;
+        if a < eps {
+            books.steady = true;
+            let first_quiet_output = *t0 - books.last_unsteady <= sv.output_every + 1e-9 && !slid;
+            if !first_quiet_output {
+                // the window that passes first ends where the window-mean acceleration
+                // crosses ε, interpolated between this output and the last one that failed
+                let start = match books.accel_failed {
+                    Some((tf, af)) if af > a && tf < st.t => {
+                        let tc = tf + (st.t - tf) * (af - eps) / (af - a);
+                        tc - span
+                    }
+                    _ => *t0,
+                };
+                books.last_unsteady = start.max(books.last_unsteady);
+            }
+        } else {
+            books.accel_failed = Some((st.t, a));
+        }
+    }
+}
+
+impl Simulation for ExpandRun<'_> {
+    type State = State;
+    type Books = ExpandBooks;
+    type Workspace = Workspace;
+    type Report = Diagnostics;
+    type Summary = ExpandSummary;
+    const KIND: &'static str = "expand";
+
+    fn solver(&self) -> &Solver {
+        &self.prob.solver
+    }
+
+    fn start(&self) -> Result<(State, ExpandBooks)> {
+        let m = &self.prob.model;
+        let st = m.initial_state(&self.prob.x0, &self.prob.rigid0)?;
+        let x = &self.prob.x0;
+        let contact = m
+            .mech
+            .add_contact_force(x, &mut vec![Vec3::zeros(); x.len()]);
+        let mut books = ExpandBooks {
+            energy0_j: 0.0,
+            energy0_mech_j: 0.0,
+            inductance0_h: st.inductance,
+            mutual0_j: st.mutual,
+            supply_work_j: 0.0,
+            dissipated_j: 0.0,
+            work_j: 0.0,
+            steps: 0,
+            rejected: 0,
+            steady: false,
+            last_unsteady: 0.0,
+            ring_down: RingDown::new(self.prob.solver.steady_hold),
+            last_fast: None,
+            window: Vec::new(),
+            accel_failed: None,
+            max_balance: 0.0,
+            min_clearance: f64::MAX,
+            peak_curvature: 0.0,
+            peak_stress: 0.0,
+        };
+        let (total, mech, _) = self.totals(&st, &books, contact);
+        books.energy0_j = total;
+        books.energy0_mech_j = mech;
+        Ok((st, books))
+    }
+
+    fn check(&self, st: &State) -> std::result::Result<(), String> {
+        let m = &self.prob.model;
+        let n = self.prob.x0.len();
+        let r = &st.rigid;
+        if st.x.len() != n
+            || r.bodies.len() != m.rigid.bodies.len()
+            || r.taut.len() != m.rigid.tethers.len()
+        {
+            return Err(format!(
+                "the checkpoint holds {} nodes, {} rigid coils and {} tethers, the scenario {n}, \
+                 {} and {} (a checkpoint of another scenario): start the run again without \
+                 --resume",
+                st.x.len(),
+                r.bodies.len(),
+                r.taut.len(),
+                m.rigid.bodies.len(),
+                m.rigid.tethers.len()
+            ));
+        }
+        Ok(())
+    }
+
+    fn time(st: &State) -> f64 {
+        st.t
+    }
+
+    fn dt_mut(st: &mut State) -> &mut f64 {
+        &mut st.dt
+    }
+
+    fn step(&self, st: &mut State, books: &mut ExpandBooks, ws: &mut Workspace) -> Result<()> {
+        let s = self.prob.model.step(st, ws)?;
+        books.steps += 1;
+        books.rejected += s.rejected;
+        books.dissipated_j += s.dissipated_j;
+        books.work_j += s.work_j;
+        Ok(())
+    }
+
+    fn after_step(
+        &self,
+        _prev: &State,
+        st: &State,
+        books: &mut ExpandBooks,
+    ) -> std::result::Result<(), String> {
+        let m = &self.prob.model;
+        let eps = self.prob.solver.steady_eps;
+        let speed = system_deformation_speed(m, st) / m.radius;
+        books.ring_down.push(st.t, speed, eps);
+        if speed >= eps {
+            // the quiet period restarts: the deployment time is resolved to the step
+            books.window.clear();
+            books.last_unsteady = st.t;
+            books.accel_failed = None;
+            books.last_fast = Some(st.t);
+        }
+        Ok(())
+    }
+
+    fn report(&self, st: &State, books: &ExpandBooks) -> Diagnostics {
+        diagnostics(self, st, books)
+    }
+
+    fn output(&self, st: &mut State, books: &mut ExpandBooks) -> Result<Output<Diagnostics>> {
+        let m = &self.prob.model;
+        m.refresh(st)?;
+        if m.mode == CurrentMode::Constant {
+            // the supplies of all coils: Σ I_a ΔΦ_a = I² ΔL + 2 Δ(Σ I_a I_b M_ab)
+            books.supply_work_j = st.current * st.current * (st.inductance - books.inductance0_h)
+                + 2.0 * (st.mutual - books.mutual0_j);
+        }
+        let d = diagnostics(self, st, books);
+        let mut tables = Vec::new();
+        if !m.rigid.bodies.is_empty() {
+            let poses = m.rigid.poses(&st.rigid);
+            let rows = st
+                .rigid
+                .bodies
+                .iter()
+                .enumerate()
+                .map(|(k, s)| {
+                    let w = poses[k].omega;
+                    let mut row = vec![st.t, k as f64 + 1.0];
+                    row.extend(s.c.iter().chain(&s.v).chain(&s.q));
+                    row.extend([w.x, w.y, w.z]);
+                    row
+                })
+                .collect();
+            tables.push(rows);
+        }
+        if !m.rigid.tethers.is_empty() {
+            let now = m.rigid.tethers_now(&st.rigid);
+            let rows = m
+                .rigid
+                .tethers
+                .iter()
+                .zip(now)
+                .enumerate()
+                .map(|(k, (t, (tension, length)))| {
+                    // coil indices in [[coil]]: the rigid coils follow the flexible one
+                    let (a, b) = ((t.a + 1) as f64, (t.b + 1) as f64);
+                    vec![st.t, k as f64, a, b, tension, length]
+                })
+                .collect();
+            tables.push(rows);
+        }
+        self.steady_at_output(st, books);
+        books.max_balance = books.max_balance.max(d.energy_balance_error_rel);
+        books.min_clearance = books.min_clearance.min(d.min_clearance_m.min(f64::MAX));
+        books.peak_curvature = books.peak_curvature.max(d.peak_curvature_per_m);
+        books.peak_stress = books.peak_stress.max(d.peak_stress_pa);
+        let bal = d.energy_balance_error_rel;
+        let diverged = (!bal.is_finite() || bal > 0.5).then(|| {
+            format!(
+                "diverged at t = {:.6} s: energy balance error {bal:.3e} (energy blow-up)",
+                st.t
+            )
+        });
+        Ok(Output {
+            row: d.values(),
+            tables,
+            loops: vec![st.x.iter().map(|r| Vec3::from(*r)).collect()],
+            velocities: st.v.clone(),
+            report: d,
+            diverged,
+        })
+    }
+
+    fn done(&self, books: &ExpandBooks) -> bool {
+        books.steady
+    }
+
+    fn summary(
+        &self,
+        st: &State,
+        books: &ExpandBooks,
+        last: &Diagnostics,
+        end: &End,
+    ) -> ExpandSummary {
+        let m = &self.prob.model;
+        let steady = books.steady;
+        let mixed = !m.rigid.bodies.is_empty();
+        let tethers =
+            (mixed && !m.rigid.tethers.is_empty()).then(|| m.rigid.tethers_now(&st.rigid));
+        let bodies = mixed.then(|| {
+            let poses = m.rigid.poses(&st.rigid);
+            m.rigid
+                .bodies
+                .iter()
+                .zip(&st.rigid.bodies)
+                .enumerate()
+                .map(|(k, (b, s))| {
+                    let w = poses[k].omega;
+                    BodySummary {
+                        coil: k + 1,
+                        name: b.name.clone(),
+                        motion: b.joint.name().to_string(),
+                        mass_kg: b.mass_kg,
+                        center_m: s.c,
+                        velocity_m_s: s.v,
+                        quaternion_wxyz: s.q,
+                        angular_velocity_rad_s: [w.x, w.y, w.z],
+                    }
+                })
+                .collect()
+        });
+        let curvature_limit = 2.0 / HTS_MIN_BEND_DIAMETER_M;
+        ExpandSummary {
+            mode: "expand".into(),
+            status: end.status,
+            message: end.message.clone(),
+            steady,
+            deployment_time_s: steady.then(|| Self::deployment_time(books)),
+            deployment_time_last_exceedance_s: steady.then_some(books.last_unsteady),
+            t_end_s: st.t,
+            steps: books.steps,
+            rejected_steps: books.rejected,
+            wall_s: end.wall_s,
+            frames: end.frames,
+            nodes: self.prob.x0.len(),
+            current_mode: m.mode,
+            final_state: ExpandFinal {
+                circularity: last.circularity,
+                radius_m: last.radius_m,
+                radius_expected_m: m.radius,
+                tension_mean_n: last.tension_mean_n,
+                tension_max_n: last.tension_max_n,
+                area_m2: last.area_m2,
+                tether_tension_n: tethers.as_ref().map(|t| t.iter().map(|p| p.0).collect()),
+                tether_length_m: tethers.as_ref().map(|t| t.iter().map(|p| p.1).collect()),
+            },
+            energy_balance_error_rel: books.max_balance,
+            work_balance_error_rel: last.work_balance_error_rel,
+            min_clearance_m: (books.min_clearance < f64::MAX).then_some(books.min_clearance),
+            wire_radius_m: m.mech.wire_radius,
+            peak_curvature_per_m: books.peak_curvature,
+            peak_stress_pa: books.peak_stress,
+            current_final_a: st.current,
+            hts_limits: HtsLimits {
+                min_bend_diameter_m: HTS_MIN_BEND_DIAMETER_M,
+                curvature_limit_per_m: curvature_limit,
+                curvature_exceeded: books.peak_curvature > curvature_limit,
+                stress_limit_pa: HTS_STRESS_LIMIT_PA,
+                stress_exceeded: books.peak_stress > HTS_STRESS_LIMIT_PA,
+            },
+            bodies,
+        }
+    }
+
+    fn layout(&self) -> Layout {
+        let m = &self.prob.model;
+        let names = |c: &[&str]| c.iter().map(|s| s.to_string()).collect::<Vec<_>>();
+        let mut tables = Vec::new();
+        if !m.rigid.bodies.is_empty() {
+            tables.push(("bodies.csv".to_string(), names(&BODY_COLUMNS)));
+        }
+        if !m.rigid.tethers.is_empty() {
+            tables.push(("tethers.csv".to_string(), names(&TETHER_COLUMNS)));
+        }
+        Layout {
+            columns: names(&COLUMNS),
+            tables,
+            frame_nodes: self.prob.x0.len(),
+            series: "coil.pvd".into(),
+        }
+    }
+}
+
+/// Diagnostics of a state of an Expand run.
+pub fn diagnostics(run: &ExpandRun<'_>, st: &State, books: &ExpandBooks) -> Diagnostics {
+    let p = &run.prob;
     let m = &p.model;
     let x: Vec<Vec3> = st.x.iter().map(|r| Vec3::from(*r)).collect();
     let v: Vec<Vec3> = st.v.iter().map(|r| Vec3::from(*r)).collect();
     let mut scratch = vec![Vec3::zeros(); x.len()];
     let contact = m.mech.add_contact_force(&x, &mut scratch);
-    let e = m.energy(st, contact);
+    let (total, _, [kinetic, elastic, bending, contact, magnetic]) = run.totals(st, books, contact);
+    let l0 = books.inductance0_h;
     let released = match m.mode {
-        CurrentMode::Constant => 0.5 * st.current * st.current * (st.inductance - st.inductance0),
-        CurrentMode::Persistent => st.flux * st.flux / (2.0 * st.inductance0) - e.magnetic,
+        CurrentMode::Constant => 0.5 * st.current * st.current * (st.inductance - l0),
+        CurrentMode::Persistent => st.flux * st.flux / (2.0 * l0) - magnetic,
     };
-    let e_mag0 = 0.5 * st.flux * st.flux / st.inductance0;
-    let bal = (e.total - st.energy0).abs() / released.abs().max(1e-3 * e_mag0);
+    let e_mag0 = 0.5 * st.flux * st.flux / l0;
+    let bal = (total - books.energy0_j).abs() / released.abs().max(1e-3 * e_mag0);
     let (geom, a_vec, perim) = match Polyline::new(x.clone()) {
         Ok(g) => {
             let a = g.area_vector();
@@ -219,20 +749,20 @@ pub fn diagnostics(p: &ExpandProblem, st: &State) -> Diagnostics {
     mom += p_rigid;
     ang += l_rigid;
     let n = x.len();
-    let mech_now = e.kinetic + e.elastic + st.dissipated - st.work_forces;
-    let wb = (mech_now - st.energy0_mech).abs() / st.work_forces.abs().max(1e-3 * e_mag0);
+    let mech_now = kinetic + elastic + books.dissipated_j - books.work_j;
+    let wb = (mech_now - books.energy0_mech_j).abs() / books.work_j.abs().max(1e-3 * e_mag0);
     let lerr = (0..n)
         .map(|j| ((x[(j + 1) % n] - x[j]).norm() / m.mech.rest[j] - 1.0).abs())
         .fold(0.0, f64::max);
     Diagnostics {
         t: st.t,
-        kinetic_j: e.kinetic,
-        magnetic_j: e.magnetic,
-        elastic_j: e.elastic,
-        bending_j: e.bending,
-        contact_j: e.contact,
-        supply_work_j: st.supply_work,
-        dissipated_j: st.dissipated,
+        kinetic_j: kinetic,
+        magnetic_j: magnetic,
+        elastic_j: elastic,
+        bending_j: bending,
+        contact_j: contact,
+        supply_work_j: books.supply_work_j,
+        dissipated_j: books.dissipated_j,
         energy_balance_error_rel: bal,
         current_a: st.current,
         inductance_h: st.inductance,
@@ -248,357 +778,13 @@ pub fn diagnostics(p: &ExpandProblem, st: &State) -> Diagnostics {
         momentum: mom.into(),
         angular_momentum: ang.into(),
         max_speed_m_s: v.iter().map(|v| v.norm()).fold(0.0, f64::max),
-        max_accel_m_s2: st.max_accel,
+        max_accel_m_s2: st.max_accel(),
         length_error_max_rel: lerr,
         work_balance_error_rel: wb,
-        steps: st.steps as f64,
+        steps: books.steps as f64,
         dt_s: st.dt,
-        rejected_steps: st.rejected as f64,
+        rejected_steps: books.rejected as f64,
     }
-}
-
-/// What a run keeps between outputs (and in `checkpoint.json`).
-#[derive(Debug, Clone, Serialize, Deserialize)]
-pub struct Checkpoint {
-    /// The state.
-    pub state: State,
-    /// Frames written (npy and vtp).
-    pub frames: Vec<(f64, String)>,
-    /// Next output time (s).
-    pub next_output: f64,
-    /// Last time at which the steady-state criterion failed (s): the seed's rule read
-    /// literally.
-    pub last_unsteady: f64,
-    /// The deformation speed's running mean square, for the deployment time.
-    #[serde(default)]
-    pub ring_down: crate::run::steady::RingDown,
-    /// Last step at which the deformation speed was at or above ε (s).
-    #[serde(default)]
-    pub last_fast: Option<f64>,
-    /// Outputs of the current quiet period within the steady-state window: (t, velocities).
-    pub window: Vec<(f64, Vec<[f64; 3]>)>,
-    /// The last failed window-mean acceleration test: (output time, `a_mean T²/R`).
-    #[serde(default)]
-    pub accel_failed: Option<(f64, f64)>,
-    /// Largest energy-balance error so far.
-    pub max_balance: f64,
-    /// Smallest clearance so far (m).
-    pub min_clearance: f64,
-    /// Largest curvature so far (1/m).
-    pub peak_curvature: f64,
-    /// Largest stress so far (Pa).
-    pub peak_stress: f64,
-    /// Wall time used so far (s).
-    pub wall_s: f64,
-}
-
-/// Run (or resume) an Expand scenario into `dir`.
-pub fn run_expand(
-    scen: &Scenario,
-    scen_path: &Path,
-    dir: &Path,
-    resume: bool,
-    stop: &AtomicBool,
-    mut progress: impl FnMut(f64, f64),
-) -> Result<Outcome> {
-    let prob = crate::scenario::build::build_expand(scen, scen_path)?;
-
-    std::fs::create_dir_all(dir).map_err(io(dir))?;
-    let started = std::time::Instant::now();
-    let m = &prob.model;
-    let mut ws = Workspace::default();
-    let ck_path = dir.join("checkpoint.json");
-    let mut ck = if resume {
-        read_checkpoint::<Checkpoint>(&ck_path, "Expand")?
-    } else {
-        save_scenario(scen, scen_path, dir)?;
-        let state = m.initial_state(&prob.x0)?;
-        Checkpoint {
-            state,
-            frames: Vec::new(),
-            next_output: 0.0,
-            last_unsteady: 0.0,
-            ring_down: crate::run::steady::RingDown::new(prob.solver.steady_hold),
-            last_fast: None,
-            window: Vec::new(),
-            accel_failed: None,
-            max_balance: 0.0,
-            min_clearance: f64::MAX,
-            peak_curvature: 0.0,
-            peak_stress: 0.0,
-            wall_s: 0.0,
-        }
-    };
-    let n = prob.x0.len();
-    let r = &ck.state.rigid;
-    if ck.state.x.len() != n
-        || r.bodies.len() != m.rigid.bodies.len()
-        || r.taut.len() != m.rigid.tethers.len()
-    {
-        return Err(HoopError::Scenario {
-            path: ck_path.clone(),
-            reason: format!(
-                "the checkpoint holds {} nodes, {} rigid coils and {} tethers, the scenario {n}, \
-                 {} and {} (a checkpoint of another scenario, or of an older hoop): start the \
-                 run again without --resume",
-                ck.state.x.len(),
-                r.bodies.len(),
-                r.taut.len(),
-                m.rigid.bodies.len(),
-                m.rigid.tethers.len()
-            ),
-        });
-    }
-    let mut csv = Csv::open(&dir.join("timeseries.csv"), &COLUMNS, resume)?;
-    // rigid coils of a mixed system: one row per coil and output
-    let mut body_csv = if m.rigid.bodies.is_empty() {
-        None
-    } else {
-        Some(Csv::open(&dir.join("bodies.csv"), &BODY_COLUMNS, resume)?)
-    };
-    let mut tether_csv = if m.rigid.tethers.is_empty() {
-        None
-    } else {
-        Some(Csv::open(
-            &dir.join("tethers.csv"),
-            &TETHER_COLUMNS,
-            resume,
-        )?)
-    };
-    let mut npy = NpyFrames::open(&dir.join("positions.npy"), n, ck.frames.len())?;
-    let wall0 = ck.wall_s;
-    let sv = &prob.solver;
-    let eps = sv.steady_eps;
-    let mut status = Status::Finished;
-    let mut message = None;
-    let mut steady = false;
-    let mut last = diagnostics(&prob, &ck.state);
-    loop {
-        // output
-        if ck.state.t + 1e-12 >= ck.next_output {
-            m.refresh(&mut ck.state)?;
-            let st = &ck.state;
-            let d = diagnostics(&prob, st);
-            csv.row(&d.values())?;
-            if let Some(bc) = body_csv.as_mut() {
-                let poses = m.rigid.poses(&st.rigid);
-                for (k, s) in st.rigid.bodies.iter().enumerate() {
-                    let w = poses[k].omega;
-                    let mut row = vec![st.t, k as f64 + 1.0];
-                    row.extend(s.c.iter().chain(&s.v).chain(&s.q));
-                    row.extend([w.x, w.y, w.z]);
-                    bc.row(&row)?;
-                }
-            }
-            if let Some(tc) = tether_csv.as_mut() {
-                let now = m.rigid.tethers_now(&st.rigid);
-                for (k, (t, (tension, length))) in m.rigid.tethers.iter().zip(now).enumerate() {
-                    // coil indices in [[coil]]: the rigid coils follow the flexible one
-                    let (a, b) = ((t.a + 1) as f64, (t.b + 1) as f64);
-                    tc.row(&[st.t, k as f64, a, b, tension, length])?;
-                }
-            }
-            let x: Vec<Vec3> = st.x.iter().map(|r| Vec3::from(*r)).collect();
-            npy.push(&x)?;
-            let name = format!("frame_{:05}.vtp", ck.frames.len());
-            write_vtp(&dir.join(&name), &x, &[("velocity_m_s", st.v.clone())])?;
-            ck.frames.push((st.t, name));
-            write_pvd(&dir.join("coil.pvd"), &ck.frames)?;
-            ck.next_output += sv.output_every;
-            // steady state (seed §4.3.2.1), over a sliding window of `steady_hold` seconds:
-            // the deformation speed · T/R below ε at every step in the window (checked after
-            // each step, below), and the mean acceleration across the window
-            // |v(t) − v(t − hold)| / hold · T²/R below ε (T = 1 s; the window mean filters
-            // grid-scale jitter), from the outputs. The deployment time is the start of the
-            // first window that passes: the last step that was not quiet, or the window's first
-            // output if the acceleration test failed for earlier windows.
-            {
-                let r = m.radius;
-                let quiet = system_deformation_speed(m, st) / r < eps;
-                if !quiet {
-                    ck.window.clear();
-                    ck.last_unsteady = st.t;
-                    ck.last_fast = Some(st.t);
-                } else {
-                    ck.window.push((st.t, st.v.clone()));
-                    let mut slid = false;
-                    while ck.window.len() > 1 && st.t - ck.window[1].0 >= sv.steady_hold - 1e-12 {
-                        ck.window.remove(0);
-                        slid = true;
-                    }
-                    let (t0, v0) = &ck.window[0];
-                    let span = st.t - t0;
-                    if span >= sv.steady_hold - 1e-12 {
-                        let a_mean =
-                            st.v.iter()
-                                .zip(v0)
-                                .map(|(a, b)| (Vec3::from(*a) - Vec3::from(*b)).norm() / span)
-                                .fold(0.0, f64::max);
-                        let a = a_mean / r;
-                        if a < eps {
-                            steady = true;
-                            let first_quiet_output =
-                                *t0 - ck.last_unsteady <= sv.output_every + 1e-9 && !slid;
-                            if !first_quiet_output {
-                                // the window that passes first ends where the window-mean
-                                // acceleration crosses ε, interpolated between this output
-                                // and the last one that failed
-                                let start = match ck.accel_failed {
-                                    Some((tf, af)) if af > a && tf < st.t => {
-                                        let tc = tf + (st.t - tf) * (af - eps) / (af - a);
-                                        tc - span
-                                    }
-                                    _ => *t0,
-                                };
-                                ck.last_unsteady = start.max(ck.last_unsteady);
-                            }
-                        } else {
-                            ck.accel_failed = Some((st.t, a));
-                        }
-                    }
-                }
-            }
-            ck.wall_s = wall0 + started.elapsed().as_secs_f64();
-            ck.max_balance = ck.max_balance.max(d.energy_balance_error_rel);
-            ck.min_clearance = ck.min_clearance.min(d.min_clearance_m.min(f64::MAX));
-            ck.peak_curvature = ck.peak_curvature.max(d.peak_curvature_per_m);
-            ck.peak_stress = ck.peak_stress.max(d.peak_stress_pa);
-            write_checkpoint(&ck_path, &ck)?;
-            // a resumed run starts from the checkpoint with a fresh workspace: so must this one
-            ws.restart();
-            last = d;
-            if !d.energy_balance_error_rel.is_finite() || d.energy_balance_error_rel > 0.5 {
-                status = Status::Diverged;
-                message = Some(format!(
-                    "diverged at t = {:.6} s: energy balance error {:.3e} (energy blow-up)",
-                    st.t, d.energy_balance_error_rel
-                ));
-                break;
-            }
-        }
-        let st = &ck.state;
-        if steady || st.t >= sv.t_end - 1e-12 {
-            break;
-        }
-        if stop.load(Ordering::Relaxed) {
-            status = Status::Interrupted;
-            message = Some(format!("interrupted at t = {:.6} s", st.t));
-            break;
-        }
-        let mut next = ck.state.clone();
-        let proposed = next.dt;
-        let to_output = ck.next_output - next.t;
-        let truncated = to_output < proposed;
-        next.dt = proposed.min(to_output).max(1e-12);
-        if let Err(e) = m.step(&mut next, &mut ws) {
-            status = Status::Diverged;
-            message = Some(format!("diverged at t = {:.6} s: {e}", ck.state.t));
-            break;
-        }
-        if truncated {
-            // landing on an output time must not shrink the controller's step
-            next.dt = next.dt.max(proposed);
-        }
-        ck.state = next;
-        let speed = system_deformation_speed(m, &ck.state) / m.radius;
-        ck.ring_down.push(ck.state.t, speed, eps);
-        if speed >= eps {
-            // the quiet period restarts: the deployment time is resolved to the step
-            ck.window.clear();
-            ck.last_unsteady = ck.state.t;
-            ck.accel_failed = None;
-            ck.last_fast = Some(ck.state.t);
-        }
-        progress(ck.state.t, sv.t_end);
-    }
-    let st = &ck.state;
-    let wall = wall0 + started.elapsed().as_secs_f64();
-    let steady_now = steady;
-    let mut summary = serde_json::json!({
-        "mode": "expand",
-        "status": status,
-        "message": message,
-        "steady": steady_now,
-        "deployment_time_s": steady_now.then(|| deployment_time(&ck)),
-        "deployment_time_last_exceedance_s": steady_now.then_some(ck.last_unsteady),
-        "t_end_s": st.t,
-        "steps": st.steps,
-        "rejected_steps": st.rejected,
-        "wall_s": wall,
-        "frames": ck.frames.len(),
-        "nodes": n,
-        "current_mode": m.mode,
-        "final": {
-            "circularity": last.circularity,
-            "radius_m": last.radius_m,
-            "radius_expected_m": m.radius,
-            "tension_mean_n": last.tension_mean_n,
-            "tension_max_n": last.tension_max_n,
-            "area_m2": last.area_m2,
-        },
-        "energy_balance_error_rel": ck.max_balance,
-        "work_balance_error_rel": last.work_balance_error_rel,
-        "min_clearance_m": (ck.min_clearance < f64::MAX).then_some(ck.min_clearance),
-        "wire_radius_m": m.mech.wire_radius,
-        "peak_curvature_per_m": ck.peak_curvature,
-        "peak_stress_pa": ck.peak_stress,
-        "current_final_a": st.current,
-        "hts_limits": {
-            "min_bend_diameter_m": HTS_MIN_BEND_DIAMETER_M,
-            "curvature_limit_per_m": 2.0 / HTS_MIN_BEND_DIAMETER_M,
-            "curvature_exceeded": ck.peak_curvature > 2.0 / HTS_MIN_BEND_DIAMETER_M,
-            "stress_limit_pa": HTS_STRESS_LIMIT_PA,
-            "stress_exceeded": ck.peak_stress > HTS_STRESS_LIMIT_PA,
-        },
-    });
-    if !m.rigid.bodies.is_empty() {
-        // the rigid coils of a mixed system at the end (their histories are in bodies.csv)
-        let poses = m.rigid.poses(&st.rigid);
-        let bodies: Vec<serde_json::Value> = m
-            .rigid
-            .bodies
-            .iter()
-            .zip(&st.rigid.bodies)
-            .enumerate()
-            .map(|(k, (b, s))| {
-                let w = poses[k].omega;
-                serde_json::json!({
-                    "coil": k + 1,
-                    "name": b.name,
-                    "motion": b.joint.name(),
-                    "mass_kg": b.mass_kg,
-                    "center_m": s.c,
-                    "velocity_m_s": s.v,
-                    "quaternion_wxyz": s.q,
-                    "angular_velocity_rad_s": [w.x, w.y, w.z],
-                })
-            })
-            .collect();
-        summary["bodies"] = serde_json::Value::Array(bodies);
-        if !m.rigid.tethers.is_empty() {
-            let (tension, length): (Vec<f64>, Vec<f64>) =
-                m.rigid.tethers_now(&st.rigid).into_iter().unzip();
-            summary["final"]["tether_tension_n"] = serde_json::json!(tension);
-            summary["final"]["tether_length_m"] = serde_json::json!(length);
-        }
-    }
-    write_json(&dir.join("summary.json"), &summary)?;
-    Ok(Outcome {
-        status,
-        message,
-        summary,
-    })
-}
-
-/// The deployment time (s) of a steady run: the last time at which √2 × the deformation speed's
-/// RMS, weighted by a triangle `steady_hold` wide centred on it, was at or above ε
-/// ([`crate::run::steady`]), or, when
-/// that never was (a coil starting nearly at rest) or the hold is zero, the last step at which
-/// the speed itself was. The window-mean acceleration test decides when the run stops, not
-/// this time: sampled at the outputs, it moves with the ringing's phase.
-fn deployment_time(ck: &Checkpoint) -> f64 {
-    let literal = ck.last_fast.unwrap_or(ck.last_unsteady);
-    ck.ring_down.crossing().unwrap_or(literal)
 }
 
 /// The steady-state test's speed (m/s): the largest node speed relative to the best rigid
@@ -621,4 +807,25 @@ pub fn system_deformation_speed(m: &ExpandModel, st: &State) -> f64 {
         })
         .collect();
     speed_against_rigid_fit(&x, &v, &m.mech.mass, &rigid)
+}
+
+/// Integrate a built Expand problem with no files written, at its output schedule (so the
+/// summary is the one `hoop run` writes): the rows of timeseries.csv (and the frames when
+/// `memory.keep_frames`) into `memory`; `observe` sees the state at the start and after every
+/// step.
+pub fn simulate(
+    prob: &ExpandProblem,
+    memory: &mut super::driver::Memory,
+    mut observe: impl FnMut(&State),
+) -> Result<ExpandSummary> {
+    let sim = ExpandRun { prob };
+    let never = std::sync::atomic::AtomicBool::new(false);
+    let d = super::driver::Drive {
+        outputs: true,
+        stop: &never,
+        progress: &mut |_, _| {},
+        observe: &mut observe,
+    };
+    let ck = super::driver::start(&sim)?;
+    Ok(super::driver::drive(&sim, ck, false, memory, d)?.summary)
 }

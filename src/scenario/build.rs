@@ -205,10 +205,42 @@ pub struct ExpandProblem {
     pub model: ExpandModel,
     /// Initial node positions (m).
     pub x0: Vec<Vec3>,
+    /// The rigid coils' state at t = 0 (empty without rigid coils).
+    pub rigid0: RigidState,
     /// Solver settings.
     pub solver: Solver,
     /// Cross-section for the stress diagnostic (m²).
     pub cross_section: f64,
+}
+
+impl ExpandProblem {
+    /// The model's state at t = 0.
+    pub fn initial_state(&self) -> Result<crate::system::flexible::State> {
+        self.model.initial_state(&self.x0, &self.rigid0)
+    }
+
+    /// Hold `coil` in place beside the flexible coil: a fixed rigid body, whose field acts on
+    /// the flexible coil and whose mutual energy is in the energy balance.
+    pub fn add_fixed_coil(&mut self, coil: &Coil) -> Result<()> {
+        let b = Body::new(
+            &coil.name,
+            coil.geometry.nodes(),
+            coil.current_eff_a,
+            coil.quadrature,
+            coil.wire_radius_m,
+            1.0,
+            0.0,
+            Joint::Fixed,
+        )?;
+        let zero = Vec3::zeros();
+        self.rigid0
+            .bodies
+            .push(crate::system::rigid::BodyState::initial(
+                &b, zero, zero, 0.0, 0.0,
+            ));
+        self.model.rigid.bodies.push(b);
+        Ok(())
+    }
 }
 
 /// Build the Expand problem of a scenario (`path` names it in messages).
@@ -344,13 +376,12 @@ pub fn build_expand(scen: &Scenario, path: &Path) -> Result<ExpandProblem> {
         radius,
         tolerance: solver.tolerance,
         dt_max: solver.dt_max,
-        external: Vec::new(),
         rigid,
-        rigid0,
     };
     Ok(ExpandProblem {
         model,
         x0,
+        rigid0,
         solver,
         cross_section: s.cross_section,
     })

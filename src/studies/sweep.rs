@@ -33,7 +33,8 @@
 //!   joins the shards' folders.
 
 use crate::error::{HoopError, Result};
-use crate::run::rigid::RigidMetrics;
+use crate::run::expand::ExpandSummary;
+use crate::run::rigid::RigidSummary;
 use crate::run::Status;
 use crate::scenario::params;
 use crate::scenario::{Mode, Scenario};
@@ -778,7 +779,7 @@ fn join_row(index: usize, values: &[f64], metrics: [String; METRIC_COLUMNS.len()
         .join(",")
 }
 
-fn row(index: usize, values: &[f64], m: &RigidMetrics) -> String {
+fn row(index: usize, values: &[f64], m: &RigidSummary) -> String {
     let e = String::new;
     join_row(
         index,
@@ -787,10 +788,10 @@ fn row(index: usize, values: &[f64], m: &RigidMetrics) -> String {
             status_name(m.status).to_string(),
             m.steady.to_string(),
             opt(m.deployment_time_s),
-            format!("{:?}", m.separation_m),
-            opt(m.hinge_angle_deg),
-            format!("{:?}", m.peak_separation_m),
-            opt(m.peak_hinge_angle_deg),
+            format!("{:?}", m.final_state.separation_m),
+            opt(m.final_state.hinge_angle_deg),
+            format!("{:?}", m.peak.separation_m),
+            opt(m.peak.hinge_angle_deg),
             opt(m.separation_time_s),
             m.steps.to_string(),
             format!("{:?}", m.energy_balance_error_rel),
@@ -803,32 +804,29 @@ fn row(index: usize, values: &[f64], m: &RigidMetrics) -> String {
     )
 }
 
-/// A row of an Expand run from its `summary.json` (`null` cells stay empty).
-fn expand_row(index: usize, values: &[f64], sum: &serde_json::Value) -> String {
-    let num = |v: &serde_json::Value| opt(v.as_f64());
-    let (f, e) = (&sum["final"], String::new);
+/// A row of an Expand run from its summary (`NaN` and absent values stay empty).
+fn expand_row(index: usize, values: &[f64], sum: &ExpandSummary) -> String {
+    let num = |v: f64| opt(v.is_finite().then_some(v));
+    let (f, e) = (&sum.final_state, String::new);
     join_row(
         index,
         values,
         [
-            sum["status"].as_str().unwrap_or("").to_string(),
-            sum["steady"].as_bool().unwrap_or(false).to_string(),
-            num(&sum["deployment_time_s"]),
+            status_name(sum.status).to_string(),
+            sum.steady.to_string(),
+            opt(sum.deployment_time_s),
             e(),
             e(),
             e(),
             e(),
             e(),
-            sum["steps"]
-                .as_u64()
-                .map(|s| s.to_string())
-                .unwrap_or_default(),
-            num(&sum["energy_balance_error_rel"]),
-            num(&f["circularity"]),
-            num(&f["radius_m"]),
-            num(&f["tension_max_n"]),
-            num(&sum["peak_curvature_per_m"]),
-            num(&sum["min_clearance_m"]),
+            sum.steps.to_string(),
+            num(sum.energy_balance_error_rel),
+            num(f.circularity),
+            num(f.radius_m),
+            num(f.tension_max_n),
+            num(sum.peak_curvature_per_m),
+            opt(sum.min_clearance_m),
         ],
     )
 }
@@ -971,21 +969,25 @@ pub fn run_sweep_with(
             )
         };
         let line = if p.scenario.mode == Mode::Expand {
-            // a full Expand run into a scratch folder, kept only when it diverged
-            let dir = out.join(format!("run_{:05}", p.index));
-            let never = std::sync::atomic::AtomicBool::new(false);
-            let o = crate::run::run(&p.scenario, &spec.base_path, &dir, false, &never, |_, _| {})
+            // the run as `hoop run` does it, without files; a diverged run leaves its summary
+            // in OUT/run_NNNNN (rerun it with `hoop run` for its frames)
+            let prob = crate::scenario::build::build_expand(&p.scenario, &spec.base_path)
                 .map_err(run_err)?;
-            if o.status == Status::Diverged {
+            let mut memory = crate::run::Memory::default();
+            let sum = crate::run::expand::simulate(&prob, &mut memory, |_| {}).map_err(run_err)?;
+            if sum.status == Status::Diverged {
                 diverged.fetch_add(1, Ordering::Relaxed);
-            } else {
-                std::fs::remove_dir_all(&dir).map_err(io_err(&dir))?;
+                let dir = out.join(format!("run_{:05}", p.index));
+                std::fs::create_dir_all(&dir).map_err(io_err(&dir))?;
+                let json = serde_json::to_value(&sum)
+                    .map_err(|e| sweep_err(&dir, format!("summary: {e}")))?;
+                crate::run::output::write_json(&dir.join("summary.json"), &json)?;
             }
-            expand_row(p.index, &p.values, &o.summary)
+            expand_row(p.index, &p.values, &sum)
         } else {
             let prob = crate::scenario::build::build_rigid(&p.scenario, &spec.base_path)
                 .map_err(run_err)?;
-            let m = crate::run::rigid::simulate(&prob);
+            let m = crate::run::rigid::simulate(&prob).map_err(run_err)?;
             if m.status == Status::Diverged {
                 diverged.fetch_add(1, Ordering::Relaxed);
             }

@@ -30,16 +30,10 @@ pub struct ExpandModel {
     pub tolerance: f64,
     /// Largest step (s).
     pub dt_max: f64,
-    /// Coils held fixed nearby, with their effective currents (A): their Biot-Savart force
-    /// ([`crate::magnetics::mutual::mutual_force`]) acts on the flexible coil. Their mutual
-    /// energy is not in the energy diagnostics.
-    pub external: Vec<(crate::geometry::Polyline, f64)>,
     /// Rigid coils moving with the flexible one, with their tethers, springs and dampers
     /// ([`crate::system::coupling`], [`crate::system::rigid`]): a mixed system in one integrator. Constant
     /// current only; Biot-Savart between coils.
     pub rigid: crate::system::rigid::RigidSystem,
-    /// Their state at t = 0.
-    pub rigid0: crate::system::rigid::RigidState,
 }
 
 /// The evolving state.
@@ -57,33 +51,11 @@ pub struct State {
     pub current: f64,
     /// Flux `L I` (Wb), conserved in persistent mode.
     pub flux: f64,
-    /// Inductance at `x` (H); at constant current refreshed at outputs only
-    /// ([`ExpandModel::refresh`]).
+    /// Inductance at `x` (H); at constant current with the spline model refreshed at outputs
+    /// only ([`ExpandModel::refresh`]).
     pub inductance: f64,
-    /// Inductance at the start (H).
-    pub inductance0: f64,
     /// Next step size (s).
     pub dt: f64,
-    /// Accepted steps.
-    pub steps: u64,
-    /// Rejected steps.
-    pub rejected: u64,
-    /// Work done by the supply, `I² (L − L0)` at constant current (J); refreshed with
-    /// `inductance`.
-    pub supply_work: f64,
-    /// Energy dissipated by damping (J).
-    pub dissipated: f64,
-    /// Largest node acceleration over the last step, `|v₁ − v₀| / h` (m/s²).
-    pub max_accel: f64,
-    /// Energy balance reference: total energy at the start (J).
-    pub energy0: f64,
-    /// Kinetic + elastic energy at the start (J), the integrator-only balance reference.
-    pub energy0_mech: f64,
-    /// Work done on the nodes by the explicit forces (magnetic, bending, contact), by the
-    /// trapezoidal rule over each step (J): the integrator-only balance
-    /// `KE + U_el + W_diss − W_forces = const` isolates time-stepping error from the
-    /// force-versus-inductance consistency of the spatial discretisation.
-    pub work_forces: f64,
     /// Mean node acceleration over the last step, `(v₁ − v₀)/h` (m/s²): the error estimate's
     /// predictor.
     #[serde(default)]
@@ -96,12 +68,20 @@ pub struct State {
     #[serde(default)]
     pub rigid: crate::system::rigid::RigidState,
     /// Mutual magnetic energy `Σ I_a I_b M_ab` of all coil pairs (J), refreshed with
-    /// `inductance`, and at the start.
+    /// `inductance`.
     #[serde(default)]
     pub mutual: f64,
-    /// See `mutual`.
-    #[serde(default)]
-    pub mutual0: f64,
+}
+
+impl State {
+    /// Largest node acceleration over the last step, `|v₁ − v₀| / h` (m/s²); 0 before the
+    /// first step.
+    pub fn max_accel(&self) -> f64 {
+        self.accel
+            .iter()
+            .map(|a| Vec3::from(*a).norm())
+            .fold(0.0, f64::max)
+    }
 }
 
 pub(crate) fn to_v(a: &[[f64; 3]]) -> Vec<Vec3> {
@@ -120,45 +100,22 @@ impl ExpandModel {
     pub fn magnetic_force(&self, x: &[Vec3], i_eff: f64) -> Result<Vec<Vec3>> {
         if self.consistent() {
             let (_, g) = consistent::inductance_gradient(x, self.magnetic.wire_radius_m);
-            return self.finish_force(x, g, 0.5 * i_eff * i_eff, i_eff);
+            return self.finish_force(x, g, 0.5 * i_eff * i_eff);
         }
         let coil = crate::geometry::Polyline::new(x.to_vec())?;
         let mut p = self.magnetic;
         p.current_a = i_eff;
         let f = self_force(&coil, &p);
-        self.finish_force(x, f, 1.0, i_eff)
+        self.finish_force(x, f, 1.0)
     }
 
-    /// The self-force `scale · f` with net force and torque removed, plus the force of the
-    /// external coils on the coil at effective current `i_eff` (A).
-    fn finish_force(
-        &self,
-        x: &[Vec3],
-        mut f: Vec<Vec3>,
-        scale: f64,
-        i_eff: f64,
-    ) -> Result<Vec<Vec3>> {
+    /// The self-force `scale · f` with net force and torque (a discretisation residual)
+    /// removed.
+    fn finish_force(&self, x: &[Vec3], mut f: Vec<Vec3>, scale: f64) -> Result<Vec<Vec3>> {
         if scale != 1.0 {
             f.iter_mut().for_each(|g| *g *= scale);
         }
         remove_rigid(&mut f, x, &self.mech.mass);
-        if self.external.is_empty() {
-            return Ok(f);
-        }
-        let coil = crate::geometry::Polyline::new(x.to_vec())?;
-        for (src, i_src) in &self.external {
-            let m = crate::magnetics::mutual::mutual_force(
-                &coil,
-                i_eff,
-                src,
-                *i_src,
-                self.magnetic.order,
-                Vec3::zeros(),
-            );
-            for (a, b) in f.iter_mut().zip(&m.node_force) {
-                *a += b;
-            }
-        }
         Ok(f)
     }
 
@@ -177,7 +134,7 @@ impl ExpandModel {
         if self.consistent() {
             let (l, g) = consistent::inductance_gradient(x, self.magnetic.wire_radius_m);
             let i = self.current_for(st, l);
-            return Ok((l, i, self.finish_force(x, g, 0.5 * i * i, i)?));
+            return Ok((l, i, self.finish_force(x, g, 0.5 * i * i)?));
         }
         let l = match self.mode {
             CurrentMode::Persistent => self.inductance(x)?,
@@ -243,8 +200,12 @@ impl ExpandModel {
         (f, uc)
     }
 
-    /// A state at rest at `x` (m).
-    pub fn initial_state(&self, x: &[Vec3]) -> Result<State> {
+    /// A state at rest at `x` (m), the rigid coils of a mixed system at `rigid0`.
+    pub fn initial_state(
+        &self,
+        x: &[Vec3],
+        rigid0: &crate::system::rigid::RigidState,
+    ) -> Result<State> {
         let n = x.len();
         let l = self.inductance(x)?;
         let i0 = self.magnetic.current_a;
@@ -255,10 +216,9 @@ impl ExpandModel {
                  inductance would couple the fluxes); use constant",
             ));
         }
-        let b0 = self.rigid0.clone();
+        let b0 = rigid0.clone();
         let mutual = self.mutual_energy(x, i0, &b0)?;
-        let uc = self.mech.add_contact_force(x, &mut vec![Vec3::zeros(); n]);
-        let mut st = State {
+        Ok(State {
             t: 0.0,
             x: to_a(x),
             v: vec![[0.0; 3]; n],
@@ -266,30 +226,17 @@ impl ExpandModel {
             current: i0,
             flux: l * i0,
             inductance: l,
-            inductance0: l,
             dt: 1e-5 * self.radius.max(1e-3),
-            steps: 0,
-            rejected: 0,
-            supply_work: 0.0,
-            dissipated: 0.0,
-            max_accel: 0.0,
-            energy0: 0.0,
-            energy0_mech: 0.0,
-            work_forces: 0.0,
             accel: Vec::new(),
             h_last: 0.0,
             rigid: b0,
             mutual,
-            mutual0: mutual,
-        };
-        let e = self.energy(&st, uc);
-        st.energy0 = e.total;
-        st.energy0_mech = e.kinetic + e.elastic;
-        Ok(st)
+        })
     }
 
-    /// Bring the inductance and the supply work of a state up to date (constant current keeps
-    /// them lazily; see [`ExpandModel::step`]).
+    /// Bring the inductance and the mutual energy of a state up to date (at constant current
+    /// the step keeps them lazily: the spline model's inductance, O(N²), is needed every step
+    /// only when it sets the current).
     pub fn refresh(&self, st: &mut State) -> Result<()> {
         if self.mode == CurrentMode::Constant {
             // the consistent model keeps the inductance of every step
@@ -297,9 +244,6 @@ impl ExpandModel {
                 st.inductance = self.inductance(&to_v(&st.x))?;
             }
             st.mutual = self.mutual_energy(&to_v(&st.x), st.current, &st.rigid)?;
-            // the supplies of all coils: Σ I_a ΔΦ_a = I² ΔL + 2 Δ(Σ I_a I_b M_ab)
-            st.supply_work = st.current * st.current * (st.inductance - st.inductance0)
-                + 2.0 * (st.mutual - st.mutual0);
         }
         Ok(())
     }
@@ -321,16 +265,12 @@ impl ExpandModel {
             CurrentMode::Constant => 0.5 * st.inductance * st.current * st.current,
             CurrentMode::Persistent => st.flux * st.flux / (2.0 * st.inductance),
         } + st.mutual;
-        // with a supply, the magnetic potential energy is −½ L I² (the supply does I² ΔL)
-        let total =
-            kinetic + elastic + bending + contact + magnetic + st.dissipated - st.supply_work;
         Energy {
             kinetic,
             elastic,
             bending,
             contact,
             magnetic,
-            total,
         }
     }
 }
@@ -348,6 +288,4 @@ pub struct Energy {
     pub contact: f64,
     /// Magnetic, `½ L I²` (constant current) or `Φ²/2L` (persistent).
     pub magnetic: f64,
-    /// Kinetic + elastic + bending + contact + magnetic + dissipated − supply work: conserved.
-    pub total: f64,
 }

@@ -319,14 +319,6 @@ pub struct RigidState {
     pub taut: Vec<bool>,
     /// Generalised accelerations at `t` (DoF layout).
     pub accel: Vec<f64>,
-    /// Energy dissipated so far (J).
-    pub dissipated_j: f64,
-    /// Accepted steps.
-    pub steps: u64,
-    /// Rejected steps.
-    pub rejected: u64,
-    /// Slack/taut events located.
-    pub events: u64,
     /// Component signs of each tether's relative velocity at `t` (the seed's damping formula
     /// holds them over the next step).
     #[serde(default)]
@@ -498,10 +490,6 @@ impl RigidSystem {
             bodies,
             taut: vec![false; self.tethers.len()],
             accel: vec![0.0; self.dofs()],
-            dissipated_j: 0.0,
-            steps: 0,
-            rejected: 0,
-            events: 0,
             seed_signs: Vec::new(),
             h_last: 0.0,
             accel_mean: Vec::new(),

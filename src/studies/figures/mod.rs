@@ -8,7 +8,7 @@
 use crate::error::{HoopError, Result};
 use crate::geometry::Polyline;
 use crate::magnetics::{dipole, mutual};
-use crate::run::rigid::{hinge_angle, separation, simulate, simulate_observed};
+use crate::run::rigid::{hinge_angle, separation, simulate, simulate_observed, RigidSummary};
 use crate::scenario::build::build_rigid as build;
 use crate::scenario::presets::preset;
 use crate::scenario::{Scenario, Shape};
@@ -294,11 +294,11 @@ fn history(name: &str, extra: &[String], every: f64) -> Result<(Curve, f64)> {
             out.push((st.t, y));
             next += every;
         }
-    });
+    })?;
     let fin = if unfold {
-        m.hinge_angle_deg.unwrap_or(f64::NAN)
+        m.final_state.hinge_angle_deg.unwrap_or(f64::NAN)
     } else {
-        m.separation_m
+        m.final_state.separation_m
     };
     Ok((out, fin))
 }
@@ -603,23 +603,21 @@ pub fn fig25(out: &Path) -> Result<Vec<Figure>> {
     s.coil[0].nodes = 64;
     s.solver.t_end = Some(3.0);
     let p = Path::new("<figures>");
+    s.solver.output_every = Some(0.1);
     let prob = crate::scenario::build::build_expand(&s, p)?;
-    let mut ws = crate::integrate::flexible::Workspace::default();
-    let mut st = prob.model.initial_state(&prob.x0)?;
     let times = [0.0, 0.3, 0.6, 1.0, 1.5, 3.0];
     let mut lines = Vec::new();
-    for (k, &t) in times.iter().enumerate() {
-        while st.t < t - 1e-12 {
-            st.dt = st.dt.min(t - st.t);
-            prob.model.step(&mut st, &mut ws)?;
+    let sum = crate::run::expand::simulate(&prob, &mut crate::run::Memory::default(), |st| {
+        let k = lines.len();
+        if k < times.len() && st.t + 1e-9 >= times[k] {
+            let x: Vec<(f64, f64)> =
+                st.x.iter()
+                    .chain(st.x.first())
+                    .map(|r| (r[0], r[1]))
+                    .collect();
+            lines.push(Line::new(format!("t = {} s", times[k]), x, k));
         }
-        let x: Vec<(f64, f64)> =
-            st.x.iter()
-                .chain(st.x.first())
-                .map(|r| (r[0], r[1]))
-                .collect();
-        lines.push(Line::new(format!("t = {t} s"), x, k));
-    }
+    })?;
     let plot = Plot {
         title: "hoop: seed Figure 25 (half fold of a 1 m coil opening, 64 nodes)".into(),
         xlabel: "x (m)".into(),
@@ -632,7 +630,7 @@ pub fn fig25(out: &Path) -> Result<Vec<Figure>> {
     Ok(vec![Figure {
         number: "25".into(),
         files: save(&plot, &out.join("fig25"))?,
-        note: format!("{} steps to 3 s", st.steps),
+        note: format!("{} steps to 3 s", sum.steps),
     }])
 }
 
@@ -676,25 +674,25 @@ pub fn all(out: &Path, only: Option<&str>, started: impl Fn(&str)) -> Result<Vec
 }
 
 /// A metric of one rigid run, for the trade figures.
-type Metric = fn(&crate::run::rigid::RigidMetrics, f64) -> Option<f64>;
+type Metric = fn(&RigidSummary, f64) -> Option<f64>;
 
-fn deployment_time(m: &crate::run::rigid::RigidMetrics, _r: f64) -> Option<f64> {
+fn deployment_time(m: &RigidSummary, _r: f64) -> Option<f64> {
     m.deployment_time_s
 }
 
-fn l_eq(m: &crate::run::rigid::RigidMetrics, r: f64) -> Option<f64> {
-    m.steady.then_some(m.separation_m / r)
+fn l_eq(m: &RigidSummary, r: f64) -> Option<f64> {
+    m.steady.then_some(m.final_state.separation_m / r)
 }
 
-fn theta_eq(m: &crate::run::rigid::RigidMetrics, _r: f64) -> Option<f64> {
+fn theta_eq(m: &RigidSummary, _r: f64) -> Option<f64> {
     if m.steady {
-        m.hinge_angle_deg
+        m.final_state.hinge_angle_deg
     } else {
         None
     }
 }
 
-fn separation_time(m: &crate::run::rigid::RigidMetrics, _r: f64) -> Option<f64> {
+fn separation_time(m: &RigidSummary, _r: f64) -> Option<f64> {
     m.separation_time_s
 }
 
@@ -714,7 +712,7 @@ fn trade_run(name: &str, fixed: &[String], groups: &[(&str, f64)], metric: Metri
     }
     let prob = build(&s, p)?;
     let r = s.coil[0].radius;
-    Ok(metric(&simulate(&prob), r).unwrap_or(f64::NAN))
+    Ok(metric(&simulate(&prob)?, r).unwrap_or(f64::NAN))
 }
 
 /// A family of curves: one per `(label, extra groups)`, metric against the x group.
