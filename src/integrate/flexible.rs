@@ -20,6 +20,7 @@
 use super::controller::{controlled_step, StepFail, StepStats};
 use crate::error::{HoopError, Result};
 use crate::geometry::rigid_motion::{deformation_speed_of, remove_rigid};
+use crate::integrate::rigid::Lu;
 use crate::linalg::kkt::KktSolver;
 use crate::linalg::tridiagonal::solve_cyclic_tridiagonal;
 use crate::mechanics::{shape_damp, Mechanics};
@@ -71,6 +72,43 @@ struct Trial {
     fb1: Vec<Wrench>,
     dissipated: f64,
     work: f64,
+}
+
+/// The rigid coils after their implicit stage: state, work dissipated by their dampers (J),
+/// and the stage's factorised Newton matrix (the error filter).
+type RigidStage = (crate::system::rigid::RigidState, f64, Option<Lu>);
+
+/// What the first stage of a step leaves: the magnetic forces at the start (N) and the rigid
+/// coils' wrenches there, the velocities after the half kick `v⁺` (m/s), the rigid coils after
+/// their stage, and the energy the shape damping dissipated (J).
+struct FirstHalf {
+    f0: Vec<Vec3>,
+    fb0: Vec<Wrench>,
+    vp: Vec<Vec3>,
+    bodies: RigidStage,
+    dissipated: f64,
+}
+
+/// What the last stage of a step leaves: the end velocities (m/s), the magnetic forces at the
+/// end (N, and the rigid coils' wrenches), the current (A) and inductance (H) there, the rigid
+/// coils' end state, their kicks' work (J) and error estimate (relative to R).
+struct SecondHalf {
+    v1: Vec<Vec3>,
+    f1: Vec<Vec3>,
+    fb1: Vec<Wrench>,
+    current: f64,
+    inductance: f64,
+    bodies: crate::system::rigid::RigidState,
+    body_work: f64,
+    body_err: f64,
+}
+
+/// The kinetic energy `Σ ½ m_i |v_i|²` (J).
+fn kinetic(v: &[Vec3], m: &[f64]) -> f64 {
+    v.iter()
+        .zip(m)
+        .map(|(v, m)| 0.5 * m * v.norm_squared())
+        .sum()
 }
 
 /// The solution of the implicit midpoint stage.
@@ -471,6 +509,14 @@ impl ExpandModel {
             .map_err(StepFail::Fatal)
     }
 
+    /// One attempt of the step of length `h` from `st`, in the stages of the module doc:
+    /// [`Self::first_half`] (rigid coils' kick and stage, shape damping, magnetic half kick),
+    /// [`Self::implicit_stage`] (the midpoint stage with the Newton matrix's refresh policy),
+    /// [`Self::exact_momentum`], [`Self::stage_books`] (dissipation and work of the stage),
+    /// [`Self::end_checks`] (contact at the end, coil-coil clearance), [`Self::second_half`]
+    /// (current law and magnetic half kick, the viscous end velocity, velocity projection,
+    /// shape damping) and [`Self::error_estimate`]. The candidate and its error relative to
+    /// `tolerance × R`.
     fn try_step(
         &self,
         st: &State,
@@ -480,40 +526,127 @@ impl ExpandModel {
         let n = st.x.len();
         let x0 = to_v(&st.x);
         let v0 = to_v(&st.v);
+        let FirstHalf {
+            f0,
+            fb0,
+            vp,
+            bodies,
+            mut dissipated,
+        } = self.first_half(st, ws, &x0, &v0, h)?;
+        let (
+            Midpoint {
+                mut vb,
+                lam,
+                mut x1,
+                fint,
+                dv,
+                ..
+            },
+            cands,
+        ) = self.implicit_stage(st, ws, &x0, &vp, h)?;
+        self.exact_momentum(&x0, &vp, &mut vb, &mut x1, h);
+        let v1: Vec<Vec3> = (0..n).map(|i| vb[i] * 2.0 - vp[i]).collect();
+        let work_internal = self.stage_books(&x0, &x1, &vb, (&fint, &dv), h, &mut dissipated);
+        self.end_checks(st, &x1, &cands, &bodies.0, h)?;
+        let second = self.second_half(
+            st,
+            ws,
+            (&x0, &v0),
+            (&x1, &vb, v1),
+            (bodies, &fb0),
+            h,
+            &mut dissipated,
+        )?;
+        let (err, accel) = self.error_estimate(st, ws, (&x0, &v0), (&x1, &second.v1), h)?;
+        // rigid coils: the same predictor, filtered through their stage's Newton matrix
+        let err = err.max(second.body_err * self.radius);
+        // predictor error ≈ h²(h/6 + h_prev/4) ȧ; the method's local error ≈ h³ ȧ / 12
+        let h_prev = if st.h_last > 0.0 { st.h_last } else { h };
+        let err = err * h / (2.0 * h + 3.0 * h_prev);
+        let mut new = st.clone();
+        new.t = st.t + h;
+        new.x = to_a(&x1);
+        new.v = to_a(&second.v1);
+        new.tension = lam.iter().map(|l| 2.0 * l / h).collect();
+        new.current = second.current;
+        new.inductance = second.inductance;
+        new.accel = accel;
+        new.h_last = h;
+        new.rigid = second.bodies;
+        let f1 = &second.f1;
+        let work = second.body_work
+            + work_internal
+            + (0..n)
+                .map(|i| 0.5 * (f0[i] + f1[i]).dot(&(x1[i] - x0[i])))
+                .sum::<f64>();
+        let trial = Trial {
+            state: new,
+            f1: second.f1,
+            fb1: second.fb1,
+            dissipated,
+            work,
+        };
+        Ok((trial, err))
+    }
+
+    /// Stage 1: the magnetic forces at the start (cached from the last step), the rigid coils'
+    /// half kick by them and their implicit stage (the forces among them, tethers, springs,
+    /// dampers, free rotation; their second half kick follows the flexible coil's), the shape
+    /// damping over h/2 and the flexible coil's magnetic half kick `v⁺ = v₀ + h/2 M⁻¹F(x₀)`.
+    fn first_half(
+        &self,
+        st: &State,
+        ws: &Workspace,
+        x0: &[Vec3],
+        v0: &[Vec3],
+        h: f64,
+    ) -> std::result::Result<FirstHalf, StepFail> {
+        let n = x0.len();
         let m = &self.mech.mass;
         let fatal = StepFail::Fatal;
         let (f0, fb0) = match (&ws.f_cons, &ws.b_cons) {
             (Some(f), Some(b)) if b.len() == self.rigid.bodies.len() => (f.clone(), b.clone()),
             _ => {
-                let f = self.magnetic_force(&x0, st.current).map_err(fatal)?;
-                self.with_bodies(&x0, st.current, &st.rigid, f)
+                let f = self.magnetic_force(x0, st.current).map_err(fatal)?;
+                self.with_bodies(x0, st.current, &st.rigid, f)
                     .map_err(fatal)?
             }
         };
-        // rigid coils: half kick by the flexible coil's forces, then the implicit stage of the
-        // forces among them (magnetic, tethers, springs, dampers) and their free rotation
-        // ([`crate::system::rigid::RigidSystem::stage`]); their second half kick follows the flexible
-        // coil's
         let rig = &self.rigid;
         let mut bs = st.rigid.clone();
         rig.kick(&mut bs, &fb0, 0.5 * h);
-        let (mut bs, body_diss, body_lu) = rig
+        let (bs, body_diss, body_lu) = rig
             .stage(&bs, h)
             .ok_or(StepFail::Reject("rigid stage: Newton did not converge"))?;
-        let ke = |v: &[Vec3]| -> f64 {
-            v.iter()
-                .zip(m)
-                .map(|(v, m)| 0.5 * m * v.norm_squared())
-                .sum()
-        };
-        // 1. shape damping over h/2, magnetic half kick
-        let mut va = v0.clone();
-        shape_damp(&x0, &mut va, m, self.mech.shape_damping * 0.5 * h);
-        let mut dissipated = ke(&v0) - ke(&va);
+        let mut va = v0.to_vec();
+        shape_damp(x0, &mut va, m, self.mech.shape_damping * 0.5 * h);
+        let dissipated = kinetic(v0, m) - kinetic(&va, m);
         let vp: Vec<Vec3> = (0..n).map(|i| va[i] + f0[i] * (0.5 * h / m[i])).collect();
-        // 2. implicit midpoint of the internal mechanics, chord Newton in (v̄, λ = h σ/2); the
-        // factorised Newton matrix is kept while the step size stays within 50% (for 50 steps at most) and Newton
-        // converges quickly, and refreshed (and the solve retried) when it does not
+        Ok(FirstHalf {
+            f0,
+            fb0,
+            vp,
+            bodies: (bs, body_diss, body_lu),
+            dissipated,
+        })
+    }
+
+    /// Stage 2: the implicit midpoint of the internal mechanics, chord Newton in
+    /// `(v̄, λ = h σ/2)` ([`Self::midpoint_solve`]). The factorised Newton matrix is kept while
+    /// the step size stays within 50% (for 50 steps at most) and Newton converges quickly, and
+    /// refreshed (and the solve retried) when it does not; its first guess is the last step's
+    /// internal acceleration. With the solution, the contact candidates of the step (segment
+    /// pairs within reach while no node moves more than the step's margin).
+    fn implicit_stage(
+        &self,
+        st: &State,
+        ws: &mut Workspace,
+        x0: &[Vec3],
+        vp: &[Vec3],
+        h: f64,
+    ) -> std::result::Result<(Midpoint, Vec<(usize, usize)>), StepFail> {
+        let n = x0.len();
+        let fatal = StepFail::Fatal;
         let lmin = self.mech.rest.iter().cloned().fold(f64::INFINITY, f64::min);
         let xscale = x0.iter().map(|p| p.amax()).fold(0.0, f64::max);
         // Newton stops when its last correction moves the nodes by 1% of the local error
@@ -526,13 +659,12 @@ impl ExpandModel {
         // first guess: the internal acceleration of the last step, (v̄ − v⁺)/h, carried over
         let vb0: Vec<Vec3> = match &ws.internal_accel {
             Some(a) if a.len() == n => (0..n).map(|i| vp[i] + a[i] * h).collect(),
-            _ => vp.clone(),
+            _ => vp.to_vec(),
         };
         // contact candidates for the whole step: no node moves more than `margin`
         let vmax = vp.iter().map(|v| v.norm()).fold(0.0, f64::max);
         let margin = 2.0 * h * vmax + self.mech.wire_radius;
-        let cands = self.mech.contact_candidates(&x0, margin);
-        let mut solved = None;
+        let cands = self.mech.contact_candidates(x0, margin);
         for fresh in [false, true] {
             let stale = ws.kkt_kick.is_none()
                 || ws.jac_h <= 0.0
@@ -545,7 +677,7 @@ impl ExpandModel {
                 // quintuples' rotation for deformation and stalled the chord iteration)
                 let xp: Vec<Vec3> = (0..n).map(|i| x0[i] + vp[i] * (0.5 * h)).collect();
                 let damping = self.mech.damping_blocks(&self.mech.quintuples(&xp));
-                let jac = self.newton_matrix(&x0, &xp, &damping, &st.tension, h);
+                let jac = self.newton_matrix(x0, &xp, &damping, &st.tension, h);
                 Self::factorize(&mut ws.kkt_kick, n, &jac).map_err(fatal)?;
                 if self.mech.damping > 0.0 {
                     self.factorize_viscous(damping, h, ws)?;
@@ -558,8 +690,8 @@ impl ExpandModel {
             let kkt = ws.kkt_kick.as_mut().ok_or(StepFail::Reject("workspace"))?;
             let max_it = if fresh || stale { 25 } else { 16 };
             if let Some(sol) = self.midpoint_solve(
-                &x0,
-                &vp,
+                x0,
+                vp,
                 (vb0.clone(), lam0.clone()),
                 h,
                 tols,
@@ -570,29 +702,23 @@ impl ExpandModel {
                 ws.jac_iters = sol.iters;
                 ws.internal_accel = Some((0..n).map(|i| (sol.vb[i] - vp[i]) / h).collect());
                 ws.jac_age += 1;
-                solved = Some(sol);
-                break;
+                return Ok((sol, cands));
             }
             if fresh || stale {
                 break;
             }
         }
-        let Some(Midpoint {
-            mut vb,
-            lam,
-            mut x1,
-            fint,
-            dv,
-            ..
-        }) = solved
-        else {
-            return Err(StepFail::Reject("Newton did not converge"));
-        };
-        // the stage's impulse M(v̄ − v⁺) has no net force or torque about x̄ but for Newton's
-        // stopping residual: remove its rigid part, so momentum and angular momentum are exact
-        // whatever the external forces (the correction is a rigid motion of order the Newton
-        // tolerance, which changes lengths at second order only)
-        // (twice: the correction moves x̄)
+        Err(StepFail::Reject("Newton did not converge"))
+    }
+
+    /// Stage 3: the stage's impulse `M(v̄ − v⁺)` has no net force or torque about `x̄` but for
+    /// Newton's stopping residual: remove its rigid part, so momentum and angular momentum are
+    /// exact whatever the external forces (the correction is a rigid motion of order the Newton
+    /// tolerance, which changes lengths at second order only); twice, as the correction moves
+    /// `x̄`.
+    fn exact_momentum(&self, x0: &[Vec3], vp: &[Vec3], vb: &mut [Vec3], x1: &mut [Vec3], h: f64) {
+        let n = x0.len();
+        let m = &self.mech.mass;
         for _ in 0..2 {
             let xb: Vec<Vec3> = (0..n).map(|i| (x0[i] + x1[i]) * 0.5).collect();
             let mut imp: Vec<Vec3> = (0..n).map(|i| (vb[i] - vp[i]) * m[i]).collect();
@@ -602,33 +728,56 @@ impl ExpandModel {
                 x1[i] = x0[i] + vb[i] * h;
             }
         }
-        let mut v1: Vec<Vec3> = (0..n).map(|i| vb[i] * 2.0 - vp[i]).collect();
-        dissipated += h * (0..n).map(|i| vb[i].dot(&dv[i])).sum::<f64>();
+    }
+
+    /// The stage's books: the energy the bending viscosity (`h v̄·D v̄`) and Kelvin-Voigt
+    /// (`σ_d Δℓ = (τ/α)(Δℓ)²/h` per elastic segment) dissipate, added to `dissipated` (J); and
+    /// the work of the implicit conservative forces `fint` (bending, contact) at the midpoint
+    /// (J).
+    fn stage_books(
+        &self,
+        x0: &[Vec3],
+        x1: &[Vec3],
+        vb: &[Vec3],
+        (fint, dv): (&[Vec3], &[Vec3]),
+        h: f64,
+        dissipated: &mut f64,
+    ) -> f64 {
+        let n = x0.len();
+        *dissipated += h * (0..n).map(|i| vb[i].dot(&dv[i])).sum::<f64>();
         if self.mech.kv_time > 0.0 {
-            // Kelvin-Voigt: σ_d Δℓ = (τ/α)(Δℓ)²/h per elastic segment
-            let (c0, c1) = (self.mech.constraint(&x0), self.mech.constraint(&x1));
-            dissipated += (0..n)
+            let (c0, c1) = (self.mech.constraint(x0), self.mech.constraint(x1));
+            *dissipated += (0..n)
                 .filter(|&j| self.mech.compliance[j] > 0.0)
                 .map(|j| self.mech.kv_time / self.mech.compliance[j] * (c1[j] - c0[j]).powi(2) / h)
                 .sum::<f64>();
         }
-        let work_internal: f64 = (0..n).map(|i| fint[i].dot(&(x1[i] - x0[i]))).sum();
-        // contact at the end: a step that brings non-adjacent wire to 2a is rejected before
-        // any O(N²) work
-        let uc1 = self
-            .mech
-            .add_contact_force_among(&x1, Some(&cands), &mut vec![Vec3::zeros(); n]);
+        (0..n).map(|i| fint[i].dot(&(x1[i] - x0[i]))).sum()
+    }
+
+    /// The end position's checks, before any O(N²) work: non-adjacent wire within 2a rejects
+    /// the step (retried shorter); another coil within 2a ends the run (contact between coils
+    /// is not modelled).
+    fn end_checks(
+        &self,
+        st: &State,
+        x1: &[Vec3],
+        cands: &[(usize, usize)],
+        bs: &crate::system::rigid::RigidState,
+        h: f64,
+    ) -> std::result::Result<(), StepFail> {
+        let uc1 =
+            self.mech
+                .add_contact_force_among(x1, Some(cands), &mut vec![Vec3::zeros(); x1.len()]);
         if !uc1.is_finite() {
             return Err(StepFail::Reject("contact at the end"));
         }
-        // 3. current law, magnetic half kick, velocity projection, shape damping over h/2
-        // (the spline model's inductance, O(N²), is needed every step only when it sets the
-        // current)
+        let rig = &self.rigid;
         if !rig.bodies.is_empty() {
-            let (d, a, b) = crate::system::coupling::clearance(&x1, rig, &bs);
+            let (d, a, b) = crate::system::coupling::clearance(x1, rig, bs);
             let two_a = 2.0 * self.mech.wire_radius.max(rig.bodies[b - 1].wire_radius_m);
             if d < two_a {
-                return Err(fatal(HoopError::geometry(
+                return Err(StepFail::Fatal(HoopError::geometry(
                     &rig.bodies[b - 1].name,
                     format!(
                         "at t = {:.6} s coils {a} and {b} are {d:.3e} m apart, closer than \
@@ -638,35 +787,81 @@ impl ExpandModel {
                 )));
             }
         }
-        let (l1, i1, f1) = self.magnetics_at(&x1, st).map_err(fatal)?;
-        let (f1, fb1) = self.with_bodies(&x1, i1, &bs, f1).map_err(fatal)?;
-        // the bodies' second half kick; their work by the trapezoidal rule, as the flexible
-        // coil's below, with the work among them in their stage
+        Ok(())
+    }
+
+    /// Stage 4: the current law and the magnetic forces at `x₁` (the spline model's
+    /// inductance, O(N²), is needed every step only when it sets the current), the rigid coils'
+    /// second half kick (their work by the trapezoidal rule, with the work among them in their
+    /// stage), the flexible coil's `v₁ = 2v̄ − v⁺ + h/2 M⁻¹F(x₁)`, the L-stable end velocity of
+    /// the viscous term, the projection on `G(x₁) v = 0` and the shape damping over h/2; the
+    /// kinetic energy those remove and the rigid coils' dampers dissipate is added to
+    /// `dissipated` (J).
+    #[allow(clippy::type_complexity, clippy::too_many_arguments)]
+    fn second_half(
+        &self,
+        st: &State,
+        ws: &mut Workspace,
+        (x0, v0): (&[Vec3], &[Vec3]),
+        (x1, vb, mut v1): (&[Vec3], &[Vec3], Vec<Vec3>),
+        ((mut bs, body_diss, body_lu), fb0): (RigidStage, &[Wrench]),
+        h: f64,
+        dissipated: &mut f64,
+    ) -> std::result::Result<SecondHalf, StepFail> {
+        let n = x0.len();
+        let m = &self.mech.mass;
+        let fatal = StepFail::Fatal;
+        let rig = &self.rigid;
+        let (l1, i1, f1) = self.magnetics_at(x1, st).map_err(fatal)?;
+        let (f1, fb1) = self.with_bodies(x1, i1, &bs, f1).map_err(fatal)?;
         let (kick_work, body_err) =
-            rig.finish(&st.rigid, &mut bs, (&fb0, &fb1), h, body_lu.as_ref());
+            rig.finish(&st.rigid, &mut bs, (fb0, &fb1), h, body_lu.as_ref());
         let body_work = kick_work + rig.magnetic_work(&st.rigid, &bs);
         bs.t = st.t + h;
-        dissipated += body_diss;
+        *dissipated += body_diss;
         if !rig.finite(&bs) {
             return Err(StepFail::Reject("rigid state not finite"));
         }
         for i in 0..n {
             v1[i] += f1[i] * (0.5 * h / m[i]);
         }
-        let before = ke(&v1);
+        let before = kinetic(&v1, m);
         if self.mech.damping > 0.0 {
-            self.viscous_end_velocity((&x0, &v0), &x1, &vb, h, ws, &mut v1)?;
+            self.viscous_end_velocity((x0, v0), x1, vb, h, ws, &mut v1)?;
         }
-        self.project_velocity(&x1, &mut v1);
-        shape_damp(&x1, &mut v1, m, self.mech.shape_damping * 0.5 * h);
-        dissipated += before - ke(&v1);
+        self.project_velocity(x1, &mut v1);
+        shape_damp(x1, &mut v1, m, self.mech.shape_damping * 0.5 * h);
+        *dissipated += before - kinetic(&v1, m);
         if v1.iter().any(|v| !v.norm().is_finite()) {
             return Err(StepFail::Reject("non-finite velocity"));
         }
-        // error estimate: the distance from the Taylor predictor with the last step's mean
-        // acceleration, filtered through the Newton matrix (stiff components, which the
-        // implicit stage damps or holds bounded, do not limit the step)
-        let h_prev = if st.h_last > 0.0 { st.h_last } else { h };
+        Ok(SecondHalf {
+            v1,
+            f1,
+            fb1,
+            current: i1,
+            inductance: l1,
+            bodies: bs,
+            body_work,
+            body_err,
+        })
+    }
+
+    /// The error estimate: the distance from the Taylor predictor with the last step's mean
+    /// acceleration, filtered through the Newton matrix (stiff components, which the implicit
+    /// stage damps or holds bounded, do not limit the step), in m; and the step's mean
+    /// accelerations `(v₁ − v₀)/h` (m/s², the next predictor).
+    #[allow(clippy::type_complexity)]
+    fn error_estimate(
+        &self,
+        st: &State,
+        ws: &mut Workspace,
+        (x0, v0): (&[Vec3], &[Vec3]),
+        (x1, v1): (&[Vec3], &[Vec3]),
+        h: f64,
+    ) -> std::result::Result<(f64, Vec<[f64; 3]>), StepFail> {
+        let n = x0.len();
+        let m = &self.mech.mass;
         let mut rhs = vec![0.0; 4 * n];
         for i in 0..n {
             let a = st.accel.get(i).map_or(Vec3::zeros(), |a| Vec3::from(*a));
@@ -688,33 +883,7 @@ impl ExpandModel {
             let a = (v1[i] - v0[i]) / h;
             accel.push([a.x, a.y, a.z]);
         }
-        // rigid coils: the same predictor, filtered through their stage's Newton matrix
-        err = err.max(body_err * self.radius);
-        // predictor error ≈ h²(h/6 + h_prev/4) ȧ; the method's local error ≈ h³ ȧ / 12
-        let err = err * h / (2.0 * h + 3.0 * h_prev);
-        let mut new = st.clone();
-        new.t = st.t + h;
-        new.x = to_a(&x1);
-        new.v = to_a(&v1);
-        new.tension = lam.iter().map(|l| 2.0 * l / h).collect();
-        new.current = i1;
-        new.inductance = l1;
-        new.accel = accel;
-        new.h_last = h;
-        new.rigid = bs;
-        let work = body_work
-            + work_internal
-            + (0..n)
-                .map(|i| 0.5 * (f0[i] + f1[i]).dot(&(x1[i] - x0[i])))
-                .sum::<f64>();
-        let trial = Trial {
-            state: new,
-            f1,
-            fb1,
-            dissipated,
-            work,
-        };
-        Ok((trial, err))
+        Ok((err, accel))
     }
 }
 
