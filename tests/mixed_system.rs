@@ -180,7 +180,7 @@ fn separate_through_the_expand_integrator_follows_the_rigid_mode() {
     .replace("mode = \"separate\"", "mode = \"expand\"");
     let p = hoop::scenario::build::build_expand(&scenario(&text), Path::new("<test>")).unwrap();
     let m = &p.model;
-    assert_eq!(m.rigid.tethers.len(), 3);
+    assert_eq!(m.rigid.tether_count(), 3);
     let mut ws = Workspace::default();
     let mut st = p.initial_state().unwrap();
     let (mut steps, mut events) = (0u64, 0u64);

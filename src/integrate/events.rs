@@ -2,7 +2,8 @@
 //! guards `ℓ − L_t` whose crossing the controller locates, and the first guess of the event
 //! time (a cubic Hermite root).
 
-use crate::system::rigid::{sign3, RigidState, RigidSystem};
+use crate::system::attachments::sign3;
+use crate::system::rigid::{RigidState, RigidSystem};
 use crate::Vec3;
 
 /// Event location tolerance relative to the longest tether.
@@ -13,8 +14,8 @@ impl RigidSystem {
     /// (within round-off) is taut when it is lengthening.
     pub(crate) fn set_modes(&self, st: &mut RigidState, at_event: bool) {
         let poses = self.poses(st);
-        for (k, t) in self.tethers.iter().enumerate() {
-            let (l, ldot, ..) = self.tether_geometry(t, &poses);
+        for (k, t) in self.tethers().enumerate() {
+            let (l, ldot, ..) = t.geometry(&poses);
             let g = l - t.length_m;
             st.taut[k] = if at_event && g.abs() <= 1e-9 * t.length_m {
                 ldot > 0.0
@@ -27,19 +28,17 @@ impl RigidSystem {
     /// Guard values `ℓ − L_t` (m) of every tether.
     pub(crate) fn guards(&self, st: &RigidState) -> Vec<f64> {
         let poses = self.poses(st);
-        self.tethers
-            .iter()
-            .map(|t| self.tether_geometry(t, &poses).0 - t.length_m)
+        self.tethers()
+            .map(|t| t.geometry(&poses).0 - t.length_m)
             .collect()
     }
 
     /// Relative velocity (m/s) of each tether's attachment points, `b` against `a`.
     pub(crate) fn relative_velocities(&self, st: &RigidState) -> Vec<Vec3> {
         let poses = self.poses(st);
-        self.tethers
-            .iter()
+        self.tethers()
             .map(|t| {
-                let (.., pa, pb) = self.tether_geometry(t, &poses);
+                let (.., pa, pb) = t.geometry(&poses);
                 poses[t.b].velocity(&pb) - poses[t.a].velocity(&pa)
             })
             .collect()
@@ -56,10 +55,7 @@ impl RigidSystem {
     /// Guard rates `dℓ/dt` (m/s) of every tether.
     pub(crate) fn guard_rates(&self, st: &RigidState) -> Vec<f64> {
         let poses = self.poses(st);
-        self.tethers
-            .iter()
-            .map(|t| self.tether_geometry(t, &poses).1)
-            .collect()
+        self.tethers().map(|t| t.geometry(&poses).1).collect()
     }
 
     /// First guess of the event time within a step `h`: the earliest root of the cubic
@@ -68,7 +64,7 @@ impl RigidSystem {
         let (g0, g1) = (self.guards(st0), self.guards(s1));
         let (d0, d1) = (self.guard_rates(st0), self.guard_rates(s1));
         let mut best = h;
-        for k in 0..self.tethers.len() {
+        for (k, _) in self.tethers().enumerate() {
             let sign = if st0.taut[k] { 1.0 } else { -1.0 };
             let (a, b) = (sign * g0[k], sign * g1[k]);
             if b >= 0.0 {
@@ -116,7 +112,7 @@ impl RigidSystem {
         let g = self.guards(s);
         let out: Vec<(f64, f64)> = g
             .iter()
-            .zip(&self.tethers)
+            .zip(self.tethers())
             .enumerate()
             .map(|(k, (&v, t))| {
                 let tol = EVENT_TOL_REL * t.length_m;
@@ -137,6 +133,6 @@ impl RigidSystem {
 
     /// Event location tolerance (m): [`EVENT_TOL_REL`] of the longest tether.
     pub fn event_tol(&self) -> f64 {
-        EVENT_TOL_REL * self.tethers.iter().map(|t| t.length_m).fold(0.0, f64::max)
+        EVENT_TOL_REL * self.tethers().map(|t| t.length_m).fold(0.0, f64::max)
     }
 }

@@ -476,7 +476,7 @@ impl Simulation for ExpandRun<'_> {
         let r = &st.rigid;
         if st.x.len() != n
             || r.bodies.len() != m.rigid.bodies.len()
-            || r.taut.len() != m.rigid.tethers.len()
+            || r.taut.len() != m.rigid.tether_count()
         {
             return Err(format!(
                 "the checkpoint holds {} nodes, {} rigid coils and {} tethers, the scenario {n}, \
@@ -486,7 +486,7 @@ impl Simulation for ExpandRun<'_> {
                 r.bodies.len(),
                 r.taut.len(),
                 m.rigid.bodies.len(),
-                m.rigid.tethers.len()
+                m.rigid.tether_count()
             ));
         }
         Ok(())
@@ -560,12 +560,11 @@ impl Simulation for ExpandRun<'_> {
                 .collect();
             tables.push(rows);
         }
-        if !m.rigid.tethers.is_empty() {
+        if m.rigid.tether_count() != 0 {
             let now = m.rigid.tethers_now(&st.rigid);
             let rows = m
                 .rigid
-                .tethers
-                .iter()
+                .tethers()
                 .zip(now)
                 .enumerate()
                 .map(|(k, (t, (tension, length)))| {
@@ -613,7 +612,7 @@ impl Simulation for ExpandRun<'_> {
         let steady = books.steady;
         let mixed = !m.rigid.bodies.is_empty();
         let tethers =
-            (mixed && !m.rigid.tethers.is_empty()).then(|| m.rigid.tethers_now(&st.rigid));
+            (mixed && m.rigid.tether_count() != 0).then(|| m.rigid.tethers_now(&st.rigid));
         let bodies = mixed.then(|| {
             let poses = m.rigid.poses(&st.rigid);
             m.rigid
@@ -686,7 +685,7 @@ impl Simulation for ExpandRun<'_> {
         if !m.rigid.bodies.is_empty() {
             tables.push(("bodies.csv".to_string(), names(&BODY_COLUMNS)));
         }
-        if !m.rigid.tethers.is_empty() {
+        if m.rigid.tether_count() != 0 {
             tables.push(("tethers.csv".to_string(), names(&TETHER_COLUMNS)));
         }
         Layout {

@@ -236,7 +236,7 @@ impl RigidRun<'_> {
             .filter(|c| unfold || **c != "hinge_angle_deg")
             .map(|s| s.to_string())
             .collect();
-        for k in 0..self.prob.system.tethers.len() {
+        for k in 0..self.prob.system.tether_count() {
             columns.push(format!("tether_tension_{k}_n"));
         }
         columns
@@ -280,14 +280,14 @@ impl Simulation for RigidRun<'_> {
 
     fn check(&self, st: &RigidState) -> std::result::Result<(), String> {
         let sys = &self.prob.system;
-        if st.bodies.len() != sys.bodies.len() || st.taut.len() != sys.tethers.len() {
+        if st.bodies.len() != sys.bodies.len() || st.taut.len() != sys.tether_count() {
             return Err(format!(
                 "the checkpoint holds {} coils and {} tethers, the scenario {} and {} (a \
                  checkpoint of another scenario): start the run again without --resume",
                 st.bodies.len(),
                 st.taut.len(),
                 sys.bodies.len(),
-                sys.tethers.len()
+                sys.tether_count()
             ));
         }
         Ok(())
@@ -371,7 +371,7 @@ impl Simulation for RigidRun<'_> {
         books.max_balance = books.max_balance.max(balance);
         let (p, l) = sys.momentum(st);
         let (sv_, sa_) = steady_measures(self.prob, st);
-        let torque = sys.springs.first().map_or(0.0, |s| {
+        let torque = sys.springs().next().map_or(0.0, |s| {
             s.stiffness_n_m_rad * (st.bodies[s.b].theta - st.bodies[s.a].theta - s.natural_rad)
         });
         let mut row = vec![st.t, separation(sys, st)];
@@ -477,7 +477,7 @@ impl Simulation for RigidRun<'_> {
             wall_s: end.wall_s,
             frames: end.frames,
             force_law: sys.law,
-            tether_damping_model: sys.tethers.first().map(|t| t.model),
+            tether_damping_model: sys.tethers().next().map(|t| t.model),
             bodies: sys
                 .bodies
                 .iter()

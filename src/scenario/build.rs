@@ -12,7 +12,7 @@ use crate::magnetics::self_force::{Exclusion, SelfForceParams};
 use crate::mechanics::Mechanics;
 use crate::system::flexible::ExpandModel;
 use crate::system::rigid::{
-    Body, HingeDamper, HingeSpring, Joint, RigidState, RigidSystem, Tether,
+    Attachment, Body, HingeDamper, HingeSpring, Joint, RigidState, RigidSystem, Tether,
 };
 use crate::{Vec3, MU0};
 use nalgebra::{Rotation3, Unit};
@@ -300,9 +300,7 @@ pub fn build_expand(scen: &Scenario, path: &Path) -> Result<ExpandProblem> {
     };
     let rigid = crate::system::rigid::RigidSystem {
         bodies,
-        tethers,
-        springs: Vec::new(),
-        dampers: Vec::new(),
+        attachments: tethers.into_iter().map(Attachment::Tether).collect(),
         law: crate::magnetics::laws::ForceLaw::BiotSavart,
         length_scale_m: radius,
         tolerance: solver.tolerance,
@@ -673,9 +671,12 @@ pub fn build_rigid(scen: &Scenario, path: &Path) -> Result<RigidProblem> {
     }
     let system = RigidSystem {
         bodies,
-        tethers,
-        springs,
-        dampers,
+        attachments: tethers
+            .into_iter()
+            .map(Attachment::Tether)
+            .chain(springs.into_iter().map(Attachment::Spring))
+            .chain(dampers.into_iter().map(Attachment::Damper))
+            .collect(),
         law: scen.force_law,
         length_scale_m: radius,
         tolerance: solver.tolerance,

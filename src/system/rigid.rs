@@ -1,251 +1,32 @@
 //! Rigid coils: Separate, Unfold and free flight (seed §3.1–3.4) as reduced cases of the node
-//! model. A rigid coil is the Core node loop moved by fewer coordinates: a free body by its
-//! centre and a unit quaternion (6 DoF, seed §3.1.2), a hinged panel by one angle about a fixed
-//! axis (seed §3.2.2), a fixed body by none. Node forces come from the same Biot-Savart engine
-//! ([`crate::magnetics::mutual`]) and reduce to generalised forces by virtual work: the force
-//! and the moment about the body's reference point, or the moment about the hinge axis.
-//!
-//! Time stepping (docs/rigid.md): the split step of the Expand integrator
-//! ([`crate::integrate`]) with no flexible coil, whose half kicks carry only a flexible coil's
-//! forces: here the implicit midpoint stage of the rigid coils alone (the magnetic forces among
-//! them, tethers, torsion springs, hinge dampers, free rotation) in the generalised velocities,
-//! with the rotation advanced on the group,
-//! `q₁ = exp(h ω_m) q₀`, so `|q| = 1` to round-off. The spin angular momentum `π = R I_b Rᵀ ω` is
-//! the momentum variable, and every pair interaction is applied with its exact reaction, so the
-//! total linear and angular momentum of a free system change only by round-off. Tethers are
-//! unilateral: each step runs in a fixed slack/taut mode and a slack↔taut switch is located as
-//! an event (the step is cut to land on `ℓ = L_t`). The step size comes from the shared
-//! controller ([`crate::integrate::controller::controlled_step`]) and the same error estimate as the
-//! flexible coil's: the distance from a Taylor predictor, filtered through the stage's Newton
-//! matrix.
+//! model. A rigid coil is the Core node loop moved by fewer coordinates ([`super::body`]); the
+//! system holds the bodies and their [`Attachment`]s and evaluates the loads on them: the
+//! magnetic forces from the same Biot-Savart engine ([`crate::magnetics::mutual`]), reduced to
+//! generalised forces by virtual work (the force and the moment about the body's reference
+//! point, or the moment about the hinge axis), with exact reactions, and the attachments'. Its
+//! time stepping is in [`crate::integrate::rigid`] and [`crate::integrate::events`].
 
+use super::attachments::Config;
+pub use super::attachments::{Attachment, HingeDamper, HingeSpring, Tether, TetherDamping};
+pub(crate) use super::body::{quat, quat_arr};
+pub use super::body::{Body, BodyState, Joint, Load, Pose, Wrench};
 use crate::error::Result;
 use crate::geometry::Polyline;
 use crate::magnetics::dipole::{dipole_field, dipole_force};
 use crate::magnetics::laws::ForceLaw;
 use crate::magnetics::mutual::{mutual_force, mutual_inductance};
 use crate::Vec3;
-use nalgebra::{Matrix3, Quaternion, Unit, UnitQuaternion};
+use nalgebra::{Matrix3, Unit, UnitQuaternion};
 use serde::{Deserialize, Serialize};
-
-/// How a body moves.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Joint {
-    /// Six degrees of freedom; reference point = centre of mass.
-    Free,
-    /// One angle about the axis through `pivot` (m) along the unit `axis`; reference point =
-    /// pivot.
-    Hinge {
-        /// A point of the hinge axis (m).
-        pivot: Vec3,
-        /// Unit axis; the angle is positive about it.
-        axis: Vec3,
-    },
-    /// Translation along the unit `axis` only, orientation held (the seed's Separate model,
-    /// 1 DoF per coil); reference point = centre of mass.
-    Slider {
-        /// Unit axis of the translation.
-        axis: Vec3,
-    },
-    /// Held in place.
-    Fixed,
-}
-
-impl Joint {
-    /// The motion's name in outputs: `free`, `hinge`, `axial` (a slider along the coil's axis)
-    /// or `fixed`.
-    pub fn name(&self) -> &'static str {
-        match self {
-            Joint::Free => "free",
-            Joint::Hinge { .. } => "hinge",
-            Joint::Slider { .. } => "axial",
-            Joint::Fixed => "fixed",
-        }
-    }
-}
-
-/// One rigid coil.
-#[derive(Debug, Clone)]
-pub struct Body {
-    /// Name in outputs.
-    pub name: String,
-    /// Nodes relative to the reference point, in the reference pose (m).
-    pub local: Vec<Vec3>,
-    /// Coil centroid relative to the reference point, reference pose (m).
-    pub centroid_local: Vec3,
-    /// Vector area `½ ∮ r × dl` (m²), reference pose.
-    pub area_local: Vec3,
-    /// Effective current `n I` (A).
-    pub current_eff_a: f64,
-    /// Gauss points per segment for forces.
-    pub quadrature: usize,
-    /// Winding bundle radius (m): coils closer than 2a have collided.
-    pub wire_radius_m: f64,
-    /// Mass (kg).
-    pub mass_kg: f64,
-    /// Inertia about the reference point in the reference pose (kg m²), free bodies.
-    pub inertia_local: Matrix3<f64>,
-    /// Moment of inertia about the hinge axis (kg m²), hinged bodies.
-    pub inertia_hinge: f64,
-    /// Largest node distance from the reference point (m): the lever that turns an angle
-    /// error into a length error.
-    pub reach_m: f64,
-    /// Motion.
-    pub joint: Joint,
-    /// Reference point at t = 0 (m): centroid (free, fixed) or pivot (hinge).
-    pub rho0: Vec3,
-}
-
-impl Body {
-    /// A body from world nodes at t = 0 (m), mass (kg) lumped at the nodes in proportion to the
-    /// adjacent segment lengths, extra inertia about a hinge (kg m², a panel), and its joint.
-    /// The reference pose is the given one (orientation identity, angle 0).
-    #[allow(clippy::too_many_arguments)]
-    pub fn new(
-        name: &str,
-        nodes: &[Vec3],
-        current_eff_a: f64,
-        quadrature: usize,
-        wire_radius_m: f64,
-        mass_kg: f64,
-        extra_hinge_inertia: f64,
-        joint: Joint,
-    ) -> Result<Body> {
-        let poly = Polyline::new_named(nodes.to_vec(), name)?;
-        let n = nodes.len();
-        let len = poly.perimeter();
-        let w: Vec<f64> = (0..n)
-            .map(|i| 0.5 * (poly.edge(i).norm() + poly.edge((i + n - 1) % n).norm()) / len)
-            .collect();
-        let centroid: Vec3 = nodes.iter().zip(&w).map(|(p, wi)| p * *wi).sum();
-        let rho = match joint {
-            Joint::Free | Joint::Fixed | Joint::Slider { .. } => centroid,
-            Joint::Hinge { pivot, .. } => pivot,
-        };
-        let local: Vec<Vec3> = nodes.iter().map(|p| p - rho).collect();
-        let mut inertia = Matrix3::zeros();
-        for (r, wi) in local.iter().zip(&w) {
-            inertia +=
-                (Matrix3::identity() * r.norm_squared() - r * r.transpose()) * (wi * mass_kg);
-        }
-        let inertia_hinge = match joint {
-            Joint::Hinge { axis, .. } => {
-                let u = axis.normalize();
-                (u.transpose() * inertia * u)[0] + extra_hinge_inertia
-            }
-            _ => 0.0,
-        };
-        let area_local = (0..n)
-            .map(|i| 0.5 * nodes[i].cross(&nodes[(i + 1) % n]))
-            .sum();
-        let reach_m = local.iter().map(|r| r.norm()).fold(0.0, f64::max);
-        Ok(Body {
-            name: name.to_string(),
-            centroid_local: centroid - rho,
-            local,
-            area_local,
-            current_eff_a,
-            quadrature,
-            wire_radius_m,
-            mass_kg,
-            inertia_local: inertia,
-            inertia_hinge,
-            reach_m,
-            joint: match joint {
-                Joint::Hinge { pivot, axis } => Joint::Hinge {
-                    pivot,
-                    axis: axis.normalize(),
-                },
-                Joint::Slider { axis } => Joint::Slider {
-                    axis: axis.normalize(),
-                },
-                j => j,
-            },
-            rho0: rho,
-        })
-    }
-
-    /// Inertia about the reference point at attitude `rot` (kg m²), `R I Rᵀ`.
-    pub fn inertia_world(&self, rot: &UnitQuaternion<f64>) -> Matrix3<f64> {
-        let r = rot.to_rotation_matrix();
-        r.matrix() * self.inertia_local * r.matrix().transpose()
-    }
-
-    pub(crate) fn dofs(&self) -> usize {
-        match self.joint {
-            Joint::Free => 6,
-            Joint::Hinge { .. } | Joint::Slider { .. } => 1,
-            Joint::Fixed => 0,
-        }
-    }
-}
-
-/// How tether damping is modelled (seed §3.2.1, PHYSICS.md §4).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum TetherDamping {
-    /// A dashpot along the tether, `−b (V·P̂) P̂` (default).
-    Dashpot,
-    /// The seed's literal `−b |V| [sign(V)/√3 · P̂] P̂`.
-    Seed,
-}
-
-/// A unilateral spring-damper between points of two bodies (seed §3.2.1).
-#[derive(Debug, Clone)]
-pub struct Tether {
-    /// Body indices (force on `b` along `P̂` from `a` to `b` is `−T P̂`).
-    pub a: usize,
-    /// See `a`.
-    pub b: usize,
-    /// Attachment on `a`, relative to its reference point, reference pose (m).
-    pub pa: Vec3,
-    /// Attachment on `b` (m).
-    pub pb: Vec3,
-    /// Natural length (m).
-    pub length_m: f64,
-    /// Stiffness (N/m).
-    pub stiffness_n_m: f64,
-    /// Damping (kg/s).
-    pub damping_kg_s: f64,
-    /// Damping model.
-    pub model: TetherDamping,
-}
-
-/// A torsion spring on the angle between two hinged bodies: `U = ½ κ (θ_b − θ_a − θ_0)²`.
-#[derive(Debug, Clone)]
-pub struct HingeSpring {
-    /// Bodies (both hinged or fixed about the same axis).
-    pub a: usize,
-    /// See `a`.
-    pub b: usize,
-    /// κ (N m/rad).
-    pub stiffness_n_m_rad: f64,
-    /// θ_0 (rad).
-    pub natural_rad: f64,
-}
-
-/// Hinge damping: on one body `−β θ̇` (`other = None`), or between two `−β (θ̇ − θ̇_other)`.
-#[derive(Debug, Clone)]
-pub struct HingeDamper {
-    /// The damped body.
-    pub body: usize,
-    /// The other body of a connected damper.
-    pub other: Option<usize>,
-    /// β (N m s/rad).
-    pub damping: f64,
-}
 
 /// A system of rigid coils.
 #[derive(Debug, Clone)]
 pub struct RigidSystem {
     /// Bodies.
     pub bodies: Vec<Body>,
-    /// Tethers.
-    pub tethers: Vec<Tether>,
-    /// Torsion springs.
-    pub springs: Vec<HingeSpring>,
-    /// Hinge dampers.
-    pub dampers: Vec<HingeDamper>,
+    /// The attachments, in the order they act: tethers, then torsion springs, then hinge
+    /// dampers.
+    pub attachments: Vec<Attachment>,
     /// Force law between coils.
     pub law: ForceLaw,
     /// Length scale R of the error norm and of the steady-state test (m).
@@ -254,56 +35,6 @@ pub struct RigidSystem {
     pub tolerance: f64,
     /// Largest step (s).
     pub dt_max: f64,
-}
-
-/// State of one body. Unused fields stay zero.
-#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
-pub struct BodyState {
-    /// Reference point (m), free bodies.
-    pub c: [f64; 3],
-    /// Its velocity (m/s).
-    pub v: [f64; 3],
-    /// Orientation, unit quaternion (w, x, y, z), free bodies.
-    pub q: [f64; 4],
-    /// Spin angular momentum about the reference point, world axes (kg m²/s).
-    pub spin: [f64; 3],
-    /// Hinge angle (rad).
-    pub theta: f64,
-    /// Hinge rate (rad/s).
-    pub theta_dot: f64,
-}
-
-impl BodyState {
-    /// The state at t = 0 in the reference pose: velocity `v` (m/s; along the axis for a
-    /// slider) and angular velocity `w` (rad/s) of a free body, angle `theta` (rad) and rate
-    /// `theta_dot` (rad/s) of a hinged one, at rest for a fixed one.
-    pub fn initial(b: &Body, v: Vec3, w: Vec3, theta: f64, theta_dot: f64) -> BodyState {
-        let mut s = BodyState {
-            c: [0.0; 3],
-            v: [0.0; 3],
-            q: [1.0, 0.0, 0.0, 0.0],
-            spin: [0.0; 3],
-            theta: 0.0,
-            theta_dot: 0.0,
-        };
-        match b.joint {
-            Joint::Free => {
-                s.c = b.rho0.into();
-                s.v = v.into();
-                s.spin = (b.inertia_local * w).into();
-            }
-            Joint::Hinge { .. } => {
-                s.theta = theta;
-                s.theta_dot = theta_dot;
-            }
-            Joint::Slider { axis } => {
-                s.c = b.rho0.into();
-                s.v = (axis * v.dot(&axis)).into();
-            }
-            Joint::Fixed => s.c = b.rho0.into(),
-        }
-        s
-    }
 }
 
 /// State of the system.
@@ -332,37 +63,6 @@ pub struct RigidState {
     pub accel_mean: Vec<f64>,
 }
 
-/// Pose of a body: reference point, rotation, and their rates.
-#[derive(Debug, Clone, Copy)]
-pub struct Pose {
-    /// Reference point (m).
-    pub rho: Vec3,
-    /// Rotation from the reference pose.
-    pub rot: UnitQuaternion<f64>,
-    /// Velocity of the reference point (m/s).
-    pub vel: Vec3,
-    /// Angular velocity, world axes (rad/s).
-    pub omega: Vec3,
-}
-
-impl Pose {
-    /// World position of a point given in the reference pose relative to the reference point.
-    pub fn point(&self, local: &Vec3) -> Vec3 {
-        self.rho + self.rot * local
-    }
-    /// Velocity (m/s) of the body point at world position `p`.
-    pub fn velocity(&self, p: &Vec3) -> Vec3 {
-        self.vel + self.omega.cross(&(p - self.rho))
-    }
-}
-
-/// Generalised loads on one body: force and moment about its reference point.
-#[derive(Debug, Clone, Copy, Default)]
-pub(crate) struct Load {
-    pub(crate) f: Vec3,
-    pub(crate) tau: Vec3,
-}
-
 /// Forces evaluated at one configuration.
 pub(crate) struct Eval {
     pub(crate) loads: Vec<Load>,
@@ -385,36 +85,28 @@ pub struct RigidEnergy {
     pub spring_j: f64,
 }
 
-/// Force (N) and moment about the body's reference point (N m).
-pub type Wrench = (Vec3, Vec3);
-
-/// Relative speeds below this (m/s) count as zero in the seed's `sign(V)`.
-const SIGN_ZERO_M_S: f64 = 1e-9;
-
-/// Component signs of `v`, zero for a component below [`SIGN_ZERO_M_S`].
-pub(crate) fn sign3(v: &Vec3) -> Vec3 {
-    v.map(|x| {
-        if x > SIGN_ZERO_M_S {
-            1.0
-        } else if x < -SIGN_ZERO_M_S {
-            -1.0
-        } else {
-            0.0
-        }
-    })
-}
-
-/// The unit quaternion of a `[w, x, y, z]` array (normalised).
-pub(crate) fn quat(q: &[f64; 4]) -> UnitQuaternion<f64> {
-    UnitQuaternion::new_normalize(Quaternion::new(q[0], q[1], q[2], q[3]))
-}
-
-/// `[w, x, y, z]` of a unit quaternion.
-pub(crate) fn quat_arr(q: &UnitQuaternion<f64>) -> [f64; 4] {
-    [q.w, q.i, q.j, q.k]
-}
-
 impl RigidSystem {
+    /// The tethers, in order (tether k's slack/taut mode is `RigidState::taut[k]`).
+    pub fn tethers(&self) -> impl Iterator<Item = &Tether> + '_ {
+        self.attachments.iter().filter_map(|a| match a {
+            Attachment::Tether(t) => Some(t),
+            _ => None,
+        })
+    }
+
+    /// The number of tethers.
+    pub fn tether_count(&self) -> usize {
+        self.tethers().count()
+    }
+
+    /// The torsion springs, in order.
+    pub fn springs(&self) -> impl Iterator<Item = &HingeSpring> + '_ {
+        self.attachments.iter().filter_map(|a| match a {
+            Attachment::Spring(s) => Some(s),
+            _ => None,
+        })
+    }
+
     /// Number of generalised coordinates.
     pub fn dofs(&self) -> usize {
         self.bodies.iter().map(|b| b.dofs()).sum()
@@ -488,7 +180,7 @@ impl RigidSystem {
             // short: the predictor error of a first step from rest is zero whatever its length
             dt: self.dt_max.min(1e-4),
             bodies,
-            taut: vec![false; self.tethers.len()],
+            taut: vec![false; self.tether_count()],
             accel: vec![0.0; self.dofs()],
             seed_signs: Vec::new(),
             h_last: 0.0,
@@ -554,21 +246,6 @@ impl RigidSystem {
     /// World centroid of body `i`'s coil (m).
     pub fn centroid(&self, i: usize, pose: &Pose) -> Vec3 {
         pose.point(&self.bodies[i].centroid_local)
-    }
-
-    /// Tether length (m) and its rate (m/s).
-    pub(crate) fn tether_geometry(
-        &self,
-        t: &Tether,
-        poses: &[Pose],
-    ) -> (f64, f64, Vec3, Vec3, Vec3) {
-        let pa = poses[t.a].point(&t.pa);
-        let pb = poses[t.b].point(&t.pb);
-        let d = pb - pa;
-        let l = d.norm();
-        let u = if l > 0.0 { d / l } else { Vec3::z() };
-        let vrel = poses[t.b].velocity(&pb) - poses[t.a].velocity(&pa);
-        (l, vrel.dot(&u), u, pa, pb)
     }
 
     /// Magnetic loads on every body (force, moment about its reference point).
@@ -638,54 +315,23 @@ impl RigidSystem {
     ) -> Eval {
         let mut loads = vec![Load::default(); self.bodies.len()];
         self.magnetic(poses, &mut loads);
+        let cfg = Config {
+            bodies: &self.bodies,
+            poses,
+            thetas,
+            rates,
+        };
         let mut diss = 0.0;
-        let mut tensions = vec![0.0; self.tethers.len()];
-        for (k, t) in self.tethers.iter().enumerate() {
-            if !taut[k] {
-                continue;
+        let mut tensions = Vec::with_capacity(taut.len());
+        for a in &self.attachments {
+            let k = tensions.len();
+            let is_tether = matches!(a, Attachment::Tether(_));
+            let sign = signs.and_then(|v| v.get(k)).copied().filter(|_| is_tether);
+            let (d, tension) = a.apply(&cfg, is_tether && taut[k], sign, &mut loads);
+            diss += d;
+            if is_tether {
+                tensions.push(tension);
             }
-            let (l, ldot, u, pa, pb) = self.tether_geometry(t, poses);
-            let vrel = poses[t.b].velocity(&pb) - poses[t.a].velocity(&pa);
-            let damp = match t.model {
-                TetherDamping::Dashpot => t.damping_kg_s * ldot,
-                TetherDamping::Seed => {
-                    let s = match signs.and_then(|v| v.get(k)) {
-                        Some(f) => Vec3::from(*f),
-                        None => sign3(&vrel),
-                    };
-                    t.damping_kg_s * vrel.norm() * s.dot(&u) / 3f64.sqrt()
-                }
-            };
-            let tension = t.stiffness_n_m * (l - t.length_m) + damp;
-            tensions[k] = tension;
-            diss += damp * ldot;
-            let fb = -u * tension;
-            loads[t.b].f += fb;
-            loads[t.b].tau += (pb - poses[t.b].rho).cross(&fb);
-            loads[t.a].f -= fb;
-            loads[t.a].tau -= (pa - poses[t.a].rho).cross(&fb);
-        }
-        for s in &self.springs {
-            let m = s.stiffness_n_m_rad * (thetas[s.b] - thetas[s.a] - s.natural_rad);
-            if let Joint::Hinge { axis, .. } = self.bodies[s.b].joint {
-                loads[s.b].tau -= axis * m;
-            }
-            if let Joint::Hinge { axis, .. } = self.bodies[s.a].joint {
-                loads[s.a].tau += axis * m;
-            }
-        }
-        for d in &self.dampers {
-            let rel = rates[d.body] - d.other.map_or(0.0, |o| rates[o]);
-            if let Joint::Hinge { axis, .. } = self.bodies[d.body].joint {
-                loads[d.body].tau -= axis * (d.damping * rel);
-            }
-            diss += d.damping
-                * rel
-                * if d.other.is_some() {
-                    rates[d.body]
-                } else {
-                    rel
-                };
         }
         Eval {
             loads,
@@ -836,15 +482,19 @@ impl RigidSystem {
                 Joint::Fixed => {}
             }
         }
-        for t in &self.tethers {
-            let g = self.tether_geometry(t, &poses).0 - t.length_m;
-            if g > 0.0 {
-                e.tether_j += 0.5 * t.stiffness_n_m * g * g;
+        let (thetas, rates) = Self::angles(st);
+        let cfg = Config {
+            bodies: &self.bodies,
+            poses: &poses,
+            thetas: &thetas,
+            rates: &rates,
+        };
+        for a in &self.attachments {
+            match a {
+                Attachment::Tether(_) => e.tether_j += a.energy(&cfg),
+                Attachment::Spring(_) => e.spring_j += a.energy(&cfg),
+                Attachment::Damper(_) => {}
             }
-        }
-        for s in &self.springs {
-            let d = st.bodies[s.b].theta - st.bodies[s.a].theta - s.natural_rad;
-            e.spring_j += 0.5 * s.stiffness_n_m_rad * d * d;
         }
         e
     }
@@ -908,10 +558,9 @@ impl RigidSystem {
         let poses = self.poses(st);
         let (th, rates) = Self::angles(st);
         let e = self.eval(&poses, &st.taut, &th, &rates, None);
-        self.tethers
-            .iter()
+        self.tethers()
             .zip(&e.tensions)
-            .map(|(t, &tn)| (tn, self.tether_geometry(t, &poses).0))
+            .map(|(t, &tn)| (tn, t.geometry(&poses).0))
             .collect()
     }
 
