@@ -23,7 +23,7 @@ use crate::geometry::rigid_motion::{deformation_speed_of, remove_rigid};
 use crate::integrate::rigid::Lu;
 use crate::linalg::kkt::KktSolver;
 use crate::linalg::tridiagonal::solve_cyclic_tridiagonal;
-use crate::mechanics::{shape_damp, Mechanics};
+use crate::mechanics::{shape_damp, At, Jacobian, Mechanics};
 use crate::system::flexible::{to_a, to_v, ExpandModel, State};
 use crate::system::rigid::Wrench;
 use crate::Vec3;
@@ -119,10 +119,10 @@ struct Midpoint {
     lam: Vec<f64>,
     /// End positions (m).
     x1: Vec<Vec3>,
-    /// Bending and contact forces at the midpoint (N).
+    /// The conservative force terms (bending, contact) at the midpoint (N).
     fint: Vec<Vec3>,
-    /// Damping force `D v̄` at the midpoint (N).
-    dv: Vec<Vec3>,
+    /// The dissipative ones, the viscosity `−D(x̄) v̄` (N).
+    fd: Vec<Vec3>,
     /// Newton iterations.
     iters: usize,
 }
@@ -172,13 +172,14 @@ impl ExpandModel {
     /// The Newton matrix of the implicit stage,
     /// `[M + h/2 D + h²/4 (K_b + K_σ), Gᵀ; G, −4α/h²]` at `x` (the step's start; `G` along the
     /// segments of `x_rows`), as triplets:
-    /// `D` the damping (its blocks `damping`), `K_b` the Gauss-Newton bending Hessian and `K_σ` the geometric stiffness of the tensions
+    /// `D` the force terms' damping blocks `damping`, `K` their stiffness blocks `stiffness`
+    /// (the Gauss-Newton bending Hessian) and `K_σ` the geometric stiffness of the tensions
     /// `sigma`, `G` the segment rows, `α` the compliances. The pattern does not change in a run.
     fn newton_matrix(
         &self,
         x: &[Vec3],
         x_rows: &[Vec3],
-        damping: &Blocks,
+        (damping, stiffness): (&Blocks, &[crate::mechanics::forces::Blocks]),
         sigma: &[f64],
         h: f64,
     ) -> Vec<Triplet<usize, usize, f64>> {
@@ -186,7 +187,9 @@ impl ExpandModel {
         let mut t = Vec::with_capacity(9 * 29 * n + 13 * n);
         push_mass(&mut t, &self.mech.mass);
         push_blocks(&mut t, damping, 0.5 * h);
-        push_blocks(&mut t, &self.mech.bending_hessian(x), 0.25 * h * h);
+        for k in stiffness {
+            push_blocks(&mut t, k, 0.25 * h * h);
+        }
         push_blocks(&mut t, &self.mech.geometric_blocks(x, sigma), 0.25 * h * h);
         let dirs = Mechanics::directions(x_rows);
         for (j, (e, al)) in dirs.iter().zip(&self.mech.compliance).enumerate() {
@@ -303,6 +306,7 @@ impl ExpandModel {
     ) -> std::result::Result<Option<Midpoint>, StepFail> {
         let n = x0.len();
         let m = &self.mech.mass;
+        let terms = self.mech.terms();
         let alpha = &self.mech.compliance;
         let c0 = self.mech.constraint(x0);
         let mut vb = vb0;
@@ -339,21 +343,34 @@ impl ExpandModel {
                 // moved beyond the reach of the contact candidates
                 return Err(StepFail::Reject("moved beyond the contact candidates"));
             }
-            let (fint, uc) = self.internal_forces(&xm, cands);
-            if !uc.is_finite() {
-                return Err(StepFail::Reject("contact at the midpoint"));
+            // every force term at the midpoint: the conservative ones (contact, bending) into
+            // `fint`, the dissipative ones (the viscosity −D(x̄) v̄) into `fd`; the damping matrix
+            // at the midpoint: its null space is the rigid motions of x̄, and a rotation's mean
+            // velocity is rigid about x̄ (with D(x₀) it is not: a group turning at ω saw a
+            // spurious curvature rate ∝ h ω² κ, a first-order time error growing with N,
+            // docs/expand.md); its small net torque about the midpoint removed: momentum stays
+            // exact
+            let at = At {
+                x: &xm,
+                v: &vb,
+                pairs: Some(cands),
+            };
+            let (mut fint, mut fd) = (vec![Vec3::zeros(); n], vec![Vec3::zeros(); n]);
+            for term in terms.all() {
+                let f = if term.dissipative() {
+                    &mut fd
+                } else {
+                    &mut fint
+                };
+                if !term.add_force(&at, f) {
+                    return Err(StepFail::Reject("contact at the midpoint"));
+                }
             }
-            // the damping matrix at the midpoint: its null space is the rigid motions of x̄, and
-            // a rotation's mean velocity is rigid about x̄ (with D(x₀) it is not: a group turning
-            // at ω saw a spurious curvature rate ∝ h ω² κ, a first-order time error growing with
-            // N, docs/expand.md); its small net torque about the midpoint removed: momentum
-            // stays exact
-            let mut dv = self.mech.damping_force(&xm, &vb);
-            remove_rigid(&mut dv, &xm, m);
+            remove_rigid(&mut fd, &xm, m);
             let c1 = self.mech.constraint(&x1);
             let mut r = vec![0.0; 4 * n];
             for i in 0..n {
-                let ri = (vb[i] - vp[i]) * m[i] - (fint[i] - dv[i]) * (0.5 * h);
+                let ri = (vb[i] - vp[i]) * m[i] - (fint[i] + fd[i]) * (0.5 * h);
                 for c in 0..3 {
                     r[3 * i + c] = ri[c];
                 }
@@ -388,7 +405,7 @@ impl ExpandModel {
                     lam: lam.clone(),
                     x1,
                     fint,
-                    dv,
+                    fd,
                     iters: it,
                 });
                 break;
@@ -539,14 +556,14 @@ impl ExpandModel {
                 lam,
                 mut x1,
                 fint,
-                dv,
+                fd,
                 ..
             },
             cands,
         ) = self.implicit_stage(st, ws, &x0, &vp, h)?;
         self.exact_momentum(&x0, &vp, &mut vb, &mut x1, h);
         let v1: Vec<Vec3> = (0..n).map(|i| vb[i] * 2.0 - vp[i]).collect();
-        let work_internal = self.stage_books(&x0, &x1, &vb, (&fint, &dv), h, &mut dissipated);
+        let work_internal = self.stage_books(&x0, &x1, &vb, (&fint, &fd), h, &mut dissipated);
         self.end_checks(st, &x1, &cands, &bodies.0, h)?;
         let second = self.second_half(
             st,
@@ -676,8 +693,15 @@ impl ExpandModel {
                 // midpoint (the damping at x₀ here, against D(x̄) in the residual, mistook the
                 // quintuples' rotation for deformation and stalled the chord iteration)
                 let xp: Vec<Vec3> = (0..n).map(|i| x0[i] + vp[i] * (0.5 * h)).collect();
-                let damping = self.mech.damping_blocks(&self.mech.quintuples(&xp));
-                let jac = self.newton_matrix(x0, &xp, &damping, &st.tension, h);
+                let (mut damping, mut stiffness) = (Vec::new(), Vec::new());
+                for term in self.mech.terms().all() {
+                    match term.jacobian(if term.dissipative() { &xp } else { x0 }) {
+                        Jacobian::Damping(b) => damping.extend(b),
+                        Jacobian::Stiffness(b) => stiffness.push(b),
+                        Jacobian::None => {}
+                    }
+                }
+                let jac = self.newton_matrix(x0, &xp, (&damping, &stiffness), &st.tension, h);
                 Self::factorize(&mut ws.kkt_kick, n, &jac).map_err(fatal)?;
                 if self.mech.damping > 0.0 {
                     self.factorize_viscous(damping, h, ws)?;
@@ -730,7 +754,8 @@ impl ExpandModel {
         }
     }
 
-    /// The stage's books: the energy the bending viscosity (`h v̄·D v̄`) and Kelvin-Voigt
+    /// The stage's books: the energy the dissipative force terms (`−h v̄·F_d`, the viscosity's
+    /// `h v̄·D v̄`) and Kelvin-Voigt
     /// (`σ_d Δℓ = (τ/α)(Δℓ)²/h` per elastic segment) dissipate, added to `dissipated` (J); and
     /// the work of the implicit conservative forces `fint` (bending, contact) at the midpoint
     /// (J).
@@ -739,12 +764,12 @@ impl ExpandModel {
         x0: &[Vec3],
         x1: &[Vec3],
         vb: &[Vec3],
-        (fint, dv): (&[Vec3], &[Vec3]),
+        (fint, fd): (&[Vec3], &[Vec3]),
         h: f64,
         dissipated: &mut f64,
     ) -> f64 {
         let n = x0.len();
-        *dissipated += h * (0..n).map(|i| vb[i].dot(&dv[i])).sum::<f64>();
+        *dissipated += -(h * (0..n).map(|i| vb[i].dot(&fd[i])).sum::<f64>());
         if self.mech.kv_time > 0.0 {
             let (c0, c1) = (self.mech.constraint(x0), self.mech.constraint(x1));
             *dissipated += (0..n)

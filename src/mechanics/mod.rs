@@ -18,9 +18,11 @@
 mod bending;
 mod contact;
 mod damping;
+pub mod forces;
 mod segments;
 
 pub use damping::{shape_damp, Quintuples};
+pub use forces::{At, ForceTerm, Jacobian};
 
 /// Constant parameters of the internal mechanics.
 #[derive(Debug, Clone)]
@@ -277,5 +279,80 @@ mod tests {
             -g
         );
         assert!(f[i].y < 0.0, "the lower run is pushed away from the upper");
+    }
+
+    #[test]
+    fn every_force_term_is_consistent_with_its_energy_and_jacobian() {
+        // through the interface: a conservative term's force is minus the gradient of its
+        // energy (central differences; the bending Hessian has its own test); a dissipative
+        // term's force is −D v from its damping blocks and does negative work
+        // two parallel runs 2.5a apart (the contact barrier acts) joined by two corners (bending)
+        let (mut m, _) = mech(40, 0.3);
+        let a = m.wire_radius;
+        let mut x: Vec<Vec3> = (0..20)
+            .map(|k| Vec3::new(0.01 * k as f64, 0.0, 0.0))
+            .collect();
+        x.extend(
+            (0..20)
+                .rev()
+                .map(|k| Vec3::new(0.01 * k as f64 + 0.003, 2.5 * a, 0.0001 * k as f64)),
+        );
+        let n = x.len();
+        let far = 10;
+        m.rest = (0..n).map(|j| (x[(j + 1) % n] - x[j]).norm()).collect();
+        let v: Vec<Vec3> = (0..n)
+            .map(|i| Vec3::new((i as f64).sin(), 0.3, (0.7 * i as f64).cos()))
+            .collect();
+        let at = |x: &[Vec3]| -> Vec<Vec3> { x.to_vec() };
+        let terms = m.terms();
+        let mut names = Vec::new();
+        for term in terms.all() {
+            names.push(term.name());
+            let here = At {
+                x: &x,
+                v: &v,
+                pairs: None,
+            };
+            let mut f = vec![Vec3::zeros(); n];
+            assert!(term.add_force(&here, &mut f), "{}", term.name());
+            if term.dissipative() {
+                assert_eq!(term.energy(&here), 0.0);
+                let Jacobian::Damping(d) = term.jacobian(&x) else {
+                    panic!("{}: a dissipative term has damping blocks", term.name())
+                };
+                let mut dv = vec![Vec3::zeros(); n];
+                for (r, c, b) in &d {
+                    dv[*r] += b * v[*c];
+                }
+                let scale = dv.iter().map(|a| a.norm()).fold(0.0, f64::max);
+                for i in 0..n {
+                    assert!((f[i] + dv[i]).norm() <= 1e-12 * scale, "{}", term.name());
+                }
+                let power: f64 = f.iter().zip(&v).map(|(f, v)| f.dot(v)).sum();
+                assert!(power < 0.0, "{}: power {power}", term.name());
+                continue;
+            }
+            let e = 1e-7;
+            let fmax = f.iter().map(|a| a.norm()).fold(0.0, f64::max);
+            assert!(fmax > 0.0, "{}: no force to check", term.name());
+            for i in [0, 19, far] {
+                for c in 0..3 {
+                    let (mut xp, mut xm) = (at(&x), at(&x));
+                    xp[i][c] += e;
+                    xm[i][c] -= e;
+                    let ep = term.energy(&At { x: &xp, ..here });
+                    let em = term.energy(&At { x: &xm, ..here });
+                    let g = (ep - em) / (2.0 * e);
+                    assert!(
+                        (g + f[i][c]).abs() <= 1e-5 * fmax,
+                        "{} node {i} axis {c}: -dU/dx {} vs F {}",
+                        term.name(),
+                        -g,
+                        f[i][c]
+                    );
+                }
+            }
+        }
+        assert_eq!(names, ["contact", "bending", "viscosity"]);
     }
 }

@@ -9,7 +9,8 @@ use crate::geometry::rigid_motion::remove_rigid;
 use crate::magnetics::consistent;
 use crate::magnetics::laws::{CurrentMode, SelfForceModel};
 use crate::magnetics::self_force::{self_force, self_inductance, SelfForceParams};
-use crate::mechanics::Mechanics;
+use crate::mechanics::forces::Bending;
+use crate::mechanics::{At, ForceTerm, Mechanics};
 use crate::system::rigid::Wrench;
 use crate::Vec3;
 
@@ -192,14 +193,6 @@ impl ExpandModel {
         }
     }
 
-    /// The implicit internal forces at `x` (bending + contact, N) and the contact energy (J).
-    pub(crate) fn internal_forces(&self, x: &[Vec3], cands: &[(usize, usize)]) -> (Vec<Vec3>, f64) {
-        let mut f = vec![Vec3::zeros(); x.len()];
-        let uc = self.mech.add_contact_force_among(x, Some(cands), &mut f);
-        self.mech.add_bending_force(x, &mut f);
-        (f, uc)
-    }
-
     /// A state at rest at `x` (m), the rigid coils of a mixed system at `rigid0`.
     pub fn initial_state(
         &self,
@@ -260,7 +253,12 @@ impl ExpandModel {
                 + rigid.kinetic_j;
         // the rigid coils' tethers and torsion springs count as elastic
         let elastic = self.mech.elastic_energy(&x) + rigid.tether_j + rigid.spring_j;
-        let bending = self.mech.bending_energy(&x);
+        let at = At {
+            x: &x,
+            v: &[],
+            pairs: None,
+        };
+        let bending = Bending(&self.mech).energy(&at);
         let magnetic = match self.mode {
             CurrentMode::Constant => 0.5 * st.inductance * st.current * st.current,
             CurrentMode::Persistent => st.flux * st.flux / (2.0 * st.inductance),
