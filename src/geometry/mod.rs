@@ -289,6 +289,45 @@ pub struct Clearance {
     pub segments: (usize, usize),
 }
 
+/// The closest approach between two different closed loops.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct LoopClearance {
+    /// Centre-line distance (m), segment to segment.
+    pub distance_m: f64,
+    /// The two loops (indices into the list given).
+    pub loops: (usize, usize),
+    /// Their segments.
+    pub segments: (usize, usize),
+}
+
+/// The smallest centre-line distance between different closed loops (m), segment to segment
+/// (so two wires that cross between nodes are seen crossing), with the loops and segments that
+/// realise it; `None` for fewer than two loops. Every segment pair of every loop pair: the
+/// loops of rigid coils have tens of nodes.
+pub fn loops_clearance(loops: &[&[Vec3]]) -> Option<LoopClearance> {
+    let mut best: Option<LoopClearance> = None;
+    for a in 0..loops.len() {
+        for b in a + 1..loops.len() {
+            let (la, lb) = (loops[a], loops[b]);
+            for i in 0..la.len() {
+                let (p0, p1) = (la[i], la[(i + 1) % la.len()]);
+                for j in 0..lb.len() {
+                    let (q0, q1) = (lb[j], lb[(j + 1) % lb.len()]);
+                    let d = segment_segment_distance(p0, p1, q0, q1).0;
+                    if best.is_none_or(|c| d < c.distance_m) {
+                        best = Some(LoopClearance {
+                            distance_m: d,
+                            loops: (a, b),
+                            segments: (i, j),
+                        });
+                    }
+                }
+            }
+        }
+    }
+    best
+}
+
 /// A multiply-rotate hasher for the integer cell keys of [`near_pairs`] (std's SipHash was a
 /// fifth of an Expand step).
 #[derive(Default)]

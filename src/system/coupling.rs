@@ -52,27 +52,15 @@ pub fn interactions(
 }
 
 /// The smallest centre-line distance (m) between different coils (the flexible coil's nodes
-/// `flex` and the bodies), with the pair's coil indices (0 = the flexible coil).
+/// `flex` and the bodies), with the pair's coil indices (0 = the flexible coil)
+/// ([`crate::geometry::loops_clearance`]).
 pub fn clearance(flex: &[Vec3], sys: &RigidSystem, st: &RigidState) -> (f64, usize, usize) {
-    let mut loops = vec![flex.to_vec()];
-    loops.extend(node_loops(sys, st));
-    let mut best = (f64::INFINITY, 0, 0);
-    for a in 0..loops.len() {
-        for b in a + 1..loops.len() {
-            let (la, lb) = (&loops[a], &loops[b]);
-            for i in 0..la.len() {
-                let (p0, p1) = (la[i], la[(i + 1) % la.len()]);
-                for j in 0..lb.len() {
-                    let (q0, q1) = (lb[j], lb[(j + 1) % lb.len()]);
-                    let d = crate::geometry::segment_segment_distance(p0, p1, q0, q1).0;
-                    if d < best.0 {
-                        best = (d, a, b);
-                    }
-                }
-            }
-        }
-    }
-    best
+    let bodies = node_loops(sys, st);
+    let mut loops: Vec<&[Vec3]> = vec![flex];
+    loops.extend(bodies.iter().map(|l| l.as_slice()));
+    crate::geometry::loops_clearance(&loops).map_or((f64::INFINITY, 0, 0), |c| {
+        (c.distance_m, c.loops.0, c.loops.1)
+    })
 }
 
 /// Mutual magnetic energy `Σ I_a I_b M_ab` over the pairs of coils (flexible coil first), in J:

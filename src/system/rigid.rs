@@ -564,30 +564,21 @@ impl RigidSystem {
             .collect()
     }
 
-    /// Smallest distance between nodes of different coils (m) and the largest `2a` of the
-    /// pair that realises it.
+    /// Smallest centre-line distance between different coils (m), segment to segment
+    /// ([`crate::geometry::loops_clearance`]), and the largest `2a` of the pair that realises
+    /// it.
     pub fn closest_approach(&self, st: &RigidState) -> Option<(f64, f64)> {
         let poses = self.poses(st);
         let nodes: Vec<Vec<Vec3>> = (0..self.bodies.len())
             .map(|i| self.nodes(i, &poses[i]))
             .collect();
-        let mut best: Option<(f64, f64)> = None;
-        for j in 0..nodes.len() {
-            for i in 0..j {
-                let two_a = 2.0
-                    * self.bodies[i]
-                        .wire_radius_m
-                        .max(self.bodies[j].wire_radius_m);
-                for a in &nodes[i] {
-                    for b in &nodes[j] {
-                        let d = (a - b).norm();
-                        if best.is_none_or(|(bd, _)| d < bd) {
-                            best = Some((d, two_a));
-                        }
-                    }
-                }
-            }
-        }
-        best
+        let loops: Vec<&[Vec3]> = nodes.iter().map(|l| l.as_slice()).collect();
+        crate::geometry::loops_clearance(&loops).map(|c| {
+            let (i, j) = c.loops;
+            let a = self.bodies[i]
+                .wire_radius_m
+                .max(self.bodies[j].wire_radius_m);
+            (c.distance_m, 2.0 * a)
+        })
     }
 }
