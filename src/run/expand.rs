@@ -5,7 +5,7 @@
 //! the steady state (seed §4.3.2.1) and the deployment time, and the typed summary.
 
 use super::driver::{End, Layout, Output, Restart, Simulation, Status};
-use super::steady::RingDown;
+use super::steady::WindowTest;
 use crate::error::Result;
 use crate::geometry::rigid_motion::speed_against_rigid_fit;
 use crate::geometry::{best_fit_radius, min_clearance, Polyline};
@@ -194,19 +194,8 @@ pub struct ExpandBooks {
     pub steps: u64,
     /// Rejected steps.
     pub rejected: u64,
-    /// Whether the steady state has been reached.
-    pub steady: bool,
-    /// Last time at which the steady-state criterion failed (s): the seed's rule read
-    /// literally.
-    pub last_unsteady: f64,
-    /// The deformation speed's running mean square, for the deployment time.
-    pub ring_down: RingDown,
-    /// Last step at which the deformation speed was at or above ε (s).
-    pub last_fast: Option<f64>,
-    /// Outputs of the current quiet period within the steady-state window: (t, velocities).
-    pub window: Vec<(f64, Vec<[f64; 3]>)>,
-    /// The last failed window-mean acceleration test: (output time, `a_mean T²/R`).
-    pub accel_failed: Option<(f64, f64)>,
+    /// The steady-state test.
+    pub steady: WindowTest,
     /// Largest energy-balance error so far.
     pub max_balance: f64,
     /// Smallest clearance so far (m).
@@ -356,72 +345,6 @@ impl ExpandRun<'_> {
             [e.kinetic, e.elastic, e.bending, e.contact, e.magnetic],
         )
     }
-
-    /// The deployment time (s) of a steady run: the last time at which √2 × the deformation
-    /// speed's RMS, weighted by a triangle `steady_hold` wide centred on it, was at or above ε
-    /// ([`crate::run::steady`]), or, when that never was (a coil starting nearly at rest) or
-    /// the hold is zero, the last step at which the speed itself was. The window-mean
-    /// acceleration test decides when the run stops, not this time: sampled at the outputs, it
-    /// moves with the ringing's phase.
-    fn deployment_time(books: &ExpandBooks) -> f64 {
-        let literal = books.last_fast.unwrap_or(books.last_unsteady);
-        books.ring_down.crossing().unwrap_or(literal)
-    }
-
-    /// The steady-state test at an output (seed §4.3.2.1), over a sliding window of
-    /// `steady_hold` seconds: the deformation speed · T/R below ε at every step in the window
-    /// (checked after each step, [`Simulation::after_step`]), and the mean acceleration across
-    /// the window `|v(t) − v(t − hold)| / hold · T²/R` below ε (T = 1 s; the window mean filters
-    /// grid-scale jitter), from the outputs. The deployment time is the start of the first
-    /// window that passes: the last step that was not quiet, or the window's first output if
-    /// the acceleration test failed for earlier windows.
-    fn steady_at_output(&self, st: &State, books: &mut ExpandBooks) {
-        let m = &self.prob.model;
-        let sv = &self.prob.solver;
-        let (r, eps) = (m.radius, sv.steady_eps);
-        let quiet = system_deformation_speed(m, st) / r < eps;
-        if !quiet {
-            books.window.clear();
-            books.last_unsteady = st.t;
-            books.last_fast = Some(st.t);
-            return;
-        }
-        books.window.push((st.t, st.v.clone()));
-        let mut slid = false;
-        while books.window.len() > 1 && st.t - books.window[1].0 >= sv.steady_hold - 1e-12 {
-            books.window.remove(0);
-            slid = true;
-        }
-        let (t0, v0) = &books.window[0];
-        let span = st.t - t0;
-        if span < sv.steady_hold - 1e-12 {
-            return;
-        }
-        let a_mean =
-            st.v.iter()
-                .zip(v0)
-                .map(|(a, b)| (Vec3::from(*a) - Vec3::from(*b)).norm() / span)
-                .fold(0.0, f64::max);
-        let a = a_mean / r;
-        if a < eps {
-            books.steady = true;
-            let first_quiet_output = *t0 - books.last_unsteady <= sv.output_every + 1e-9 && !slid;
-            if !first_quiet_output {
-                // the window that passes first ends where the window-mean acceleration
-                // crosses ε, interpolated between this output and the last one that failed
-                let start = match books.accel_failed {
-                    Some((tf, af)) if af > a && tf < st.t => {
-                        let tc = tf + (st.t - tf) * (af - eps) / (af - a);
-                        tc - span
-                    }
-                    _ => *t0,
-                };
-                books.last_unsteady = start.max(books.last_unsteady);
-            }
-        } else {
-            books.accel_failed = Some((st.t, a));
-        }
-    }
 }
 
 impl Simulation for ExpandRun<'_> {
@@ -453,12 +376,7 @@ impl Simulation for ExpandRun<'_> {
             work_j: 0.0,
             steps: 0,
             rejected: 0,
-            steady: false,
-            last_unsteady: 0.0,
-            ring_down: RingDown::new(self.prob.solver.steady_hold),
-            last_fast: None,
-            window: Vec::new(),
-            accel_failed: None,
+            steady: WindowTest::new(self.prob.solver.steady_hold),
             max_balance: 0.0,
             min_clearance: f64::MAX,
             peak_curvature: 0.0,
@@ -516,16 +434,10 @@ impl Simulation for ExpandRun<'_> {
         books: &mut ExpandBooks,
     ) -> std::result::Result<(), String> {
         let m = &self.prob.model;
-        let eps = self.prob.solver.steady_eps;
         let speed = system_deformation_speed(m, st) / m.radius;
-        books.ring_down.push(st.t, speed, eps);
-        if speed >= eps {
-            // the quiet period restarts: the deployment time is resolved to the step
-            books.window.clear();
-            books.last_unsteady = st.t;
-            books.accel_failed = None;
-            books.last_fast = Some(st.t);
-        }
+        books
+            .steady
+            .after_step(st.t, speed, self.prob.solver.steady_eps);
         Ok(())
     }
 
@@ -575,7 +487,10 @@ impl Simulation for ExpandRun<'_> {
                 .collect();
             tables.push(rows);
         }
-        self.steady_at_output(st, books);
+        let sv = &self.prob.solver;
+        let speed = system_deformation_speed(m, st) / m.radius;
+        let test = (sv.steady_eps, sv.steady_hold, sv.output_every, m.radius);
+        books.steady.at_output(st.t, speed, &st.v, test);
         books.max_balance = books.max_balance.max(d.energy_balance_error_rel);
         books.min_clearance = books.min_clearance.min(d.min_clearance_m.min(f64::MAX));
         books.peak_curvature = books.peak_curvature.max(d.peak_curvature_per_m);
@@ -598,7 +513,7 @@ impl Simulation for ExpandRun<'_> {
     }
 
     fn done(&self, books: &ExpandBooks) -> bool {
-        books.steady
+        books.steady.steady
     }
 
     fn summary(
@@ -609,7 +524,7 @@ impl Simulation for ExpandRun<'_> {
         end: &End,
     ) -> ExpandSummary {
         let m = &self.prob.model;
-        let steady = books.steady;
+        let steady = books.steady.steady;
         let mixed = !m.rigid.bodies.is_empty();
         let tethers =
             (mixed && m.rigid.tether_count() != 0).then(|| m.rigid.tethers_now(&st.rigid));
@@ -641,8 +556,8 @@ impl Simulation for ExpandRun<'_> {
             status: end.status,
             message: end.message.clone(),
             steady,
-            deployment_time_s: steady.then(|| Self::deployment_time(books)),
-            deployment_time_last_exceedance_s: steady.then_some(books.last_unsteady),
+            deployment_time_s: steady.then(|| books.steady.deployment_time()),
+            deployment_time_last_exceedance_s: steady.then_some(books.steady.last_unsteady),
             t_end_s: st.t,
             steps: books.steps,
             rejected_steps: books.rejected,

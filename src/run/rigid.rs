@@ -5,6 +5,7 @@
 //! checkpoint), the energy balance, and the deployment time by the seed's criterion (§4.3.2.1).
 
 use super::driver::{End, Layout, Output, Simulation, Status};
+use super::steady::SeedTest;
 use crate::error::Result;
 use crate::magnetics::laws::ForceLaw;
 use crate::scenario::build::RigidProblem;
@@ -93,12 +94,8 @@ pub struct RigidBooks {
     pub rejected: u64,
     /// Slack/taut events located.
     pub events: u64,
-    /// Whether the steady state has been reached.
-    pub steady: bool,
-    /// Last time the steady-state test failed (s).
-    pub last_unsteady: f64,
-    /// The steady-state measure `max(v, a)/ε − 1` after the last step.
-    pub last_g: f64,
+    /// The seed's steady-state test.
+    pub steady: SeedTest,
     /// Peak centre distance (m).
     pub peak_separation: f64,
     /// Peak hinge angle (rad).
@@ -267,9 +264,7 @@ impl Simulation for RigidRun<'_> {
             steps: 0,
             rejected: 0,
             events: 0,
-            steady: false,
-            last_unsteady: 0.0,
-            last_g: 0.0,
+            steady: SeedTest::default(),
             peak_separation: separation(sys, &st),
             peak_angle: if self.unfold() { hinge_angle(&st) } else { 0.0 },
             separation_time: None,
@@ -320,22 +315,10 @@ impl Simulation for RigidRun<'_> {
     ) -> std::result::Result<(), String> {
         let sys = &self.prob.system;
         let sv = &self.prob.solver;
-        // g = max(v, a)/ε − 1 changes sign where the criterion starts to hold; the deployment
-        // time is that crossing, interpolated linearly within the step
-        let (v, a) = steady_measures(self.prob, next);
-        let g = v.max(a) / sv.steady_eps - 1.0;
-        if g > 0.0 {
-            books.last_unsteady = next.t;
-        } else {
-            if books.last_g > 0.0 && books.last_unsteady == prev.t {
-                let f = books.last_g / (books.last_g - g);
-                books.last_unsteady = prev.t + f.clamp(0.0, 1.0) * (next.t - prev.t);
-            }
-            if next.t - books.last_unsteady >= sv.steady_hold {
-                books.steady = true;
-            }
-        }
-        books.last_g = g;
+        let measures = steady_measures(self.prob, next);
+        books
+            .steady
+            .after_step((prev.t, next.t), measures, sv.steady_eps, sv.steady_hold);
         let sep = separation(sys, next);
         if let (Some(stop_at), None) = (sv.stop_separation, books.separation_time) {
             if sep >= stop_at {
@@ -427,7 +410,7 @@ impl Simulation for RigidRun<'_> {
     }
 
     fn done(&self, books: &RigidBooks) -> bool {
-        books.steady || books.separation_time.is_some()
+        books.steady.steady || books.separation_time.is_some()
     }
 
     fn summary(
@@ -466,8 +449,8 @@ impl Simulation for RigidRun<'_> {
             mode: mode.into(),
             status: end.status,
             message: end.message.clone(),
-            steady: books.steady,
-            deployment_time_s: books.steady.then_some(books.last_unsteady),
+            steady: books.steady.steady,
+            deployment_time_s: books.steady.deployment_time(),
             steady_eps: self.prob.solver.steady_eps,
             steady_hold_s: self.prob.solver.steady_hold,
             t_end_s: st.t,

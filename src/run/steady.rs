@@ -19,7 +19,11 @@
 //! a monotone decay it is the time `s` falls to about ε/√2. `r` is an integral of the data, so
 //! the time is continuous in them. Every window that ends after the last step above ε lies in
 //! the quiet window, so the crossing is known once the run has been quiet for τ: when it stops.
+//!
+//! The two steady-state tests are here too: the flexible coil's window test ([`WindowTest`])
+//! and the seed's per-step test of rigid coils ([`SeedTest`]).
 
+use crate::Vec3;
 use serde::{Deserialize, Serialize};
 
 /// Running integrals of `s²` of a sampled signal and the last downward crossing of ε by `r(c)`.
@@ -120,6 +124,159 @@ impl RingDown {
     /// it now.
     pub fn crossing(&self) -> Option<f64> {
         self.crossing
+    }
+}
+
+/// The steady-state test of a flexible coil (seed §4.3.2.1), over a sliding window of
+/// `hold` seconds: the deformation speed (× T/R) below ε at every step in the window
+/// ([`WindowTest::after_step`]), and the mean acceleration across the window
+/// `|v(t) − v(t − hold)| / hold` (× T²/R) below ε (T = 1 s; the window mean filters grid-scale
+/// jitter), from the outputs ([`WindowTest::at_output`]). The literal deployment time is the
+/// start of the first window that passes: the last step that was not quiet, or the window's
+/// first output if the acceleration test failed for earlier windows; [`WindowTest::deployment_time`]
+/// takes the ring-down crossing ([`RingDown`]) instead.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct WindowTest {
+    /// Whether the steady state has been reached.
+    pub steady: bool,
+    /// Last time at which the criterion failed (s): the seed's rule read literally.
+    pub last_unsteady: f64,
+    /// The deformation speed's running mean square, for the deployment time.
+    pub ring_down: RingDown,
+    /// Last step at which the deformation speed was at or above ε (s).
+    pub last_fast: Option<f64>,
+    /// Outputs of the current quiet period within the window: (t, velocities).
+    pub window: Vec<(f64, Vec<[f64; 3]>)>,
+    /// The last failed window-mean acceleration test: (output time, `a_mean T²/R`).
+    pub accel_failed: Option<(f64, f64)>,
+}
+
+impl WindowTest {
+    /// A test holding for `hold` seconds (s).
+    pub fn new(hold: f64) -> Self {
+        WindowTest {
+            steady: false,
+            last_unsteady: 0.0,
+            ring_down: RingDown::new(hold),
+            last_fast: None,
+            window: Vec::new(),
+            accel_failed: None,
+        }
+    }
+
+    /// After a step to `t` (s) at deformation speed `speed` (× T/R): a step at or above `eps`
+    /// restarts the quiet period (the deployment time is resolved to the step).
+    pub fn after_step(&mut self, t: f64, speed: f64, eps: f64) {
+        self.ring_down.push(t, speed, eps);
+        if speed >= eps {
+            self.window.clear();
+            self.last_unsteady = t;
+            self.accel_failed = None;
+            self.last_fast = Some(t);
+        }
+    }
+
+    /// At an output at `t` (s) with deformation speed `speed` (× T/R) and node velocities `v`
+    /// (m/s): the window-mean acceleration test over `hold` (s), accelerations in units of
+    /// `r` (m) / T², outputs every `every` (s).
+    pub fn at_output(
+        &mut self,
+        t: f64,
+        speed: f64,
+        v: &[[f64; 3]],
+        (eps, hold, every, r): (f64, f64, f64, f64),
+    ) {
+        if speed >= eps {
+            self.window.clear();
+            self.last_unsteady = t;
+            self.last_fast = Some(t);
+            return;
+        }
+        self.window.push((t, v.to_vec()));
+        let mut slid = false;
+        while self.window.len() > 1 && t - self.window[1].0 >= hold - 1e-12 {
+            self.window.remove(0);
+            slid = true;
+        }
+        let (t0, v0) = &self.window[0];
+        let span = t - t0;
+        if span < hold - 1e-12 {
+            return;
+        }
+        let a_mean = v
+            .iter()
+            .zip(v0)
+            .map(|(a, b)| (Vec3::from(*a) - Vec3::from(*b)).norm() / span)
+            .fold(0.0, f64::max);
+        let a = a_mean / r;
+        if a < eps {
+            self.steady = true;
+            let first_quiet_output = *t0 - self.last_unsteady <= every + 1e-9 && !slid;
+            if !first_quiet_output {
+                // the window that passes first ends where the window-mean acceleration
+                // crosses ε, interpolated between this output and the last one that failed
+                let start = match self.accel_failed {
+                    Some((tf, af)) if af > a && tf < t => {
+                        let tc = tf + (t - tf) * (af - eps) / (af - a);
+                        tc - span
+                    }
+                    _ => *t0,
+                };
+                self.last_unsteady = start.max(self.last_unsteady);
+            }
+        } else {
+            self.accel_failed = Some((t, a));
+        }
+    }
+
+    /// The deployment time (s) of a steady run: the last time at which √2 × the deformation
+    /// speed's RMS, weighted by a triangle `hold` wide centred on it, was at or above ε
+    /// ([`RingDown`]), or, when that never was (a coil starting nearly at rest) or the hold is
+    /// zero, the last step at which the speed itself was. The window-mean acceleration test
+    /// decides when the run stops, not this time: sampled at the outputs, it moves with the
+    /// ringing's phase.
+    pub fn deployment_time(&self) -> f64 {
+        let literal = self.last_fast.unwrap_or(self.last_unsteady);
+        self.ring_down.crossing().unwrap_or(literal)
+    }
+}
+
+/// The seed's steady-state test of rigid coils (§4.3.2.1) at every accepted step: the largest
+/// relative speed and acceleration (seed units) below ε for `hold` seconds. The deployment time
+/// is the last time it failed, the crossing of `g = max(v, a)/ε − 1` interpolated linearly within
+/// the step.
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+pub struct SeedTest {
+    /// Whether the steady state has been reached.
+    pub steady: bool,
+    /// Last time the test failed (s).
+    pub last_unsteady: f64,
+    /// `max(v, a)/ε − 1` after the last step.
+    pub last_g: f64,
+}
+
+impl SeedTest {
+    /// After a step from `t0` to `t1` (s) whose end has measures `(v, a)`: the test at `eps`
+    /// held for `hold` (s).
+    pub fn after_step(&mut self, (t0, t1): (f64, f64), (v, a): (f64, f64), eps: f64, hold: f64) {
+        let g = v.max(a) / eps - 1.0;
+        if g > 0.0 {
+            self.last_unsteady = t1;
+        } else {
+            if self.last_g > 0.0 && self.last_unsteady == t0 {
+                let f = self.last_g / (self.last_g - g);
+                self.last_unsteady = t0 + f.clamp(0.0, 1.0) * (t1 - t0);
+            }
+            if t1 - self.last_unsteady >= hold {
+                self.steady = true;
+            }
+        }
+        self.last_g = g;
+    }
+
+    /// The deployment time (s), when steady.
+    pub fn deployment_time(&self) -> Option<f64> {
+        self.steady.then_some(self.last_unsteady)
     }
 }
 
