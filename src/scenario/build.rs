@@ -527,6 +527,90 @@ pub(crate) fn chain_tethers(
     Ok(out)
 }
 
+/// Unfold's two coils on hinged panels (seed §3.2.2): each coil in its panel's plane at
+/// `hinge.arm` from the hinge (the y axis), the panels' inertia added about it, opening from
+/// `initial_angle_deg` symmetrically or with panel 0 held (`start`); a torsion spring on the
+/// angle between them and the hinge dampers. The bodies, their initial angles (rad) and the
+/// attachments.
+#[allow(clippy::type_complexity)]
+fn hinged_panels(
+    scen: &Scenario,
+    coils: &[Coil],
+    path: &Path,
+) -> Result<(Vec<Body>, Vec<f64>, Vec<Attachment>)> {
+    let h = scen.hinge.clone().unwrap_or_default();
+    check_hinge(&h, path)?;
+    let axis = Vec3::new(0.0, -1.0, 0.0);
+    let deg = std::f64::consts::PI / 180.0;
+    let init = h.initial_angle_deg * deg;
+    let asym = h.start == HingeStart::Asymmetric;
+    let theta = if asym {
+        vec![0.0, init]
+    } else {
+        vec![-0.5 * init, 0.5 * init]
+    };
+    let mut bodies = Vec::new();
+    for (i, c) in coils.iter().enumerate() {
+        let s = &c.spec;
+        if s.center != [0.0; 3]
+            || Vec3::from(s.normal).normalize() != Vec3::z()
+            || s.motion != Motion::Free
+        {
+            return Err(scen_err(
+                path,
+                format!(
+                    "`coil[{i}].center`/`normal`/`motion`: not used with mode = \"unfold\" \
+                     (the hinge places each coil in its panel at `hinge.arm`); remove them"
+                ),
+            ));
+        }
+        let m = coil_mass(scen, i, c.geometry.perimeter(), path)?;
+        // reference pose (angle 0): panel along +x in the xy plane, coil centre at arm
+        let nodes: Vec<Vec3> = c
+            .geometry
+            .nodes()
+            .iter()
+            .map(|p| p + Vec3::new(h.arm, 0.0, 0.0))
+            .collect();
+        let joint = if asym && i == 0 {
+            Joint::Fixed
+        } else {
+            Joint::Hinge {
+                pivot: Vec3::zeros(),
+                axis,
+            }
+        };
+        let extra = h.panel_mass * h.panel_length * h.panel_length / 3.0;
+        bodies.push(Body::new(
+            &c.name,
+            &nodes,
+            c.current_eff_a,
+            c.quadrature,
+            c.wire_radius_m,
+            m,
+            extra,
+            joint,
+        )?);
+    }
+    let mut attachments = vec![Attachment::Spring(HingeSpring {
+        a: 0,
+        b: 1,
+        stiffness_n_m_rad: h.stiffness,
+        natural_rad: h.natural_angle_deg * deg,
+    })];
+    let connected = h.damping_model == HingeDampingModel::Connected;
+    for (i, b) in bodies.iter().enumerate() {
+        if matches!(b.joint, Joint::Hinge { .. }) {
+            attachments.push(Attachment::Damper(HingeDamper {
+                body: i,
+                other: connected.then_some(1 - i),
+                damping: h.damping,
+            }));
+        }
+    }
+    Ok((bodies, theta, attachments))
+}
+
 /// Build the rigid problem of a scenario (`path` names it in messages).
 pub fn build_rigid(scen: &Scenario, path: &Path) -> Result<RigidProblem> {
     let mode = scen.mode;
@@ -575,9 +659,7 @@ pub fn build_rigid(scen: &Scenario, path: &Path) -> Result<RigidProblem> {
         ));
     }
     let mut bodies = Vec::new();
-    let mut tethers = Vec::new();
-    let mut springs = Vec::new();
-    let mut dampers = Vec::new();
+    let mut attachments = Vec::new();
     let mut theta = vec![0.0; coils.len()];
     let mut velocity = vec![Vec3::zeros(); coils.len()];
     let mut omega = vec![Vec3::zeros(); coils.len()];
@@ -593,90 +675,22 @@ pub fn build_rigid(scen: &Scenario, path: &Path) -> Result<RigidProblem> {
             }
             if mode == Mode::Separate {
                 let pairs: Vec<(usize, usize)> = (0..coils.len() - 1).map(|i| (i, i + 1)).collect();
-                tethers = chain_tethers(scen, &coils, &bodies, &pairs, path)?;
+                attachments = chain_tethers(scen, &coils, &bodies, &pairs, path)?
+                    .into_iter()
+                    .map(Attachment::Tether)
+                    .collect();
             }
         }
         Mode::Unfold => {
-            let h = scen.hinge.clone().unwrap_or_default();
-            check_hinge(&h, path)?;
-            let axis = Vec3::new(0.0, -1.0, 0.0);
-            let deg = std::f64::consts::PI / 180.0;
-            let init = h.initial_angle_deg * deg;
-            let asym = h.start == HingeStart::Asymmetric;
-            theta = if asym {
-                vec![0.0, init]
-            } else {
-                vec![-0.5 * init, 0.5 * init]
-            };
-            for (i, c) in coils.iter().enumerate() {
-                let s = &c.spec;
-                if s.center != [0.0; 3]
-                    || Vec3::from(s.normal).normalize() != Vec3::z()
-                    || s.motion != Motion::Free
-                {
-                    return Err(scen_err(
-                        path,
-                        format!(
-                            "`coil[{i}].center`/`normal`/`motion`: not used with mode = \"unfold\" \
-                             (the hinge places each coil in its panel at `hinge.arm`); remove them"
-                        ),
-                    ));
-                }
-                let m = coil_mass(scen, i, c.geometry.perimeter(), path)?;
-                // reference pose (angle 0): panel along +x in the xy plane, coil centre at arm
-                let nodes: Vec<Vec3> = c
-                    .geometry
-                    .nodes()
-                    .iter()
-                    .map(|p| p + Vec3::new(h.arm, 0.0, 0.0))
-                    .collect();
-                let joint = if asym && i == 0 {
-                    Joint::Fixed
-                } else {
-                    Joint::Hinge {
-                        pivot: Vec3::zeros(),
-                        axis,
-                    }
-                };
-                let extra = h.panel_mass * h.panel_length * h.panel_length / 3.0;
-                bodies.push(Body::new(
-                    &c.name,
-                    &nodes,
-                    c.current_eff_a,
-                    c.quadrature,
-                    c.wire_radius_m,
-                    m,
-                    extra,
-                    joint,
-                )?);
-            }
-            springs.push(HingeSpring {
-                a: 0,
-                b: 1,
-                stiffness_n_m_rad: h.stiffness,
-                natural_rad: h.natural_angle_deg * deg,
-            });
-            let connected = h.damping_model == HingeDampingModel::Connected;
-            for (i, b) in bodies.iter().enumerate() {
-                if matches!(b.joint, Joint::Hinge { .. }) {
-                    dampers.push(HingeDamper {
-                        body: i,
-                        other: connected.then_some(1 - i),
-                        damping: h.damping,
-                    });
-                }
-            }
+            let panels = hinged_panels(scen, &coils, path)?;
+            (bodies, theta) = (panels.0, panels.1);
+            attachments = panels.2;
         }
         Mode::Expand => unreachable!("checked above"),
     }
     let system = RigidSystem {
         bodies,
-        attachments: tethers
-            .into_iter()
-            .map(Attachment::Tether)
-            .chain(springs.into_iter().map(Attachment::Spring))
-            .chain(dampers.into_iter().map(Attachment::Damper))
-            .collect(),
+        attachments,
         law: scen.force_law,
         length_scale_m: radius,
         tolerance: solver.tolerance,
