@@ -1,4 +1,4 @@
-//! Rigid-mode benchmark: the seed's baselines integrated with no output (`run_rigid::simulate`).
+//! Rigid-mode benchmark: the seed's baselines integrated with no output (`run::rigid::simulate`).
 //!
 //! Run with `cargo bench --bench rigid` (< 1 min). Targets (issue 4): Separate baseline, 17
 //! nodes, 400 s simulated, under 0.2 s; Unfold baseline, 600 s, under 0.2 s. The early stop at
