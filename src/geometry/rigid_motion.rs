@@ -84,8 +84,19 @@ pub fn rigid_basis<const D: usize>(p: &[Vec3]) -> Vec<nalgebra::SVector<f64, D>>
 
 /// `u − P u` for the velocities `u` of the points `p`, `P` the orthogonal projector on their rigid
 /// motions ([`rigid_projector`]), by the least-squares rigid fit: `V = mean u`,
-/// `J ω = Σ r_k × (u_k − V)` with `J = Σ (|r_k|² I − r_k r_kᵀ)` about the centroid (a
-/// pseudo-inverse below 1e-12 of the largest eigenvalue, as for collinear points).
+/// `J ω = Σ r_k × (u_k − V)` with `J = Σ (|r_k|² I − r_k r_kᵀ)` about the centroid. When `J` is
+/// near-singular (nearly collinear points, `det J ≤ 1e-9 (tr J)³`) the projection is taken on
+/// the Gram-Schmidt basis of [`rigid_basis`] instead ([`rigid_residual_basis`]), the very
+/// projector of the Newton matrix's damping blocks.
+///
+/// Why not an eigen-decomposition of `J` there (as before issue 21): nalgebra's
+/// `symmetric_eigen` returned a wrong decomposition (reconstruction error 27% of `‖J‖`, the
+/// smallest eigenvector 11° off the chord) for the inertia of a nearly straight planar
+/// quintuple, whose two large eigenvalues are equal to 4e-12 relative and whose small one is
+/// 4e-9 of them (compare dimforge/nalgebra#1109). Divided by that small eigenvalue, the error
+/// made `ω` ~1e6 rad/s: the damping force of a straightening run of wire was ~1e7 N instead of
+/// ~10 N, not even dissipative (`v·D v < 0`), and disagreed with the Newton matrix. That is
+/// what broke the flower folds where their lobes pull straight (issue 21).
 pub fn rigid_residual<const K: usize>(p: &[Vec3; K], u: &[Vec3; K]) -> [Vec3; K] {
     let c = p.iter().sum::<Vec3>() / K as f64;
     let vm = u.iter().sum::<Vec3>() / K as f64;
@@ -98,22 +109,62 @@ pub fn rigid_residual<const K: usize>(p: &[Vec3; K], u: &[Vec3; K]) -> [Vec3; K]
     }
     let tr = j.trace();
     let det = j.determinant();
-    let om = if tr > 0.0 && det > 1e-9 * tr * tr * tr {
-        j.try_inverse().map_or(Vec3::zeros(), |ji| ji * tau)
-    } else {
-        let eig = j.symmetric_eigen();
-        let lmax = eig.eigenvalues.amax();
-        let mut om = Vec3::zeros();
-        for k in 0..3 {
-            let l = eig.eigenvalues[k];
-            if l > 1e-12 * lmax {
-                let e = eig.eigenvectors.column(k);
-                om += e * (e.dot(&tau) / l);
+    if !(tr > 0.0 && det > 1e-9 * tr * tr * tr) {
+        return rigid_residual_basis(p, u);
+    }
+    let om = j.try_inverse().map_or(Vec3::zeros(), |ji| ji * tau);
+    std::array::from_fn(|k| u[k] - vm - om.cross(&(p[k] - c)))
+}
+
+/// `u − P u` with `P` built from the orthonormal rigid basis of the points `p`: the same
+/// candidate fields, order and drop threshold as [`rigid_basis`] (translations, then rotations
+/// about the centroid scaled by the largest distance from it; modified Gram-Schmidt twice; a
+/// field kept when above 1e-9 of its length), so that it equals [`rigid_projector`]'s to
+/// round-off, for any `K` and any (collinear, coincident) points. Exactly an orthogonal
+/// projection: `u·(u − P u) = |u − P u|² ≥ 0`.
+pub fn rigid_residual_basis<const K: usize>(p: &[Vec3; K], u: &[Vec3; K]) -> [Vec3; K] {
+    let c = p.iter().sum::<Vec3>() / K as f64;
+    let scale = p
+        .iter()
+        .map(|q| (q - c).norm())
+        .fold(0.0, f64::max)
+        .max(1e-300);
+    let dot =
+        |a: &[Vec3; K], b: &[Vec3; K]| -> f64 { a.iter().zip(b).map(|(x, y)| x.dot(y)).sum() };
+    let mut basis: Vec<[Vec3; K]> = Vec::with_capacity(6);
+    let mut push = |v: [Vec3; K]| {
+        let mut w = v;
+        for _ in 0..2 {
+            for b in basis.iter() {
+                let d = dot(b, &w);
+                for (wk, bk) in w.iter_mut().zip(b) {
+                    *wk -= bk * d;
+                }
             }
         }
-        om
+        let nw = dot(&w, &w).sqrt();
+        if nw > 1e-9 * dot(&v, &v).sqrt().max(1e-300) {
+            basis.push(w.map(|x| x / nw));
+        }
     };
-    std::array::from_fn(|k| u[k] - vm - om.cross(&(p[k] - c)))
+    for axis in 0..3 {
+        let mut e = Vec3::zeros();
+        e[axis] = 1.0;
+        push([e; K]);
+    }
+    for axis in 0..3 {
+        let mut om = Vec3::zeros();
+        om[axis] = 1.0;
+        push(std::array::from_fn(|k| om.cross(&(p[k] - c)) / scale));
+    }
+    let mut r = *u;
+    for b in &basis {
+        let d = dot(b, u);
+        for (rk, bk) in r.iter_mut().zip(b) {
+            *rk -= bk * d;
+        }
+    }
+    r
 }
 
 /// The `3K x 3K` orthogonal projector onto the rigid velocity fields of `K` points
@@ -171,5 +222,90 @@ pub(crate) mod tests {
         let net: Vec3 = f.iter().sum();
         let tq: Vec3 = x.iter().zip(&f).map(|(x, f)| x.cross(f)).sum();
         assert!(net.norm() < 1e-13 && tq.norm() < 1e-13, "{net} {tq}");
+    }
+
+    #[test]
+    fn rigid_residual_of_a_nearly_straight_quintuple_is_its_projection() {
+        // positions and velocities of the quintuple whose damping force broke the 8-lobe flower
+        // at t = 0.8114 s (issue 21): nearly collinear in z = 0 (det J = 4e-9 of (tr J)³),
+        // where an eigen-decomposition of J returned ω ~ 1e6 rad/s and u·(u − Pu) < 0
+        let p = [
+            [
+                4.924548272374096,
+                -0.49072341491745286,
+                -2.6238360368965787e-8,
+            ],
+            [
+                4.925061633727763,
+                -0.4753913087311852,
+                1.4794697934567761e-8,
+            ],
+            [4.925573813181922, -0.46005917145791997, 5.80238189563048e-8],
+            [
+                4.926084338191853,
+                -0.4447269885456163,
+                1.1218984652561707e-7,
+            ],
+            [4.926592589485374, -0.429394740906056, 1.7969836195566634e-7],
+        ]
+        .map(Vec3::from);
+        let u = [
+            [
+                -5.42116592571169,
+                -0.036957670720007246,
+                -9.543839263792862e-5,
+            ],
+            [-5.5337159441164, -0.03318918457290155, -9.44771796700406e-5],
+            [
+                -5.640551647934832,
+                -0.029620272321878447,
+                -9.629654601792825e-5,
+            ],
+            [
+                -5.741483814965774,
+                -0.02625947268831589,
+                -8.042445692290926e-5,
+            ],
+            [
+                -5.836367242586606,
+                -0.023114165874163727,
+                -5.306776687651151e-5,
+            ],
+        ]
+        .map(Vec3::from);
+        let r = rigid_residual(&p, &u);
+        // the residual of the orthogonal projector of the Newton matrix's damping blocks
+        let proj = rigid_projector::<15>(&p);
+        let uv =
+            nalgebra::SVector::<f64, 15>::from_iterator(u.iter().flat_map(|v| v.iter().copied()));
+        let want = uv - proj * uv;
+        let scale = uv.norm();
+        for k in 0..5 {
+            for c in 0..3 {
+                assert!(
+                    (r[k][c] - want[3 * k + c]).abs() < 1e-9 * scale,
+                    "{k} {c}: {} vs {}",
+                    r[k][c],
+                    want[3 * k + c]
+                );
+            }
+        }
+        // a projection: dissipative, u·(u − Pu) = |u − Pu|², and no larger than u
+        let q: f64 = (0..5).map(|k| u[k].dot(&r[k])).sum();
+        let rr: f64 = (0..5).map(|k| r[k].norm_squared()).sum();
+        assert!(
+            q >= 0.0 && (q - rr).abs() <= 1e-9 * scale * scale,
+            "{q} {rr}"
+        );
+        assert!(rr.sqrt() <= scale, "{rr}");
+        // exactly collinear points too (the rotation about the line is not a motion)
+        let line = std::array::from_fn::<Vec3, 5, _>(|k| Vec3::new(0.01 * k as f64, 0.0, 0.0));
+        let r = rigid_residual(&line, &u);
+        let q: f64 = (0..5).map(|k| u[k].dot(&r[k])).sum();
+        let rr: f64 = (0..5).map(|k| r[k].norm_squared()).sum();
+        assert!(
+            q >= 0.0 && (q - rr).abs() <= 1e-9 * scale * scale,
+            "{q} {rr}"
+        );
     }
 }
