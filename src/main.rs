@@ -517,6 +517,12 @@ fn cmd_run(
             s.wall_s,
         ),
     }
+    // a finished run can still be suspect (energy balance far above the time stepping's)
+    if let hoop::run::Summary::Expand(s) = &outcome.summary {
+        for w in &s.warnings {
+            eprintln!("warning: {w}");
+        }
+    }
     match outcome.status {
         hoop::run::Status::Finished => Ok(ExitCode::SUCCESS),
         hoop::run::Status::Interrupted => {

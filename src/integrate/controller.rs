@@ -6,9 +6,13 @@ use crate::error::{HoopError, Result};
 /// What an accepted step did, for the run's books (the state itself keeps no totals).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct StepStats {
-    /// Energy dissipated over the step (J): the flexible coil's damping and the rigid coils'
-    /// dampers.
+    /// Energy dissipated over the step (J): the flexible coil's damping (shape damping, bending
+    /// viscosity, Kelvin-Voigt, the viscous end velocity; each non-negative) and the rigid
+    /// coils' dampers.
     pub dissipated_j: f64,
+    /// Kinetic energy the constraint impulses removed (J): the velocity projection onto the
+    /// inextensible lengths, the inelastic (Carnot) loss of a taut snap; non-negative.
+    pub impulse_j: f64,
     /// Work of the flexible coil's explicit forces over the step, by the trapezoidal rule (J):
     /// the integrator-only energy balance.
     pub work_j: f64,

@@ -65,12 +65,14 @@ impl Workspace {
 }
 
 /// A step attempt's end state, the magnetic forces there (the flexible coil's, N, and the
-/// rigid coils' wrenches), the energy dissipated (J) and the explicit forces' work (J).
+/// rigid coils' wrenches), the energy dissipated (J), the constraint impulses' loss (J) and the
+/// explicit forces' work (J).
 struct Trial {
     state: State,
     f1: Vec<Vec3>,
     fb1: Vec<Wrench>,
     dissipated: f64,
+    impulse: f64,
     work: f64,
 }
 
@@ -91,7 +93,8 @@ struct FirstHalf {
 
 /// What the last stage of a step leaves: the end velocities (m/s), the magnetic forces at the
 /// end (N, and the rigid coils' wrenches), the current (A) and inductance (H) there, the rigid
-/// coils' end state, their kicks' work (J) and error estimate (relative to R).
+/// coils' end state, their kicks' work (J) and error estimate (relative to R), the work their
+/// dampers dissipated in the stage (J), and the constraint impulses' loss (J).
 struct SecondHalf {
     v1: Vec<Vec3>,
     f1: Vec<Vec3>,
@@ -101,6 +104,31 @@ struct SecondHalf {
     bodies: crate::system::rigid::RigidState,
     body_work: f64,
     body_err: f64,
+    body_diss: f64,
+    impulse: f64,
+}
+
+/// A loss `x` (J) of one sub-step, non-negative in exact arithmetic, for a loss counter: a
+/// round-off negative (within `1e-9 × scale`, `scale` the energy it was computed from, J)
+/// counts as zero, so the counters never decrease; beyond that it is a sub-step that adds
+/// energy, a bug: debug builds stop, release builds reject the step (`what` names the
+/// sub-step). Before issue 21 the losses were summed with their signs, and a damping force that
+/// was not dissipative drove `dissipated_j` from 373 J to −1.1e4 J in one output.
+fn booked_loss(x: f64, scale: f64, what: &'static str) -> std::result::Result<f64, StepFail> {
+    if x >= 0.0 {
+        return Ok(x);
+    }
+    let allowed = 1e-9 * scale.abs() + 1e-300;
+    debug_assert!(
+        x >= -allowed,
+        "{what} added {:e} J (of {scale:e} J): a loss must not be negative",
+        -x
+    );
+    if x >= -allowed {
+        Ok(0.0)
+    } else {
+        Err(StepFail::Reject(what))
+    }
 }
 
 /// The kinetic energy `Σ ½ m_i |v_i|²` (J).
@@ -152,6 +180,7 @@ impl ExpandModel {
             f1,
             fb1,
             dissipated,
+            impulse,
             work,
         } = done.state;
         new.dt = done.next_h.min(self.dt_max);
@@ -163,6 +192,7 @@ impl ExpandModel {
         ws.b_cons = Some(fb1);
         Ok(StepStats {
             dissipated_j: dissipated,
+            impulse_j: impulse,
             work_j: work,
             rejected: done.rejected,
             event: done.event,
@@ -233,11 +263,14 @@ impl ExpandModel {
     /// Remove the velocity along the inextensible segments, `G(x) v = 0`, by the M-orthogonal
     /// projection `v ← v − M⁻¹Gᵀμ`, `(G M⁻¹ Gᵀ) μ = G v` (cyclic tridiagonal, O(N)); the
     /// corrections are equal and opposite along each segment, so momentum and angular momentum
-    /// are unchanged. Only when every segment is inextensible.
-    fn project_velocity(&self, x: &[Vec3], v: &mut [Vec3]) {
+    /// are unchanged. Only when every segment is inextensible. Its kinetic energy loss is the
+    /// inelastic loss of the impulses `μ`, `½ μᵀ(G M⁻¹ Gᵀ)μ ≥ 0` ([`StepStats::impulse_j`]). A
+    /// failed solve (non-finite `μ`) rejects the step: the velocity would stay off the
+    /// constraints.
+    fn project_velocity(&self, x: &[Vec3], v: &mut [Vec3]) -> std::result::Result<(), StepFail> {
         let n = x.len();
         if n < 3 || self.mech.compliance.iter().any(|&a| a != 0.0) {
-            return;
+            return Ok(());
         }
         let m = &self.mech.mass;
         let e = Mechanics::directions(x);
@@ -245,9 +278,10 @@ impl ExpandModel {
         let b: Vec<f64> = (0..n).map(|j| e[j].dot(&(v[(j + 1) % n] - v[j]))).collect();
         let mu = solve_cyclic_tridiagonal(&lo, &di, &up, &b);
         if mu.iter().any(|x| !x.is_finite()) {
-            return;
+            return Err(StepFail::Reject("velocity projection failed"));
         }
         add_segment_impulses(&e, &mu, m, v);
+        Ok(())
     }
 
     /// Move the end positions `y` onto the inextensible lengths along fixed segment directions
@@ -496,8 +530,23 @@ impl ExpandModel {
         let p2w = apply(&pw)?;
         let mut imp: Vec<Vec3> = (0..n).map(|i| p2w[i] * m[i]).collect();
         remove_rigid(&mut imp, x1, m);
+        // the correction δ = M⁻¹ imp must not add kinetic energy: `P` is M-symmetric with
+        // eigenvalues in [0, 1), but `KE(v₁ − αδ) − KE(v₁) = −α⟨v₁, δ⟩ + ½α²|δ|²` (M inner
+        // product) has no sign (a decaying mode whose end velocity is below its mean gains
+        // energy when lifted to the mean); applied in full when that is ≤ 0 at α = 1, else
+        // scaled to the minimising α = ⟨v₁, δ⟩/|δ|² (< ½; none when ⟨v₁, δ⟩ ≤ 0), so it only
+        // ever removes kinetic energy, which is dissipated
+        let vd: f64 = (0..n).map(|i| imp[i].dot(&v1[i])).sum();
+        let dd: f64 = (0..n).map(|i| imp[i].norm_squared() / m[i]).sum();
+        let alpha = if 2.0 * vd >= dd {
+            1.0
+        } else if vd > 0.0 {
+            vd / dd
+        } else {
+            0.0
+        };
         for i in 0..n {
-            v1[i] -= imp[i] / m[i];
+            v1[i] -= imp[i] / m[i] * alpha;
         }
         Ok(())
     }
@@ -563,7 +612,7 @@ impl ExpandModel {
         ) = self.implicit_stage(st, ws, &x0, &vp, h)?;
         self.exact_momentum(&x0, &vp, &mut vb, &mut x1, h);
         let v1: Vec<Vec3> = (0..n).map(|i| vb[i] * 2.0 - vp[i]).collect();
-        let work_internal = self.stage_books(&x0, &x1, &vb, (&fint, &fd), h, &mut dissipated);
+        let work_internal = self.stage_books(&x0, &x1, &vb, (&fint, &fd), h, &mut dissipated)?;
         self.end_checks(st, &x1, &cands, &bodies.0, h)?;
         let second = self.second_half(
             st,
@@ -573,6 +622,18 @@ impl ExpandModel {
             (bodies, &fb0),
             h,
             &mut dissipated,
+        )?;
+        // the magnetic force's work by the trapezoidal rule
+        let f1 = &second.f1;
+        let w_mag: f64 = (0..n)
+            .map(|i| 0.5 * (f0[i] + f1[i]).dot(&(x1[i] - x0[i])))
+            .sum::<f64>();
+        self.energy_check(
+            st,
+            (&x0, &v0),
+            (&x1, &second.v1),
+            &second,
+            (dissipated, work_internal + w_mag),
         )?;
         let (err, accel) = self.error_estimate(st, ws, (&x0, &v0), (&x1, &second.v1), h)?;
         // rigid coils: the same predictor, filtered through their stage's Newton matrix
@@ -590,17 +651,13 @@ impl ExpandModel {
         new.accel = accel;
         new.h_last = h;
         new.rigid = second.bodies;
-        let f1 = &second.f1;
-        let work = second.body_work
-            + work_internal
-            + (0..n)
-                .map(|i| 0.5 * (f0[i] + f1[i]).dot(&(x1[i] - x0[i])))
-                .sum::<f64>();
+        let work = second.body_work + work_internal + w_mag;
         let trial = Trial {
             state: new,
             f1: second.f1,
             fb1: second.fb1,
             dissipated,
+            impulse: second.impulse,
             work,
         };
         Ok((trial, err))
@@ -637,7 +694,8 @@ impl ExpandModel {
             .ok_or(StepFail::Reject("rigid stage: Newton did not converge"))?;
         let mut va = v0.to_vec();
         shape_damp(x0, &mut va, m, self.mech.shape_damping * 0.5 * h);
-        let dissipated = kinetic(v0, m) - kinetic(&va, m);
+        let ke0 = kinetic(v0, m);
+        let dissipated = booked_loss(ke0 - kinetic(&va, m), ke0, "shape damping")?;
         let vp: Vec<Vec3> = (0..n).map(|i| va[i] + f0[i] * (0.5 * h / m[i])).collect();
         Ok(FirstHalf {
             f0,
@@ -767,9 +825,15 @@ impl ExpandModel {
         (fint, fd): (&[Vec3], &[Vec3]),
         h: f64,
         dissipated: &mut f64,
-    ) -> f64 {
+    ) -> std::result::Result<f64, StepFail> {
         let n = x0.len();
-        *dissipated += -(h * (0..n).map(|i| vb[i].dot(&fd[i])).sum::<f64>());
+        // the dissipative terms' work over the stage, −h v̄·F_d (the viscosity's h v̄·D(x̄)v̄,
+        // D positive semi-definite)
+        *dissipated += booked_loss(
+            -(h * (0..n).map(|i| vb[i].dot(&fd[i])).sum::<f64>()),
+            h * (0..n).map(|i| vb[i].norm() * fd[i].norm()).sum::<f64>(),
+            "bending viscosity",
+        )?;
         if self.mech.kv_time > 0.0 {
             let (c0, c1) = (self.mech.constraint(x0), self.mech.constraint(x1));
             *dissipated += (0..n)
@@ -777,7 +841,7 @@ impl ExpandModel {
                 .map(|j| self.mech.kv_time / self.mech.compliance[j] * (c1[j] - c0[j]).powi(2) / h)
                 .sum::<f64>();
         }
-        (0..n).map(|i| fint[i].dot(&(x1[i] - x0[i]))).sum()
+        Ok((0..n).map(|i| fint[i].dot(&(x1[i] - x0[i]))).sum())
     }
 
     /// The end position's checks, before any O(N²) work: non-adjacent wire within 2a rejects
@@ -850,13 +914,19 @@ impl ExpandModel {
         for i in 0..n {
             v1[i] += f1[i] * (0.5 * h / m[i]);
         }
+        // the end velocity's corrections, each booked apart: the viscous end velocity and the
+        // shape damping dissipate, the velocity projection is the constraint impulses' loss
         let before = kinetic(&v1, m);
         if self.mech.damping > 0.0 {
             self.viscous_end_velocity((x0, v0), x1, vb, h, ws, &mut v1)?;
         }
-        self.project_velocity(x1, &mut v1);
+        let ke_visc = kinetic(&v1, m);
+        *dissipated += booked_loss(before - ke_visc, before, "viscous end velocity")?;
+        self.project_velocity(x1, &mut v1)?;
+        let ke_proj = kinetic(&v1, m);
+        let impulse = booked_loss(ke_visc - ke_proj, ke_visc, "velocity projection")?;
         shape_damp(x1, &mut v1, m, self.mech.shape_damping * 0.5 * h);
-        *dissipated += before - kinetic(&v1, m);
+        *dissipated += booked_loss(ke_proj - kinetic(&v1, m), ke_proj, "shape damping")?;
         if v1.iter().any(|v| !v.norm().is_finite()) {
             return Err(StepFail::Reject("non-finite velocity"));
         }
@@ -869,7 +939,39 @@ impl ExpandModel {
             bodies: bs,
             body_work,
             body_err,
+            body_diss,
+            impulse,
         })
+    }
+
+    /// The step's own work balance, `ΔKE + ΔU_el + losses − W_forces` (the magnetic force's
+    /// work by the trapezoidal rule, bending and contact at `x̄`; the tensions' work is `−ΔU_el`
+    /// exactly), is the splitting's O(h³) error. A step that creates more than 1e-4 of the
+    /// magnetic energy `½ Φ I` is not dynamics but a broken sub-step, and is retried shorter:
+    /// the position error estimate cannot see it, since a velocity error δv moves the nodes by
+    /// `h δv` only and shorter steps pass it. (A damping force that was not dissipative once
+    /// took steps of 1e-8 s that created 19 J each, issue 21.) Relative to the kinetic energy
+    /// or to the energy exchanged in the step the limit would be unusable: near the end of a
+    /// deployment, at `dt_max`, sound steps create 6% of the kinetic energy.
+    fn energy_check(
+        &self,
+        st: &State,
+        (x0, v0): (&[Vec3], &[Vec3]),
+        (x1, v1): (&[Vec3], &[Vec3]),
+        second: &SecondHalf,
+        (dissipated, work): (f64, f64),
+    ) -> std::result::Result<(), StepFail> {
+        let m = &self.mech.mass;
+        let created = (kinetic(v1, m) - kinetic(v0, m))
+            + (self.mech.elastic_energy(x1) - self.mech.elastic_energy(x0))
+            + (dissipated - second.body_diss)
+            + second.impulse
+            - work;
+        // at constant current Φ I is L₀ I₀², at persistent current L I²
+        if created > 1e-4 * 0.5 * (st.flux * st.current).abs() {
+            return Err(StepFail::Reject("energy created in the step"));
+        }
+        Ok(())
     }
 
     /// The error estimate: the distance from the Taylor predictor with the last step's mean

@@ -265,6 +265,7 @@ impl RigidSystem {
         *st = s1;
         Ok(StepStats {
             dissipated_j,
+            impulse_j: 0.0,
             work_j: 0.0,
             rejected: done.rejected,
             event: done.event,

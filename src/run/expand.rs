@@ -30,7 +30,7 @@ pub const BODY_COLUMNS: [&str; 15] = [
 ];
 
 /// Column names of `timeseries.csv`, units in the names.
-pub const COLUMNS: [&str; 33] = [
+pub const COLUMNS: [&str; 34] = [
     "t",
     "kinetic_j",
     "magnetic_j",
@@ -39,6 +39,7 @@ pub const COLUMNS: [&str; 33] = [
     "contact_j",
     "supply_work_j",
     "dissipated_j",
+    "impulse_loss_j",
     "energy_balance_error_rel",
     "current_a",
     "inductance_h",
@@ -83,9 +84,12 @@ pub struct Diagnostics {
     pub contact_j: f64,
     /// Work done by the supply (J).
     pub supply_work_j: f64,
-    /// Energy dissipated (J).
+    /// Energy dissipated by damping (J), non-decreasing.
     pub dissipated_j: f64,
-    /// |KE + U + W_mag + W_diss − W_supply − E0| / max(released, 1e-3 W_mag0).
+    /// Kinetic energy removed by the constraint impulses, the velocity projection onto the
+    /// inextensible lengths (J), non-decreasing.
+    pub impulse_loss_j: f64,
+    /// |KE + U + W_mag + W_diss + W_impulse − W_supply − E0| / max(released, 1e-3 W_mag0).
     pub energy_balance_error_rel: f64,
     /// Effective current (A).
     pub current_a: f64,
@@ -140,6 +144,7 @@ impl Diagnostics {
             self.contact_j,
             self.supply_work_j,
             self.dissipated_j,
+            self.impulse_loss_j,
             self.energy_balance_error_rel,
             self.current_a,
             self.inductance_h,
@@ -183,8 +188,15 @@ pub struct ExpandBooks {
     /// Work done by the supplies, `I² (L − L₀) + 2 Δ(Σ I_a I_b M_ab)` at constant current
     /// (J), brought up to date at outputs.
     pub supply_work_j: f64,
-    /// Energy dissipated by damping (J).
+    /// Energy dissipated by damping (J): shape damping, bending viscosity, Kelvin-Voigt, the
+    /// viscous end velocity and the rigid coils' dampers. Non-decreasing.
     pub dissipated_j: f64,
+    /// Kinetic energy removed by the velocity projection onto the inextensible lengths (J), the
+    /// inelastic (Carnot) loss of the constraint impulses `−Gᵀμ` at the step ends: a genuine
+    /// impulsive loss when the velocity is incompatible with the lengths (a ring of full length
+    /// given a radial velocity), otherwise the O(h²) drift of `G(x₁) v₁` from zero. Kept apart
+    /// from `dissipated_j`, in the energy balance. Non-decreasing.
+    pub impulse_loss_j: f64,
     /// Work done on the nodes by the explicit forces (magnetic, bending, contact), by the
     /// trapezoidal rule over each step (J): the integrator-only balance
     /// `KE + U_el + W_diss − W_forces = const` isolates time-stepping error from the
@@ -198,6 +210,8 @@ pub struct ExpandBooks {
     pub steady: WindowTest,
     /// Largest energy-balance error so far.
     pub max_balance: f64,
+    /// The output time of `max_balance` (s).
+    pub max_balance_t: f64,
     /// Smallest clearance so far (m).
     pub min_clearance: f64,
     /// Largest curvature so far (1/m).
@@ -221,6 +235,10 @@ pub struct ExpandFinal {
     pub tension_max_n: f64,
     /// Enclosed area (m²).
     pub area_m2: f64,
+    /// Energy dissipated by damping over the run (J).
+    pub dissipated_j: f64,
+    /// Kinetic energy removed by the constraint impulses over the run (J).
+    pub impulse_loss_j: f64,
     /// Tether tensions (N) of a mixed system's rigid coils.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub tether_tension_n: Option<Vec<f64>>,
@@ -300,6 +318,11 @@ pub struct ExpandSummary {
     pub final_state: ExpandFinal,
     /// Largest energy-balance error over the outputs.
     pub energy_balance_error_rel: f64,
+    /// The output time of that largest error (s).
+    pub energy_balance_error_t_s: f64,
+    /// What makes the result suspect though the run finished: an energy balance error above
+    /// [`ENERGY_BALANCE_WARNING`], with its value and time. Empty for a clean run.
+    pub warnings: Vec<String>,
     /// The integrator-only balance at the last output.
     pub work_balance_error_rel: f64,
     /// Smallest clearance between non-adjacent parts (m); none within 10a: null.
@@ -337,7 +360,13 @@ impl ExpandRun<'_> {
     fn totals(&self, st: &State, books: &ExpandBooks, contact: f64) -> (f64, f64, [f64; 5]) {
         let e = self.prob.model.energy(st, contact);
         // with a supply, the magnetic potential energy is −½ L I² (the supply does I² ΔL)
-        let total = e.kinetic + e.elastic + e.bending + e.contact + e.magnetic + books.dissipated_j
+        let total = e.kinetic
+            + e.elastic
+            + e.bending
+            + e.contact
+            + e.magnetic
+            + books.dissipated_j
+            + books.impulse_loss_j
             - books.supply_work_j;
         (
             total,
@@ -373,11 +402,13 @@ impl Simulation for ExpandRun<'_> {
             mutual0_j: st.mutual,
             supply_work_j: 0.0,
             dissipated_j: 0.0,
+            impulse_loss_j: 0.0,
             work_j: 0.0,
             steps: 0,
             rejected: 0,
             steady: WindowTest::new(self.prob.solver.steady_hold),
             max_balance: 0.0,
+            max_balance_t: 0.0,
             min_clearance: f64::MAX,
             peak_curvature: 0.0,
             peak_stress: 0.0,
@@ -423,6 +454,7 @@ impl Simulation for ExpandRun<'_> {
         books.steps += 1;
         books.rejected += s.rejected;
         books.dissipated_j += s.dissipated_j;
+        books.impulse_loss_j += s.impulse_j;
         books.work_j += s.work_j;
         Ok(())
     }
@@ -491,7 +523,10 @@ impl Simulation for ExpandRun<'_> {
         let speed = system_deformation_speed(m, st) / m.radius;
         let test = (sv.steady_eps, sv.steady_hold, sv.output_every, m.radius);
         books.steady.at_output(st.t, speed, &st.v, test);
-        books.max_balance = books.max_balance.max(d.energy_balance_error_rel);
+        if d.energy_balance_error_rel > books.max_balance {
+            books.max_balance = d.energy_balance_error_rel;
+            books.max_balance_t = st.t;
+        }
         books.min_clearance = books.min_clearance.min(d.min_clearance_m.min(f64::MAX));
         books.peak_curvature = books.peak_curvature.max(d.peak_curvature_per_m);
         books.peak_stress = books.peak_stress.max(d.peak_stress_pa);
@@ -572,10 +607,14 @@ impl Simulation for ExpandRun<'_> {
                 tension_mean_n: last.tension_mean_n,
                 tension_max_n: last.tension_max_n,
                 area_m2: last.area_m2,
+                dissipated_j: books.dissipated_j,
+                impulse_loss_j: books.impulse_loss_j,
                 tether_tension_n: tethers.as_ref().map(|t| t.iter().map(|p| p.0).collect()),
                 tether_length_m: tethers.as_ref().map(|t| t.iter().map(|p| p.1).collect()),
             },
             energy_balance_error_rel: books.max_balance,
+            energy_balance_error_t_s: books.max_balance_t,
+            warnings: warnings(books),
             work_balance_error_rel: last.work_balance_error_rel,
             min_clearance_m: (books.min_clearance < f64::MAX).then_some(books.min_clearance),
             wire_radius_m: m.mech.wire_radius,
@@ -610,6 +649,26 @@ impl Simulation for ExpandRun<'_> {
             series: "coil.pvd".into(),
         }
     }
+}
+
+/// The energy balance error above which a run that finishes says so (`warnings` in
+/// summary.json, printed by `hoop run`); a run stops as diverged above 0.5.
+pub const ENERGY_BALANCE_WARNING: f64 = 1e-2;
+
+/// The warnings of a run: each names the quantity, its value and the time. A run may finish
+/// with an energy error far above the time stepping's, and the numbers it reports are then
+/// suspect.
+fn warnings(books: &ExpandBooks) -> Vec<String> {
+    let mut w = Vec::new();
+    if books.max_balance > ENERGY_BALANCE_WARNING {
+        w.push(format!(
+            "energy_balance_error_rel reached {:.3e} at t = {:.6} s (warning level {:.0e}): \
+             the energy is not conserved to the time stepping's accuracy; check the run at a \
+             tighter solver.tolerance",
+            books.max_balance, books.max_balance_t, ENERGY_BALANCE_WARNING
+        ));
+    }
+    w
 }
 
 /// Diagnostics of a state of an Expand run.
@@ -663,7 +722,7 @@ pub fn diagnostics(run: &ExpandRun<'_>, st: &State, books: &ExpandBooks) -> Diag
     mom += p_rigid;
     ang += l_rigid;
     let n = x.len();
-    let mech_now = kinetic + elastic + books.dissipated_j - books.work_j;
+    let mech_now = kinetic + elastic + books.dissipated_j + books.impulse_loss_j - books.work_j;
     let wb = (mech_now - books.energy0_mech_j).abs() / books.work_j.abs().max(1e-3 * e_mag0);
     let lerr = (0..n)
         .map(|j| ((x[(j + 1) % n] - x[j]).norm() / m.mech.rest[j] - 1.0).abs())
@@ -677,6 +736,7 @@ pub fn diagnostics(run: &ExpandRun<'_>, st: &State, books: &ExpandBooks) -> Diag
         contact_j: contact,
         supply_work_j: books.supply_work_j,
         dissipated_j: books.dissipated_j,
+        impulse_loss_j: books.impulse_loss_j,
         energy_balance_error_rel: bal,
         current_a: st.current,
         inductance_h: st.inductance,
