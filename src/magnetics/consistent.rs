@@ -20,7 +20,9 @@
 //! - far pairs: the midpoint rule, `e_i·e_j / √(|m_i − m_j|² + δ²)`;
 //! - between them a quintic blend in `ρ = |m_i − m_j| / h̄` from 4 to 6 mean segment lengths.
 
+use super::fmm::{evaluate, pairs_within, Node, Output, Points, Tree, TreeParams};
 use super::kernel::gauss_legendre_01;
+use super::summation::{SumKind, Summation};
 use crate::{Vec3, MU0};
 use rayon::prelude::*;
 
@@ -311,8 +313,37 @@ fn segment_terms(i: usize, segs: &[Seg], soa: &Soa, delta: f64) -> (f64, Vec3, V
 /// A near pair `(i, j)`, its correction and the gradient (nodes as in [`near_pair`]).
 type Near = (usize, usize, f64, [Vec3; 4]);
 
-/// The near pairs `(i, j)`, `i < j`, with `|m_i − m_j| < ρ1 h̄`, and their corrections.
-fn near_corrections(segs: &[Seg], rules: &Rules, d2: f64) -> Vec<Near> {
+/// The near pairs `(i, j)`, `i < j`, with `|m_i − m_j| < ρ1 h̄`, and their corrections, in
+/// the order `(i, j)` (found by the segment tree: O(N log N), the same pairs as a full scan).
+fn near_corrections(segs: &[Seg], tree: &Tree, rules: &Rules, d2: f64) -> Vec<Near> {
+    let n = segs.len();
+    // ball gap ≤ midpoint distance; the margin keeps the pruning conservative under rounding
+    let reach = |a: &Node, b: &Node| RHO1 * 0.5 * (a.hmax + b.hmax) * (1.0 + 1e-9);
+    let keep = |i: usize, j: usize| {
+        let (si, sj) = (&segs[i], &segs[j]);
+        let hbar = 0.5 * (si.h + sj.h);
+        (si.m - sj.m).norm_squared() < (RHO1 * hbar) * (RHO1 * hbar)
+    };
+    let pairs = pairs_within(tree, &reach, &keep);
+    pairs
+        .par_iter()
+        .map(|&(i, j)| {
+            let adj = if j == i + 1 {
+                1
+            } else if (j + 1) % n == i {
+                -1
+            } else {
+                0
+            };
+            let (p, g) = pair_correction(&segs[i], &segs[j], adj, rules, d2);
+            (i, j, p, g)
+        })
+        .collect()
+}
+
+/// The former O(N²) scan for the near pairs (the reference of [`near_corrections`]).
+#[cfg(test)]
+fn near_corrections_scan(segs: &[Seg], rules: &Rules, d2: f64) -> Vec<Near> {
     let n = segs.len();
     let per: Vec<Vec<Near>> = (0..n)
         .into_par_iter()
@@ -340,19 +371,46 @@ fn near_corrections(segs: &[Seg], rules: &Rules, d2: f64) -> Vec<Near> {
     per.into_iter().flatten().collect()
 }
 
+/// The segment tree of a polygon: bounding points the segment ends, lengths `h`.
+fn segment_tree(segs: &[Seg], leaf: usize) -> Tree {
+    let bound = |k: usize, f: &mut dyn FnMut(Vec3)| {
+        f(segs[k].a);
+        f(segs[k].b);
+    };
+    let h = |k: usize| segs[k].h;
+    Tree::build(segs.len(), leaf, &bound, &h)
+}
+
 /// The discrete self-inductance `L_h` (H) of the closed polygon `x` (m) for wire radius
-/// `wire_radius_m`, and its gradient `∂L_h/∂x_k` (H/m).
+/// `wire_radius_m`, and its gradient `∂L_h/∂x_k` (H/m). Direct summation (as
+/// [`inductance_gradient_with`] with [`Summation::Direct`]).
 pub fn inductance_gradient(x: &[Vec3], wire_radius_m: f64) -> (f64, Vec<Vec3>) {
+    inductance_gradient_with(x, wire_radius_m, &Summation::Direct)
+}
+
+/// [`inductance_gradient`] with a choice of summation for the far (midpoint-rule) pairs: the
+/// tree evaluates `Φ_i = Σ_{j≠i} e_j K(m_i − m_j)` and `∇Φ_i` to the tolerance; the near pairs'
+/// corrections are exact in every case.
+pub fn inductance_gradient_with(
+    x: &[Vec3],
+    wire_radius_m: f64,
+    sum: &Summation,
+) -> (f64, Vec<Vec3>) {
     let n = x.len();
     let delta = regularisation_length(wire_radius_m);
     let segs = segments(x);
     let rules = Rules::new();
     let soa = Soa::new(&segs);
-    let per: Vec<(f64, Vec3, Vec3)> = (0..n)
-        .into_par_iter()
-        .map(|i| segment_terms(i, &segs, &soa, delta))
-        .collect();
-    let near = near_corrections(&segs, &rules, delta * delta);
+    let prm = sum.resolve(SumKind::Consistent, n, n);
+    let tree = segment_tree(&segs, prm.map_or(32, |p| p.leaf));
+    let per: Vec<(f64, Vec3, Vec3)> = match prm {
+        None => (0..n)
+            .into_par_iter()
+            .map(|i| segment_terms(i, &segs, &soa, delta))
+            .collect(),
+        Some(prm) => tree_terms(&segs, &soa, &tree, delta, &prm),
+    };
+    let near = near_corrections(&segs, &tree, &rules, delta * delta);
     let c = MU0 / (4.0 * std::f64::consts::PI);
     let mut grad = vec![Vec3::zeros(); n];
     let mut total = 0.0;
@@ -371,6 +429,84 @@ pub fn inductance_gradient(x: &[Vec3], wire_radius_m: f64) -> (f64, Vec<Vec3>) {
         grad[(j + 1) % n] += g[3] * (2.0 * c);
     }
     (c * total, grad)
+}
+
+/// [`segment_terms`] for every segment with the midpoint rule's far pairs from the tree.
+fn tree_terms(
+    segs: &[Seg],
+    soa: &Soa,
+    tree: &Tree,
+    delta: f64,
+    prm: &TreeParams,
+) -> Vec<(f64, Vec3, Vec3)> {
+    let n = segs.len();
+    let d2 = delta * delta;
+    let mids: Vec<Vec3> = segs.iter().map(|s| s.m).collect();
+    let q: Vec<Vec3> = segs.iter().map(|s| s.e).collect();
+    let off: Vec<usize> = (0..=n).collect();
+    let src = Points {
+        pts: &mids,
+        q: &q,
+        off: &off,
+    };
+    let (far, near) = evaluate(
+        tree,
+        tree,
+        &src,
+        &mids,
+        &off,
+        d2,
+        prm,
+        Output::Full,
+        &|_, _| true,
+    );
+    let per_leaf: Vec<Vec<(f64, Vec3, Vec3)>> = near
+        .par_iter()
+        .map(|nl| {
+            let tn = &tree.nodes[nl.target];
+            (tn.lo..tn.hi)
+                .map(|i| {
+                    let si = &segs[i];
+                    let (mut s, mut a, mut k) = (0.0, Vec3::zeros(), Vec3::zeros());
+                    for r in &nl.ranges {
+                        // the segment itself is not a far pair
+                        for rr in [
+                            r.start..i.clamp(r.start, r.end),
+                            (i + 1).clamp(r.start, r.end)..r.end,
+                        ] {
+                            if rr.start < rr.end {
+                                let (s1, a1, k1) = far_sums(si, soa, rr, d2);
+                                s += s1;
+                                a += a1;
+                                k += k1;
+                            }
+                        }
+                    }
+                    let f = &far[12 * i..12 * i + 12];
+                    let phi = Vec3::new(f[0], f[1], f[2]);
+                    // a_c = Σ e_i·e_j k³ d_c = −Σ_d e_i,d ∂_c Φ_d
+                    let e = si.e;
+                    let ga = Vec3::new(
+                        -(e.x * f[3] + e.y * f[4] + e.z * f[5]),
+                        -(e.x * f[6] + e.y * f[7] + e.z * f[8]),
+                        -(e.x * f[9] + e.y * f[10] + e.z * f[11]),
+                    );
+                    s += e.dot(&phi);
+                    a += ga;
+                    k += phi;
+                    let (ps, dps) = self_term(si.h, delta);
+                    let gk = a * -0.5;
+                    (
+                        ps + s,
+                        -si.u * dps + (gk - k) * 2.0,
+                        si.u * dps + (gk + k) * 2.0,
+                    )
+                })
+                .collect()
+        })
+        .collect();
+    // the leaves' near lists are in element order
+    per_leaf.into_iter().flatten().collect()
 }
 
 #[cfg(test)]
@@ -410,6 +546,29 @@ mod tests {
         let rows = crate::validate::consistent(&[], &[]);
         assert_eq!(rows.len(), 1);
         assert!(rows[0].pass, "{:?}", rows[0]);
+    }
+
+    #[test]
+    fn tree_finds_the_near_pairs_of_the_full_scan() {
+        // a wavy 3-D curve with uneven spacing and a tight fold
+        let mut x: Vec<Vec3> = (0..700)
+            .map(|i| {
+                let t = std::f64::consts::TAU * (i as f64 + 0.3 * (i as f64 * 0.37).sin()) / 700.0;
+                Vec3::new(t.cos(), 0.3 * t.sin(), 0.1 * (4.0 * t).sin())
+            })
+            .collect();
+        x.iter_mut().for_each(|p| p.y *= 0.05);
+        let segs = segments(&x);
+        let rules = Rules::new();
+        let d2 = 1e-6;
+        let a = near_corrections_scan(&segs, &rules, d2);
+        for leaf in [1usize, 7, 32] {
+            let b = near_corrections(&segs, &segment_tree(&segs, leaf), &rules, d2);
+            assert_eq!(a.len(), b.len());
+            for (p, q) in a.iter().zip(&b) {
+                assert_eq!((p.0, p.1, p.2.to_bits()), (q.0, q.1, q.2.to_bits()));
+            }
+        }
     }
 
     #[test]

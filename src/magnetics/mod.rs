@@ -6,10 +6,14 @@
 //! - [`consistent`]: the energy-consistent self-force, the exact gradient of a discrete inductance.
 //! - [`dipole`]: point-dipole force and torque (seed §3.4.1, §3.4.5).
 //! - [`exact`]: closed-form references (elliptic integrals, on-axis field, hoop tension).
+//! - [`summation`]: direct or tree summation of the O(N²) sums ([`fmm`]: the tree code).
 
 pub mod consistent;
 pub mod dipole;
 pub mod exact;
+pub mod fmm;
 pub mod kernel;
 pub mod mutual;
 pub mod self_force;
+pub mod summation;
+pub(crate) mod tree_sums;

@@ -22,7 +22,10 @@
 //! neighbours on each side are skipped, the rest summed as filaments. It does not converge
 //! (the log term drifts by ln 2 per doubling of N); it is kept for comparison.
 
+use super::fmm::Output;
 use super::kernel::{gauss_legendre_01, SegmentSoA};
+use super::summation::{SumKind, Summation};
+use super::tree_sums::{segment_sum, SelfWindow};
 use crate::geometry::spline::PeriodicSpline;
 use crate::geometry::Polyline;
 use crate::{Vec3, MU0};
@@ -93,11 +96,19 @@ impl SelfForceParams {
     }
 }
 
-/// Self-force on each node (N), in newtons.
+/// Self-force on each node (N), in newtons. Direct summation (as [`self_force_with`] with
+/// [`Summation::Direct`]).
 pub fn self_force(coil: &Polyline, p: &SelfForceParams) -> Vec<Vec3> {
+    self_force_with(coil, p, &Summation::Direct)
+}
+
+/// [`self_force`] with a choice of summation for the far field (the segments outside the near
+/// window): the tree evaluates it to the tolerance; the near window (spline quadrature) is the
+/// same in every case.
+pub fn self_force_with(coil: &Polyline, p: &SelfForceParams, sum: &Summation) -> Vec<Vec3> {
     match p.exclusion {
-        Exclusion::Cutoff => cutoff_force(coil, p),
-        Exclusion::Neighbours(k) => neighbour_force(coil, p, k),
+        Exclusion::Cutoff => cutoff_force(coil, p, sum),
+        Exclusion::Neighbours(k) => neighbour_force(coil, p, k, sum),
     }
 }
 
@@ -211,20 +222,55 @@ impl Window {
     }
 }
 
-fn cutoff_force(coil: &Polyline, p: &SelfForceParams) -> Vec<Vec3> {
+fn cutoff_force(coil: &Polyline, p: &SelfForceParams, sum: &Summation) -> Vec<Vec3> {
     let n = coil.len();
     let l = p.cutoff_m();
     let win = Window::new(coil, l, p.near_pieces, p.near_order);
     let soa = SegmentSoA::new(coil.nodes(), p.wire_radius_m);
     let (gx, gw) = gauss_legendre_01(p.order);
     let scale = MU0 / (4.0 * std::f64::consts::PI) * p.current_a * p.current_a;
+    let order = gx.len();
+    // the far field of every target point by the tree, when chosen
+    let far_tree: Option<Vec<Vec3>> = sum
+        .resolve(SumKind::SelfForce, n * order, n)
+        .filter(|_| win.far_len > 0)
+        .map(|prm| {
+            let tp: Vec<Vec3> = (0..n)
+                .flat_map(|j| {
+                    gx.iter()
+                        .map(|&t| win.spline.eval(j, t).0)
+                        .collect::<Vec<_>>()
+                })
+                .collect();
+            let toff: Vec<usize> = (0..=n).map(|j| j * order).collect();
+            let bound = |k: usize, f: &mut dyn FnMut(Vec3)| {
+                for q in &tp[k * order..(k + 1) * order] {
+                    f(*q);
+                }
+            };
+            let w = SelfWindow {
+                wl: win.wl,
+                wr: win.wr,
+                min_gap_m: p.wire_radius_m,
+            };
+            segment_sum(
+                coil.nodes(),
+                &tp,
+                &toff,
+                &bound,
+                Some(w),
+                Output::Curl,
+                &prm,
+                &|r, x| soa.field_thick(r, x),
+            )
+        });
 
     let per_segment: Vec<(Vec3, Vec3)> = (0..n)
         .into_par_iter()
         .map(|j| {
             let mut f0 = Vec3::zeros();
             let mut f1 = Vec3::zeros();
-            for (&t, &wt) in gx.iter().zip(&gw) {
+            for (q, (&t, &wt)) in gx.iter().zip(&gw).enumerate() {
                 let (pt, dp) = win.spline.eval(j, t);
                 let speed = dp.norm();
                 let tan = dp / speed;
@@ -234,7 +280,9 @@ fn cutoff_force(coil: &Polyline, p: &SelfForceParams) -> Vec<Vec3> {
                     let dn = d.norm();
                     b += dr.cross(&d) * (w / (dn * dn * dn));
                 });
-                if win.far_len > 0 {
+                if let Some(ft) = &far_tree {
+                    b += ft[j * order + q];
+                } else if win.far_len > 0 {
                     for r in win.far(j) {
                         b += soa.field_thick(r, pt);
                     }
@@ -303,13 +351,46 @@ fn distribute(per_segment: &[(Vec3, Vec3)]) -> Vec<Vec3> {
     out
 }
 
-fn neighbour_force(coil: &Polyline, p: &SelfForceParams, k: usize) -> Vec<Vec3> {
+fn neighbour_force(coil: &Polyline, p: &SelfForceParams, k: usize, sum: &Summation) -> Vec<Vec3> {
     let n = coil.len();
     let soa = SegmentSoA::new(coil.nodes(), 0.0);
     let (gx, gw) = gauss_legendre_01(p.order);
     let scale = MU0 / (4.0 * std::f64::consts::PI) * p.current_a * p.current_a;
     let skip = (2 * k + 1).min(n);
     let far_len = n - skip;
+    let order = gx.len();
+    let far_tree: Option<Vec<Vec3>> = sum
+        .resolve(SumKind::SelfForce, n * order, n)
+        .filter(|_| far_len > 0 && skip == 2 * k + 1)
+        .map(|prm| {
+            let tp: Vec<Vec3> = (0..n)
+                .flat_map(|j| {
+                    let (a, e) = (coil.node(j), coil.edge(j));
+                    gx.iter().map(move |&t| a + e * t).collect::<Vec<_>>()
+                })
+                .collect();
+            let toff: Vec<usize> = (0..=n).map(|j| j * order).collect();
+            let bound = |j: usize, f: &mut dyn FnMut(Vec3)| {
+                for q in &tp[j * order..(j + 1) * order] {
+                    f(*q);
+                }
+            };
+            let w = SelfWindow {
+                wl: k,
+                wr: k,
+                min_gap_m: 0.0,
+            };
+            segment_sum(
+                coil.nodes(),
+                &tp,
+                &toff,
+                &bound,
+                Some(w),
+                Output::Curl,
+                &prm,
+                &|r, x| soa.field_sum(r, x),
+            )
+        });
     let per_segment: Vec<(Vec3, Vec3)> = (0..n)
         .into_par_iter()
         .map(|j| {
@@ -317,11 +398,15 @@ fn neighbour_force(coil: &Polyline, p: &SelfForceParams, k: usize) -> Vec<Vec3> 
             let a = coil.node(j);
             let mut f0 = Vec3::zeros();
             let mut f1 = Vec3::zeros();
-            for (&t, &wt) in gx.iter().zip(&gw) {
+            for (q, (&t, &wt)) in gx.iter().zip(&gw).enumerate() {
                 let pt = a + e * t;
                 let mut b = Vec3::zeros();
-                for r in cyclic_ranges(j + k + 1, far_len, n) {
-                    b += soa.field_sum(r, pt);
+                if let Some(ft) = &far_tree {
+                    b += ft[j * order + q];
+                } else {
+                    for r in cyclic_ranges(j + k + 1, far_len, n) {
+                        b += soa.field_sum(r, pt);
+                    }
                 }
                 let df = e.cross(&b) * (scale * wt);
                 f0 += df * (1.0 - t);

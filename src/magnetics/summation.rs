@@ -1,0 +1,120 @@
+//! How the O(N²) magnetic sums are evaluated: directly, or by the tree code
+//! ([`super::fmm`]) with a tolerance on the far field, or chosen by size (`Auto`).
+//!
+//! Scenario keys (top level): `summation = "auto" | "direct" | "tree"` and
+//! `summation_tolerance` (relative RMS error of the summed far field, default 1e-6); see
+//! [`Summation::from_keys`].
+
+use super::fmm::TreeParams;
+
+/// Default relative RMS tolerance of the tree's far field.
+pub const DEFAULT_TOLERANCE: f64 = 1e-6;
+
+/// The summation method of the magnetic sums.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub enum Summation {
+    /// The tree above a size measured per kind of sum (the crossover), direct below.
+    Auto {
+        /// Relative RMS error of the summed far field when the tree is used.
+        tolerance: f64,
+    },
+    /// Every pair exactly (O(N²)): the reference, bit for bit the functions without `_with`.
+    Direct,
+    /// The tree code at any size.
+    Tree {
+        /// Relative RMS error of the summed far field.
+        tolerance: f64,
+    },
+    /// The tree code with explicit expansion order, opening angle and leaf size (for studies
+    /// of the tree itself; the tolerance variants choose these).
+    Explicit(TreeParams),
+}
+
+impl Default for Summation {
+    fn default() -> Self {
+        Summation::Auto {
+            tolerance: DEFAULT_TOLERANCE,
+        }
+    }
+}
+
+/// The kind of sum, for the `Auto` crossover.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum SumKind {
+    /// The consistent model's inductance and gradient (N segments × N segments).
+    Consistent,
+    /// The cutoff (or neighbour) self-force's far field (order · N targets × N segments).
+    SelfForce,
+    /// Coil on coil: force, mutual inductance, fields at points (targets × source segments).
+    Mutual,
+}
+
+impl SumKind {
+    /// Interactions (targets × sources) above which `Auto` takes the tree (measured on the
+    /// 2-core machine, docs in the tree report).
+    pub fn crossover_pairs(self) -> f64 {
+        match self {
+            SumKind::Consistent => 4096.0 * 4096.0,
+            SumKind::SelfForce => 2.0 * 4096.0 * 4096.0,
+            SumKind::Mutual => 2.0 * 4096.0 * 4096.0,
+        }
+    }
+}
+
+impl Summation {
+    /// The tree at tolerance `tol`.
+    pub fn tree(tol: f64) -> Self {
+        Summation::Tree { tolerance: tol }
+    }
+
+    /// From the scenario keys: `method` "auto" | "direct" | "tree", optional tolerance.
+    pub fn from_keys(method: &str, tolerance: Option<f64>) -> Result<Self, String> {
+        let tol = tolerance.unwrap_or(DEFAULT_TOLERANCE);
+        if !(tol > 0.0 && tol < 1.0) {
+            return Err(format!(
+                "summation_tolerance = {tol}: expected a number in (0, 1)"
+            ));
+        }
+        match method {
+            "auto" => Ok(Summation::Auto { tolerance: tol }),
+            "direct" => Ok(Summation::Direct),
+            "tree" => Ok(Summation::Tree { tolerance: tol }),
+            _ => Err(format!(
+                "summation = \"{method}\": expected \"auto\", \"direct\" or \"tree\""
+            )),
+        }
+    }
+
+    /// The tree parameters for a sum of `targets × sources` interactions of `kind`, or `None`
+    /// for direct summation.
+    pub fn resolve(&self, kind: SumKind, targets: usize, sources: usize) -> Option<TreeParams> {
+        match *self {
+            Summation::Direct => None,
+            Summation::Tree { tolerance } => Some(TreeParams::for_tolerance(tolerance, kind)),
+            Summation::Explicit(p) => Some(p),
+            Summation::Auto { tolerance } => {
+                if (targets as f64) * (sources as f64) >= kind.crossover_pairs() {
+                    Some(TreeParams::for_tolerance(tolerance, kind))
+                } else {
+                    None
+                }
+            }
+        }
+    }
+}
+
+impl std::str::FromStr for Summation {
+    type Err = String;
+    /// "auto", "direct", "tree" (default tolerance), or "tree:1e-8" / "auto:1e-8".
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s.split_once(':') {
+            Some((m, t)) => {
+                let tol = t
+                    .parse::<f64>()
+                    .map_err(|_| format!("`{s}`: the tolerance after ':' is not a number"))?;
+                Summation::from_keys(m, Some(tol))
+            }
+            None => Summation::from_keys(s, None),
+        }
+    }
+}
