@@ -21,7 +21,7 @@
 //! - between them a quintic blend in `ρ = |m_i − m_j| / h̄` from 4 to 6 mean segment lengths.
 
 use super::fmm::{evaluate, pairs_within, Node, Output, Points, Tree, TreeParams};
-use super::kernel::gauss_legendre_01;
+use super::kernel::{gauss_legendre_01, simd_level, SimdLevel};
 use super::summation::{SumKind, Summation};
 use crate::{Vec3, MU0};
 use rayon::prelude::*;
@@ -229,6 +229,41 @@ const LANES: usize = 4;
 /// Midpoint-rule sums over segments `range` for target `si`: `Σ e_i·e_j k`, `Σ e_i·e_j k³ d`,
 /// `Σ e_j k`, `k = (|d|² + δ²)^{−1/2}`, `d = m_i − m_j`.
 fn far_sums(si: &Seg, soa: &Soa, range: std::ops::Range<usize>, d2: f64) -> (f64, Vec3, Vec3) {
+    // the same operations in every build (IEEE square root and divide): bit-identical results
+    #[cfg(target_arch = "x86_64")]
+    match simd_level() {
+        // SAFETY: the CPU has the features (run-time check)
+        SimdLevel::Avx512 => return unsafe { far_sums_avx512(si, soa, range, d2) },
+        SimdLevel::Avx2 => return unsafe { far_sums_avx2(si, soa, range, d2) },
+        SimdLevel::Baseline => {}
+    }
+    far_sums_impl(si, soa, range, d2)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512dq,avx512vl,avx2,fma")]
+unsafe fn far_sums_avx512(
+    si: &Seg,
+    soa: &Soa,
+    range: std::ops::Range<usize>,
+    d2: f64,
+) -> (f64, Vec3, Vec3) {
+    far_sums_impl(si, soa, range, d2)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn far_sums_avx2(
+    si: &Seg,
+    soa: &Soa,
+    range: std::ops::Range<usize>,
+    d2: f64,
+) -> (f64, Vec3, Vec3) {
+    far_sums_impl(si, soa, range, d2)
+}
+
+#[inline(always)]
+fn far_sums_impl(si: &Seg, soa: &Soa, range: std::ops::Range<usize>, d2: f64) -> (f64, Vec3, Vec3) {
     let r = range;
     let (mx, my, mz) = (
         &soa.m[0][r.clone()],

@@ -39,6 +39,42 @@ pub fn segment_field(a: Vec3, b: Vec3, p: Vec3) -> Vec3 {
     c * (MU0 / (4.0 * std::f64::consts::PI) * num / den)
 }
 
+/// The widest SIMD the running CPU offers to the kernels (detected once, at run time).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+pub enum SimdLevel {
+    /// AVX-512F (8 f64 lanes), with AVX2 and FMA.
+    Avx512,
+    /// AVX2 and FMA (4 lanes).
+    Avx2,
+    /// Baseline x86-64 (SSE2, 2 lanes) or another architecture.
+    Baseline,
+}
+
+/// The SIMD level the kernels dispatch to on this CPU; `HOOP_SIMD=avx2|baseline` caps it
+/// (for comparisons).
+pub fn simd_level() -> SimdLevel {
+    static LEVEL: std::sync::OnceLock<SimdLevel> = std::sync::OnceLock::new();
+    *LEVEL.get_or_init(|| {
+        let cap = std::env::var("HOOP_SIMD").unwrap_or_default();
+        #[cfg(target_arch = "x86_64")]
+        {
+            let avx2 = is_x86_feature_detected!("avx2") && is_x86_feature_detected!("fma");
+            let avx512 = avx2
+                && is_x86_feature_detected!("avx512f")
+                && is_x86_feature_detected!("avx512dq")
+                && is_x86_feature_detected!("avx512vl");
+            if avx512 && cap.is_empty() {
+                return SimdLevel::Avx512;
+            }
+            if avx2 && cap != "baseline" {
+                return SimdLevel::Avx2;
+            }
+        }
+        let _ = cap;
+        SimdLevel::Baseline
+    })
+}
+
 /// Structure-of-arrays copy of a coil's segments, the layout the O(N²) sums vectorise over.
 /// Segment `k` runs from `(x[k], y[k], z[k])` to `(x[k+1], y[k+1], z[k+1])`; the arrays hold
 /// `N + 1` entries (node 0 repeated at the end).
@@ -91,17 +127,209 @@ impl SegmentSoA {
     }
 
     /// Sum of the filament fields of segments `range` at `p`, per unit current, **without** the
-    /// factor μ0/4π (T·4π/(μ0·A)). This is the hot loop: eight independent accumulators let
-    /// LLVM vectorise it (to zmm with AVX-512 under `target-cpu=native`, xmm otherwise).
+    /// factor μ0/4π (T·4π/(μ0·A)). This is the hot loop, dispatched at run time
+    /// ([`simd_level`]): with AVX-512 an explicit 8-lane kernel whose square roots and divide
+    /// are the hardware estimates `vrsqrt14pd`/`vrcp14pd` refined to full precision by a
+    /// polynomial step (within a few ulp of the exact form per pair); otherwise the exact form,
+    /// eight independent accumulators that LLVM vectorises (ymm with AVX2, xmm on baseline
+    /// x86-64).
     #[inline]
     pub fn field_sum(&self, range: std::ops::Range<usize>, p: Vec3) -> Vec3 {
-        self.sum_impl::<false>(range, p)
+        self.dispatch::<false>(range, p)
     }
 
     /// As [`SegmentSoA::field_sum`] with the finite-thickness factor `min(1, ρ²/a²)`.
     #[inline]
     pub fn field_thick(&self, range: std::ops::Range<usize>, p: Vec3) -> Vec3 {
-        self.sum_impl::<true>(range, p)
+        self.dispatch::<true>(range, p)
+    }
+
+    /// [`SegmentSoA::field_sum`] in the exact form (IEEE square roots and divide) on any CPU:
+    /// the reference of the fast kernel.
+    pub fn field_sum_exact(&self, range: std::ops::Range<usize>, p: Vec3) -> Vec3 {
+        self.exact::<false>(range, p)
+    }
+
+    /// [`SegmentSoA::field_thick`] in the exact form on any CPU.
+    pub fn field_thick_exact(&self, range: std::ops::Range<usize>, p: Vec3) -> Vec3 {
+        self.exact::<true>(range, p)
+    }
+
+    #[inline]
+    fn dispatch<const THICK: bool>(&self, range: std::ops::Range<usize>, p: Vec3) -> Vec3 {
+        #[cfg(target_arch = "x86_64")]
+        if simd_level() == SimdLevel::Avx512 {
+            // SAFETY: the CPU has AVX-512F (run-time check)
+            return unsafe { self.sum_avx512::<THICK>(range, p) };
+        }
+        self.exact::<THICK>(range, p)
+    }
+
+    #[inline]
+    fn exact<const THICK: bool>(&self, range: std::ops::Range<usize>, p: Vec3) -> Vec3 {
+        #[cfg(target_arch = "x86_64")]
+        match simd_level() {
+            // SAFETY: the CPU has the features (run-time check)
+            SimdLevel::Avx512 => return unsafe { self.exact_avx512::<THICK>(range, p) },
+            SimdLevel::Avx2 => return unsafe { self.exact_avx2::<THICK>(range, p) },
+            SimdLevel::Baseline => {}
+        }
+        self.sum_impl::<THICK>(range, p)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f,avx512dq,avx512vl,avx2,fma")]
+    unsafe fn exact_avx512<const THICK: bool>(
+        &self,
+        range: std::ops::Range<usize>,
+        p: Vec3,
+    ) -> Vec3 {
+        self.sum_impl::<THICK>(range, p)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn exact_avx2<const THICK: bool>(&self, range: std::ops::Range<usize>, p: Vec3) -> Vec3 {
+        self.sum_impl::<THICK>(range, p)
+    }
+
+    /// The AVX-512 kernel: 8 segments per step, masked tail, `rsqrt14`/`rcp14` estimates with
+    /// one polynomial refinement each (relative error ≈ 2^-56 before rounding).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f,avx512dq,avx512vl,avx2,fma")]
+    unsafe fn sum_avx512<const THICK: bool>(&self, range: std::ops::Range<usize>, p: Vec3) -> Vec3 {
+        use std::arch::x86_64::*;
+        let (lo, hi) = (range.start, range.end);
+        if lo >= hi {
+            return Vec3::zeros();
+        }
+        let xs = self.x.as_ptr();
+        let ys = self.y.as_ptr();
+        let zs = self.z.as_ptr();
+        let ws = self.inv_h2a2.as_ptr();
+        let (px, py, pz) = (
+            _mm512_set1_pd(p.x),
+            _mm512_set1_pd(p.y),
+            _mm512_set1_pd(p.z),
+        );
+        let one = _mm512_set1_pd(1.0);
+        let tiny = _mm512_set1_pd(1e-300);
+        let (c1, c2, c3) = (
+            _mm512_set1_pd(0.5),
+            _mm512_set1_pd(0.375),
+            _mm512_set1_pd(0.3125),
+        );
+        // 1/√x to full precision: y0 (2^-14), e = 1 − x y0², y0 (1 + e/2 + 3e²/8 + 5e³/16)
+        #[inline(always)]
+        unsafe fn rsqrt(x: __m512d, one: __m512d, c: (__m512d, __m512d, __m512d)) -> __m512d {
+            let y0 = _mm512_rsqrt14_pd(x);
+            let e = _mm512_fnmadd_pd(_mm512_mul_pd(x, y0), y0, one);
+            let poly = _mm512_fmadd_pd(_mm512_fmadd_pd(c.2, e, c.1), e, c.0);
+            _mm512_fmadd_pd(_mm512_mul_pd(y0, e), poly, y0)
+        }
+        // 1/x: y0 (2^-14), e = 1 − x y0, y0 (1 + e + e² + e³)
+        #[inline(always)]
+        unsafe fn rcp(x: __m512d, one: __m512d) -> __m512d {
+            let y0 = _mm512_rcp14_pd(x);
+            let e = _mm512_fnmadd_pd(x, y0, one);
+            let poly = _mm512_fmadd_pd(_mm512_fmadd_pd(e, e, e), e, e);
+            _mm512_fmadd_pd(y0, poly, y0)
+        }
+        #[inline(always)]
+        unsafe fn add3(a: __m512d, b: __m512d, c: __m512d) -> __m512d {
+            _mm512_add_pd(_mm512_add_pd(a, b), c)
+        }
+        let mut ax = _mm512_setzero_pd();
+        let mut ay = _mm512_setzero_pd();
+        let mut az = _mm512_setzero_pd();
+        let mut k = lo;
+        while k < hi {
+            let left = hi - k;
+            let m: __mmask8 = if left >= 8 {
+                0xff
+            } else {
+                ((1u32 << left) - 1) as u8
+            };
+            let xa = _mm512_maskz_loadu_pd(m, xs.add(k));
+            let ya = _mm512_maskz_loadu_pd(m, ys.add(k));
+            let za = _mm512_maskz_loadu_pd(m, zs.add(k));
+            let xb = _mm512_maskz_loadu_pd(m, xs.add(k + 1));
+            let yb = _mm512_maskz_loadu_pd(m, ys.add(k + 1));
+            let zb = _mm512_maskz_loadu_pd(m, zs.add(k + 1));
+            let (x1, y1, z1) = (
+                _mm512_sub_pd(xa, px),
+                _mm512_sub_pd(ya, py),
+                _mm512_sub_pd(za, pz),
+            );
+            let (x2, y2, z2) = (
+                _mm512_sub_pd(xb, px),
+                _mm512_sub_pd(yb, py),
+                _mm512_sub_pd(zb, pz),
+            );
+            // the products and sums rounded as in the exact form (the cross product and r1·r2
+            // cancel): only the square roots and the divide differ
+            let r1sq = add3(
+                _mm512_mul_pd(x1, x1),
+                _mm512_mul_pd(y1, y1),
+                _mm512_mul_pd(z1, z1),
+            );
+            let r2sq = add3(
+                _mm512_mul_pd(x2, x2),
+                _mm512_mul_pd(y2, y2),
+                _mm512_mul_pd(z2, z2),
+            );
+            let n1 = _mm512_mul_pd(r1sq, rsqrt(_mm512_max_pd(r1sq, tiny), one, (c1, c2, c3)));
+            let n2 = _mm512_mul_pd(r2sq, rsqrt(_mm512_max_pd(r2sq, tiny), one, (c1, c2, c3)));
+            let cx = _mm512_sub_pd(_mm512_mul_pd(y1, z2), _mm512_mul_pd(z1, y2));
+            let cy = _mm512_sub_pd(_mm512_mul_pd(z1, x2), _mm512_mul_pd(x1, z2));
+            let cz = _mm512_sub_pd(_mm512_mul_pd(x1, y2), _mm512_mul_pd(y1, x2));
+            let n12 = _mm512_mul_pd(n1, n2);
+            let dot = add3(
+                _mm512_mul_pd(x1, x2),
+                _mm512_mul_pd(y1, y2),
+                _mm512_mul_pd(z1, z2),
+            );
+            let c2s = add3(
+                _mm512_mul_pd(cx, cx),
+                _mm512_mul_pd(cy, cy),
+                _mm512_mul_pd(cz, cz),
+            );
+            let beside = _mm512_cmp_pd_mask::<_CMP_LT_OQ>(dot, _mm512_setzero_pd());
+            let s12 = _mm512_add_pd(n1, n2);
+            let num =
+                _mm512_mask_blend_pd(beside, s12, _mm512_mul_pd(s12, _mm512_sub_pd(n12, dot)));
+            let den = _mm512_mask_blend_pd(
+                beside,
+                _mm512_mul_pd(n12, _mm512_add_pd(n12, dot)),
+                _mm512_mul_pd(n12, c2s),
+            );
+            let mut f = _mm512_mul_pd(num, rcp(_mm512_max_pd(den, tiny), one));
+            if THICK {
+                let w = _mm512_maskz_loadu_pd(m, ws.add(k));
+                let lam_h2 = _mm512_sub_pd(r1sq, dot);
+                let h2 = _mm512_sub_pd(
+                    _mm512_add_pd(r1sq, r2sq),
+                    _mm512_mul_pd(_mm512_set1_pd(2.0), dot),
+                );
+                let ia2 = _mm512_mul_pd(w, h2);
+                let before = _mm512_cmp_pd_mask::<_CMP_LT_OQ>(lam_h2, _mm512_setzero_pd());
+                let after = _mm512_cmp_pd_mask::<_CMP_GT_OQ>(lam_h2, h2);
+                let mut d2a2 = _mm512_mul_pd(c2s, w);
+                d2a2 = _mm512_mask_blend_pd(after, d2a2, _mm512_mul_pd(r2sq, ia2));
+                d2a2 = _mm512_mask_blend_pd(before, d2a2, _mm512_mul_pd(r1sq, ia2));
+                f = _mm512_mul_pd(f, _mm512_min_pd(d2a2, one));
+            }
+            let f = _mm512_maskz_mov_pd(m, f);
+            ax = _mm512_fmadd_pd(cx, f, ax);
+            ay = _mm512_fmadd_pd(cy, f, ay);
+            az = _mm512_fmadd_pd(cz, f, az);
+            k += 8;
+        }
+        Vec3::new(
+            _mm512_reduce_add_pd(ax),
+            _mm512_reduce_add_pd(ay),
+            _mm512_reduce_add_pd(az),
+        )
     }
 
     #[inline(always)]
@@ -275,6 +503,44 @@ mod tests {
         let soa = SegmentSoA::new(&[a, bb, Vec3::new(9.0, 9.0, 9.0)], 0.0);
         let f = soa.field_sum(0..1, p) * (MU0 / (4.0 * std::f64::consts::PI));
         assert!((f - s).norm() < 1e-8 * s.norm());
+    }
+
+    #[test]
+    fn fast_kernel_is_within_1e14_of_the_exact_form() {
+        // a wavy 3-D coil, targets on, beside and far from it, thin and thick
+        let n = 1003;
+        let nodes: Vec<Vec3> = (0..n)
+            .map(|i| {
+                let t = std::f64::consts::TAU * i as f64 / n as f64;
+                Vec3::new(t.cos(), 0.8 * t.sin(), 0.2 * (3.0 * t).sin())
+            })
+            .collect();
+        for a in [0.0, 2e-3] {
+            let soa = SegmentSoA::new(&nodes, a);
+            for k in 0..200 {
+                let p = nodes[k * 5] * (1.0 + 1e-3 * (k as f64 - 100.0) / 100.0)
+                    + Vec3::new(0.0, 0.0, 1e-4 * (k % 7) as f64);
+                for r in [0..n, 3..n - 5, 17..29, 0..1] {
+                    let (f, e) = if a > 0.0 {
+                        (
+                            soa.field_thick(r.clone(), p),
+                            soa.field_thick_exact(r.clone(), p),
+                        )
+                    } else {
+                        (
+                            soa.field_sum(r.clone(), p),
+                            soa.field_sum_exact(r.clone(), p),
+                        )
+                    };
+                    assert!(
+                        (f - e).norm() <= 1e-14 * e.norm() + 1e-300,
+                        "{k} {r:?}: {f:?} vs {e:?}"
+                    );
+                }
+            }
+            // at a node (r1 = 0) the kernel returns finite values
+            assert!(soa.field_sum(0..n, nodes[10]).iter().all(|v| v.is_finite()));
+        }
     }
 
     #[test]
