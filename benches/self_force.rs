@@ -24,8 +24,8 @@
 //!   rayon; `thick` = `field_thick` as in the cutoff path, `thin` = `field_sum`, N = 4096 only),
 //!   to separate kernel cost from near-field/spline overhead.
 //! - `kernel_single_thread/{field_sum,field_thick}/N`: one target, all N segments, one thread:
-//!   the per-pair cost of `SegmentSoA` (`*_exact`: the exact IEEE form at the same SIMD width,
-//!   the kernel of the former `target-cpu=native` build, as a same-run reference).
+//!   the per-pair cost of `SegmentSoA` (`*_rsqrt`: the AVX-512 estimate-and-refine variant, for
+//!   comparison; slower than the exact form on Zen 4).
 //!
 //! The build is portable (no `target-cpu`): the kernels dispatch at run time
 //! (`hoop::magnetics::kernel::simd_level`, `HOOP_SIMD=avx2|baseline` caps it).
@@ -163,10 +163,10 @@ fn bench_far_field(c: &mut Criterion) {
                     .reduce(Vec3::zeros, |a, b| a + b)
             })
         });
-        g.bench_with_input(BenchmarkId::new("thick_exact", n), &n, |b, &n| {
+        g.bench_with_input(BenchmarkId::new("thick_rsqrt", n), &n, |b, &n| {
             b.iter(|| {
                 mids.par_iter()
-                    .map(|&p| soa.field_thick_exact(0..n, black_box(p)))
+                    .map(|&p| soa.field_thick_rsqrt(0..n, black_box(p)))
                     .reduce(Vec3::zeros, |a, b| a + b)
             })
         });
@@ -192,12 +192,12 @@ fn bench_kernel(c: &mut Criterion) {
         g.bench_with_input(BenchmarkId::new("field_thick", n), &n, |b, &n| {
             b.iter(|| soa.field_thick(0..n, black_box(p)))
         });
-        // the exact form (IEEE sqrt/div) at the same SIMD width: same-run reference
-        g.bench_with_input(BenchmarkId::new("field_sum_exact", n), &n, |b, &n| {
-            b.iter(|| soa.field_sum_exact(0..n, black_box(p)))
+        // the rsqrt14/rcp14 estimate-and-refine variant (AVX-512), same run
+        g.bench_with_input(BenchmarkId::new("field_sum_rsqrt", n), &n, |b, &n| {
+            b.iter(|| soa.field_sum_rsqrt(0..n, black_box(p)))
         });
-        g.bench_with_input(BenchmarkId::new("field_thick_exact", n), &n, |b, &n| {
-            b.iter(|| soa.field_thick_exact(0..n, black_box(p)))
+        g.bench_with_input(BenchmarkId::new("field_thick_rsqrt", n), &n, |b, &n| {
+            b.iter(|| soa.field_thick_rsqrt(0..n, black_box(p)))
         });
     }
     g.finish();

@@ -128,35 +128,37 @@ impl SegmentSoA {
 
     /// Sum of the filament fields of segments `range` at `p`, per unit current, **without** the
     /// factor μ0/4π (T·4π/(μ0·A)). This is the hot loop, dispatched at run time
-    /// ([`simd_level`]): with AVX-512 an explicit 8-lane kernel whose square roots and divide
-    /// are the hardware estimates `vrsqrt14pd`/`vrcp14pd` refined to full precision by a
-    /// polynomial step (within a few ulp of the exact form per pair); otherwise the exact form,
-    /// eight independent accumulators that LLVM vectorises (ymm with AVX2, xmm on baseline
-    /// x86-64).
+    /// ([`simd_level`]) to the same code compiled for AVX-512 (zmm), AVX2 (ymm) or baseline
+    /// x86-64 (xmm): eight independent accumulators that LLVM vectorises, IEEE square roots
+    /// and divide, so every build and every CPU gives the same bits.
     #[inline]
     pub fn field_sum(&self, range: std::ops::Range<usize>, p: Vec3) -> Vec3 {
-        self.dispatch::<false>(range, p)
+        self.exact::<false>(range, p)
     }
 
     /// As [`SegmentSoA::field_sum`] with the finite-thickness factor `min(1, ρ²/a²)`.
     #[inline]
     pub fn field_thick(&self, range: std::ops::Range<usize>, p: Vec3) -> Vec3 {
-        self.dispatch::<true>(range, p)
-    }
-
-    /// [`SegmentSoA::field_sum`] in the exact form (IEEE square roots and divide) on any CPU:
-    /// the reference of the fast kernel.
-    pub fn field_sum_exact(&self, range: std::ops::Range<usize>, p: Vec3) -> Vec3 {
-        self.exact::<false>(range, p)
-    }
-
-    /// [`SegmentSoA::field_thick`] in the exact form on any CPU.
-    pub fn field_thick_exact(&self, range: std::ops::Range<usize>, p: Vec3) -> Vec3 {
         self.exact::<true>(range, p)
     }
 
+    /// [`SegmentSoA::field_sum`] with the square roots and the divide replaced by the
+    /// AVX-512 estimates `vrsqrt14pd`/`vrcp14pd` refined to full precision by one polynomial
+    /// step (within 1e-14 of the exact form, tested). On this Zen 4 it is *slower* than the
+    /// exact form (the FP pipes, not the divider, bound the loop; docs in the tree report), so
+    /// the default kernel does not use it. Without AVX-512 it is the exact form.
+    pub fn field_sum_rsqrt(&self, range: std::ops::Range<usize>, p: Vec3) -> Vec3 {
+        self.rsqrt_dispatch::<false>(range, p)
+    }
+
+    /// [`SegmentSoA::field_thick`] by the estimate-and-refine kernel of
+    /// [`SegmentSoA::field_sum_rsqrt`].
+    pub fn field_thick_rsqrt(&self, range: std::ops::Range<usize>, p: Vec3) -> Vec3 {
+        self.rsqrt_dispatch::<true>(range, p)
+    }
+
     #[inline]
-    fn dispatch<const THICK: bool>(&self, range: std::ops::Range<usize>, p: Vec3) -> Vec3 {
+    fn rsqrt_dispatch<const THICK: bool>(&self, range: std::ops::Range<usize>, p: Vec3) -> Vec3 {
         #[cfg(target_arch = "x86_64")]
         if simd_level() == SimdLevel::Avx512 {
             // SAFETY: the CPU has AVX-512F (run-time check)
@@ -506,7 +508,7 @@ mod tests {
     }
 
     #[test]
-    fn fast_kernel_is_within_1e14_of_the_exact_form() {
+    fn rsqrt_kernel_is_within_1e14_of_the_exact_form() {
         // a wavy 3-D coil, targets on, beside and far from it, thin and thick
         let n = 1003;
         let nodes: Vec<Vec3> = (0..n)
@@ -523,13 +525,13 @@ mod tests {
                 for r in [0..n, 3..n - 5, 17..29, 0..1] {
                     let (f, e) = if a > 0.0 {
                         (
+                            soa.field_thick_rsqrt(r.clone(), p),
                             soa.field_thick(r.clone(), p),
-                            soa.field_thick_exact(r.clone(), p),
                         )
                     } else {
                         (
+                            soa.field_sum_rsqrt(r.clone(), p),
                             soa.field_sum(r.clone(), p),
-                            soa.field_sum_exact(r.clone(), p),
                         )
                     };
                     assert!(
@@ -539,7 +541,10 @@ mod tests {
                 }
             }
             // at a node (r1 = 0) the kernel returns finite values
-            assert!(soa.field_sum(0..n, nodes[10]).iter().all(|v| v.is_finite()));
+            assert!(soa
+                .field_sum_rsqrt(0..n, nodes[10])
+                .iter()
+                .all(|v| v.is_finite()));
         }
     }
 
