@@ -6,6 +6,7 @@
 //! `cargo test --release --test million -- --ignored --nocapture`
 
 use hoop::geometry::{min_clearance, sign_changes, Polyline};
+use hoop::magnetics::consistent::inductance_gradient_with;
 use hoop::magnetics::exact::ring_hoop_tension;
 use hoop::magnetics::self_force::SelfForceParams;
 use hoop::magnetics::self_force::{mean_tension, normal_force_density, self_force_with};
@@ -66,4 +67,40 @@ fn force_report_on_a_million_node_circle() {
         total < 60.0 * 3.0,
         "far beyond the 60 s target even on a loaded machine"
     );
+}
+
+/// The consistent model's inductance gradient (Expand's force) at N = 1e6 on a non-planar
+/// curve, by the tree at the default tolerance against the tree at 1e-10 (the direct sum would
+/// take hours): time, memory and error.
+#[test]
+#[ignore]
+fn consistent_gradient_on_a_million_nodes() {
+    let n = 1_000_000usize;
+    let x: Vec<hoop::Vec3> = (0..n)
+        .map(|i| {
+            let t = std::f64::consts::TAU * i as f64 / n as f64;
+            let r = 50.0 * (1.0 + 0.2 * (5.0 * t).cos());
+            hoop::Vec3::new(r * t.cos(), r * t.sin(), 12.0 * (3.0 * t).sin())
+        })
+        .collect();
+    let t = Instant::now();
+    let (l, g) = inductance_gradient_with(&x, 2e-3, &Summation::default());
+    let t_def = t.elapsed().as_secs_f64();
+    let rss = peak_rss_mb();
+    let t = Instant::now();
+    let (l_ref, g_ref) = inductance_gradient_with(&x, 2e-3, &Summation::tree(1e-10));
+    let t_ref = t.elapsed().as_secs_f64();
+    let e: f64 = g
+        .iter()
+        .zip(&g_ref)
+        .map(|(a, b)| (a - b).norm_squared())
+        .sum();
+    let s: f64 = g_ref.iter().map(|b| b.norm_squared()).sum();
+    let rel = (e / s).sqrt();
+    eprintln!(
+        "consistent N {n}: default {t_def:.2} s (peak RSS {rss:.0} MB), tol 1e-10 {t_ref:.2} s; \
+         gradient rms rel {rel:.2e}, L rel {:.2e}",
+        (l / l_ref - 1.0).abs()
+    );
+    assert!(rel < 1e-6);
 }

@@ -276,39 +276,7 @@ fn far_sums_impl(si: &Seg, soa: &Soa, range: std::ops::Range<usize>, d2: f64) ->
     let mut acc = [[0.0f64; LANES]; 7];
     let len = mx.len();
     let full = len - len % LANES;
-    // two chunks of LANES per step (the square roots and divides 8 wide with AVX-512), added
-    // to the LANES accumulators chunk after chunk: the same sums in the same order as one
-    // chunk per step, so the same bits
-    const W8: usize = 2 * LANES;
-    let full8 = len - len % W8;
-    for c in (0..full8).step_by(W8) {
-        let (cx, cy, cz) = (&mx[c..c + W8], &my[c..c + W8], &mz[c..c + W8]);
-        let (fx, fy, fz) = (&ex[c..c + W8], &ey[c..c + W8], &ez[c..c + W8]);
-        let mut t = [[0.0; W8]; 7];
-        for l in 0..W8 {
-            let dx = pix - cx[l];
-            let dy = piy - cy[l];
-            let dz = piz - cz[l];
-            let k = 1.0 / (dx * dx + dy * dy + dz * dz + d2).sqrt();
-            let ak = (eix * fx[l] + eiy * fy[l] + eiz * fz[l]) * k;
-            let ak3 = ak * k * k;
-            t[0][l] = ak;
-            t[1][l] = ak3 * dx;
-            t[2][l] = ak3 * dy;
-            t[3][l] = ak3 * dz;
-            t[4][l] = fx[l] * k;
-            t[5][l] = fy[l] * k;
-            t[6][l] = fz[l] * k;
-        }
-        for h in 0..2 {
-            for (a, tr) in acc.iter_mut().zip(&t) {
-                for l in 0..LANES {
-                    a[l] += tr[h * LANES + l];
-                }
-            }
-        }
-    }
-    for c in (full8..full).step_by(LANES) {
+    for c in (0..full).step_by(LANES) {
         let (cx, cy, cz) = (&mx[c..c + LANES], &my[c..c + LANES], &mz[c..c + LANES]);
         let (fx, fy, fz) = (&ex[c..c + LANES], &ey[c..c + LANES], &ez[c..c + LANES]);
         let mut dx = [0.0; LANES];
