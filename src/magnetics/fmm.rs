@@ -704,6 +704,55 @@ mod tests {
     }
 
     #[test]
+    fn exact_near_work_per_target_is_bounded_as_n_grows() {
+        // scaling shape: the exact (near) pairs per target stay O(1), so the tree is O(N)
+        // apart from the O(log N) expansions, while direct summation is O(N) per target
+        let per_target = |n: usize| {
+            let pts: Vec<Vec3> = (0..n)
+                .map(|i| {
+                    let t = i as f64 / n as f64 * std::f64::consts::TAU;
+                    let r = 0.5 * (1.0 + 0.2 * (5.0 * t).cos());
+                    Vec3::new(r * t.cos(), r * t.sin(), 0.12 * (3.0 * t).sin())
+                })
+                .collect();
+            let q = vec![Vec3::new(1.0, 0.0, 0.0); n];
+            let off: Vec<usize> = (0..=n).collect();
+            let bound = |k: usize, f: &mut dyn FnMut(Vec3)| f(pts[k]);
+            let h = |_: usize| 0.0;
+            let prm =
+                TreeParams::for_tolerance(1e-6, crate::magnetics::summation::SumKind::Consistent);
+            let tree = Tree::build(n, prm.leaf, &bound, &h);
+            let src = Points {
+                pts: &pts,
+                q: &q,
+                off: &off,
+            };
+            let (_, near) = evaluate(
+                &tree,
+                &tree,
+                &src,
+                &pts,
+                &off,
+                0.0,
+                &prm,
+                Output::Potential,
+                &|_, _| true,
+            );
+            let pairs: usize = near
+                .iter()
+                .map(|nl| {
+                    let tn = &tree.nodes[nl.target];
+                    (tn.hi - tn.lo) * nl.ranges.iter().map(|r| r.len()).sum::<usize>()
+                })
+                .sum();
+            pairs as f64 / n as f64
+        };
+        let (a, b) = (per_target(4096), per_target(65536));
+        eprintln!("exact pairs per target: {a:.0} at 4096, {b:.0} at 65536");
+        assert!(b < 1.5 * a && b < 2000.0, "{a} {b}");
+    }
+
+    #[test]
     fn tree_matches_direct_sum_on_random_points() {
         // pseudo-random points on a wiggly 3-D curve, vector charges
         let n = 3000;
