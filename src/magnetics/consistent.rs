@@ -240,6 +240,9 @@ fn far_sums(si: &Seg, soa: &Soa, range: std::ops::Range<usize>, d2: f64) -> (f64
     far_sums_impl(si, soa, range, d2)
 }
 
+/// [`far_sums_impl`] with explicit AVX-512: eight pairs per step (the square roots and divides
+/// on zmm), their terms added to the four-lane accumulators half after half, with every
+/// product and sum rounded as in the generic loop (no FMA): the same bits.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx512dq,avx512vl,avx2,fma")]
 unsafe fn far_sums_avx512(
@@ -248,7 +251,74 @@ unsafe fn far_sums_avx512(
     range: std::ops::Range<usize>,
     d2: f64,
 ) -> (f64, Vec3, Vec3) {
-    far_sums_impl(si, soa, range, d2)
+    use std::arch::x86_64::*;
+    let r = range;
+    let len = r.len();
+    let full8 = len - len % 8;
+    if full8 == 0 {
+        return far_sums_impl(si, soa, r, d2);
+    }
+    let base = r.start;
+    let (mx, my, mz) = (soa.m[0].as_ptr(), soa.m[1].as_ptr(), soa.m[2].as_ptr());
+    let (ex, ey, ez) = (soa.e[0].as_ptr(), soa.e[1].as_ptr(), soa.e[2].as_ptr());
+    let (pix, piy, piz) = (
+        _mm512_set1_pd(si.m.x),
+        _mm512_set1_pd(si.m.y),
+        _mm512_set1_pd(si.m.z),
+    );
+    let (eix, eiy, eiz) = (
+        _mm512_set1_pd(si.e.x),
+        _mm512_set1_pd(si.e.y),
+        _mm512_set1_pd(si.e.z),
+    );
+    let vd2 = _mm512_set1_pd(d2);
+    let one = _mm512_set1_pd(1.0);
+    let mut acc = [_mm256_setzero_pd(); 7];
+    let mut c = 0;
+    while c < full8 {
+        let o = base + c;
+        let dx = _mm512_sub_pd(pix, _mm512_loadu_pd(mx.add(o)));
+        let dy = _mm512_sub_pd(piy, _mm512_loadu_pd(my.add(o)));
+        let dz = _mm512_sub_pd(piz, _mm512_loadu_pd(mz.add(o)));
+        let r2 = _mm512_add_pd(
+            _mm512_add_pd(
+                _mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)),
+                _mm512_mul_pd(dz, dz),
+            ),
+            vd2,
+        );
+        let k = _mm512_div_pd(one, _mm512_sqrt_pd(r2));
+        let (fx, fy, fz) = (
+            _mm512_loadu_pd(ex.add(o)),
+            _mm512_loadu_pd(ey.add(o)),
+            _mm512_loadu_pd(ez.add(o)),
+        );
+        let dot = _mm512_add_pd(
+            _mm512_add_pd(_mm512_mul_pd(eix, fx), _mm512_mul_pd(eiy, fy)),
+            _mm512_mul_pd(eiz, fz),
+        );
+        let ak = _mm512_mul_pd(dot, k);
+        let ak3 = _mm512_mul_pd(_mm512_mul_pd(ak, k), k);
+        let t = [
+            ak,
+            _mm512_mul_pd(ak3, dx),
+            _mm512_mul_pd(ak3, dy),
+            _mm512_mul_pd(ak3, dz),
+            _mm512_mul_pd(fx, k),
+            _mm512_mul_pd(fy, k),
+            _mm512_mul_pd(fz, k),
+        ];
+        for (a, t) in acc.iter_mut().zip(t) {
+            *a = _mm256_add_pd(*a, _mm512_castpd512_pd256(t));
+            *a = _mm256_add_pd(*a, _mm512_extractf64x4_pd::<1>(t));
+        }
+        c += 8;
+    }
+    let mut lanes = [[0.0f64; LANES]; 7];
+    for (l, a) in lanes.iter_mut().zip(acc) {
+        _mm256_storeu_pd(l.as_mut_ptr(), a);
+    }
+    far_sums_tail(si, soa, base + full8..r.end, d2, lanes)
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -264,6 +334,18 @@ unsafe fn far_sums_avx2(
 
 #[inline(always)]
 fn far_sums_impl(si: &Seg, soa: &Soa, range: std::ops::Range<usize>, d2: f64) -> (f64, Vec3, Vec3) {
+    far_sums_tail(si, soa, range, d2, [[0.0f64; LANES]; 7])
+}
+
+/// The generic loop from given accumulators (the AVX-512 path hands over its remainder).
+#[inline(always)]
+fn far_sums_tail(
+    si: &Seg,
+    soa: &Soa,
+    range: std::ops::Range<usize>,
+    d2: f64,
+    mut acc: [[f64; LANES]; 7],
+) -> (f64, Vec3, Vec3) {
     let r = range;
     let (mx, my, mz) = (
         &soa.m[0][r.clone()],
@@ -273,7 +355,6 @@ fn far_sums_impl(si: &Seg, soa: &Soa, range: std::ops::Range<usize>, d2: f64) ->
     let (ex, ey, ez) = (&soa.e[0][r.clone()], &soa.e[1][r.clone()], &soa.e[2][r]);
     let (pix, piy, piz) = (si.m.x, si.m.y, si.m.z);
     let (eix, eiy, eiz) = (si.e.x, si.e.y, si.e.z);
-    let mut acc = [[0.0f64; LANES]; 7];
     let len = mx.len();
     let full = len - len % LANES;
     for c in (0..full).step_by(LANES) {
@@ -581,6 +662,23 @@ mod tests {
         let rows = crate::validate::consistent(&[], &[]);
         assert_eq!(rows.len(), 1);
         assert!(rows[0].pass, "{:?}", rows[0]);
+    }
+
+    #[test]
+    fn dispatched_far_sums_give_the_generic_bits() {
+        let x = ring(0.5, 203);
+        let segs = segments(&x);
+        let soa = Soa::new(&segs);
+        for (i, si) in segs.iter().enumerate().step_by(7) {
+            for r in [0..203, 0..i, i + 1..203, 5..13, 3..4, 17..42, 0..0] {
+                let a = far_sums(si, &soa, r.clone(), 1.5e-6);
+                let b = far_sums_impl(si, &soa, r.clone(), 1.5e-6);
+                let bits = |v: (f64, Vec3, Vec3)| {
+                    [v.0, v.1.x, v.1.y, v.1.z, v.2.x, v.2.y, v.2.z].map(f64::to_bits)
+                };
+                assert_eq!(bits(a), bits(b), "{i} {r:?}");
+            }
+        }
     }
 
     #[test]

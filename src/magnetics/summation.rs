@@ -51,14 +51,15 @@ pub enum SumKind {
 
 impl SumKind {
     /// Interactions (targets × sources) above which `Auto` takes the tree, measured on the
-    /// 2-core machine (tree report, `cargo bench --bench tree`): the consistent gradient is
-    /// faster by tree from N ≈ 2048 (1024: direct 8.4 ms, tree 10.1 ms; 2048: 33 vs 27 ms),
-    /// the cutoff self-force (order 2) from N ≈ 3000 (2048: 16 vs 21 ms; 4096: 48 vs 33 ms).
-    /// Coil-on-coil sums have no near-window quadrature to share the cost, so they switch
-    /// later (not measured separately; the self-force's far field alone doubled).
+    /// 2-core machine (tree report; `cargo bench --bench tree`, `tests/tree.rs` tune): the
+    /// consistent gradient with its AVX-512 direct kernel is faster by tree from N ≈ 4096-6000
+    /// (2048: direct 9-10 ms, tree 12-20 ms; 4096: 34-45 vs 25-51 ms; 8192: 139-165 vs
+    /// 46-99 ms), the cutoff self-force (order 2) from N ≈ 3000 (2048: 16 vs 21 ms; 4096:
+    /// 48 vs 33 ms). Coil-on-coil sums have no near-window quadrature to share the cost, so
+    /// they switch later (not measured separately).
     pub fn crossover_pairs(self) -> f64 {
         match self {
-            SumKind::Consistent => 2048.0 * 2048.0,
+            SumKind::Consistent => 6000.0 * 6000.0,
             SumKind::SelfForce => 2.0 * 3072.0 * 3072.0,
             SumKind::Mutual => 2.0 * 4096.0 * 4096.0,
         }
