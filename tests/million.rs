@@ -3,7 +3,9 @@
 //! `src/report.rs` computes per coil (curvature, normal force density and its zeros,
 //! inflections, mean tension, clearance). Ignored by default (about 30-60 s, ~1 GB):
 //!
-//! `cargo test --release --test million -- --ignored --nocapture`
+//! `cargo test --release --test million -- --ignored --nocapture --test-threads=1`
+//! (one test at a time: the peak RSS printed is the process's, and the timings are shared
+//! otherwise)
 
 use hoop::geometry::{min_clearance, sign_changes, Polyline};
 use hoop::magnetics::consistent::inductance_gradient_with;
