@@ -41,7 +41,7 @@ pub struct TreeParams {
 
 impl TreeParams {
     /// Parameters for a relative RMS tolerance `tol` of the summed far field of a sum of
-    /// `kind`. Measured on a 3-D curve at N = 65536 (θ = 0.1, leaf 32; the tree report):
+    /// `kind`. Measured on a 3-D curve at N = 65536 (θ = 0.1; the tree report):
     /// the Biot-Savart far field loses about a decade per order (p = 4: 6e-6, 6: 4e-8,
     /// 8: 2.5e-10); the consistent gradient gains only at odd orders (3: 1.3e-4, 5: 9.5e-7,
     /// 7: 7e-9, 9: 6e-11) and its error grows slowly with N (×2.5 from N = 16k to 65k), so it
@@ -52,10 +52,16 @@ impl TreeParams {
             super::summation::SumKind::Consistent => 2 * (digits / 2.0).floor() as usize + 1,
             _ => digits.ceil() as usize,
         };
+        // larger leaves for the consistent sum: its exact near field (AVX-512 far sums) is
+        // cheap next to the M2L (N = 65536: leaf 64 0.33-0.42 s against 32: 0.40-0.51 s)
+        let leaf = match kind {
+            super::summation::SumKind::Consistent => 64,
+            _ => 32,
+        };
         TreeParams {
             order: order.clamp(3, 16),
             theta: 0.1,
-            leaf: 32,
+            leaf,
         }
     }
 }
