@@ -20,7 +20,9 @@
 //! - far pairs: the midpoint rule, `e_i·e_j / √(|m_i − m_j|² + δ²)`;
 //! - between them a quintic blend in `ρ = |m_i − m_j| / h̄` from 4 to 6 mean segment lengths.
 
-use super::kernel::gauss_legendre_01;
+use super::fmm::{evaluate, pairs_within, Node, Output, Points, Tree, TreeParams};
+use super::kernel::{gauss_legendre_01, simd_level, SimdLevel};
+use super::summation::{SumKind, Summation};
 use crate::{Vec3, MU0};
 use rayon::prelude::*;
 
@@ -227,6 +229,123 @@ const LANES: usize = 4;
 /// Midpoint-rule sums over segments `range` for target `si`: `Σ e_i·e_j k`, `Σ e_i·e_j k³ d`,
 /// `Σ e_j k`, `k = (|d|² + δ²)^{−1/2}`, `d = m_i − m_j`.
 fn far_sums(si: &Seg, soa: &Soa, range: std::ops::Range<usize>, d2: f64) -> (f64, Vec3, Vec3) {
+    // the same operations in every build (IEEE square root and divide): bit-identical results
+    #[cfg(target_arch = "x86_64")]
+    match simd_level() {
+        // SAFETY: the CPU has the features (run-time check)
+        SimdLevel::Avx512 => return unsafe { far_sums_avx512(si, soa, range, d2) },
+        SimdLevel::Avx2 => return unsafe { far_sums_avx2(si, soa, range, d2) },
+        SimdLevel::Baseline => {}
+    }
+    far_sums_impl(si, soa, range, d2)
+}
+
+/// [`far_sums_impl`] with explicit AVX-512: eight pairs per step (the square roots and divides
+/// on zmm), their terms added to the four-lane accumulators half after half, with every
+/// product and sum rounded as in the generic loop (no FMA): the same bits.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512dq,avx512vl,avx2,fma")]
+unsafe fn far_sums_avx512(
+    si: &Seg,
+    soa: &Soa,
+    range: std::ops::Range<usize>,
+    d2: f64,
+) -> (f64, Vec3, Vec3) {
+    use std::arch::x86_64::*;
+    let r = range;
+    let len = r.len();
+    let full8 = len - len % 8;
+    if full8 == 0 {
+        return far_sums_impl(si, soa, r, d2);
+    }
+    let base = r.start;
+    let (mx, my, mz) = (soa.m[0].as_ptr(), soa.m[1].as_ptr(), soa.m[2].as_ptr());
+    let (ex, ey, ez) = (soa.e[0].as_ptr(), soa.e[1].as_ptr(), soa.e[2].as_ptr());
+    let (pix, piy, piz) = (
+        _mm512_set1_pd(si.m.x),
+        _mm512_set1_pd(si.m.y),
+        _mm512_set1_pd(si.m.z),
+    );
+    let (eix, eiy, eiz) = (
+        _mm512_set1_pd(si.e.x),
+        _mm512_set1_pd(si.e.y),
+        _mm512_set1_pd(si.e.z),
+    );
+    let vd2 = _mm512_set1_pd(d2);
+    let one = _mm512_set1_pd(1.0);
+    let mut acc = [_mm256_setzero_pd(); 7];
+    let mut c = 0;
+    while c < full8 {
+        let o = base + c;
+        let dx = _mm512_sub_pd(pix, _mm512_loadu_pd(mx.add(o)));
+        let dy = _mm512_sub_pd(piy, _mm512_loadu_pd(my.add(o)));
+        let dz = _mm512_sub_pd(piz, _mm512_loadu_pd(mz.add(o)));
+        let r2 = _mm512_add_pd(
+            _mm512_add_pd(
+                _mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)),
+                _mm512_mul_pd(dz, dz),
+            ),
+            vd2,
+        );
+        let k = _mm512_div_pd(one, _mm512_sqrt_pd(r2));
+        let (fx, fy, fz) = (
+            _mm512_loadu_pd(ex.add(o)),
+            _mm512_loadu_pd(ey.add(o)),
+            _mm512_loadu_pd(ez.add(o)),
+        );
+        let dot = _mm512_add_pd(
+            _mm512_add_pd(_mm512_mul_pd(eix, fx), _mm512_mul_pd(eiy, fy)),
+            _mm512_mul_pd(eiz, fz),
+        );
+        let ak = _mm512_mul_pd(dot, k);
+        let ak3 = _mm512_mul_pd(_mm512_mul_pd(ak, k), k);
+        let t = [
+            ak,
+            _mm512_mul_pd(ak3, dx),
+            _mm512_mul_pd(ak3, dy),
+            _mm512_mul_pd(ak3, dz),
+            _mm512_mul_pd(fx, k),
+            _mm512_mul_pd(fy, k),
+            _mm512_mul_pd(fz, k),
+        ];
+        for (a, t) in acc.iter_mut().zip(t) {
+            *a = _mm256_add_pd(*a, _mm512_castpd512_pd256(t));
+            *a = _mm256_add_pd(*a, _mm512_extractf64x4_pd::<1>(t));
+        }
+        c += 8;
+    }
+    let mut lanes = [[0.0f64; LANES]; 7];
+    for (l, a) in lanes.iter_mut().zip(acc) {
+        _mm256_storeu_pd(l.as_mut_ptr(), a);
+    }
+    far_sums_tail(si, soa, base + full8..r.end, d2, lanes)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn far_sums_avx2(
+    si: &Seg,
+    soa: &Soa,
+    range: std::ops::Range<usize>,
+    d2: f64,
+) -> (f64, Vec3, Vec3) {
+    far_sums_impl(si, soa, range, d2)
+}
+
+#[inline(always)]
+fn far_sums_impl(si: &Seg, soa: &Soa, range: std::ops::Range<usize>, d2: f64) -> (f64, Vec3, Vec3) {
+    far_sums_tail(si, soa, range, d2, [[0.0f64; LANES]; 7])
+}
+
+/// The generic loop from given accumulators (the AVX-512 path hands over its remainder).
+#[inline(always)]
+fn far_sums_tail(
+    si: &Seg,
+    soa: &Soa,
+    range: std::ops::Range<usize>,
+    d2: f64,
+    mut acc: [[f64; LANES]; 7],
+) -> (f64, Vec3, Vec3) {
     let r = range;
     let (mx, my, mz) = (
         &soa.m[0][r.clone()],
@@ -236,7 +355,6 @@ fn far_sums(si: &Seg, soa: &Soa, range: std::ops::Range<usize>, d2: f64) -> (f64
     let (ex, ey, ez) = (&soa.e[0][r.clone()], &soa.e[1][r.clone()], &soa.e[2][r]);
     let (pix, piy, piz) = (si.m.x, si.m.y, si.m.z);
     let (eix, eiy, eiz) = (si.e.x, si.e.y, si.e.z);
-    let mut acc = [[0.0f64; LANES]; 7];
     let len = mx.len();
     let full = len - len % LANES;
     for c in (0..full).step_by(LANES) {
@@ -311,8 +429,37 @@ fn segment_terms(i: usize, segs: &[Seg], soa: &Soa, delta: f64) -> (f64, Vec3, V
 /// A near pair `(i, j)`, its correction and the gradient (nodes as in [`near_pair`]).
 type Near = (usize, usize, f64, [Vec3; 4]);
 
-/// The near pairs `(i, j)`, `i < j`, with `|m_i − m_j| < ρ1 h̄`, and their corrections.
-fn near_corrections(segs: &[Seg], rules: &Rules, d2: f64) -> Vec<Near> {
+/// The near pairs `(i, j)`, `i < j`, with `|m_i − m_j| < ρ1 h̄`, and their corrections, in
+/// the order `(i, j)` (found by the segment tree: O(N log N), the same pairs as a full scan).
+fn near_corrections(segs: &[Seg], tree: &Tree, rules: &Rules, d2: f64) -> Vec<Near> {
+    let n = segs.len();
+    // ball gap ≤ midpoint distance; the margin keeps the pruning conservative under rounding
+    let reach = |a: &Node, b: &Node| RHO1 * 0.5 * (a.hmax + b.hmax) * (1.0 + 1e-9);
+    let keep = |i: usize, j: usize| {
+        let (si, sj) = (&segs[i], &segs[j]);
+        let hbar = 0.5 * (si.h + sj.h);
+        (si.m - sj.m).norm_squared() < (RHO1 * hbar) * (RHO1 * hbar)
+    };
+    let pairs = pairs_within(tree, &reach, &keep);
+    pairs
+        .par_iter()
+        .map(|&(i, j)| {
+            let adj = if j == i + 1 {
+                1
+            } else if (j + 1) % n == i {
+                -1
+            } else {
+                0
+            };
+            let (p, g) = pair_correction(&segs[i], &segs[j], adj, rules, d2);
+            (i, j, p, g)
+        })
+        .collect()
+}
+
+/// The former O(N²) scan for the near pairs (the reference of [`near_corrections`]).
+#[cfg(test)]
+fn near_corrections_scan(segs: &[Seg], rules: &Rules, d2: f64) -> Vec<Near> {
     let n = segs.len();
     let per: Vec<Vec<Near>> = (0..n)
         .into_par_iter()
@@ -340,19 +487,46 @@ fn near_corrections(segs: &[Seg], rules: &Rules, d2: f64) -> Vec<Near> {
     per.into_iter().flatten().collect()
 }
 
+/// The segment tree of a polygon: bounding points the segment ends, lengths `h`.
+fn segment_tree(segs: &[Seg], leaf: usize) -> Tree {
+    let bound = |k: usize, f: &mut dyn FnMut(Vec3)| {
+        f(segs[k].a);
+        f(segs[k].b);
+    };
+    let h = |k: usize| segs[k].h;
+    Tree::build(segs.len(), leaf, &bound, &h)
+}
+
 /// The discrete self-inductance `L_h` (H) of the closed polygon `x` (m) for wire radius
-/// `wire_radius_m`, and its gradient `∂L_h/∂x_k` (H/m).
+/// `wire_radius_m`, and its gradient `∂L_h/∂x_k` (H/m). Direct summation (as
+/// [`inductance_gradient_with`] with [`Summation::Direct`]).
 pub fn inductance_gradient(x: &[Vec3], wire_radius_m: f64) -> (f64, Vec<Vec3>) {
+    inductance_gradient_with(x, wire_radius_m, &Summation::Direct)
+}
+
+/// [`inductance_gradient`] with a choice of summation for the far (midpoint-rule) pairs: the
+/// tree evaluates `Φ_i = Σ_{j≠i} e_j K(m_i − m_j)` and `∇Φ_i` to the tolerance; the near pairs'
+/// corrections are exact in every case.
+pub fn inductance_gradient_with(
+    x: &[Vec3],
+    wire_radius_m: f64,
+    sum: &Summation,
+) -> (f64, Vec<Vec3>) {
     let n = x.len();
     let delta = regularisation_length(wire_radius_m);
     let segs = segments(x);
     let rules = Rules::new();
     let soa = Soa::new(&segs);
-    let per: Vec<(f64, Vec3, Vec3)> = (0..n)
-        .into_par_iter()
-        .map(|i| segment_terms(i, &segs, &soa, delta))
-        .collect();
-    let near = near_corrections(&segs, &rules, delta * delta);
+    let prm = sum.resolve(SumKind::Consistent, n, n);
+    let tree = segment_tree(&segs, prm.map_or(32, |p| p.leaf));
+    let per: Vec<(f64, Vec3, Vec3)> = match prm {
+        None => (0..n)
+            .into_par_iter()
+            .map(|i| segment_terms(i, &segs, &soa, delta))
+            .collect(),
+        Some(prm) => tree_terms(&segs, &soa, &tree, delta, &prm),
+    };
+    let near = near_corrections(&segs, &tree, &rules, delta * delta);
     let c = MU0 / (4.0 * std::f64::consts::PI);
     let mut grad = vec![Vec3::zeros(); n];
     let mut total = 0.0;
@@ -371,6 +545,84 @@ pub fn inductance_gradient(x: &[Vec3], wire_radius_m: f64) -> (f64, Vec<Vec3>) {
         grad[(j + 1) % n] += g[3] * (2.0 * c);
     }
     (c * total, grad)
+}
+
+/// [`segment_terms`] for every segment with the midpoint rule's far pairs from the tree.
+fn tree_terms(
+    segs: &[Seg],
+    soa: &Soa,
+    tree: &Tree,
+    delta: f64,
+    prm: &TreeParams,
+) -> Vec<(f64, Vec3, Vec3)> {
+    let n = segs.len();
+    let d2 = delta * delta;
+    let mids: Vec<Vec3> = segs.iter().map(|s| s.m).collect();
+    let q: Vec<Vec3> = segs.iter().map(|s| s.e).collect();
+    let off: Vec<usize> = (0..=n).collect();
+    let src = Points {
+        pts: &mids,
+        q: &q,
+        off: &off,
+    };
+    let (far, near) = evaluate(
+        tree,
+        tree,
+        &src,
+        &mids,
+        &off,
+        d2,
+        prm,
+        Output::Full,
+        &|_, _| true,
+    );
+    let per_leaf: Vec<Vec<(f64, Vec3, Vec3)>> = near
+        .par_iter()
+        .map(|nl| {
+            let tn = &tree.nodes[nl.target];
+            (tn.lo..tn.hi)
+                .map(|i| {
+                    let si = &segs[i];
+                    let (mut s, mut a, mut k) = (0.0, Vec3::zeros(), Vec3::zeros());
+                    for r in &nl.ranges {
+                        // the segment itself is not a far pair
+                        for rr in [
+                            r.start..i.clamp(r.start, r.end),
+                            (i + 1).clamp(r.start, r.end)..r.end,
+                        ] {
+                            if rr.start < rr.end {
+                                let (s1, a1, k1) = far_sums(si, soa, rr, d2);
+                                s += s1;
+                                a += a1;
+                                k += k1;
+                            }
+                        }
+                    }
+                    let f = &far[12 * i..12 * i + 12];
+                    let phi = Vec3::new(f[0], f[1], f[2]);
+                    // a_c = Σ e_i·e_j k³ d_c = −Σ_d e_i,d ∂_c Φ_d
+                    let e = si.e;
+                    let ga = Vec3::new(
+                        -(e.x * f[3] + e.y * f[4] + e.z * f[5]),
+                        -(e.x * f[6] + e.y * f[7] + e.z * f[8]),
+                        -(e.x * f[9] + e.y * f[10] + e.z * f[11]),
+                    );
+                    s += e.dot(&phi);
+                    a += ga;
+                    k += phi;
+                    let (ps, dps) = self_term(si.h, delta);
+                    let gk = a * -0.5;
+                    (
+                        ps + s,
+                        -si.u * dps + (gk - k) * 2.0,
+                        si.u * dps + (gk + k) * 2.0,
+                    )
+                })
+                .collect()
+        })
+        .collect();
+    // the leaves' near lists are in element order
+    per_leaf.into_iter().flatten().collect()
 }
 
 #[cfg(test)]
@@ -400,6 +652,46 @@ mod tests {
                 let t = fr / (2.0 * std::f64::consts::PI);
                 let tx = crate::magnetics::exact::ring_hoop_tension(0.5, a, 1.0);
                 assert!((t / tx - 1.0).abs() < tol, "R/a {ra} N {n}: T {t} vs {tx}");
+            }
+        }
+    }
+
+    #[test]
+    fn dispatched_far_sums_give_the_generic_bits() {
+        let x = ring(0.5, 203);
+        let segs = segments(&x);
+        let soa = Soa::new(&segs);
+        for (i, si) in segs.iter().enumerate().step_by(7) {
+            for r in [0..203, 0..i, i + 1..203, 5..13, 3..4, 17..42, 0..0] {
+                let a = far_sums(si, &soa, r.clone(), 1.5e-6);
+                let b = far_sums_impl(si, &soa, r.clone(), 1.5e-6);
+                let bits = |v: (f64, Vec3, Vec3)| {
+                    [v.0, v.1.x, v.1.y, v.1.z, v.2.x, v.2.y, v.2.z].map(f64::to_bits)
+                };
+                assert_eq!(bits(a), bits(b), "{i} {r:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn tree_finds_the_near_pairs_of_the_full_scan() {
+        // a wavy 3-D curve with uneven spacing and a tight fold
+        let mut x: Vec<Vec3> = (0..700)
+            .map(|i| {
+                let t = std::f64::consts::TAU * (i as f64 + 0.3 * (i as f64 * 0.37).sin()) / 700.0;
+                Vec3::new(t.cos(), 0.3 * t.sin(), 0.1 * (4.0 * t).sin())
+            })
+            .collect();
+        x.iter_mut().for_each(|p| p.y *= 0.05);
+        let segs = segments(&x);
+        let rules = Rules::new();
+        let d2 = 1e-6;
+        let a = near_corrections_scan(&segs, &rules, d2);
+        for leaf in [1usize, 7, 32] {
+            let b = near_corrections(&segs, &segment_tree(&segs, leaf), &rules, d2);
+            assert_eq!(a.len(), b.len());
+            for (p, q) in a.iter().zip(&b) {
+                assert_eq!((p.0, p.1, p.2.to_bits()), (q.0, q.1, q.2.to_bits()));
             }
         }
     }

@@ -8,11 +8,15 @@
 //! - [`exact`]: closed-form references (elliptic integrals, on-axis field, hoop tension).
 //! - [`laws`]: the choices a scenario makes: force law between coils, self-force model,
 //!   current law.
+//! - [`summation`]: direct or tree summation of the O(N²) sums ([`fmm`]: the tree code).
 
 pub mod consistent;
 pub mod dipole;
 pub mod exact;
+pub mod fmm;
 pub mod kernel;
 pub mod laws;
 pub mod mutual;
 pub mod self_force;
+pub mod summation;
+pub(crate) mod tree_sums;
