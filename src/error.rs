@@ -40,6 +40,13 @@ pub enum HoopError {
         /// What is wrong.
         reason: String,
     },
+    /// The time stepping failed (step-size collapse, an event not located, a singular solve):
+    /// the run stops as diverged.
+    #[error("the time stepping failed: {reason}")]
+    Solver {
+        /// What failed, with the time.
+        reason: String,
+    },
     /// An invalid parameter passed through the library API.
     #[error("invalid parameter `{key}`: {reason}")]
     Parameter {
@@ -58,6 +65,12 @@ impl HoopError {
     pub fn param(key: impl Into<String>, reason: impl Into<String>) -> Self {
         HoopError::Parameter {
             key: key.into(),
+            reason: reason.into(),
+        }
+    }
+    /// Shorthand for a [`HoopError::Solver`].
+    pub fn solver(reason: impl Into<String>) -> Self {
+        HoopError::Solver {
             reason: reason.into(),
         }
     }

@@ -35,12 +35,20 @@ enum Cmd {
         /// `--set force_law=dipole`, `--set coil.nodes=33` (every coil), `--set coil[1].current=-50`.
         #[arg(long = "set", value_name = "KEY=VALUE")]
         sets: Vec<String>,
-        /// Output folder.
-        #[arg(long, default_value = "out")]
-        out: PathBuf,
-        /// Continue the run in DIR from its last checkpoint.
+        /// Output folder (default `out`). A folder that holds another run is refused (see
+        /// --force).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Continue the run in DIR from its last checkpoint (a finished run stays as it is;
+        /// see --t-end).
         #[arg(long, value_name = "DIR")]
         resume: Option<PathBuf>,
+        /// With --resume: extend a run that ended at its t_end to this later end time (s).
+        #[arg(long, value_name = "SECONDS", requires = "resume")]
+        t_end: Option<f64>,
+        /// Replace the run in the output folder: its files are removed first.
+        #[arg(long)]
+        force: bool,
     },
     /// Magnetic forces on the coils of a scenario (.toml) or a mesh file: totals, node forces,
     /// curvature, inflections, force zeros and hoop tension. Without FILE: the built-in half fold
@@ -171,12 +179,14 @@ fn run(cli: Cli) -> Result<ExitCode> {
             sets,
             out,
             resume,
+            t_end,
+            force,
         } => cmd_run(
             scenario.as_deref(),
             preset.as_deref(),
             &sets,
-            &out,
-            resume.as_deref(),
+            out.as_deref(),
+            (resume.as_deref(), t_end, force),
         ),
         Cmd::Force {
             file,
@@ -426,18 +436,35 @@ fn cmd_run(
     scenario: Option<&Path>,
     preset: Option<&str>,
     sets: &[String],
-    out: &Path,
-    resume: Option<&Path>,
+    out: Option<&Path>,
+    (resume, t_end, force): (Option<&Path>, Option<f64>, bool),
 ) -> Result<ExitCode> {
-    use std::sync::atomic::{AtomicBool, Ordering};
-    use std::sync::Arc;
-    let (scen, path, dir, resuming) = match resume {
+    let (scen, path, dir, opts) = match resume {
         Some(d) => {
             if scenario.is_some() || preset.is_some() || !sets.is_empty() {
                 anyhow::bail!("--resume DIR continues the saved scenario; give no SCENARIO, --preset or --set");
             }
-            let (s, p) = hoop::run::checkpoint::saved_scenario(d)?;
-            (s, p, d.to_path_buf(), true)
+            if out.is_some() {
+                anyhow::bail!(
+                    "--resume DIR continues the run in DIR and writes there; give no --out"
+                );
+            }
+            if force {
+                anyhow::bail!("--force replaces a run; it does not go with --resume");
+            }
+            let (mut s, p) = hoop::run::checkpoint::saved_scenario(d)?;
+            if let Some(t) = t_end {
+                if !(t.is_finite() && t > 0.0) {
+                    anyhow::bail!("--t-end: must be a positive finite number of seconds, got {t}");
+                }
+                s.solver.t_end = Some(t);
+            }
+            let opts = hoop::run::RunOptions {
+                resume: true,
+                extend: t_end.is_some(),
+                ..Default::default()
+            };
+            (s, p, d.to_path_buf(), opts)
         }
         None => {
             let (s, p) = load_scenario(
@@ -446,26 +473,22 @@ fn cmd_run(
                 sets,
                 hoop::scenario::presets::default_scenario,
             )?;
-            (s, p, out.to_path_buf(), false)
+            let dir = out.map_or_else(|| PathBuf::from("out"), Path::to_path_buf);
+            let opts = hoop::run::RunOptions {
+                force,
+                ..Default::default()
+            };
+            (s, p, dir, opts)
         }
     };
-    let stop = Arc::new(AtomicBool::new(false));
-    {
-        let stop = stop.clone();
-        // a second Ctrl-C while stopping kills the process as usual
-        let _ = ctrlc::set_handler(move || {
-            if stop.swap(true, Ordering::Relaxed) {
-                std::process::exit(130);
-            }
-        });
-    }
+    let stop = stop_on_signals();
     let (bar, tty) = progress_bar(
         1000,
         "{bar:40} t = {msg} s  [{elapsed_precise} elapsed, ETA {eta}]",
     );
     let started = std::time::Instant::now();
     let mut last_log = 0.0;
-    let outcome = hoop::run::run(&scen, &path, &dir, resuming, &stop, |t, t_end| {
+    let outcome = hoop::run::run_with(&scen, &path, &dir, &opts, &stop, |t, t_end| {
         if tty {
             bar.set_position((1000.0 * t / t_end) as u64);
             bar.set_message(format!("{t:.4}"));
@@ -478,6 +501,17 @@ fn cmd_run(
         }
     })?;
     bar.finish_and_clear();
+    if outcome.already_finished {
+        let t = match &outcome.summary {
+            hoop::run::Summary::Expand(s) => s.t_end_s,
+            hoop::run::Summary::Rigid(s) => s.t_end_s,
+        };
+        eprintln!(
+            "{}: the run had finished at t = {t:.6} s; nothing to continue, its files are as \
+             they were (extend a run that ended at its t_end with --t-end)",
+            dir.display()
+        );
+    }
     let line = |status: hoop::run::Status, t: f64, steps: u64, steady: bool, dep: Option<f64>| {
         let status = match status {
             hoop::run::Status::Finished => "finished",
@@ -593,6 +627,21 @@ fn cmd_figures(out: &Path, only: Option<&str>) -> Result<ExitCode> {
         index.display()
     );
     Ok(ExitCode::SUCCESS)
+}
+
+/// A stop flag set by Ctrl-C (SIGINT) and by SIGTERM and SIGHUP (what `timeout`, Slurm and a
+/// closing terminal send): the run stops at its next step as interrupted, keeping its frames. A
+/// second signal while stopping ends the process at once.
+fn stop_on_signals() -> std::sync::Arc<std::sync::atomic::AtomicBool> {
+    use std::sync::atomic::{AtomicBool, Ordering};
+    let stop = std::sync::Arc::new(AtomicBool::new(false));
+    let flag = stop.clone();
+    let _ = ctrlc::set_handler(move || {
+        if flag.swap(true, Ordering::Relaxed) {
+            std::process::exit(130);
+        }
+    });
+    stop
 }
 
 /// `--shard I/N`.

@@ -275,6 +275,9 @@ fn a_checkpoint_without_the_rigid_coils_is_refused() {
     let mut v: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&ck).unwrap()).unwrap();
     v["state"].as_object_mut().unwrap().remove("rigid");
+    // sealed again, as a checkpoint written by such a run would be
+    v["checksum"] = "".into();
+    v["checksum"] = hoop::run::checkpoint::checksum(v.to_string().as_bytes()).into();
     std::fs::write(&ck, v.to_string()).unwrap();
     let dir = part.path().to_str().unwrap();
     let (code, _, err) = common::hoop(&["run", "--resume", dir], part.path());

@@ -63,14 +63,11 @@ pub(crate) fn controlled_step<S>(
     let mut rejected = 0;
     loop {
         if h < 1e-14 * (1.0 + t) {
-            return Err(HoopError::param(
-                "solver",
-                format!(
-                    "step size fell below {:.1e} s at t = {t:.6e} s (stiffness or contact the \
+            return Err(HoopError::solver(format!(
+                "step size fell below {:.1e} s at t = {t:.6e} s (stiffness or contact the \
                      step control cannot resolve)",
-                    1e-14 * (1.0 + t)
-                ),
-            ));
+                1e-14 * (1.0 + t)
+            )));
         }
         match attempt(h) {
             Ok((_, err)) if !err.is_finite() => {
@@ -153,10 +150,9 @@ fn locate_event<S>(
             Ok((sm, _)) => sm,
             Err(StepFail::Fatal(e)) => return Err(e),
             Err(StepFail::Reject(why)) => {
-                return Err(HoopError::param(
-                    "solver",
-                    format!("event location failed at t = {t:.6} s ({why})"),
-                ))
+                return Err(HoopError::solver(format!(
+                    "event location failed at t = {t:.6} s ({why})"
+                )))
             }
         };
         let fm = guard(&sm);
@@ -179,8 +175,7 @@ fn locate_event<S>(
             side = -1;
         }
     }
-    Err(HoopError::param(
-        "solver",
-        format!("event not located at t = {t:.6} s"),
-    ))
+    Err(HoopError::solver(format!(
+        "event not located at t = {t:.6} s"
+    )))
 }

@@ -256,7 +256,7 @@ impl ExpandModel {
         }
         ws_kkt
             .as_mut()
-            .ok_or_else(|| HoopError::param("solver", "sparse workspace missing"))?
+            .ok_or_else(|| HoopError::solver("sparse workspace missing"))?
             .factorize(t)
     }
 

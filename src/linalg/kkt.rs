@@ -47,7 +47,7 @@ fn fingerprint(trip: &[Triplet<usize, usize, f64>]) -> u64 {
 }
 
 fn err(what: &str) -> HoopError {
-    HoopError::param("solver", format!("sparse {what} failed"))
+    HoopError::solver(format!("sparse {what} failed"))
 }
 
 impl KktSolver {

@@ -6,9 +6,28 @@ use crate::error::{HoopError, Result};
 use crate::scenario::Scenario;
 use std::path::{Path, PathBuf};
 
-/// Write the scenario into a run folder (`scenario.toml`, mesh paths made absolute so that
-/// `--resume DIR` finds them from DIR).
-pub fn save_scenario(scen: &Scenario, scen_path: &Path, dir: &Path) -> Result<()> {
+/// A 64-bit FNV-1a checksum of `bytes`, as 16 hex digits: what a checkpoint and its run's
+/// saved scenario are checked against on resume (a changed digit changes it; not a
+/// cryptographic hash).
+pub fn checksum(bytes: &[u8]) -> String {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in bytes {
+        h ^= *b as u64;
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    format!("{h:016x}")
+}
+
+/// The checksum of the saved scenario of the run folder `dir` ([`checksum`] of
+/// scenario.toml's text).
+pub fn scenario_checksum(dir: &Path) -> Result<String> {
+    let p = dir.join("scenario.toml");
+    Ok(checksum(&std::fs::read(&p).map_err(io(&p))?))
+}
+
+/// The text of the scenario as a run folder saves it (`scenario.toml`, mesh paths made
+/// absolute so that `--resume DIR` finds them from DIR).
+pub fn scenario_text(scen: &Scenario, scen_path: &Path) -> Result<String> {
     let mut saved = scen.clone();
     let base = scen_path.parent().unwrap_or(Path::new("."));
     for c in saved.coil.iter_mut() {
@@ -24,10 +43,15 @@ pub fn save_scenario(scen: &Scenario, scen_path: &Path, dir: &Path) -> Result<()
                 .get_or_insert(crate::geometry::folds::DEFAULT_FOLD_GAP_M);
         }
     }
-    let text = toml::to_string(&saved).map_err(|e| HoopError::Scenario {
+    toml::to_string(&saved).map_err(|e| HoopError::Scenario {
         path: scen_path.to_path_buf(),
         reason: format!("cannot serialise the scenario: {e}"),
-    })?;
+    })
+}
+
+/// Write the scenario into a run folder ([`scenario_text`] into `scenario.toml`).
+pub fn save_scenario(scen: &Scenario, scen_path: &Path, dir: &Path) -> Result<()> {
+    let text = scenario_text(scen, scen_path)?;
     let sp = dir.join("scenario.toml");
     std::fs::write(&sp, text).map_err(io(&sp))
 }

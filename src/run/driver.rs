@@ -10,6 +10,7 @@ use crate::scenario::Solver;
 use crate::Vec3;
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 
@@ -161,12 +162,30 @@ pub struct Checkpoint<S, B> {
     pub next_output: f64,
     /// Wall time used so far (s).
     pub wall_s: f64,
+    /// The byte length of each appended output file at this checkpoint (a resume truncates
+    /// them there: what a killed run wrote after its last checkpoint is dropped).
+    #[serde(default)]
+    pub files: BTreeMap<String, u64>,
+    /// The checksum of the run folder's scenario.toml as run ([`super::checkpoint::checksum`]).
+    #[serde(default)]
+    pub scenario: String,
+    /// The checksum of this checkpoint (its JSON with this field empty).
+    #[serde(default)]
+    pub checksum: String,
 }
 
 /// Where a run's results go.
 pub trait Sink {
-    /// Start (or, resuming, reopen) the outputs of `layout` with `frames` frames written.
-    fn open(&mut self, layout: &Layout, resume: bool, frames: usize) -> Result<()>;
+    /// Start the outputs of `layout`, or, resuming from a checkpoint that recorded the byte
+    /// lengths `resume` of the appended files and `frames` frames, reopen them there.
+    fn open(
+        &mut self,
+        layout: &Layout,
+        resume: Option<&BTreeMap<String, u64>>,
+        frames: usize,
+    ) -> Result<()>;
+    /// The byte lengths of the appended files now (for the checkpoint).
+    fn lengths(&self) -> BTreeMap<String, u64>;
     /// A row of timeseries.csv.
     fn row(&mut self, row: &[f64]) -> Result<()>;
     /// Rows of further table `k`.
@@ -189,7 +208,7 @@ pub trait Sink {
 pub struct Folder {
     dir: PathBuf,
     csv: Option<Csv>,
-    tables: Vec<Csv>,
+    tables: Vec<(String, Csv)>,
     npy: Option<NpyFrames>,
     series: String,
 }
@@ -213,15 +232,27 @@ impl Folder {
 }
 
 impl Sink for Folder {
-    fn open(&mut self, layout: &Layout, resume: bool, frames: usize) -> Result<()> {
+    fn open(
+        &mut self,
+        layout: &Layout,
+        resume: Option<&BTreeMap<String, u64>>,
+        frames: usize,
+    ) -> Result<()> {
+        // resuming, each appended file is cut back to its length at the checkpoint (a file the
+        // checkpoint does not list, of an older hoop, is kept whole)
+        let keep = |name: &str| resume.map(|f| f.get(name).copied().unwrap_or(u64::MAX));
         let cols: Vec<&str> = layout.columns.iter().map(|s| s.as_str()).collect();
-        self.csv = Some(Csv::open(&self.dir.join("timeseries.csv"), &cols, resume)?);
+        let ts = "timeseries.csv";
+        self.csv = Some(Csv::open_at(&self.dir.join(ts), &cols, keep(ts))?);
         self.tables = layout
             .tables
             .iter()
             .map(|(name, columns)| {
                 let c: Vec<&str> = columns.iter().map(|s| s.as_str()).collect();
-                Csv::open(&self.dir.join(name), &c, resume)
+                Ok((
+                    name.clone(),
+                    Csv::open_at(&self.dir.join(name), &c, keep(name))?,
+                ))
             })
             .collect::<Result<_>>()?;
         self.npy = Some(NpyFrames::open(
@@ -241,10 +272,22 @@ impl Sink for Folder {
     }
 
     fn table(&mut self, k: usize, rows: &[Vec<f64>]) -> Result<()> {
-        let Some(t) = self.tables.get_mut(k) else {
+        let Some((_, t)) = self.tables.get_mut(k) else {
             return Err(self.not_open());
         };
         rows.iter().try_for_each(|r| t.row(r))
+    }
+
+    fn lengths(&self) -> BTreeMap<String, u64> {
+        let mut m: BTreeMap<String, u64> = self
+            .tables
+            .iter()
+            .map(|(name, t)| (name.clone(), t.len()))
+            .collect();
+        if let Some(c) = &self.csv {
+            m.insert("timeseries.csv".into(), c.len());
+        }
+        m
     }
 
     fn frame(
@@ -294,10 +337,18 @@ pub struct Memory {
 }
 
 impl Sink for Memory {
-    fn open(&mut self, layout: &Layout, _resume: bool, _frames: usize) -> Result<()> {
+    fn open(
+        &mut self,
+        layout: &Layout,
+        _resume: Option<&BTreeMap<String, u64>>,
+        _frames: usize,
+    ) -> Result<()> {
         self.columns = layout.columns.clone();
         self.tables = vec![Vec::new(); layout.tables.len()];
         Ok(())
+    }
+    fn lengths(&self) -> BTreeMap<String, u64> {
+        BTreeMap::new()
     }
     fn row(&mut self, row: &[f64]) -> Result<()> {
         self.rows.push(row.to_vec());
@@ -372,7 +423,19 @@ pub fn start<S: Simulation>(sim: &S) -> Result<Checkpoint<S::State, S::Books>> {
         frames: Vec::new(),
         next_output: 0.0,
         wall_s: 0.0,
+        files: BTreeMap::new(),
+        scenario: String::new(),
+        checksum: String::new(),
     })
+}
+
+/// The checkpoint `ck` as JSON with its checksum set.
+fn sealed<T: Serialize>(ck: &T) -> Result<serde_json::Value> {
+    let mut v = to_json(ck, "checkpoint.json")?;
+    v["checksum"] = serde_json::Value::String(String::new());
+    let sum = super::checkpoint::checksum(v.to_string().as_bytes());
+    v["checksum"] = serde_json::Value::String(sum);
+    Ok(v)
 }
 
 /// Read the checkpoint `path` of a `sim` run, refusing one of another format, kind or model.
@@ -410,6 +473,16 @@ pub fn read_checkpoint<S: Simulation>(
             S::KIND
         )));
     }
+    let mut unsealed = value.clone();
+    let stored = unsealed["checksum"].as_str().unwrap_or("").to_string();
+    unsealed["checksum"] = serde_json::Value::String(String::new());
+    if stored != super::checkpoint::checksum(unsealed.to_string().as_bytes()) {
+        return Err(refuse(
+            "the checkpoint was changed after it was written (its checksum does not match): \
+             start the run again without --resume"
+                .into(),
+        ));
+    }
     let ck: Checkpoint<S::State, S::Books> = serde_json::from_value(value)
         .map_err(|e| refuse(format!("not a hoop {} checkpoint: {e}", S::KIND)))?;
     sim.check(&ck.state).map_err(refuse)?;
@@ -428,7 +501,7 @@ pub fn drive<S: Simulation>(
     let started = std::time::Instant::now();
     let sv = *sim.solver();
     let layout = sim.layout();
-    sink.open(&layout, resume, ck.frames.len())?;
+    sink.open(&layout, resume.then_some(&ck.files), ck.frames.len())?;
     if !d.outputs {
         ck.next_output = f64::INFINITY;
     }
@@ -450,7 +523,8 @@ pub fn drive<S: Simulation>(
             sink.frame(&ck.frames, &out.loops, out.velocities)?;
             ck.next_output += sv.output_every;
             ck.wall_s = wall0 + started.elapsed().as_secs_f64();
-            sink.checkpoint(&to_json(&ck, "checkpoint.json")?)?;
+            ck.files = sink.lengths();
+            sink.checkpoint(&sealed(&ck)?)?;
             // a resumed run starts from the checkpoint with a fresh workspace: so must this one
             ws.restart();
             last = out.report;

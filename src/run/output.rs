@@ -19,32 +19,64 @@ pub(crate) fn io(path: &Path) -> impl Fn(std::io::Error) -> HoopError + '_ {
 pub struct Csv {
     file: File,
     path: PathBuf,
+    len: u64,
 }
 
 impl Csv {
     /// Create (or, with `append`, reopen) `path` with the given column names.
     pub fn open(path: &Path, columns: &[&str], append: bool) -> Result<Csv> {
-        let exists = append && path.exists();
+        Self::open_at(path, columns, append.then_some(u64::MAX))
+    }
+
+    /// Create `path` with the given column names, or (`keep = Some(len)`) reopen it to append
+    /// after its first `len` bytes (what a checkpoint recorded: rows written after it, by a
+    /// run that failed or was killed before its next checkpoint, are dropped).
+    pub fn open_at(path: &Path, columns: &[&str], keep: Option<u64>) -> Result<Csv> {
+        let exists = keep.is_some() && path.exists();
         let mut file = OpenOptions::new()
             .create(true)
-            .append(exists)
             .write(true)
             .truncate(!exists)
             .open(path)
             .map_err(io(path))?;
-        if !exists {
-            writeln!(file, "{}", columns.join(",")).map_err(io(path))?;
-        }
+        let len = if exists {
+            let now = file.metadata().map_err(io(path))?.len();
+            let len = now.min(keep.unwrap_or(u64::MAX));
+            if len < now {
+                file.set_len(len).map_err(io(path))?;
+            }
+            file.seek(SeekFrom::Start(len)).map_err(io(path))?;
+            len
+        } else {
+            let header = format!("{}\n", columns.join(","));
+            file.write_all(header.as_bytes()).map_err(io(path))?;
+            header.len() as u64
+        };
         Ok(Csv {
             file,
             path: path.to_path_buf(),
+            len,
         })
+    }
+
+    /// Bytes written so far (the header included).
+    pub fn len(&self) -> u64 {
+        self.len
+    }
+
+    /// Whether nothing has been written (not even the header).
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
     }
 
     /// Write one row.
     pub fn row(&mut self, values: &[f64]) -> Result<()> {
         let line: Vec<String> = values.iter().map(|v| format!("{v:.10e}")).collect();
-        writeln!(self.file, "{}", line.join(",")).map_err(io(&self.path))?;
+        let line = format!("{}\n", line.join(","));
+        self.file
+            .write_all(line.as_bytes())
+            .map_err(io(&self.path))?;
+        self.len += line.len() as u64;
         self.file.flush().map_err(io(&self.path))
     }
 }
