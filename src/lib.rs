@@ -19,9 +19,12 @@
 #![warn(missing_docs)]
 
 pub mod error;
+#[doc(hidden)]
+pub mod fuzzing;
 pub mod geometry;
 pub mod hts;
 pub mod integrate;
+pub mod limits;
 pub mod linalg;
 pub mod magnetics;
 pub mod mechanics;

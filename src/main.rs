@@ -285,7 +285,8 @@ fn load(file: Option<&Path>) -> Result<(Scenario, PathBuf)> {
         return Ok((Scenario::read(path)?, path.to_path_buf()));
     }
     let m = mesh::read_mesh(path)?;
-    let mut spec = CoilSpec {
+    // the header's `wire_radius_m` applies as in a scenario's `mesh =` (scenario::build)
+    let spec = CoilSpec {
         name: m
             .name
             .clone()
@@ -293,14 +294,6 @@ fn load(file: Option<&Path>) -> Result<(Scenario, PathBuf)> {
         mesh: path.file_name().map(PathBuf::from),
         ..CoilSpec::default()
     };
-    if let Some(a) = m.header.get("wire_radius_m") {
-        spec.wire_radius = a.trim().parse().with_context(|| {
-            format!(
-                "{}: header `wire_radius_m: {a}` is not a number",
-                path.display()
-            )
-        })?;
-    }
     let scen = Scenario {
         coil: vec![spec],
         ..Scenario::default()
@@ -686,18 +679,26 @@ fn cmd_sweep(
     );
     let started = std::time::Instant::now();
     let last_log = std::sync::Mutex::new(0.0f64);
-    let o = hoop::studies::sweep::run_sweep_with(sweep, sets, out, jobs, shard, |done, total| {
-        if tty {
-            bar.set_length(total as u64);
-            bar.set_position(done as u64);
-        } else if let Ok(mut last) = last_log.lock() {
-            let w = started.elapsed().as_secs_f64();
-            if w - *last >= 5.0 || done == total {
-                *last = w;
-                eprintln!("hoop sweep: {done}/{total} runs, {w:.0} s wall");
+    let stop = stop_on_signals();
+    let o = hoop::studies::sweep::run_sweep_until(
+        sweep,
+        sets,
+        out,
+        (jobs, shard),
+        &stop,
+        |done, total| {
+            if tty {
+                bar.set_length(total as u64);
+                bar.set_position(done as u64);
+            } else if let Ok(mut last) = last_log.lock() {
+                let w = started.elapsed().as_secs_f64();
+                if w - *last >= 5.0 || done == total {
+                    *last = w;
+                    eprintln!("hoop sweep: {done}/{total} runs, {w:.0} s wall");
+                }
             }
-        }
-    })?;
+        },
+    )?;
     bar.finish_and_clear();
     let part = shard.map_or(String::new(), |(i, n)| {
         format!(", shard {i}/{n}: {}", o.shard_runs)
@@ -713,6 +714,16 @@ fn cmd_sweep(
     );
     for p in std::iter::once(&o.results).chain(&o.grids) {
         println!("wrote {}", p.display());
+    }
+    if o.interrupted {
+        eprintln!(
+            "hoop sweep: interrupted after {} of {} runs of this shard; the runs done are kept \
+             in {}: the same command finishes the others",
+            o.skipped + o.ran,
+            o.shard_runs,
+            o.results.display()
+        );
+        return Ok(ExitCode::from(130));
     }
     Ok(ExitCode::SUCCESS)
 }

@@ -8,8 +8,8 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
 /// The layers, lowest first: a module may use its own layer and those below.
-const LAYERS: [&[&str]; 10] = [
-    &["error", "hts"],
+const LAYERS: [&[&str]; 11] = [
+    &["error", "hts", "limits"],
     &["linalg"],
     &["geometry"],
     &["magnetics"],
@@ -19,6 +19,7 @@ const LAYERS: [&[&str]; 10] = [
     &["scenario"],
     &["run"],
     &["studies"],
+    &["fuzzing"],
 ];
 
 fn layer_of(top: &str) -> Option<usize> {

@@ -485,7 +485,14 @@ fn an_overdamped_mode_creeps_back_without_ringing_at_long_steps() {
     let c = &s.coil[0];
     let (ei, cb) = (c.bending_stiffness, c.damping);
     let i_eff = c.current * c.turns;
-    let hoop = 1e-7 * i_eff * i_eff * ((8.0 * r0 / c.wire_radius).ln() - 0.75);
+    let hoop = 1e-7
+        * i_eff
+        * i_eff
+        * ((8.0 * r0
+            / c.wire_radius
+                .unwrap_or(hoop::scenario::DEFAULT_WIRE_RADIUS_M))
+        .ln()
+            - 0.75);
     let k = m / r0;
     let (lmin, lmax) = (ei / cb, ei / cb + hoop / (cb * k * k));
     let (dir, sum) = go(&s);

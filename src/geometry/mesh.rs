@@ -239,10 +239,7 @@ pub fn parse_mesh(text: &str, path: &Path) -> Result<Mesh> {
 /// [`HoopError::Io`] if the file cannot be read; [`HoopError::Mesh`] if it is not UTF-8 text
 /// or violates the format (see [`parse_mesh`]).
 pub fn read_mesh(path: &Path) -> Result<Mesh> {
-    let bytes = std::fs::read(path).map_err(|source| HoopError::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    let bytes = crate::limits::read_capped(path, crate::limits::MAX_DATA_FILE_BYTES)?;
     let text = String::from_utf8(bytes).map_err(|e| {
         let offset = e.utf8_error().valid_up_to();
         let line = 1 + e.as_bytes()[..offset]

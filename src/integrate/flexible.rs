@@ -947,7 +947,9 @@ impl ExpandModel {
     /// The step's own work balance, `ΔKE + ΔU_el + losses − W_forces` (the magnetic force's
     /// work by the trapezoidal rule, bending and contact at `x̄`; the tensions' work is `−ΔU_el`
     /// exactly), is the splitting's O(h³) error. A step that creates more than 1e-4 of the
-    /// magnetic energy `½ Φ I` is not dynamics but a broken sub-step, and is retried shorter:
+    /// magnetic energy `½ Φ I` (or of the mechanical energy at its start, where that is larger:
+    /// a coil with little or no current) is not dynamics but a broken sub-step, and is retried
+    /// shorter:
     /// the position error estimate cannot see it, since a velocity error δv moves the nodes by
     /// `h δv` only and shorter steps pass it. (A damping force that was not dissipative once
     /// took steps of 1e-8 s that created 19 J each, issue 21.) Relative to the kinetic energy
@@ -967,8 +969,10 @@ impl ExpandModel {
             + (dissipated - second.body_diss)
             + second.impulse
             - work;
-        // at constant current Φ I is L₀ I₀², at persistent current L I²
-        if created > 1e-4 * 0.5 * (st.flux * st.current).abs() {
+        // at constant current Φ I is L₀ I₀², at persistent current L I²; with little or no
+        // current the mechanical energy at the step's start is the scale
+        let mech = kinetic(v0, m) + self.mech.elastic_energy(x0) + self.mech.bending_energy(x0);
+        if created > 1e-4 * (0.5 * (st.flux * st.current).abs()).max(mech) {
             return Err(StepFail::Reject("energy created in the step"));
         }
         Ok(())

@@ -43,9 +43,9 @@ pub fn scenario_text(scen: &Scenario, scen_path: &Path) -> Result<String> {
                 .get_or_insert(crate::geometry::folds::DEFAULT_FOLD_GAP_M);
         }
     }
-    toml::to_string(&saved).map_err(|e| HoopError::Scenario {
+    saved.to_toml().map_err(|e| HoopError::Scenario {
         path: scen_path.to_path_buf(),
-        reason: format!("cannot serialise the scenario: {e}"),
+        reason: e.to_string(),
     })
 }
 

@@ -443,13 +443,22 @@ pub fn read_checkpoint<S: Simulation>(
     sim: &S,
     path: &Path,
 ) -> Result<Checkpoint<S::State, S::Books>> {
+    let text = crate::limits::read_text_capped(path, crate::limits::MAX_DATA_FILE_BYTES)?;
+    parse_checkpoint(sim, &text, path)
+}
+
+/// [`read_checkpoint`] of the text of a checkpoint (`path` names it in messages).
+pub fn parse_checkpoint<S: Simulation>(
+    sim: &S,
+    text: &str,
+    path: &Path,
+) -> Result<Checkpoint<S::State, S::Books>> {
     let refuse = |reason: String| HoopError::Scenario {
         path: path.to_path_buf(),
         reason,
     };
-    let text = std::fs::read_to_string(path).map_err(io(path))?;
     let value: serde_json::Value =
-        serde_json::from_str(&text).map_err(|e| refuse(format!("not a hoop checkpoint: {e}")))?;
+        serde_json::from_str(text).map_err(|e| refuse(format!("not a hoop checkpoint: {e}")))?;
     match value.get("format").and_then(|f| f.as_u64()) {
         Some(f) if f == CHECKPOINT_FORMAT as u64 => {}
         Some(f) => {

@@ -686,7 +686,18 @@ pub fn diagnostics(run: &ExpandRun<'_>, st: &State, books: &ExpandBooks) -> Diag
         CurrentMode::Persistent => st.flux * st.flux / (2.0 * l0) - magnetic,
     };
     let e_mag0 = 0.5 * st.flux * st.flux / l0;
-    let bal = (total - books.energy0_j).abs() / released.abs().max(1e-3 * e_mag0);
+    // the scale of the balance: the largest energy involved, never zero while anything moved
+    // (a coil with little or no current is a mechanical problem; issue 17)
+    let losses = books.dissipated_j + books.impulse_loss_j;
+    let stored = kinetic + elastic + bending + contact;
+    let mech0 = (books.energy0_j - e_mag0).abs();
+    let scale = released
+        .abs()
+        .max(1e-3 * e_mag0)
+        .max(stored)
+        .max(losses)
+        .max(mech0);
+    let bal = relative(total - books.energy0_j, scale);
     let (geom, a_vec, perim) = match Polyline::new(x.clone()) {
         Ok(g) => {
             let a = g.area_vector();
@@ -723,7 +734,14 @@ pub fn diagnostics(run: &ExpandRun<'_>, st: &State, books: &ExpandBooks) -> Diag
     ang += l_rigid;
     let n = x.len();
     let mech_now = kinetic + elastic + books.dissipated_j + books.impulse_loss_j - books.work_j;
-    let wb = (mech_now - books.energy0_mech_j).abs() / books.work_j.abs().max(1e-3 * e_mag0);
+    let wscale = books
+        .work_j
+        .abs()
+        .max(1e-3 * e_mag0)
+        .max(kinetic + elastic)
+        .max(losses)
+        .max(books.energy0_mech_j.abs());
+    let wb = relative(mech_now - books.energy0_mech_j, wscale);
     let lerr = (0..n)
         .map(|j| ((x[(j + 1) % n] - x[j]).norm() / m.mech.rest[j] - 1.0).abs())
         .fold(0.0, f64::max);
@@ -758,6 +776,18 @@ pub fn diagnostics(run: &ExpandRun<'_>, st: &State, books: &ExpandBooks) -> Diag
         steps: books.steps as f64,
         dt_s: st.dt,
         rejected_steps: books.rejected as f64,
+    }
+}
+
+/// `|error| / scale`, 0 when both vanish (nothing has moved or flowed), infinite when only the
+/// scale does.
+fn relative(error: f64, scale: f64) -> f64 {
+    if error == 0.0 {
+        0.0
+    } else if scale > 0.0 {
+        error.abs() / scale
+    } else {
+        f64::INFINITY
     }
 }
 

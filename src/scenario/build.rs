@@ -8,6 +8,7 @@ use super::{
 };
 use crate::error::{HoopError, Result};
 use crate::geometry::{folds, mesh, min_clearance, Polyline};
+use crate::limits;
 use crate::magnetics::self_force::{Exclusion, SelfForceParams};
 use crate::mechanics::Mechanics;
 use crate::system::flexible::ExpandModel;
@@ -65,12 +66,14 @@ impl CoilSpec {
         for (key, v) in [
             ("radius", self.radius),
             ("turns", self.turns),
-            ("wire_radius", self.wire_radius),
             ("linear_density", self.linear_density),
             ("youngs_modulus", self.youngs_modulus),
             ("cross_section", self.cross_section),
         ] {
             k.positive(key, v)?;
+        }
+        if let Some(a) = self.wire_radius {
+            k.positive("wire_radius", a)?;
         }
         k.non_negative("payload_density", self.payload_density)?;
         k.non_negative("bending_stiffness", self.bending_stiffness)?;
@@ -97,6 +100,7 @@ impl CoilSpec {
         }
         let exclusion = self.exclusion;
         let name = self.name.clone().unwrap_or_else(|| format!("coil{i}"));
+        let mut header_a = None;
         let local: Vec<Vec3> = match (&self.shape, &self.mesh) {
             (Some(_), Some(_)) => {
                 return Err(bad(
@@ -110,7 +114,27 @@ impl CoilSpec {
                 } else {
                     base.join(m)
                 };
-                mesh::read_mesh(&p)?.nodes
+                let m = mesh::read_mesh(&p)?;
+                if let Some(text) = m.header.get("wire_radius_m") {
+                    let a = text
+                        .trim()
+                        .parse::<f64>()
+                        .ok()
+                        .filter(|a| a.is_finite() && *a > 0.0);
+                    let Some(a) = a else {
+                        return Err(scen_err(
+                            &p,
+                            format!(
+                                "header `wire_radius_m: {text}` is not a positive number of \
+                                 metres"
+                            ),
+                        ));
+                    };
+                    header_a = Some(a);
+                }
+                limits::check_memory("a coil", m.nodes.len(), limits::COIL_BYTES_PER_NODE)
+                    .map_err(|e| scen_err(&p, limit_reason(e)))?;
+                m.nodes
             }
             (shape, None) => {
                 let shape = shape.unwrap_or_default();
@@ -120,6 +144,9 @@ impl CoilSpec {
                         format!("a coil needs at least 3 nodes, got {}", self.nodes),
                     ));
                 }
+                // its memory estimated before the shape is built (a typo of a few zeros)
+                limits::check_memory("a coil", self.nodes, limits::COIL_BYTES_PER_NODE)
+                    .map_err(|e| bad("nodes", limit_reason(e)))?;
                 let gap = self.fold_gap.unwrap_or(folds::DEFAULT_FOLD_GAP_M);
                 builtin_shape(shape, self.radius, self.nodes, gap).map_err(|e| match e {
                     HoopError::Parameter { key: k, reason }
@@ -140,7 +167,17 @@ impl CoilSpec {
         let c = Vec3::from(self.center);
         let nodes: Vec<Vec3> = local.iter().map(|r| rot * r + c).collect();
         let geometry = Polyline::new_named(nodes, &name)?;
-        let a = self.wire_radius;
+        // one rule: the scenario's `wire_radius`, else the mesh header's, else the default
+        let a = self
+            .wire_radius
+            .or(header_a)
+            .unwrap_or(crate::scenario::DEFAULT_WIRE_RADIUS_M);
+        wire_fits(&geometry, a).map_err(|why| match (self.wire_radius, &self.mesh) {
+            (None, Some(m)) if header_a.is_some() => {
+                scen_err(m, format!("header `wire_radius_m`: {why}"))
+            }
+            _ => bad("wire_radius", why),
+        })?;
         if let Some(c) = min_clearance(&geometry, std::f64::consts::PI * a, 2.0 * a) {
             if c.distance_m < 2.0 * a {
                 return Err(HoopError::geometry(
@@ -156,17 +193,95 @@ impl CoilSpec {
                 ));
             }
         }
+        let perimeter = geometry.perimeter();
         Ok(Coil {
             name,
             geometry,
             current_eff_a: self.current * self.turns,
-            wire_radius_m: self.wire_radius,
+            wire_radius_m: a,
             exclusion,
             quadrature: self.quadrature,
             center: c,
-            spec: self.clone(),
+            spec: {
+                let mut spec = self.clone();
+                if self.mesh.is_some() {
+                    // a mesh's deployed radius is its perimeter / 2π (`radius` is refused with it)
+                    spec.radius = perimeter / (2.0 * std::f64::consts::PI);
+                }
+                spec
+            },
         })
     }
+}
+
+/// The reason of a limit's refusal ([`limits::check_memory`]), to be named by its key.
+fn limit_reason(e: HoopError) -> String {
+    match e {
+        HoopError::Parameter { key, reason } if key == "nodes" => reason,
+        HoopError::Parameter { key, reason } => format!("{key}: {reason}"),
+        other => other.to_string(),
+    }
+}
+
+/// A wire of radius `a` (m) fits the centre-line `g` when every bend's radius of curvature
+/// (the circle through each node and its neighbours) exceeds `a`: a tighter bend makes the
+/// wire overlap itself, and a closed loop then has a perimeter above `2πa` (its total
+/// curvature is at least 2π), so the self-force's and the clearance's excluded arcs (`πa`)
+/// never cover the coil. `Err` says where and by how much.
+fn wire_fits(g: &Polyline, a: f64) -> std::result::Result<(), String> {
+    let kappa = g.curvature().kappa;
+    let (at, k) = kappa
+        .iter()
+        .enumerate()
+        .fold((0, 0.0), |b, (i, &k)| if k > b.1 { (i, k) } else { b });
+    if k * a >= 1.0 {
+        return Err(format!(
+            "{a} m does not fit the coil: its tightest bend (at node {at}) has radius of \
+             curvature {:.4e} m, and a wire of radius a must bend at a radius above a (the \
+             coil's perimeter is {:.4e} m)",
+            1.0 / k,
+            g.perimeter()
+        ));
+    }
+    Ok(())
+}
+
+/// No two coils closer than twice the larger wire radius (segment to segment, so coils that
+/// cross between nodes are seen): what every mode and `hoop force` check at the start.
+pub fn check_coil_clearance(coils: &[Coil], path: &Path) -> Result<()> {
+    for i in 0..coils.len() {
+        for j in i + 1..coils.len() {
+            let (ci, cj) = (&coils[i], &coils[j]);
+            let two_a = 2.0 * ci.wire_radius_m.max(cj.wire_radius_m);
+            // bounding boxes more than 2a apart: no pair can be closer
+            let bbox = |c: &Coil| {
+                let n = c.geometry.nodes();
+                let lo = n.iter().fold(Vec3::repeat(f64::INFINITY), |m, p| m.inf(p));
+                let hi = n
+                    .iter()
+                    .fold(Vec3::repeat(f64::NEG_INFINITY), |m, p| m.sup(p));
+                (lo, hi)
+            };
+            let ((lo_i, hi_i), (lo_j, hi_j)) = (bbox(ci), bbox(cj));
+            if (0..3).any(|k| lo_i[k] > hi_j[k] + two_a || lo_j[k] > hi_i[k] + two_a) {
+                continue;
+            }
+            let loops = [ci.geometry.nodes(), cj.geometry.nodes()];
+            if let Some(c) = crate::geometry::loops_clearance(&loops) {
+                if c.distance_m < two_a {
+                    return Err(scen_err(
+                        path,
+                        format!(
+                            "`coil[{i}]` and `coil[{j}]` are {:.3e} m apart (segments {} and {}), \
+                             closer than 2a = {two_a:.3e} m: the coils would cross or overlap",
+                            c.distance_m, c.segments.0, c.segments.1
+                        ),
+                    ));
+                }
+            }
+        }
+    }
+    Ok(())
 }
 
 /// A built-in shape in the coil frame, with perimeter `2π radius` (a circle of that radius);
@@ -261,8 +376,17 @@ pub fn build_expand(scen: &Scenario, path: &Path) -> Result<ExpandProblem> {
         ));
     }
     let solver = scen.solver.resolve(Mode::Expand, path)?;
+    let flexible = |nodes: usize| {
+        limits::check_memory("an Expand run", nodes, limits::EXPAND_BYTES_PER_NODE)
+            .map_err(|e| bad(format!("`coil[0].nodes`: {}", limit_reason(e))))
+    };
+    // the flexible coil's estimate before anything is built, a mesh's once it is read
+    if scen.coil[0].mesh.is_none() {
+        flexible(scen.coil[0].nodes)?;
+    }
     let coils = scen.build_coils(path)?;
     let c = &coils[0];
+    flexible(c.geometry.len())?;
     if scen.hinge.is_some() {
         return Err(bad(
             "`hinge`: hinged panels are not available in mode = \"expand\" (use mode = \
@@ -365,8 +489,12 @@ pub fn build_expand(scen: &Scenario, path: &Path) -> Result<ExpandProblem> {
                 s.axial_damping / ea
             },
             wire_radius: c.wire_radius_m,
-            // barrier scale: 1e4 × the magnetic force scale μ0 I²/4π (N)
-            contact_scale: 1e4 * MU0 / (4.0 * std::f64::consts::PI) * i * i,
+            // barrier scale: 1e4 × the magnetic force scale μ0 I²/4π (N), or the bending force
+            // scale EI/R² of the deployed circle where that is larger (a coil with little or no
+            // current is a mechanical problem; without, its barrier vanished)
+            contact_scale: 1e4
+                * (MU0 / (4.0 * std::f64::consts::PI) * i * i)
+                    .max(s.bending_stiffness / (radius * radius)),
         },
         magnetic,
         self_force: scen.self_force,
@@ -729,6 +857,7 @@ pub fn placed_coils(scen: &Scenario, path: &Path) -> Result<Vec<crate::scenario:
             c.geometry = crate::geometry::Polyline::new_named(nodes, &c.name)?;
         }
     }
+    check_coil_clearance(&coils, path)?;
     Ok(coils)
 }
 

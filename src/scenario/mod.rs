@@ -169,6 +169,52 @@ pub enum HingeStart {
     Asymmetric,
 }
 
+/// The keys of a built-in shape that a coil given by a `mesh` would ignore.
+const MESH_IGNORES: [&str; 3] = ["nodes", "radius", "fold_gap"];
+
+/// A coil given by `mesh` takes its nodes and length from the file: `nodes`, `radius` and
+/// `fold_gap` beside it would be ignored, so they are refused (naming the key, and its line in
+/// `text` where it is there).
+fn ignored_with_mesh(doc: &toml::Table, text: &str, path: &Path) -> Result<()> {
+    let Some(toml::Value::Array(coils)) = doc.get("coil") else {
+        return Ok(());
+    };
+    for (i, c) in coils.iter().enumerate() {
+        let Some(t) = c.as_table() else { continue };
+        if !t.contains_key("mesh") {
+            continue;
+        }
+        if let Some(key) = MESH_IGNORES.iter().find(|k| t.contains_key(**k)) {
+            // its line, where the key is written once in the file
+            let is_key = |l: &&str| {
+                let l = l.trim_start();
+                l.strip_prefix(*key)
+                    .is_some_and(|r| r.trim_start().starts_with('='))
+            };
+            let lines: Vec<usize> = (1..)
+                .zip(text.lines())
+                .filter(|(_, l)| is_key(l))
+                .map(|(n, _)| n)
+                .collect();
+            let line = match lines.as_slice() {
+                [n] => format!("line {n}: "),
+                _ => String::new(),
+            };
+            return Err(scen(
+                path,
+                format!(
+                    "{line}`coil[{i}].{key}`: a coil given by `mesh` takes its nodes and length \
+                     from the file, so `{key}` would be ignored: remove it"
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// The winding bundle's radius `a` where neither the scenario nor a mesh header gives one (m).
+pub const DEFAULT_WIRE_RADIUS_M: f64 = 0.002;
+
 /// One coil as written in the scenario file.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -197,8 +243,9 @@ pub struct CoilSpec {
     pub current: f64,
     /// Number of turns; the effective current is `turns × current`.
     pub turns: f64,
-    /// Radius of the winding bundle `a` (m).
-    pub wire_radius: f64,
+    /// Radius of the winding bundle `a` (m); unset: a mesh file's header `wire_radius_m`, else
+    /// [`DEFAULT_WIRE_RADIUS_M`].
+    pub wire_radius: Option<f64>,
     /// `cutoff` (physical) or `neighbours:K` (legacy).
     pub exclusion: Exclusion,
     /// Gauss points per target segment for forces.
@@ -341,7 +388,7 @@ impl Default for CoilSpec {
             normal: [0.0, 0.0, 1.0],
             current: 100.0,
             turns: 90.0,
-            wire_radius: 0.002,
+            wire_radius: None,
             exclusion: Exclusion::Cutoff,
             quadrature: 2,
             linear_density: 90.0 * 4e-7 * 8940.0,
@@ -463,7 +510,19 @@ impl SolverSpec {
         if let Some(d) = s.stop_separation {
             k.positive("stop_separation", d)?;
         }
-        k.non_negative("steady_hold", s.steady_hold)?;
+        // a window shorter than what the test sees (outputs in Expand, one step in the rigid
+        // modes) passes at rest, before anything moved: a folded coil "deployed" at t = 0
+        k.positive("steady_hold", s.steady_hold)?;
+        if expand && s.steady_hold < s.output_every {
+            return Err(k.err(
+                "steady_hold",
+                format!(
+                    "{} s is shorter than output_every ({} s): the steady test compares the \
+                     outputs across its window, so it must span at least one output interval",
+                    s.steady_hold, s.output_every
+                ),
+            ));
+        }
         if s.tolerance >= 1.0 {
             return Err(k.err(
                 "tolerance",
@@ -493,10 +552,36 @@ impl Scenario {
     /// Parse a scenario from TOML text; `path` names the file in messages and anchors
     /// relative mesh paths.
     pub fn from_toml(text: &str, path: &Path) -> Result<Scenario> {
-        toml::from_str(text).map_err(|e| HoopError::Scenario {
+        let s: Scenario = toml::from_str(text).map_err(|e| HoopError::Scenario {
             path: path.to_path_buf(),
             reason: toml_message(text, &e),
-        })
+        })?;
+        if let Ok(doc) = toml::from_str::<toml::Table>(text) {
+            ignored_with_mesh(&doc, text, path)?;
+        }
+        Ok(s)
+    }
+
+    /// The scenario as TOML text, what [`Scenario::from_toml`] reads back to the same
+    /// scenario (a coil from a mesh without the built-in shape's `nodes` and `radius`).
+    pub fn to_toml(&self) -> Result<String> {
+        let err = |e: String| HoopError::Parameter {
+            key: "scenario".into(),
+            reason: format!("cannot serialise the scenario: {e}"),
+        };
+        let mut doc = toml::Table::try_from(self).map_err(|e| err(e.to_string()))?;
+        if let Some(toml::Value::Array(coils)) = doc.get_mut("coil") {
+            for c in coils.iter_mut() {
+                if let Some(t) = c.as_table_mut() {
+                    if t.contains_key("mesh") {
+                        for key in MESH_IGNORES {
+                            t.remove(key);
+                        }
+                    }
+                }
+            }
+        }
+        toml::to_string(&doc).map_err(|e| err(e.to_string()))
     }
 
     /// Parse a scenario with `--set KEY=VALUE` overrides (see [`crate::scenario::overrides`]) applied to
@@ -510,9 +595,10 @@ impl Scenario {
             reason: toml_message(text, &e),
         })?;
         overrides::apply_all(&mut doc, sets)?;
+        let edited_doc = doc.clone();
         // read back from text, so that an error has a span and names its key
         let edited = toml::to_string(&doc).map_err(|e| scen(path, format!("(after --set) {e}")))?;
-        toml::from_str::<Scenario>(&edited).map_err(|e| {
+        let scen = toml::from_str::<Scenario>(&edited).map_err(|e| {
             // an error the file has without the overrides keeps the file's line
             if let Err(own) = toml::from_str::<Scenario>(text) {
                 let (k0, k1) = (
@@ -528,24 +614,20 @@ impl Scenario {
                 Some(key) => scen(path, format!("(after --set) `{key}`: {msg}")),
                 None => scen(path, format!("(after --set) {msg}")),
             }
-        })
+        })?;
+        ignored_with_mesh(&edited_doc, text, path)?;
+        Ok(scen)
     }
 
     /// Read a scenario file with `--set` overrides.
     pub fn read_with(path: &Path, sets: &[String]) -> Result<Scenario> {
-        let text = std::fs::read_to_string(path).map_err(|source| HoopError::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
+        let text = crate::limits::read_text_capped(path, crate::limits::MAX_TEXT_FILE_BYTES)?;
         Self::from_toml_with(&text, path, sets)
     }
 
     /// Read a scenario file.
     pub fn read(path: &Path) -> Result<Scenario> {
-        let text = std::fs::read_to_string(path).map_err(|source| HoopError::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
+        let text = crate::limits::read_text_capped(path, crate::limits::MAX_TEXT_FILE_BYTES)?;
         Self::from_toml(&text, path)
     }
 }

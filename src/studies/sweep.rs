@@ -42,7 +42,7 @@ use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::Mutex;
 
 /// The metric columns of `results.csv`, after `run` and the axis columns.
@@ -214,7 +214,7 @@ fn linspace(a: f64, b: f64, n: usize) -> Vec<f64> {
 impl SweepSpec {
     /// Read a sweep file.
     pub fn read(path: &Path) -> Result<SweepSpec> {
-        let text = std::fs::read_to_string(path).map_err(io_err(path))?;
+        let text = crate::limits::read_text_capped(path, crate::limits::MAX_TEXT_FILE_BYTES)?;
         Self::from_toml(&text, path)
     }
 
@@ -258,12 +258,9 @@ impl SweepSpec {
                 } else {
                     path.parent().unwrap_or(Path::new(".")).join(&p)
                 };
-                let text = std::fs::read_to_string(&full).map_err(|e| {
-                    sweep_err(
-                        path,
-                        format!("`scenario`: cannot read {}: {e}", full.display()),
-                    )
-                })?;
+                let text =
+                    crate::limits::read_text_capped(&full, crate::limits::MAX_TEXT_FILE_BYTES)
+                        .map_err(|e| sweep_err(path, format!("`scenario`: {e}")))?;
                 (Base::Scenario(full.clone()), text, full)
             }
         };
@@ -368,6 +365,21 @@ impl SweepSpec {
                     ),
                 ));
             }
+        }
+        // the run count before any run is planned
+        let runs: u128 = match combine {
+            Combine::Product => axes.iter().map(|a| a.values.len() as u128).product(),
+            Combine::Zip => axes.first().map_or(0, |a| a.values.len() as u128),
+        };
+        let cap = crate::limits::max_runs()?;
+        if runs > cap as u128 {
+            return Err(sweep_err(
+                path,
+                format!(
+                    "{runs} runs, more than the limit of {cap} (split the sweep, or set \
+                     HOOP_MAX_RUNS to allow more)"
+                ),
+            ));
         }
         Ok(SweepSpec {
             path: path.to_path_buf(),
@@ -578,6 +590,9 @@ pub struct SweepOutcome {
     pub diverged: usize,
     /// Whether `results.csv` now holds every run of the sweep.
     pub complete: bool,
+    /// Stopped by the stop flag (Ctrl-C, SIGTERM) before every run of the shard was done: the
+    /// runs done are kept, the same command finishes the others.
+    pub interrupted: bool,
     /// `OUT/results.csv`.
     pub results: PathBuf,
     /// The grids written (complete product sweeps).
@@ -898,6 +913,33 @@ pub fn run_sweep_with(
     shard: Option<(usize, usize)>,
     progress: impl Fn(usize, usize) + Sync,
 ) -> Result<SweepOutcome> {
+    let never = AtomicBool::new(false);
+    run_sweep_until(sweep_path, sets, out, (jobs, shard), &never, progress)
+}
+
+/// [`run_sweep_with`] that stops taking new runs once `stop` is set (the runs under way
+/// finish and are kept; [`SweepOutcome::interrupted`]). The output folder is locked while the
+/// sweep writes it; a folder that holds a run is refused.
+pub fn run_sweep_until(
+    sweep_path: &Path,
+    sets: &[String],
+    out: &Path,
+    (jobs, shard): (usize, Option<(usize, usize)>),
+    stop: &AtomicBool,
+    progress: impl Fn(usize, usize) + Sync,
+) -> Result<SweepOutcome> {
+    // 0: one per core
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let jobs = if jobs == 0 { cores } else { jobs };
+    if jobs > crate::limits::MAX_JOBS {
+        return Err(HoopError::param(
+            "--jobs",
+            format!(
+                "{jobs} parallel runs: give 1 to {} (this machine has {cores} cores)",
+                crate::limits::MAX_JOBS
+            ),
+        ));
+    }
     if let Some((i, n)) = shard {
         if n == 0 || i == 0 || i > n {
             return Err(HoopError::param(
@@ -908,6 +950,14 @@ pub fn run_sweep_with(
     }
     let mut spec = SweepSpec::read(sweep_path)?;
     spec.set.extend(sets.iter().cloned());
+    if crate::run::holds_run(out) {
+        return Err(sweep_err(
+            out,
+            "the folder holds a run (checkpoint.json, summary.json or scenario.toml): choose \
+             another folder for a sweep",
+        ));
+    }
+    let _lock = crate::run::FolderLock::take(out, "sweep")?;
     let plans = plan(&spec)?;
     let runs = spec.len();
     let columns = spec.columns();
@@ -953,7 +1003,7 @@ pub fn run_sweep_with(
     let diverged = AtomicUsize::new(0);
     progress(skipped, shard_runs);
     let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(jobs)
+        .num_threads(jobs.min(todo.len()).max(1))
         .build()
         .map_err(|e| HoopError::param("--jobs", e.to_string()))?;
     // a shared queue: each of the `jobs` rayon tasks takes the next run when it is free. Run
@@ -1006,8 +1056,11 @@ pub fn run_sweep_with(
         for _ in 0..pool.current_num_threads() {
             sc.spawn(|_| loop {
                 let failed = first_error.lock().map(|e| e.is_some()).unwrap_or(true);
+                if failed || stop.load(Ordering::Relaxed) {
+                    break;
+                }
                 let i = next.fetch_add(1, Ordering::Relaxed);
-                if failed || i >= todo.len() {
+                if i >= todo.len() {
                     break;
                 }
                 if let Err(e) = one(todo[i]) {
@@ -1026,11 +1079,13 @@ pub fn run_sweep_with(
     drop(file);
     let (complete, grids) = finish(out, &columns, &lay, &rows)?;
     outcome?;
+    let interrupted = stop.load(Ordering::Relaxed) && done.load(Ordering::Relaxed) < shard_runs;
     Ok(SweepOutcome {
+        interrupted,
         runs,
         shard_runs,
         skipped,
-        ran: todo.len(),
+        ran: done.load(Ordering::Relaxed) - skipped,
         diverged: diverged.into_inner(),
         complete,
         results,
