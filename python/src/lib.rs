@@ -857,7 +857,7 @@ impl Reporter {
                     kw.set_item("desc", "hoop run")?;
                     kw.set_item(
                         "bar_format",
-                        "{desc}: {bar} t = {postfix} [{elapsed}<{remaining}]",
+                        "{desc}: {percentage:3.0f}%|{bar}| [{elapsed}<{remaining}{postfix}]",
                     )?;
                     *bar = Some(cls.call(py, (), Some(&kw))?);
                 }
@@ -867,7 +867,11 @@ impl Reporter {
                         b.call_method1(py, "update", (n - *done,))?;
                         *done = n;
                     }
-                    b.call_method1(py, "set_postfix_str", (format!("{t:.4} s of {t_end} s"),))?;
+                    b.call_method1(
+                        py,
+                        "set_postfix_str",
+                        (format!("t = {t:.4} s of {t_end} s"),),
+                    )?;
                 }
                 Ok(())
             }
