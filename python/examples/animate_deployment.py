@@ -11,6 +11,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 from matplotlib.animation import FuncAnimation, PillowWriter  # noqa: E402
+import numpy as np  # noqa: E402
 
 import hoop  # noqa: E402
 
@@ -31,20 +32,24 @@ p = res.positions  # (frames, nodes, 3), m
 t = res.timeseries["t"]  # s
 print(res.status, p.shape, f"circularity {res.summary['final']['circularity']:.4f}")
 
-fig, ax = plt.subplots(figsize=(5, 5))
-lim = 1.1 * abs(p[..., :2]).max()
-ax.set_xlim(-lim, lim)
-ax.set_ylim(-lim, lim)
-ax.set_aspect("equal")
+fig = plt.figure(figsize=(6, 6))
+ax = fig.add_subplot(projection="3d")  # the fold opens out of its plane
+lo, hi = p.min(axis=(0, 1)), p.max(axis=(0, 1))
+mid, half = 0.5 * (lo + hi), 0.55 * (hi - lo).max()
+ax.set_xlim(mid[0] - half, mid[0] + half)
+ax.set_ylim(mid[1] - half, mid[1] + half)
+ax.set_zlim(mid[2] - half, mid[2] + half)
+ax.set_box_aspect((1, 1, 1))
 ax.set_xlabel("x (m)")
 ax.set_ylabel("y (m)")
-(line,) = ax.plot([], [], "o-", ms=2)
+ax.set_zlabel("z (m)")
+(line,) = ax.plot([], [], [], "o-", ms=2)
 title = ax.set_title("")
 
 
 def frame(k):
-    xy = p[k, :, :2]
-    line.set_data([*xy[:, 0], xy[0, 0]], [*xy[:, 1], xy[0, 1]])
+    xyz = np.vstack([p[k], p[k, :1]])  # closed loop
+    line.set_data_3d(xyz[:, 0], xyz[:, 1], xyz[:, 2])
     title.set_text(f"t = {t[k]:.2f} s")
     return line, title
 
