@@ -187,9 +187,16 @@ def test_sweep(tmp_path):
     assert np.isnan(t["hinge_angle_deg"]).all()  # empty cells
     # a stiffer tether holds the coils closer
     assert sep[0] > sep[1] > sep[2]
+
+
+def test_sweep_dataframe(tmp_path):
     pd = pytest.importorskip("pandas")
-    df = hoop.sweep(sw, tmp_path / "out")  # a rerun: every run skipped
-    assert isinstance(df, pd.DataFrame) and len(df) == 3
+    sw = tmp_path / "sw.toml"
+    sw.write_text('base = "separate-baseline"\nset = ["solver.t_end=20"]\n[[axis]]\nkey = "gamma"\nvalues = [1.0, 2.0]\n')
+    df = hoop.sweep(sw, tmp_path / "out", jobs=1)
+    assert isinstance(df, pd.DataFrame) and len(df) == 2 and list(df["run"]) == [0, 1]
+    again = hoop.sweep(sw, tmp_path / "out")  # a rerun: every run skipped, the same table
+    assert again.equals(df)
 
 
 # ---------------------------------------------------------------------------------------------
