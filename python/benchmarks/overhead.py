@@ -5,7 +5,9 @@
    (hoop._bench_self_force: no conversions);
 2. hoop.run of the Separate baseline (17 nodes per coil; Result with summary dict, timeseries
    arrays, frames) against the Rust hoop::run::simulate of the same scenario timed inside Rust
-   (hoop._bench_simulate).
+   (_bench_simulate), and against the Rust run hoop.run makes (_bench_run_memory: the CLI's
+   steps, landing on every output time as `hoop run` does, where the library's rigid
+   `simulate` lands on t_end only), which leaves the boundary's own cost.
 
 The two are interleaved (Rust, Python, Rust, Python, ...) and each side's fastest time is
 kept, so a busy moment on a shared machine hits both. Prints a table and the ratios.
@@ -20,6 +22,7 @@ import time
 import numpy as np
 
 import hoop
+from hoop import hoop as native  # the extension module: its _bench_* helpers are not in __all__
 
 ap = argparse.ArgumentParser()
 ap.add_argument("--nodes", type=int, default=16384)
@@ -34,16 +37,17 @@ x = np.stack([r * np.cos(th), r * np.sin(th), np.zeros(n)], axis=1)
 rust_sf, py_sf = [], []
 hoop.self_force(x, i, a)  # warm up (threads, caches)
 for _ in range(args.repeats):
-    rust_sf.append(hoop._bench_self_force(x, i, a, 1))
+    rust_sf.append(native._bench_self_force(x, i, a, 1))
     t = time.perf_counter()
     hoop.self_force(x, i, a)
     py_sf.append(time.perf_counter() - t)
 
 scen = hoop.preset("separate-baseline")
-rust_run, py_run = [], []
+rust_run, py_run, rust_mem = [], [], []
 hoop.run(scen)
 for _ in range(args.runs):
-    rust_run.append(hoop._bench_simulate(scen, 1))
+    rust_run.append(native._bench_simulate(scen, 1))
+    rust_mem.append(native._bench_run_memory(scen, 1))
     t = time.perf_counter()
     res = hoop.run(scen)
     py_run.append(time.perf_counter() - t)
@@ -59,7 +63,8 @@ print(f"date: {time.strftime('%Y-%m-%d %H:%M:%S %Z')}")
 print(f"{'case':<44} {'Rust (s)':>12} {'Python (s)':>12} {'ratio':>8}")
 for name, ru, py in (
     (f"self_force, ring of {n} nodes (min of {args.repeats})", rust_sf, py_sf),
-    (f"Separate baseline run, 17 nodes (min of {args.runs})", rust_run, py_run),
+    (f"Separate run, 17 nodes, vs simulate (min of {args.runs})", rust_run, py_run),
+    (f"Separate run, 17 nodes, vs same steps (min of {args.runs})", rust_mem, py_run),
 ):
     print(f"{name:<44} {min(ru):12.6f} {min(py):12.6f} {min(py) / min(ru):8.3f}")
 print(f"(the Python run keeps {res.positions.shape[0]} frames and {len(res.timeseries)} timeseries columns)")

@@ -1170,6 +1170,27 @@ fn _bench_simulate(py: Python<'_>, scenario: &Bound<'_, PyAny>, repeats: usize) 
     t.map_err(to_py)
 }
 
+/// _bench_run_memory(scenario, repeats) -> seconds per run (the fastest): the run `hoop.run`
+/// does without `out` (outputs landed on, rows and frames kept in memory) timed inside Rust,
+/// to split the overhead benchmark's ratio into the outputs' share and the boundary's.
+#[pyfunction]
+fn _bench_run_memory(py: Python<'_>, scenario: &Bound<'_, PyAny>, repeats: usize) -> PyResult<f64> {
+    let s = scenario_arg(scenario)?;
+    let t = py.allow_threads(|| {
+        guard(|| -> hoop::Result<f64> {
+            let never = AtomicBool::new(false);
+            let mut best = f64::INFINITY;
+            for _ in 0..repeats.max(1) {
+                let t = Instant::now();
+                std::hint::black_box(run_memory(&s.scen, &s.path, &never, |_, _| {})?);
+                best = best.min(t.elapsed().as_secs_f64());
+            }
+            Ok(best)
+        })
+    })?;
+    t.map_err(to_py)
+}
+
 // ------------------------------------------------------------------------------------------
 
 /// hoop: electromagnetic deployment of current-carrying coils (Biot-Savart self-force,
@@ -1197,6 +1218,7 @@ fn hoop_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sweep, m)?)?;
     m.add_function(wrap_pyfunction!(_bench_self_force, m)?)?;
     m.add_function(wrap_pyfunction!(_bench_simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(_bench_run_memory, m)?)?;
     let all = [
         "Scenario",
         "Result",
