@@ -6,6 +6,7 @@ import math
 import os
 import signal
 import subprocess
+import time
 
 import numpy as np
 import pytest
@@ -304,3 +305,24 @@ def test_callback_exception_stops_the_run():
     with pytest.raises(RuntimeError, match="stop here") as e:
         hoop.run(hoop.preset("separate-baseline", {"coil.nodes": 64}), progress=bad)
     assert e.value.result.status == "interrupted"
+
+
+def test_run_releases_the_gil():
+    # a run in a thread; this thread keeps running Python meanwhile (with the GIL held by
+    # the run it would wake once, when the run ends)
+    import threading
+
+    out = {}
+
+    def work():
+        out["res"] = hoop.run(hoop.preset("separate-baseline", {"coil.nodes": 64}))
+
+    th = threading.Thread(target=work)
+    th.start()
+    ticks = 0
+    while th.is_alive():
+        ticks += 1
+        time.sleep(0.002)
+    th.join()
+    assert out["res"].status == "finished"
+    assert ticks >= 20
