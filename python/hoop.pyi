@@ -125,6 +125,14 @@ def run(
     for a bar (tqdm when installed) or a callable f(t, t_end) in s. The GIL is released;
     Ctrl-C raises KeyboardInterrupt with the partial Result as its .result (frames kept)."""
 
+def resume(
+    out: PathLike,
+    t_end: Optional[float] = None,
+    progress: Union[None, bool, Callable[[float, float], Any]] = None,
+) -> Result:
+    """Continue the run in the folder `out` from its checkpoint, as `hoop run --resume OUT`;
+    t_end (s): a later end time for a run that ended at its t_end (--t-end)."""
+
 def sweep(
     sweep_toml: PathLike,
     out: PathLike,

@@ -924,12 +924,56 @@ fn run<'py>(
     force: bool,
 ) -> PyResult<Py<PyRunResult>> {
     let s = scenario_arg(scenario)?;
+    let opts = RunOptions {
+        force,
+        ..RunOptions::default()
+    };
+    run_scenario(py, &s, out, progress, opts)
+}
+
+/// Continue the run in the folder `out` from its last checkpoint, as `hoop run --resume OUT`
+/// (its saved scenario.toml; the files are appended). t_end: a later end time in s for a run
+/// that ended at its t_end (`--t-end`); without, a finished run is returned as it is. progress
+/// and Ctrl-C as for run; the Result's timeseries and positions are the whole folder's.
+#[pyfunction]
+#[pyo3(signature = (out, t_end=None, progress=None))]
+fn resume<'py>(
+    py: Python<'py>,
+    out: PathBuf,
+    t_end: Option<f64>,
+    progress: Option<&Bound<'py, PyAny>>,
+) -> PyResult<Py<PyRunResult>> {
+    let (mut scen, path) = hoop::run::checkpoint::saved_scenario(&out).map_err(to_py)?;
+    if let Some(t) = t_end {
+        scen.solver.t_end = Some(positive("t_end", t, "s")?);
+    }
+    let s = PyScenario {
+        text: String::new(),
+        path,
+        sets: Vec::new(),
+        scen,
+    };
+    let opts = RunOptions {
+        resume: true,
+        extend: t_end.is_some(),
+        ..RunOptions::default()
+    };
+    run_scenario(py, &s, Some(out), progress, opts)
+}
+
+/// [`run`] and [`resume`]: a run of `s` in memory or into `out` with the folder policy `opts`.
+fn run_scenario(
+    py: Python<'_>,
+    s: &PyScenario,
+    out: Option<PathBuf>,
+    progress: Option<&Bound<'_, PyAny>>,
+    opts: RunOptions,
+) -> PyResult<Py<PyRunResult>> {
     let mut reporter = Reporter::new(py, progress)?;
     let stop = AtomicBool::new(false);
     let mut raised: Option<PyErr> = None;
     let res = {
         let (stop, raised, reporter) = (&stop, &mut raised, &mut reporter);
-        let s = &s;
         let out = out.as_deref();
         py.allow_threads(move || {
             let mut last = Instant::now();
@@ -950,14 +994,8 @@ fn run<'py>(
                 });
             };
             guard(|| match out {
-                Some(dir) => {
-                    let opts = RunOptions {
-                        force,
-                        ..RunOptions::default()
-                    };
-                    hoop::run::run_with(&s.scen, &s.path, dir, &opts, stop, &mut tick)
-                        .map(|o| (o, None))
-                }
+                Some(dir) => hoop::run::run_with(&s.scen, &s.path, dir, &opts, stop, &mut tick)
+                    .map(|o| (o, None)),
                 None => run_memory(&s.scen, &s.path, stop, &mut tick).map(|(o, m)| (o, Some(m))),
             })
         })
@@ -1215,6 +1253,7 @@ fn hoop_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(params, m)?)?;
     m.add_function(wrap_pyfunction!(force_report, m)?)?;
     m.add_function(wrap_pyfunction!(run, m)?)?;
+    m.add_function(wrap_pyfunction!(resume, m)?)?;
     m.add_function(wrap_pyfunction!(sweep, m)?)?;
     m.add_function(wrap_pyfunction!(_bench_self_force, m)?)?;
     m.add_function(wrap_pyfunction!(_bench_simulate, m)?)?;
@@ -1231,6 +1270,7 @@ fn hoop_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
         "params",
         "force_report",
         "run",
+        "resume",
         "sweep",
         "MU0",
     ];

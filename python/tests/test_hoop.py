@@ -291,6 +291,12 @@ def test_ctrl_c_keeps_the_frames(tmp_path):
     assert summary["status"] == "interrupted"
     assert summary["t_end_s"] < 177.0  # stopped before the steady state the full run reaches
     np.testing.assert_array_equal(np.load(tmp_path / "run" / "positions.npy"), res.positions)
+    # continued from the checkpoint, as hoop run --resume: the run reaches its steady state
+    done = hoop.resume(tmp_path / "run")
+    assert done.status == "finished" and done.summary["steady"]
+    assert done.positions.shape[0] > res.positions.shape[0]
+    whole = hoop.run(scen)  # the same run, never interrupted
+    assert abs(done.summary["final"]["separation_m"] / whole.summary["final"]["separation_m"] - 1) < 1e-6
     # in memory too
     sent.clear()
     with pytest.raises(KeyboardInterrupt) as e:
