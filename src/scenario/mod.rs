@@ -440,7 +440,8 @@ pub struct SolverSpec {
     /// End time (s). Default 10 (expand), 400 (separate, free), 600 (unfold).
     pub t_end: Option<f64>,
     /// Local error tolerance per step, relative to the coil radius R (lengths) and R / 1 s
-    /// (velocities). Default 1e-5 (expand), 1e-7 (rigid modes).
+    /// (velocities). Default 2e-6 (expand; 1e-5 before issue 17: energy balance up to 2.5e-3),
+    /// 1e-7 (rigid modes).
     pub tolerance: Option<f64>,
     /// Interval between output frames (s). Default 0.02 (expand), 1 (rigid modes).
     pub output_every: Option<f64>,
@@ -494,7 +495,9 @@ impl SolverSpec {
         let pick = |v: Option<f64>, e: f64, r: f64| v.unwrap_or(if expand { e } else { r });
         let s = Solver {
             t_end: self.t_end.unwrap_or(t_end_default),
-            tolerance: pick(self.tolerance, 1e-5, 1e-7),
+            // Expand's 2e-6 keeps the energy balance below 1e-3 on every fold of the library,
+            // 3-D folds and persistent current included (docs/expand.md, Energy accuracy)
+            tolerance: pick(self.tolerance, 2e-6, 1e-7),
             output_every: pick(self.output_every, 0.02, 1.0),
             steady_eps: pick(self.steady_eps, 1e-3, 2e-6),
             steady_hold: pick(self.steady_hold, 0.5, 100.0),
