@@ -12,8 +12,10 @@ use std::path::Path;
 pub const MAX_DATA_FILE_BYTES: u64 = 1 << 30;
 /// Largest scenario or sweep file read (bytes): 64 MiB of TOML.
 pub const MAX_TEXT_FILE_BYTES: u64 = 64 << 20;
-/// Largest number of runs of a sweep (`HOOP_MAX_RUNS`), checked before any is planned.
-pub const MAX_SWEEP_RUNS: u64 = 10_000_000;
+/// Largest number of runs of a sweep (`HOOP_MAX_RUNS`), checked before any is planned: a
+/// planned run holds its scenario (about 2 kB), and planning takes ~50 µs a run, so 100,000
+/// runs plan in seconds within ~200 MB (a seed-style trade study has thousands).
+pub const MAX_SWEEP_RUNS: u64 = 100_000;
 /// Most parallel jobs of a sweep (more are refused): far beyond any one machine's cores.
 pub const MAX_JOBS: usize = 1024;
 

@@ -317,6 +317,13 @@ fn cmd_force(
         _ => load_scenario(file, preset, sets, force_default)?,
     };
     let coils = hoop::scenario::build::placed_coils(&scen, &path)?;
+    let nodes: usize = coils.iter().map(|c| c.geometry.len()).sum();
+    if nodes >= 100_000 {
+        // seconds of work: say so at once
+        let n = coils.len();
+        let s = if n == 1 { "" } else { "s" };
+        eprintln!("hoop force: {n} coil{s}, {nodes} nodes: summing the forces...");
+    }
     let rep = force_report(&coils, scen.force_law);
     if json {
         println!("{}", serde_json::to_string_pretty(&rep)?);
