@@ -666,6 +666,8 @@ fn progress_bar(len: u64, template: &str) -> (indicatif::ProgressBar, bool) {
             indicatif::ProgressStyle::with_template(template)
                 .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
         );
+        // drawn within a second, while a large problem is still being built or planned
+        bar.enable_steady_tick(std::time::Duration::from_millis(250));
     } else {
         bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
     }
