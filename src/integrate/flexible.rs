@@ -970,9 +970,10 @@ impl ExpandModel {
             + second.impulse
             - work;
         // at constant current Φ I is L₀ I₀², at persistent current L I²; with little or no
-        // current the mechanical energy at the step's start is the scale
-        let mech = kinetic(v0, m) + self.mech.elastic_energy(x0) + self.mech.bending_energy(x0);
-        if created > 1e-4 * (0.5 * (st.flux * st.current).abs()).max(mech) {
+        // current the mechanical energy at the step's start is the scale (computed only when
+        // the magnetic scale is passed)
+        let mech = || kinetic(v0, m) + self.mech.elastic_energy(x0) + self.mech.bending_energy(x0);
+        if created > 1e-4 * 0.5 * (st.flux * st.current).abs() && created > 1e-4 * mech() {
             return Err(StepFail::Reject("energy created in the step"));
         }
         Ok(())

@@ -49,11 +49,18 @@ pub fn scenario_text(scen: &Scenario, scen_path: &Path) -> Result<String> {
     })
 }
 
-/// Write the scenario into a run folder ([`scenario_text`] into `scenario.toml`).
-pub fn save_scenario(scen: &Scenario, scen_path: &Path, dir: &Path) -> Result<()> {
-    let text = scenario_text(scen, scen_path)?;
+/// Write the scenario into a run folder ([`scenario_text`] into `scenario.toml`); returns
+/// its [`checksum`].
+pub fn save_scenario(scen: &Scenario, scen_path: &Path, dir: &Path) -> Result<String> {
+    write_scenario(dir, &scenario_text(scen, scen_path)?)
+}
+
+/// Write a scenario's `text` into the run folder `dir` (`scenario.toml`); returns its
+/// [`checksum`].
+pub fn write_scenario(dir: &Path, text: &str) -> Result<String> {
     let sp = dir.join("scenario.toml");
-    std::fs::write(&sp, text).map_err(io(&sp))
+    std::fs::write(&sp, text).map_err(io(&sp))?;
+    Ok(checksum(text.as_bytes()))
 }
 
 /// Read the scenario saved in a run folder (for `--resume`).

@@ -192,12 +192,10 @@ fn run_folder<S: Simulation>(
     let _lock = FolderLock::take(dir, "run")?;
     let ck = if opts.resume {
         let mut ck = read_checkpoint(sim, &dir.join("checkpoint.json"))?;
-        let saved = checkpoint::scenario_checksum(dir)?;
         if opts.extend {
             // the new end time is written into the folder's scenario
-            checkpoint::save_scenario(scen, scen_path, dir)?;
-            ck.scenario = checkpoint::scenario_checksum(dir)?;
-        } else if saved != ck.scenario {
+            ck.scenario = checkpoint::save_scenario(scen, scen_path, dir)?;
+        } else if checkpoint::scenario_checksum(dir)? != ck.scenario {
             return Err(refuse(
                 "scenario.toml was changed after the run started (its checksum is not the \
                  checkpoint's): start the run again without --resume, or restore it"
@@ -227,9 +225,9 @@ fn run_folder<S: Simulation>(
         }
         ck
     } else {
+        let text = checkpoint::scenario_text(scen, scen_path)?;
         if holds_run(dir) {
             // the same scenario run again replaces its own earlier run (the result is the same)
-            let text = checkpoint::scenario_text(scen, scen_path)?;
             let same = std::fs::read(dir.join("scenario.toml")).is_ok_and(|t| t == text.as_bytes());
             if !opts.force && !same {
                 return Err(refuse(
@@ -246,9 +244,9 @@ fn run_folder<S: Simulation>(
                 "the folder holds a sweep (sweep.json): choose another folder for a run".into(),
             ));
         }
-        checkpoint::save_scenario(scen, scen_path, dir)?;
+        let saved = checkpoint::write_scenario(dir, &text)?;
         let mut ck = start(sim)?;
-        ck.scenario = checkpoint::scenario_checksum(dir)?;
+        ck.scenario = saved;
         ck
     };
     let mut sink = Folder::new(dir)?;
