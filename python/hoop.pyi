@@ -26,18 +26,23 @@ def self_force(
     *,
     order: int = 2,
     exclusion: str = "cutoff",
+    summation: str = "auto",
 ) -> FloatArray:
     """Self-force on each node of a closed coil, in N: an (N, 3) float64 array.
 
     nodes: (N, 3) nodes of the loop in m (closed, N >= 3). current: effective current n*I in A.
     wire_radius: winding-bundle radius a in m (cutoff l = (a/2) e^(3/4), the ring's hoop tension
     mu0 I^2/4pi (ln(8R/a) - 3/4)). order: Gauss points per segment. exclusion: "cutoff" or
-    "neighbours:K" (legacy). Raises ValueError for bad input (fewer than 3 nodes, a non-finite
+    "neighbours:K" (legacy). summation: "auto" (the tree code above a few thousand nodes),
+    "direct" or "tree", a tolerance as "tree:1e-8" (relative RMS error of the far field,
+    default 1e-6). Raises ValueError for bad input (fewer than 3 nodes, a non-finite
     or repeated node, wire_radius <= 0, ...)."""
 
-def field(nodes: ArrayLike, current: float, points: ArrayLike) -> FloatArray:
+def field(
+    nodes: ArrayLike, current: float, points: ArrayLike, *, summation: str = "auto"
+) -> FloatArray:
     """Flux density B in T of a closed coil (nodes (N, 3) in m, effective current in A) at
-    points ((M, 3) in m): an (M, 3) float64 array."""
+    points ((M, 3) in m): an (M, 3) float64 array. summation: as in self_force."""
 
 def mutual_force(
     nodes_a: ArrayLike,
@@ -47,16 +52,21 @@ def mutual_force(
     *,
     order: int = 2,
     about: Optional[ArrayLike] = None,
+    summation: str = "auto",
 ) -> Tuple[FloatArray, FloatArray]:
     """(force, torque) on coil A from coil B: two (3,) float64 arrays in N and N m, the torque
-    about `about` (m; default A's centroid). Nodes in m, effective currents in A."""
+    about `about` (m; default A's centroid). Nodes in m, effective currents in A. summation: as
+    in self_force."""
 
 def inductance(nodes: ArrayLike, wire_radius: float, *, order: int = 2) -> float:
     """Self-inductance in H of a closed one-turn coil (nodes (N, 3) in m, bundle radius in m);
     a ring gives mu0 R (ln(8R/a) - 7/4). Multiply by n^2 for n turns."""
 
-def mutual_inductance(nodes_a: ArrayLike, nodes_b: ArrayLike, *, order: int = 2) -> float:
-    """Mutual inductance in H of two closed one-turn coils (nodes in m), Neumann's formula."""
+def mutual_inductance(
+    nodes_a: ArrayLike, nodes_b: ArrayLike, *, order: int = 2, summation: str = "auto"
+) -> float:
+    """Mutual inductance in H of two closed one-turn coils (nodes in m), Neumann's formula.
+    summation: as in self_force."""
 
 class Scenario:
     """A scenario (the TOML contract of `hoop run`), SI units throughout."""

@@ -65,6 +65,11 @@ enum Cmd {
         /// JSON on stdout instead of a table.
         #[arg(long)]
         json: bool,
+        /// How the sums are evaluated, overriding the scenario's `summation` keys: `auto`
+        /// (default: the tree code above ~3000 nodes), `direct`, `tree`, or with a tolerance
+        /// `tree:1e-8` (relative RMS error of the far field).
+        #[arg(long, value_name = "METHOD[:TOL]")]
+        summation: Option<String>,
     },
     /// Validation table: every model against an exact or independent result.
     Validate {
@@ -193,7 +198,14 @@ fn run(cli: Cli) -> Result<ExitCode> {
             preset,
             sets,
             json,
-        } => cmd_force(file.as_deref(), preset.as_deref(), &sets, json),
+            summation,
+        } => cmd_force(
+            file.as_deref(),
+            preset.as_deref(),
+            &sets,
+            json,
+            summation.as_deref(),
+        ),
         Cmd::Validate { json, quick } => cmd_validate(json, quick),
         Cmd::Mesh {
             out,
@@ -306,6 +318,7 @@ fn cmd_force(
     preset: Option<&str>,
     sets: &[String],
     json: bool,
+    summation: Option<&str>,
 ) -> Result<ExitCode> {
     let (scen, path) = match (file, preset) {
         (Some(f), None) if f.extension().is_none_or(|e| e != "toml") => {
@@ -324,7 +337,13 @@ fn cmd_force(
         let s = if n == 1 { "" } else { "s" };
         eprintln!("hoop force: {n} coil{s}, {nodes} nodes: summing the forces...");
     }
-    let rep = force_report(&coils, scen.force_law);
+    let sum = match summation {
+        Some(text) => text
+            .parse::<hoop::magnetics::summation::Summation>()
+            .map_err(|e| anyhow::anyhow!("--summation: {e}"))?,
+        None => scen.summation(&path)?,
+    };
+    let rep = force_report(&coils, scen.force_law, &sum);
     if json {
         println!("{}", serde_json::to_string_pretty(&rep)?);
         return Ok(ExitCode::SUCCESS);
@@ -335,6 +354,7 @@ fn cmd_force(
             "coil {:<14} nodes {:>6}  perimeter {:.6} m  n*I {:.1} A",
             c.name, c.nodes, c.perimeter_m, c.current_eff_a
         );
+        println!("  summation               {}", c.summation);
         println!(
             "  force from other coils  [{:+.6e}, {:+.6e}, {:+.6e}] N",
             c.force[0], c.force[1], c.force[2]

@@ -206,6 +206,11 @@ fn a_misspelt_choice_fails_when_read_naming_the_file_line_and_key() {
             "[[coil]]\nexclusion = \"neighbours:x\"\n",
             vec!["line 2", "`coil[0].exclusion`", "whole number"],
         ),
+        (
+            "sum.toml",
+            "summation = \"fast\"\n",
+            vec!["sum.toml", "line 1", "`summation`", "fast", "`tree`"],
+        ),
     ] {
         expect_error(p, file, text, &needles);
     }
@@ -214,6 +219,32 @@ fn a_misspelt_choice_fails_when_read_naming_the_file_line_and_key() {
         "mode = \"separate\"\n[[coil]]\n[[coil]]\n",
     )
     .unwrap();
+    // the tolerance is checked where the sums are built: the file and the key, with the reason
+    for (file, text, why) in [
+        ("tol.toml", "summation_tolerance = 2.0\n", "(0, 1)"),
+        ("tol0.toml", "summation_tolerance = 0.0\n", "(0, 1)"),
+        (
+            "direct.toml",
+            "summation = \"direct\"\nsummation_tolerance = 1e-8\n",
+            "no effect",
+        ),
+    ] {
+        expect_error(p, file, text, &[file, "`summation_tolerance`", why]);
+        std::fs::write(p.join(file), format!("mode = \"expand\"\n{text}")).unwrap();
+        let (code, _, err) = hoop(&["run", file, "--out", "never"], p);
+        assert_eq!(code, 2, "{err}");
+        assert!(err.contains("`summation_tolerance`"), "{err}");
+        assert!(
+            !p.join("never").exists(),
+            "{file}: a refused run wrote its folder"
+        );
+    }
+    let (code, _, err) = hoop(&["force", "--summation", "quick"], p);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("--summation") && err.contains("quick"),
+        "{err}"
+    );
     let (code, _, err) = hoop(&["force", "ok.toml", "--set", "coil[1].motion=\"spin\""], p);
     assert_eq!(code, 2, "{err}");
     assert!(

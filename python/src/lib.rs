@@ -275,6 +275,12 @@ fn toml_value(v: &Bound<'_, PyAny>, key: &str) -> PyResult<String> {
 // ------------------------------------------------------------------------------------------
 // magnetics
 
+/// The `summation` argument: "auto", "direct", "tree" or "tree:1e-8".
+fn summation_arg(text: &str) -> PyResult<hoop::magnetics::summation::Summation> {
+    text.parse()
+        .map_err(|e| value_err(format!("`summation`: {e}")))
+}
+
 /// Self-force on each node of a closed coil, in N.
 ///
 /// nodes: (N, 3) array of the loop's nodes in m (closed: the last node joins the first;
@@ -282,11 +288,13 @@ fn toml_value(v: &Bound<'_, PyAny>, key: &str) -> PyResult<String> {
 ///     radius a of the winding bundle in m (sets the cutoff l = (a/2) e^(3/4) that gives the
 ///     ring its hoop tension mu0 I^2/4pi (ln(8R/a) - 3/4)). order: Gauss points per segment.
 ///     exclusion: "cutoff" (physical, convergent) or "neighbours:K" (legacy seed rule).
+///     summation: "auto" (default: the tree code above a few thousand nodes), "direct", or
+///     "tree"; with a tolerance "tree:1e-8" (relative RMS error of the far field, default 1e-6).
 ///
 /// Returns an (N, 3) float64 array of node forces in N (virtual-work distribution: they sum
 /// to the net force, zero for a closed coil up to discretisation).
 #[pyfunction]
-#[pyo3(signature = (nodes, current, wire_radius, *, order=2, exclusion="cutoff"))]
+#[pyo3(signature = (nodes, current, wire_radius, *, order=2, exclusion="cutoff", summation="auto"))]
 fn self_force<'py>(
     py: Python<'py>,
     nodes: &Bound<'py, PyAny>,
@@ -294,7 +302,9 @@ fn self_force<'py>(
     wire_radius: f64,
     order: i64,
     exclusion: &str,
+    summation: &str,
 ) -> PyResult<Bound<'py, PyAny>> {
+    let sum = summation_arg(summation)?;
     let c = coil(py, nodes, "nodes")?;
     let mut p = SelfForceParams::new(
         finite("current", current, "A")?,
@@ -304,7 +314,8 @@ fn self_force<'py>(
     p.exclusion = exclusion
         .parse::<Exclusion>()
         .map_err(|e| value_err(format!("`exclusion`: {e}")))?;
-    let f = py.allow_threads(|| guard(|| hoop::magnetics::self_force::self_force(&c, &p)))?;
+    let f =
+        py.allow_threads(|| guard(|| hoop::magnetics::self_force::self_force_with(&c, &p, &sum)))?;
     array2(py, &f)
 }
 
@@ -312,28 +323,23 @@ fn self_force<'py>(
 ///
 /// nodes: (N, 3) array of the loop's nodes in m (straight segments between them, the last
 /// joining the first). current: effective current n*I in A. points: (M, 3) array of field
-/// points in m. Returns an (M, 3) float64 array in T (exact Biot-Savart field of the straight
-/// segments; infinite on the wire itself).
+/// points in m. summation: as in self_force. Returns an (M, 3) float64 array in T (exact
+/// Biot-Savart field of the straight segments; infinite on the wire itself).
 #[pyfunction]
+#[pyo3(signature = (nodes, current, points, *, summation="auto"))]
 fn field<'py>(
     py: Python<'py>,
     nodes: &Bound<'py, PyAny>,
     current: f64,
     points: &Bound<'py, PyAny>,
+    summation: &str,
 ) -> PyResult<Bound<'py, PyAny>> {
+    let sum = summation_arg(summation)?;
     let c = coil(py, nodes, "nodes")?;
     let i = finite("current", current, "A")?;
     let ps = vec3s(py, points, "points", "m")?;
-    let b = py.allow_threads(|| {
-        guard(|| {
-            hoop::magnetics::mutual::field_at_points(
-                &c,
-                i,
-                &ps,
-                &hoop::magnetics::summation::Summation::Direct,
-            )
-        })
-    })?;
+    let b =
+        py.allow_threads(|| guard(|| hoop::magnetics::mutual::field_at_points(&c, i, &ps, &sum)))?;
     array2(py, &b)
 }
 
@@ -342,10 +348,12 @@ fn field<'py>(
 /// nodes_a, nodes_b: (N, 3) arrays of the loops' nodes in m. current_a, current_b: effective
 /// currents n*I in A (same sign: parallel currents attract). order: Gauss points per segment
 /// of A. about: the point (m) the torque is taken about; default the centroid of A.
+/// summation: as in self_force.
 ///
 /// Returns (force, torque): two float64 arrays of shape (3,), in N and N m.
 #[pyfunction]
-#[pyo3(signature = (nodes_a, current_a, nodes_b, current_b, *, order=2, about=None))]
+#[pyo3(signature = (nodes_a, current_a, nodes_b, current_b, *, order=2, about=None, summation="auto"))]
+#[allow(clippy::too_many_arguments)]
 fn mutual_force<'py>(
     py: Python<'py>,
     nodes_a: &Bound<'py, PyAny>,
@@ -354,7 +362,9 @@ fn mutual_force<'py>(
     current_b: f64,
     order: i64,
     about: Option<&Bound<'py, PyAny>>,
+    summation: &str,
 ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
+    let sum = summation_arg(summation)?;
     let a = coil(py, nodes_a, "nodes_a")?;
     let b = coil(py, nodes_b, "nodes_b")?;
     let ia = finite("current_a", current_a, "A")?;
@@ -373,7 +383,7 @@ fn mutual_force<'py>(
         }
     };
     let m = py.allow_threads(|| {
-        guard(|| hoop::magnetics::mutual::mutual_force(&a, ia, &b, ib, order, about))
+        guard(|| hoop::magnetics::mutual::mutual_force_with(&a, ia, &b, ib, order, about, &sum))
     })?;
     Ok((vec3_array(py, m.force), vec3_array(py, m.torque)))
 }
@@ -399,20 +409,24 @@ fn inductance<'py>(
 
 /// Mutual inductance in H of two closed coils of one turn each (Neumann's formula).
 ///
-/// nodes_a, nodes_b: (N, 3) arrays of the loops' nodes in m. Returns a float in H (multiply by
-/// the two turn counts for wound coils).
+/// nodes_a, nodes_b: (N, 3) arrays of the loops' nodes in m. summation: as in self_force.
+/// Returns a float in H (multiply by the two turn counts for wound coils).
 #[pyfunction]
-#[pyo3(signature = (nodes_a, nodes_b, *, order=2))]
+#[pyo3(signature = (nodes_a, nodes_b, *, order=2, summation="auto"))]
 fn mutual_inductance<'py>(
     py: Python<'py>,
     nodes_a: &Bound<'py, PyAny>,
     nodes_b: &Bound<'py, PyAny>,
     order: i64,
+    summation: &str,
 ) -> PyResult<f64> {
+    let sum = summation_arg(summation)?;
     let a = coil(py, nodes_a, "nodes_a")?;
     let b = coil(py, nodes_b, "nodes_b")?;
     let order = gauss_order(order)?;
-    py.allow_threads(|| guard(|| hoop::magnetics::mutual::mutual_inductance(&a, &b, order)))
+    py.allow_threads(|| {
+        guard(|| hoop::magnetics::mutual::mutual_inductance_with(&a, &b, order, &sum))
+    })
 }
 
 // ------------------------------------------------------------------------------------------
@@ -644,7 +658,8 @@ fn force_report<'py>(py: Python<'py>, scenario: &Bound<'py, PyAny>) -> PyResult<
     let v = py.allow_threads(|| {
         guard(|| -> hoop::Result<serde_json::Value> {
             let coils = hoop::scenario::build::placed_coils(&s.scen, &s.path)?;
-            let rep = hoop::studies::report::force_report(&coils, s.scen.force_law);
+            let sum = s.scen.summation(&s.path)?;
+            let rep = hoop::studies::report::force_report(&coils, s.scen.force_law, &sum);
             serde_json::to_value(&rep).map_err(|e| HoopError::param("force_report", e.to_string()))
         })
     })?;
@@ -1173,7 +1188,11 @@ fn _bench_self_force(
             (0..repeats.max(1))
                 .map(|_| {
                     let t = Instant::now();
-                    std::hint::black_box(hoop::magnetics::self_force::self_force(&c, &p));
+                    std::hint::black_box(hoop::magnetics::self_force::self_force_with(
+                        &c,
+                        &p,
+                        &Default::default(),
+                    ));
                     t.elapsed().as_secs_f64()
                 })
                 .fold(f64::INFINITY, f64::min)

@@ -38,6 +38,19 @@ impl Default for Summation {
     }
 }
 
+/// The scenario's `summation` key: how the magnetic sums are evaluated.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SumMethod {
+    /// The tree above the measured crossover of each kind of sum, direct below (default).
+    #[default]
+    Auto,
+    /// Every pair exactly (O(N²)).
+    Direct,
+    /// The tree at every size.
+    Tree,
+}
+
 /// The kind of sum, for the `Auto` crossover.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum SumKind {
@@ -72,21 +85,63 @@ impl Summation {
         Summation::Tree { tolerance: tol }
     }
 
-    /// From the scenario keys: `method` "auto" | "direct" | "tree", optional tolerance.
+    /// From the keys as text: `method` "auto" | "direct" | "tree", optional tolerance.
     pub fn from_keys(method: &str, tolerance: Option<f64>) -> Result<Self, String> {
-        let tol = tolerance.unwrap_or(DEFAULT_TOLERANCE);
-        if !(tol > 0.0 && tol < 1.0) {
-            return Err(format!(
-                "summation_tolerance = {tol}: expected a number in (0, 1)"
-            ));
+        let m = match method {
+            "auto" => SumMethod::Auto,
+            "direct" => SumMethod::Direct,
+            "tree" => SumMethod::Tree,
+            _ => {
+                return Err(format!(
+                    "summation = \"{method}\": expected \"auto\", \"direct\" or \"tree\""
+                ))
+            }
+        };
+        Summation::from_method(m, tolerance).map_err(|(k, why)| format!("{k}: {why}"))
+    }
+
+    /// From the scenario's `summation` and `summation_tolerance` keys; the error names the key
+    /// (a tolerance outside (0, 1), or one given with `"direct"`, which has no tolerance).
+    pub fn from_method(
+        method: SumMethod,
+        tolerance: Option<f64>,
+    ) -> Result<Self, (&'static str, String)> {
+        if let Some(t) = tolerance {
+            if !(t.is_finite() && t > 0.0 && t < 1.0) {
+                return Err((
+                    "summation_tolerance",
+                    format!("must be a relative error in (0, 1), got {t}"),
+                ));
+            }
+            if method == SumMethod::Direct {
+                return Err((
+                    "summation_tolerance",
+                    "has no effect with summation = \"direct\" (every pair is summed exactly); \
+                     remove it or choose \"auto\" or \"tree\""
+                        .into(),
+                ));
+            }
         }
-        match method {
-            "auto" => Ok(Summation::Auto { tolerance: tol }),
-            "direct" => Ok(Summation::Direct),
-            "tree" => Ok(Summation::Tree { tolerance: tol }),
-            _ => Err(format!(
-                "summation = \"{method}\": expected \"auto\", \"direct\" or \"tree\""
-            )),
+        let tolerance = tolerance.unwrap_or(DEFAULT_TOLERANCE);
+        Ok(match method {
+            SumMethod::Auto => Summation::Auto { tolerance },
+            SumMethod::Direct => Summation::Direct,
+            SumMethod::Tree => Summation::Tree { tolerance },
+        })
+    }
+
+    /// What a sum of `targets × sources` interactions of `kind` uses, for summaries and logs:
+    /// `"direct"` or `"tree (tolerance 1e-6)"`.
+    pub fn describe(&self, kind: SumKind, targets: usize, sources: usize) -> String {
+        match (self, self.resolve(kind, targets, sources)) {
+            (_, None) => "direct".into(),
+            (Summation::Auto { tolerance } | Summation::Tree { tolerance }, Some(_)) => {
+                format!("tree (tolerance {tolerance:e})")
+            }
+            (_, Some(p)) => format!(
+                "tree (order {}, opening angle {}, leaf {})",
+                p.order, p.theta, p.leaf
+            ),
         }
     }
 

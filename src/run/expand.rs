@@ -313,6 +313,9 @@ pub struct ExpandSummary {
     pub nodes: usize,
     /// The current law.
     pub current_mode: CurrentMode,
+    /// How the self-force sums were evaluated: `"direct"` or `"tree (tolerance 1e-6)"`
+    /// (the scenario's `summation` keys at this node count).
+    pub summation: String,
     /// The final shape.
     #[serde(rename = "final")]
     pub final_state: ExpandFinal,
@@ -600,6 +603,7 @@ impl Simulation for ExpandRun<'_> {
             frames: end.frames,
             nodes: self.prob.x0.len(),
             current_mode: m.mode,
+            summation: m.summation_used(),
             final_state: ExpandFinal {
                 circularity: last.circularity,
                 radius_m: last.radius_m,

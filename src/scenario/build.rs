@@ -376,6 +376,7 @@ pub fn build_expand(scen: &Scenario, path: &Path) -> Result<ExpandProblem> {
         ));
     }
     let solver = scen.solver.resolve(Mode::Expand, path)?;
+    let summation = scen.summation(path)?;
     let flexible = |nodes: usize| {
         limits::check_memory("an Expand run", nodes, limits::EXPAND_BYTES_PER_NODE)
             .map_err(|e| bad(format!("`coil[0].nodes`: {}", limit_reason(e))))
@@ -429,6 +430,7 @@ pub fn build_expand(scen: &Scenario, path: &Path) -> Result<ExpandProblem> {
         length_scale_m: radius,
         tolerance: solver.tolerance,
         dt_max: solver.dt_max,
+        summation,
     };
     let rigid0 = rigid.initial_state(&velocity, &omega, &[], &[])?;
     if !rigid.bodies.is_empty() {
@@ -498,6 +500,7 @@ pub fn build_expand(scen: &Scenario, path: &Path) -> Result<ExpandProblem> {
         },
         magnetic,
         self_force: scen.self_force,
+        summation,
         mode: scen.current_mode,
         radius,
         tolerance: solver.tolerance,
@@ -823,6 +826,7 @@ pub fn build_rigid(scen: &Scenario, path: &Path) -> Result<RigidProblem> {
         length_scale_m: radius,
         tolerance: solver.tolerance,
         dt_max: solver.dt_max,
+        summation: scen.summation(path)?,
     };
     let rates = vec![0.0; coils.len()];
     let state0 = system.initial_state(&velocity, &omega, &theta, &rates)?;

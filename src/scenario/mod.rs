@@ -4,6 +4,8 @@
 //! mode = "expand"              # expand | separate | unfold | free
 //! force_law = "biot-savart"    # or "dipole" (rigid coils)
 //! self_force = "consistent"    # or "spline" (expand: see crate::magnetics::laws::SelfForceModel)
+//! summation = "auto"           # or "direct" | "tree": the magnetic sums (tree above ~4k nodes)
+//! summation_tolerance = 1e-6   # relative RMS error of the tree's far field
 //! [[coil]]
 //! shape = "circle"             # or a fold from the library, or mesh = "meshes/half_fold.txt"
 //! radius = 0.5                 # m, for shape = "circle"
@@ -29,6 +31,7 @@ pub mod presets;
 use crate::error::{HoopError, Result};
 pub use crate::magnetics::laws::{CurrentMode, ForceLaw, SelfForceModel};
 pub use crate::magnetics::self_force::Exclusion;
+pub use crate::magnetics::summation::{SumMethod, Summation};
 pub use crate::system::rigid::TetherDamping;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -422,6 +425,12 @@ pub struct Scenario {
     /// Flexible coil's self-force discretisation (expand): `"consistent"` (default, the exact
     /// gradient of the discrete inductance) or `"spline"`.
     pub self_force: SelfForceModel,
+    /// How the magnetic sums are evaluated (issue 15): `"auto"` (default: the tree code above
+    /// a measured size, [`crate::magnetics::summation::SumKind::crossover_pairs`]), `"direct"`
+    /// (every pair, O(N²)) or `"tree"`.
+    pub summation: SumMethod,
+    /// Relative RMS error of the tree's summed far field (default 1e-6); not with `"direct"`.
+    pub summation_tolerance: Option<f64>,
     /// The coils.
     pub coil: Vec<CoilSpec>,
     /// Integrator settings.
@@ -543,6 +552,8 @@ impl Default for Scenario {
             force_law: ForceLaw::BiotSavart,
             current_mode: Default::default(),
             self_force: Default::default(),
+            summation: SumMethod::Auto,
+            summation_tolerance: None,
             coil: vec![CoilSpec::default()],
             solver: SolverSpec::default(),
             tethers: None,
@@ -620,6 +631,12 @@ impl Scenario {
         })?;
         ignored_with_mesh(&edited_doc, text, path)?;
         Ok(scen)
+    }
+
+    /// The magnetic summation of the `summation` and `summation_tolerance` keys, checked.
+    pub fn summation(&self, path: &Path) -> Result<Summation> {
+        Summation::from_method(self.summation, self.summation_tolerance)
+            .map_err(|(key, why)| Keys::new(path, "").err(key, why))
     }
 
     /// Read a scenario file with `--set` overrides.

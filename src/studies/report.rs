@@ -4,6 +4,7 @@
 
 use crate::geometry::{min_clearance, periodic_distance, sign_changes};
 use crate::magnetics::laws::ForceLaw;
+use crate::magnetics::summation::{SumKind, Summation};
 use crate::magnetics::{dipole, mutual, self_force};
 use crate::scenario::build::Coil;
 use crate::Vec3;
@@ -49,6 +50,8 @@ pub struct CoilReport {
     pub self_force_net: [f64; 3],
     /// Minimum centre-line distance between non-adjacent parts (m), within 10 wire radii.
     pub min_clearance_m: Option<f64>,
+    /// How the self-force was summed: `"direct"` or `"tree (tolerance 1e-6)"`.
+    pub summation: String,
 }
 
 /// Force summary of all coils.
@@ -75,7 +78,7 @@ pub fn inflection_offset(inflections: &[f64], zeros: &[f64], perimeter: f64) -> 
 }
 
 /// Compute the force summary of a set of coils.
-pub fn force_report(coils: &[Coil], law: ForceLaw) -> ForceReport {
+pub fn force_report(coils: &[Coil], law: ForceLaw, sum: &Summation) -> ForceReport {
     let out = coils
         .iter()
         .enumerate()
@@ -84,7 +87,8 @@ pub fn force_report(coils: &[Coil], law: ForceLaw) -> ForceReport {
             let mut p = self_force::SelfForceParams::new(c.current_eff_a, c.wire_radius_m);
             p.exclusion = c.exclusion;
             p.order = c.quadrature;
-            let fs = self_force::self_force(g, &p);
+            let fs = self_force::self_force_with(g, &p, sum);
+            let summation = sum.describe(SumKind::SelfForce, p.order * g.len(), g.len());
             let mut node_force = fs.clone();
             let centroid = g.centroid();
             let mut force = Vec3::zeros();
@@ -95,13 +99,14 @@ pub fn force_report(coils: &[Coil], law: ForceLaw) -> ForceReport {
                 }
                 match law {
                     ForceLaw::BiotSavart => {
-                        let m = mutual::mutual_force(
+                        let m = mutual::mutual_force_with(
                             g,
                             c.current_eff_a,
                             &o.geometry,
                             o.current_eff_a,
                             c.quadrature,
                             centroid,
+                            sum,
                         );
                         for (a, b) in node_force.iter_mut().zip(&m.node_force) {
                             *a += b;
@@ -144,6 +149,7 @@ pub fn force_report(coils: &[Coil], law: ForceLaw) -> ForceReport {
                 self_force_net: fs.iter().sum::<Vec3>().into(),
                 min_clearance_m: min_clearance(g, std::f64::consts::PI * a, 10.0 * a)
                     .map(|c| c.distance_m),
+                summation,
             }
         })
         .collect();

@@ -12,7 +12,7 @@
 //! the total linear and angular momentum) holds to round-off.
 
 use crate::geometry::Polyline;
-use crate::magnetics::mutual::{mutual_force, mutual_inductance};
+use crate::magnetics::mutual::{mutual_force_with, mutual_inductance_with};
 use crate::system::rigid::{RigidState, RigidSystem, Wrench};
 use crate::Vec3;
 
@@ -41,7 +41,7 @@ pub fn interactions(
     for (k, b) in sys.bodies.iter().enumerate() {
         let p = Polyline::new_named(sys.nodes(k, &poses[k]), &b.name)?;
         let c = poses[k].rho;
-        let m = mutual_force(flex, i_flex, &p, b.current_eff_a, order, c);
+        let m = mutual_force_with(flex, i_flex, &p, b.current_eff_a, order, c, &sys.summation);
         for (fi, (mi, xi)) in f.iter_mut().zip(m.node_force.iter().zip(flex.nodes())) {
             *fi += mi;
             out[k].0 -= mi;
@@ -77,7 +77,7 @@ pub fn mutual_energy(
     let mut e = -sys.magnetic_energy(&poses);
     for (k, b) in sys.bodies.iter().enumerate() {
         let p = Polyline::new_named(sys.nodes(k, &poses[k]), &b.name)?;
-        e += i_flex * b.current_eff_a * mutual_inductance(flex, &p, order);
+        e += i_flex * b.current_eff_a * mutual_inductance_with(flex, &p, order, &sys.summation);
     }
     Ok(e)
 }

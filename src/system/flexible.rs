@@ -8,7 +8,8 @@ use crate::error::{HoopError, Result};
 use crate::geometry::rigid_motion::remove_rigid;
 use crate::magnetics::consistent;
 use crate::magnetics::laws::{CurrentMode, SelfForceModel};
-use crate::magnetics::self_force::{self_force, self_inductance, SelfForceParams};
+use crate::magnetics::self_force::{self_force_with, self_inductance, SelfForceParams};
+use crate::magnetics::summation::{SumKind, Summation};
 use crate::mechanics::forces::Bending;
 use crate::mechanics::{At, ForceTerm, Mechanics};
 use crate::system::rigid::Wrench;
@@ -23,6 +24,8 @@ pub struct ExpandModel {
     pub magnetic: SelfForceParams,
     /// Self-force discretisation (the spline model also when the exclusion is not the cutoff).
     pub self_force: SelfForceModel,
+    /// How the magnetic sums are evaluated (the scenario's `summation` keys).
+    pub summation: Summation,
     /// Current law.
     pub mode: CurrentMode,
     /// Length scale `R = P / 2π` (m).
@@ -97,16 +100,32 @@ impl ExpandModel {
             && self.magnetic.exclusion == crate::magnetics::self_force::Exclusion::Cutoff
     }
 
+    /// What the self-force sums use at this coil's node count (for summaries):
+    /// [`Summation::describe`].
+    pub fn summation_used(&self) -> String {
+        let n = self.mech.mass.len();
+        if self.consistent() {
+            self.summation.describe(SumKind::Consistent, n, n)
+        } else {
+            self.summation
+                .describe(SumKind::SelfForce, self.magnetic.order * n, n)
+        }
+    }
+
     /// Magnetic force at `x` for effective current `i_eff`, with net force and torque removed.
     pub fn magnetic_force(&self, x: &[Vec3], i_eff: f64) -> Result<Vec<Vec3>> {
         if self.consistent() {
-            let (_, g) = consistent::inductance_gradient(x, self.magnetic.wire_radius_m);
+            let (_, g) = consistent::inductance_gradient_with(
+                x,
+                self.magnetic.wire_radius_m,
+                &self.summation,
+            );
             return self.finish_force(x, g, 0.5 * i_eff * i_eff);
         }
         let coil = crate::geometry::Polyline::new(x.to_vec())?;
         let mut p = self.magnetic;
         p.current_a = i_eff;
-        let f = self_force(&coil, &p);
+        let f = self_force_with(&coil, &p, &self.summation);
         self.finish_force(x, f, 1.0)
     }
 
@@ -123,7 +142,12 @@ impl ExpandModel {
     /// Inductance at `x` (H).
     pub fn inductance(&self, x: &[Vec3]) -> Result<f64> {
         if self.consistent() {
-            return Ok(consistent::inductance_gradient(x, self.magnetic.wire_radius_m).0);
+            return Ok(consistent::inductance_gradient_with(
+                x,
+                self.magnetic.wire_radius_m,
+                &self.summation,
+            )
+            .0);
         }
         let coil = crate::geometry::Polyline::new(x.to_vec())?;
         Ok(self_inductance(&coil, &self.magnetic))
@@ -133,7 +157,11 @@ impl ExpandModel {
     /// allows.
     pub(crate) fn magnetics_at(&self, x: &[Vec3], st: &State) -> Result<(f64, f64, Vec<Vec3>)> {
         if self.consistent() {
-            let (l, g) = consistent::inductance_gradient(x, self.magnetic.wire_radius_m);
+            let (l, g) = consistent::inductance_gradient_with(
+                x,
+                self.magnetic.wire_radius_m,
+                &self.summation,
+            );
             let i = self.current_for(st, l);
             return Ok((l, i, self.finish_force(x, g, 0.5 * i * i)?));
         }

@@ -14,7 +14,7 @@ use crate::error::Result;
 use crate::geometry::Polyline;
 use crate::magnetics::dipole::{dipole_field, dipole_force};
 use crate::magnetics::laws::ForceLaw;
-use crate::magnetics::mutual::{mutual_force, mutual_inductance};
+use crate::magnetics::mutual::{mutual_force_with, mutual_inductance_with};
 use crate::Vec3;
 use nalgebra::{Matrix3, Unit, UnitQuaternion};
 use serde::{Deserialize, Serialize};
@@ -35,6 +35,8 @@ pub struct RigidSystem {
     pub tolerance: f64,
     /// Largest step (s).
     pub dt_max: f64,
+    /// How the coil-on-coil sums are evaluated (the scenario's `summation` keys).
+    pub summation: crate::magnetics::summation::Summation,
 }
 
 /// State of the system.
@@ -266,13 +268,14 @@ impl RigidSystem {
                         let (Some(pi), Some(pj)) = (&polys[i], &polys[j]) else {
                             continue;
                         };
-                        let mf = mutual_force(
+                        let mf = mutual_force_with(
                             pj,
                             bj.current_eff_a,
                             pi,
                             bi.current_eff_a,
                             bj.quadrature.max(bi.quadrature),
                             poses[j].rho,
+                            &self.summation,
                         );
                         // exact reaction: total force and moment about any point vanish
                         loads[j].f += mf.force;
@@ -524,7 +527,12 @@ impl RigidSystem {
                         };
                         u -= bi.current_eff_a
                             * bj.current_eff_a
-                            * mutual_inductance(&pj, &pi, bj.quadrature.max(bi.quadrature));
+                            * mutual_inductance_with(
+                                &pj,
+                                &pi,
+                                bj.quadrature.max(bi.quadrature),
+                                &self.summation,
+                            );
                     }
                     _ => {
                         let ci = self.centroid(i, &poses[i]);
