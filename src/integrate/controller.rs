@@ -40,6 +40,9 @@ pub(crate) struct Accepted<S> {
     pub event: bool,
     /// Attempts rejected on the way.
     pub rejected: u64,
+    /// The length of the last attempt that failed outright ([`StepFail::Reject`]: Newton did
+    /// not converge, contact, ...) rather than by its error estimate, if any (s).
+    pub failed_h: Option<f64>,
 }
 
 /// The adaptive step-size controller and event locator shared by every system: flexible,
@@ -61,6 +64,7 @@ pub(crate) fn controlled_step<S>(
     let debug = std::env::var_os("HOOP_DEBUG").is_some();
     let mut h = h0;
     let mut rejected = 0;
+    let mut failed_h = None;
     loop {
         if h < 1e-14 * (1.0 + t) {
             return Err(HoopError::solver(format!(
@@ -90,6 +94,7 @@ pub(crate) fn controlled_step<S>(
                         next_h,
                         event: false,
                         rejected,
+                        failed_h,
                     });
                 }
                 // an event inside the step: cut it to land there
@@ -100,6 +105,7 @@ pub(crate) fn controlled_step<S>(
                     next_h: next_h.max(h_event),
                     event: true,
                     rejected,
+                    failed_h,
                 });
             }
             Ok((_, err)) => {
@@ -114,6 +120,7 @@ pub(crate) fn controlled_step<S>(
                     eprintln!("reject: t = {t:.6}, h = {h:e} ({why})");
                 }
                 rejected += 1;
+                failed_h = Some(h);
                 h *= 0.25;
             }
             Err(StepFail::Fatal(e)) => return Err(e),

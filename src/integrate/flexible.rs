@@ -157,6 +157,11 @@ struct Midpoint {
 
 /// Sparse 3x3 blocks `(row node, column node, block)`.
 pub type Blocks = [(usize, usize, Matrix3<f64>)];
+/// After an attempt of length `h_f` fails outright (Newton does not converge, contact), the
+/// next steps are capped at `0.8 h_f`, the cap growing by 2% per step (about 11 steps back to
+/// `h_f`) and dropped at `dt_max`.
+pub const FAILED_STEP_CAP: (f64, f64) = (0.8, 1.02);
+
 impl ExpandModel {
     /// Advance by one accepted step (retrying with smaller steps as needed): what the step
     /// dissipated, the explicit forces' work, rejections and whether it landed on an event.
@@ -183,7 +188,23 @@ impl ExpandModel {
             impulse,
             work,
         } = done.state;
+        // a step that failed outright (Newton, contact) caps the following ones at a fraction
+        // of its length, the cap relaxing slowly: without, the controller grew back to the
+        // failing length within two steps and failed again (half fold, N = 4096: 42 failures
+        // in 106 steps of the first 5 ms)
+        let (cap_frac, relax) = FAILED_STEP_CAP;
+        new.dt_cap = match done.failed_h {
+            Some(hf) => cap_frac * hf,
+            None if st.dt_cap > 0.0 => st.dt_cap * relax,
+            None => 0.0,
+        };
+        if new.dt_cap >= self.dt_max {
+            new.dt_cap = 0.0;
+        }
         new.dt = done.next_h.min(self.dt_max);
+        if new.dt_cap > 0.0 {
+            new.dt = new.dt.min(new.dt_cap);
+        }
         let r = &mut new.rigid;
         rig.settle(r, done.event, &fb1);
         r.dt = new.dt;

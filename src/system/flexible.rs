@@ -67,6 +67,10 @@ pub struct State {
     /// Length of the last accepted step (s).
     #[serde(default)]
     pub h_last: f64,
+    /// Cap on the next step after a failed attempt (s; 0: none): see
+    /// [`crate::integrate::flexible::FAILED_STEP_CAP`].
+    #[serde(default)]
+    pub dt_cap: f64,
     /// State of the rigid coils ([`ExpandModel::rigid`]); its `accel` is the last step's mean
     /// generalised acceleration.
     #[serde(default)]
@@ -250,6 +254,7 @@ impl ExpandModel {
             dt: 1e-5 * self.radius.max(1e-3),
             accel: Vec::new(),
             h_last: 0.0,
+            dt_cap: 0.0,
             rigid: b0,
             mutual,
         })
