@@ -50,6 +50,9 @@ pub struct Workspace {
     jac_iters: usize,
     /// `(v̄ − v⁺)/h` of the last solved stage (m/s²): the next Newton iteration's first guess.
     internal_accel: Option<Vec<Vec3>>,
+    /// The Newton matrix's triplets, kept between refreshes (about 270 per node: at N = 8192,
+    /// 54 MB that a fresh allocation took from the kernel page by page at every refresh).
+    triplets: Vec<Triplet<usize, usize, f64>>,
 }
 
 impl Workspace {
@@ -220,12 +223,13 @@ impl ExpandModel {
         })
     }
 
-    /// The Newton matrix of the implicit stage,
+    /// The Newton matrix of the implicit stage (into `t`),
     /// `[M + h/2 D + h²/4 (K_b + K_σ), Gᵀ; G, −4α/h²]` at `x` (the step's start; `G` along the
     /// segments of `x_rows`), as triplets:
     /// `D` the force terms' damping blocks `damping`, `K` their stiffness blocks `stiffness`
     /// (the Gauss-Newton bending Hessian) and `K_σ` the geometric stiffness of the tensions
     /// `sigma`, `G` the segment rows, `α` the compliances. The pattern does not change in a run.
+    #[allow(clippy::too_many_arguments)]
     fn newton_matrix(
         &self,
         x: &[Vec3],
@@ -233,15 +237,17 @@ impl ExpandModel {
         (damping, stiffness): (&Blocks, &[crate::mechanics::forces::Blocks]),
         sigma: &[f64],
         h: f64,
-    ) -> Vec<Triplet<usize, usize, f64>> {
+        t: &mut Vec<Triplet<usize, usize, f64>>,
+    ) {
         let n = x.len();
-        let mut t = Vec::with_capacity(9 * 29 * n + 13 * n);
-        push_mass(&mut t, &self.mech.mass);
-        push_blocks(&mut t, damping, 0.5 * h);
+        t.clear();
+        t.reserve(9 * 29 * n + 13 * n);
+        push_mass(t, &self.mech.mass);
+        push_blocks(t, damping, 0.5 * h);
         for k in stiffness {
-            push_blocks(&mut t, k, 0.25 * h * h);
+            push_blocks(t, k, 0.25 * h * h);
         }
-        push_blocks(&mut t, &self.mech.geometric_blocks(x, sigma), 0.25 * h * h);
+        push_blocks(t, &self.mech.geometric_blocks(x, sigma), 0.25 * h * h);
         let dirs = Mechanics::directions(x_rows);
         for (j, (e, al)) in dirs.iter().zip(&self.mech.compliance).enumerate() {
             let k = (j + 1) % n;
@@ -257,7 +263,6 @@ impl ExpandModel {
                 -4.0 * al / (h * h * (1.0 + 2.0 * self.mech.kv_time / h)),
             ));
         }
-        t
     }
 
     /// Factorise the Newton matrix, building the symbolic analysis on first use: each segment's
@@ -780,8 +785,11 @@ impl ExpandModel {
                         Jacobian::None => {}
                     }
                 }
-                let jac = self.newton_matrix(x0, &xp, (&damping, &stiffness), &st.tension, h);
-                Self::factorize(&mut ws.kkt_kick, n, &jac).map_err(fatal)?;
+                let mut jac = std::mem::take(&mut ws.triplets);
+                self.newton_matrix(x0, &xp, (&damping, &stiffness), &st.tension, h, &mut jac);
+                let done = Self::factorize(&mut ws.kkt_kick, n, &jac);
+                ws.triplets = jac;
+                done.map_err(fatal)?;
                 if self.mech.damping > 0.0 {
                     self.factorize_viscous(damping, h, ws)?;
                     ws.viscous_dirs = Mechanics::directions(&xp);
