@@ -112,13 +112,34 @@ enum Cmd {
         /// Output folder.
         #[arg(long, default_value = "meshes")]
         out: PathBuf,
-        /// Nodes per mesh.
-        #[arg(long, default_value_t = 256)]
-        nodes: usize,
+        /// Nodes per mesh (default 256; with --stow the power of two whose segments are at
+        /// most half the gap).
+        #[arg(long)]
+        nodes: Option<usize>,
         /// Gap between fold layers and bend diameter at the fold tips (m); default the HTS
         /// tape's minimum bend diameter, as `[[coil]] fold_gap`.
         #[arg(long, default_value_t = folds::DEFAULT_FOLD_GAP_M, allow_negative_numbers = true)]
         fold_gap: f64,
+        /// Instead of the 1 m library: stow a coil of --diameter into a fairing, as `flower`
+        /// (hairpin petals across the fairing) or `accordion` (a zig-zag along its axis).
+        #[arg(long, value_name = "PATTERN", requires_all = ["diameter", "fairing_diameter", "fairing_height"])]
+        stow: Option<String>,
+        /// Deployed coil diameter (m), with --stow.
+        #[arg(long, requires = "stow", allow_negative_numbers = true)]
+        diameter: Option<f64>,
+        /// Usable fairing diameter (m), with --stow.
+        #[arg(long, requires = "stow", allow_negative_numbers = true)]
+        fairing_diameter: Option<f64>,
+        /// Usable fairing height (m), with --stow.
+        #[arg(long, requires = "stow", allow_negative_numbers = true)]
+        fairing_height: Option<f64>,
+        /// Petals (flower) or layers (accordion), with --stow; default the fewest that fit.
+        #[arg(long, requires = "stow")]
+        count: Option<usize>,
+        /// Radius of the winding bundle (m), with --stow (kept inside the envelope; written
+        /// to the mesh header as wire_radius_m).
+        #[arg(long, requires = "stow", default_value_t = hoop::scenario::DEFAULT_WIRE_RADIUS_M, allow_negative_numbers = true)]
+        wire_radius: f64,
     },
 }
 
@@ -211,7 +232,39 @@ fn run(cli: Cli) -> Result<ExitCode> {
             out,
             nodes,
             fold_gap,
-        } => cmd_mesh(&out, nodes, fold_gap),
+            stow,
+            diameter,
+            fairing_diameter,
+            fairing_height,
+            count,
+            wire_radius,
+        } => match stow {
+            Some(pattern) => {
+                let pattern: hoop::geometry::stowage::Pattern = pattern
+                    .parse()
+                    .map_err(|e: String| anyhow::anyhow!("--stow: {e}"))?;
+                // clap requires the three with --stow
+                let (d, fd, fh) = (
+                    diameter.unwrap_or(f64::NAN),
+                    fairing_diameter.unwrap_or(f64::NAN),
+                    fairing_height.unwrap_or(f64::NAN),
+                );
+                let spec = hoop::geometry::stowage::StowSpec {
+                    diameter_m: d,
+                    envelope: hoop::geometry::stowage::Envelope {
+                        diameter_m: fd,
+                        height_m: fh,
+                    },
+                    gap_m: fold_gap,
+                    wire_radius_m: wire_radius,
+                    nodes: nodes
+                        .unwrap_or_else(|| hoop::geometry::stowage::default_nodes(d, fold_gap)),
+                    count,
+                };
+                cmd_stow(&out, pattern, &spec)
+            }
+            None => cmd_mesh(&out, nodes.unwrap_or(256), fold_gap),
+        },
         Cmd::Sweep(a) => match a.merge {
             Some(SweepCmd::Merge { dirs, out }) => cmd_sweep_merge(&dirs, &out),
             None => match (a.sweep, a.out) {
@@ -449,6 +502,68 @@ fn cmd_mesh(out: &Path, nodes: usize, fold_gap: f64) -> Result<ExitCode> {
         mesh::write_mesh(&path, &m)?;
         println!("wrote {}", path.display());
     }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `hoop mesh --stow`: one stowed coil, its mesh and what it occupies.
+fn cmd_stow(
+    out: &Path,
+    pattern: hoop::geometry::stowage::Pattern,
+    spec: &hoop::geometry::stowage::StowSpec,
+) -> Result<ExitCode> {
+    let s = hoop::geometry::stowage::stow(pattern, spec).map_err(|e| match e {
+        hoop::HoopError::Parameter { key, reason } => anyhow::anyhow!("--{key}: {reason}"),
+        other => other.into(),
+    })?;
+    let (what, name) = (pattern.counts(), pattern.name());
+    let stem = format!("stow_{name}_{}m", spec.diameter_m);
+    let mut header = std::collections::BTreeMap::new();
+    header.insert(
+        "description".to_string(),
+        format!(
+            "{} m coil stowed as a {name} of {} {what} in a {} m x {} m (diameter x height) \
+             fairing, gap {} m; fairing axis along {}",
+            spec.diameter_m,
+            s.count,
+            spec.envelope.diameter_m,
+            spec.envelope.height_m,
+            spec.gap_m,
+            pattern.axis()
+        ),
+    );
+    header.insert("length_m".to_string(), format!("{:.12}", s.length_m));
+    header.insert(
+        "wire_radius_m".to_string(),
+        format!("{}", spec.wire_radius_m),
+    );
+    std::fs::create_dir_all(out)
+        .with_context(|| format!("{}: cannot create folder", out.display()))?;
+    let path = out.join(format!("{stem}.txt"));
+    let m = mesh::Mesh {
+        name: Some(stem.clone()),
+        nodes: s.nodes.clone(),
+        header,
+    };
+    mesh::write_mesh(&path, &m)?;
+    println!("wrote {} ({} nodes)", path.display(), s.nodes.len());
+    println!(
+        "  {} {what}; wire {:.4} m; within {:.4} m of the axis and {:.4} m along it (envelope \
+         {} m x {} m)",
+        s.count,
+        s.length_m,
+        s.radial_extent_m,
+        s.axial_extent_m,
+        spec.envelope.diameter_m,
+        spec.envelope.height_m
+    );
+    println!(
+        "  tightest bend radius {:.4} m (tape minimum {:.4} m); non-adjacent wire {:.4} m \
+         apart (gap {} m)",
+        s.min_bend_radius_m,
+        0.5 * spec.gap_m,
+        s.min_clearance_m,
+        spec.gap_m
+    );
     Ok(ExitCode::SUCCESS)
 }
 

@@ -724,6 +724,152 @@ pub fn accordion_fold(length_m: f64, layers: usize, gap_m: f64, nodes: usize) ->
     Ok(fit_to_length(length_m, nodes, leg0, 2.0 * m, build))
 }
 
+/// The planar "flower" of a large coil stowed in a fairing: `petals` hairpin petals around
+/// the origin in `z = 0`, a serpentine belt over `2 petals` circles of radius `gap/2` (the
+/// tape's minimum bend radius for the default gap): outer caps centred at radius
+/// `outer_radius − gap/2` on the angles `2πj/petals` (turned counter-clockwise) and inner
+/// caps at radius `r_i + gap/2` half-way between them (turned clockwise), joined by their
+/// crossing tangents. `outer_radius_m` is the wire's largest distance from the origin; the
+/// inner radius `r_i` is fitted to the wire length (each petal's legs add about
+/// `2 (outer − r_i)`). Non-adjacent wire is at least `gap` apart: within a petal the legs
+/// part from the cap's diameter `gap`, and consecutive inner caps are `gap` apart when
+/// `r_i ≥ gap / sin(π/petals) − gap/2` (checked).
+///
+/// # Errors
+/// [`HoopError::Parameter`] if `nodes < 3`, `petals < 3`, a length is not positive and
+/// finite, or the wire is too long for the petals in `outer_radius_m` (inner caps closer than
+/// the gap) or too short (petals of no length).
+pub fn flower_fold(
+    length_m: f64,
+    outer_radius_m: f64,
+    petals: usize,
+    gap_m: f64,
+    nodes: usize,
+) -> Result<Vec<Vec3>> {
+    check_nodes(nodes)?;
+    check_positive("length_m", length_m)?;
+    check_positive("outer_radius_m", outer_radius_m)?;
+    check_positive("gap_m", gap_m)?;
+    if petals < 3 {
+        return Err(HoopError::param(
+            "petals",
+            format!("a flower needs at least 3 petals, got {petals}"),
+        ));
+    }
+    let k = petals as f64;
+    let rho = 0.5 * gap_m;
+    let ri_min = gap_m / (PI / k).sin() - rho;
+    let spacing = dense_spacing(length_m, nodes, rho);
+    let build = |ri: f64| flower_dense(outer_radius_m, ri, petals, rho, spacing);
+    let ri_max = outer_radius_m - 4.0 * gap_m;
+    if ri_max <= ri_min {
+        return Err(HoopError::param(
+            "outer_radius_m",
+            format!(
+                "{petals} petals of bend radius {rho} m need an outer radius above {:.4} m,                  got {outer_radius_m} m",
+                ri_min + 4.0 * gap_m
+            ),
+        ));
+    }
+    let (l_long, l_short) = (
+        polyline_length(&build(ri_min)),
+        polyline_length(&build(ri_max)),
+    );
+    if length_m > l_long {
+        return Err(HoopError::param(
+            "length_m",
+            format!(
+                "a {length_m} m wire does not fit {petals} petals within radius {outer_radius_m}                  m (at most {l_long:.3} m with the inner caps {gap_m} m apart): more petals or                  a larger envelope"
+            ),
+        ));
+    }
+    if length_m < l_short {
+        return Err(HoopError::param(
+            "length_m",
+            format!(
+                "a {length_m} m wire is too short for {petals} petals reaching radius                  {outer_radius_m} m (at least {l_short:.3} m): fewer petals"
+            ),
+        ));
+    }
+    // the inner radius by bisection on the dense length (decreasing in r_i), then the
+    // resampled polyline's perimeter fitted exactly
+    let (mut lo, mut hi) = (ri_min, ri_max);
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        if polyline_length(&build(mid)) > length_m {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    let ri = 0.5 * (lo + hi);
+    let leg = outer_radius_m - ri;
+    Ok(fit_to_length(length_m, nodes, leg, 2.0 * k, |leg| {
+        build(outer_radius_m - leg)
+    }))
+}
+
+/// The dense flower of [`flower_fold`]: inner wire radius `ri`, caps of radius `rho`.
+fn flower_dense(ro: f64, ri: f64, petals: usize, rho: f64, spacing: f64) -> Vec<Vec3> {
+    let k = petals as f64;
+    let u = |a: f64| Vec3::new(a.cos(), a.sin(), 0.0);
+    let rot90 = |v: Vec3| Vec3::new(-v.y, v.x, 0.0);
+    // circles in order: outer cap j (CCW), inner cap j (CW), outer cap j+1, ...
+    let centres: Vec<(Vec3, bool)> = (0..petals)
+        .flat_map(|j| {
+            let a = 2.0 * PI * j as f64 / k;
+            [
+                (u(a) * (ro - rho), true),
+                (u(a + PI / k) * (ri + rho), false),
+            ]
+        })
+        .collect();
+    let m = centres.len();
+    // the crossing tangent from circle i to circle i+1: (point leaving i, point reaching i+1)
+    let tangents: Vec<(Vec3, Vec3)> = (0..m)
+        .map(|i| {
+            let ((a, ccw), (b, _)) = (centres[i], centres[(i + 1) % m]);
+            let d = (b - a).norm();
+            let e = (b - a) / d;
+            let beta = (2.0 * rho / d).clamp(-1.0, 1.0).asin() * if ccw { 1.0 } else { -1.0 };
+            let t = e * beta.cos() + rot90(e) * beta.sin();
+            let n = rot90(t);
+            if ccw {
+                (a - n * rho, b + n * rho)
+            } else {
+                (a + n * rho, b - n * rho)
+            }
+        })
+        .collect();
+    let mut pts = Vec::new();
+    for i in 0..m {
+        let (c, ccw) = centres[i];
+        // arc on circle i from the incoming tangent's end to the outgoing tangent's start
+        let p_in = tangents[(i + m - 1) % m].1;
+        let p_out = tangents[i].0;
+        let (a0, a1) = (
+            (p_in - c).y.atan2((p_in - c).x),
+            (p_out - c).y.atan2((p_out - c).x),
+        );
+        let sweep = if ccw {
+            (a1 - a0).rem_euclid(2.0 * PI)
+        } else {
+            -(a0 - a1).rem_euclid(2.0 * PI)
+        };
+        let count = ((sweep.abs() * rho / spacing).ceil() as usize).clamp(8, DENSE_MAX);
+        for s in 0..count {
+            pts.push(c + u(a0 + sweep * s as f64 / count as f64) * rho);
+        }
+        // the straight leg to the next circle
+        let (q0, q1) = tangents[i];
+        let count = (((q1 - q0).norm() / spacing).ceil() as usize).clamp(2, DENSE_MAX);
+        for s in 0..count {
+            pts.push(q0 + (q1 - q0) * (s as f64 / count as f64));
+        }
+    }
+    pts
+}
+
 /// A smooth planar peanut, mirror-symmetric about both the x and y axes: the polar curve
 /// `r(φ) = r0 (1 + waist cos 2φ)` in `z = 0`, counter-clockwise, first node on the +x axis,
 /// scaled so that the perimeter is `length_m`.

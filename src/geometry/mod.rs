@@ -7,6 +7,7 @@ pub mod folds;
 pub mod mesh;
 pub mod rigid_motion;
 pub mod spline;
+pub mod stowage;
 
 use crate::error::{HoopError, Result};
 use crate::Vec3;
