@@ -151,6 +151,17 @@ enum SweepCmd {
         #[arg(long)]
         out: PathBuf,
     },
+    /// Which runs of a sweep are done, failed, running, queued or missing across its output
+    /// folders (shards, reruns, merges). Exit 0 when every run has a row, 1 when some are
+    /// missing, running or queued.
+    Status {
+        /// Output folders of one sweep.
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// JSON on stdout instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 fn main() -> ExitCode {
@@ -202,6 +213,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
         } => cmd_mesh(&out, nodes, fold_gap),
         Cmd::Sweep(a) => match a.merge {
             Some(SweepCmd::Merge { dirs, out }) => cmd_sweep_merge(&dirs, &out),
+            Some(SweepCmd::Status { dirs, json }) => cmd_sweep_status(&dirs, json),
             None => match (a.sweep, a.out) {
                 (Some(sweep), Some(out)) => {
                     cmd_sweep(&sweep, &a.sets, &out, a.jobs, a.shard.as_deref())
@@ -755,4 +767,108 @@ fn cmd_sweep_merge(dirs: &[PathBuf], out: &Path) -> Result<ExitCode> {
         println!("wrote {}", p.display());
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// Run indices as ranges: `0-3, 7, 9-11`.
+fn ranges(runs: &[usize]) -> String {
+    let mut parts: Vec<String> = Vec::new();
+    let mut k = 0;
+    while k < runs.len() {
+        let mut j = k;
+        while j + 1 < runs.len() && runs[j + 1] == runs[j] + 1 {
+            j += 1;
+        }
+        parts.push(if j == k {
+            runs[k].to_string()
+        } else {
+            format!("{}-{}", runs[k], runs[j])
+        });
+        k = j + 1;
+    }
+    parts.join(", ")
+}
+
+fn cmd_sweep_status(dirs: &[PathBuf], json: bool) -> Result<ExitCode> {
+    let st = hoop::studies::sweep::status(dirs)?;
+    let code = if st.complete() {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    };
+    if json {
+        println!("{}", serde_json::to_string_pretty(&st)?);
+        return Ok(code);
+    }
+    let width = st
+        .folders
+        .iter()
+        .map(|f| f.dir.display().to_string().len())
+        .max()
+        .unwrap_or(0);
+    for f in &st.folders {
+        let shard = f
+            .shard
+            .map_or("all".to_string(), |(i, n)| format!("shard {i}/{n}"));
+        let live = match &f.live {
+            None => String::new(),
+            Some(l) => {
+                let jobs = format!("{} job{}", l.jobs, if l.jobs == 1 { "" } else { "s" });
+                match l.alive {
+                    Some(true) => format!("; sweep running (process {}, {jobs})", l.pid),
+                    Some(false) => format!("; its sweep (process {}) is gone", l.pid),
+                    None => format!(
+                        "; sweep running on {} (process {}, {jobs}; not checkable from here)",
+                        l.host, l.pid
+                    ),
+                }
+            }
+        };
+        println!(
+            "{:<width$}  {shard:<11} {} of {} runs done, {} failed{live}",
+            f.dir.display(),
+            f.done,
+            f.shard_runs,
+            f.failed,
+        );
+    }
+    println!(
+        "{} runs: {} done ({} failed), {} running, {} queued, {} missing",
+        st.runs,
+        st.done.len(),
+        st.failed.len(),
+        st.running.len(),
+        st.queued.len(),
+        st.missing.len()
+    );
+    for (name, list) in [
+        ("failed", &st.failed),
+        ("running", &st.running),
+        ("queued", &st.queued),
+    ] {
+        if !list.is_empty() {
+            println!("{name}: {}", ranges(list));
+        }
+    }
+    if !st.missing.is_empty() {
+        match st.shards {
+            Some(n) => {
+                for i in 1..=n {
+                    let of: Vec<usize> = st
+                        .missing
+                        .iter()
+                        .copied()
+                        .filter(|r| r % n == i - 1)
+                        .collect();
+                    if !of.is_empty() {
+                        println!(
+                            "missing in shard {i}/{n}: {} (rerun it with --shard {i}/{n})",
+                            ranges(&of)
+                        );
+                    }
+                }
+            }
+            None => println!("missing: {}", ranges(&st.missing)),
+        }
+    }
+    Ok(code)
 }

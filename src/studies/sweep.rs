@@ -30,7 +30,11 @@
 //!   interrupted sweep keeps what it finished; a rerun into the same `OUT` skips the runs
 //!   already in `results.csv`.
 //! - `shard = (I, N)` (1-based `I`) runs only the indices `i` with `i % N == I − 1`; [`merge`]
-//!   joins the shards' folders.
+//!   joins the shards' folders; [`status`] says which runs are done, failed, running, queued
+//!   or missing across them (a sweep marks its folder live with [`LIVE_MARKER`]).
+//! - Any other executor (Python's `hoop.sweep_plan`, `run_spec`, `sweep_collect` on Dask):
+//!   [`run_specs`] plans the runs as plain data, [`run_spec`] runs one to its row, [`collect`]
+//!   writes the rows as `results.csv` and grids, through the same code as the sweep.
 
 use crate::error::{HoopError, Result};
 use crate::run::expand::ExpandSummary;
@@ -38,7 +42,7 @@ use crate::run::rigid::RigidSummary;
 use crate::run::Status;
 use crate::scenario::params;
 use crate::scenario::{Mode, Scenario};
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
@@ -648,13 +652,38 @@ fn identity(m: &serde_json::Value) -> serde_json::Value {
     m
 }
 
-struct Layout {
-    keys: Vec<String>,
-    shape: Vec<usize>,
-    runs: usize,
-    product: bool,
+/// The shape of a sweep's table: what `results.csv` and the grids need besides the rows (read
+/// from `sweep.json`, or [`Layout::of`] a sweep file).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Layout {
+    /// The axis keys, in file order.
+    pub keys: Vec<String>,
+    /// Number of values of each axis.
+    pub shape: Vec<usize>,
+    /// Runs in the whole sweep.
+    pub runs: usize,
+    /// `combine = "product"` (the grids are written only then).
+    pub product: bool,
     /// An Expand sweep: [`EXPAND_GRID_METRICS`], else [`GRID_METRICS`].
-    expand: bool,
+    pub expand: bool,
+}
+
+impl Layout {
+    /// The layout of a parsed sweep; `expand`: its runs are Expand runs.
+    pub fn of(spec: &SweepSpec, expand: bool) -> Layout {
+        Layout {
+            keys: spec.axes.iter().map(|a| a.key.clone()).collect(),
+            shape: spec.shape(),
+            runs: spec.len(),
+            product: spec.combine == Combine::Product,
+            expand,
+        }
+    }
+
+    /// The header of `results.csv`.
+    pub fn columns(&self) -> Vec<String> {
+        header(self.keys.iter().map(String::as_str))
+    }
 }
 
 fn layout(path: &Path, m: &serde_json::Value) -> Result<Layout> {
@@ -763,14 +792,20 @@ fn read_results(path: &Path, columns: &[String], runs: usize) -> Result<BTreeMap
     Ok(rows)
 }
 
-fn write_results(path: &Path, columns: &[String], rows: &BTreeMap<usize, String>) -> Result<()> {
+/// The text of a `results.csv`: the header, then the rows in run order, each line ended by a
+/// newline. Every writer of the file (the sweep, [`merge`], [`collect`]) goes through here.
+fn results_text(columns: &[String], rows: &BTreeMap<usize, String>) -> String {
     let mut s = columns.join(",");
     s.push('\n');
     for r in rows.values() {
         s.push_str(r);
         s.push('\n');
     }
-    write_atomic(path, s.as_bytes())
+    s
+}
+
+fn write_results(path: &Path, columns: &[String], rows: &BTreeMap<usize, String>) -> Result<()> {
+    write_atomic(path, results_text(columns, rows).as_bytes())
 }
 
 fn opt(v: Option<f64>) -> String {
@@ -958,6 +993,7 @@ pub fn run_sweep_until(
         ));
     }
     let _lock = crate::run::FolderLock::take(out, "sweep")?;
+    let _live = LiveMarker::write(out, jobs, shard)?;
     let plans = plan(&spec)?;
     let runs = spec.len();
     let columns = spec.columns();
@@ -1018,31 +1054,21 @@ pub fn run_sweep_until(
                 format!("run {} ({}): {e}", p.index, describe(&spec, &p.values)),
             )
         };
-        let line = if p.scenario.mode == Mode::Expand {
-            // the run as `hoop run` does it, without files; a diverged run leaves its summary
-            // in OUT/run_NNNNN (rerun it with `hoop run` for its frames)
-            let prob = crate::scenario::build::build_expand(&p.scenario, &spec.base_path)
-                .map_err(run_err)?;
-            let mut memory = crate::run::Memory::default();
-            let sum = crate::run::expand::simulate(&prob, &mut memory, |_| {}).map_err(run_err)?;
-            if sum.status == Status::Diverged {
-                diverged.fetch_add(1, Ordering::Relaxed);
+        // the run as `hoop run` does it, without files ([`simulate_run`]); a diverged Expand
+        // run leaves its summary in OUT/run_NNNNN (rerun it with `hoop run` for its frames)
+        let done_run =
+            simulate_run(p.index, &p.values, &p.scenario, &spec.base_path).map_err(run_err)?;
+        if done_run.status == Status::Diverged {
+            diverged.fetch_add(1, Ordering::Relaxed);
+            if let Some(sum) = &done_run.expand {
                 let dir = out.join(format!("run_{:05}", p.index));
                 std::fs::create_dir_all(&dir).map_err(io_err(&dir))?;
-                let json = serde_json::to_value(&sum)
+                let json = serde_json::to_value(sum)
                     .map_err(|e| sweep_err(&dir, format!("summary: {e}")))?;
                 crate::run::output::write_json(&dir.join("summary.json"), &json)?;
             }
-            expand_row(p.index, &p.values, &sum)
-        } else {
-            let prob = crate::scenario::build::build_rigid(&p.scenario, &spec.base_path)
-                .map_err(run_err)?;
-            let m = crate::run::rigid::simulate(&prob).map_err(run_err)?;
-            if m.status == Status::Diverged {
-                diverged.fetch_add(1, Ordering::Relaxed);
-            }
-            row(p.index, &p.values, &m)
-        };
+        }
+        let line = done_run.line;
         {
             let mut g = state.lock().unwrap_or_else(|e| e.into_inner());
             g.0.write_all(format!("{line}\n").as_bytes())
@@ -1090,6 +1116,407 @@ pub fn run_sweep_until(
         complete,
         results,
         grids,
+    })
+}
+
+// ------------------------------------------------------------------------------------------
+// the sweep for any executor: plan → specifications, run one → its row, rows → results.csv
+// (Python's hoop.sweep_plan / run_spec / sweep_collect; Dask, Ray, concurrent.futures)
+
+/// One run of a sweep as plain data, enough to run it anywhere ([`run_spec`]): the scenario is
+/// the base text with the run's overrides, parsed as [`plan`] parses it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunSpec {
+    /// Run index (0-based, row-major), its row's `run` cell.
+    pub index: usize,
+    /// The value of every axis (the row's axis cells).
+    pub values: Vec<f64>,
+    /// The `--set` overrides of the run ([`RunPlan::sets`]).
+    pub sets: Vec<String>,
+    /// The base scenario's TOML text ([`SweepSpec::base_text`]).
+    pub base_toml: String,
+    /// The path naming the base scenario (a file, or `<preset NAME>`): anchors mesh paths and
+    /// names it in messages.
+    pub base_path: PathBuf,
+}
+
+/// A run done: its `results.csv` line (without the newline) and status.
+#[derive(Debug, Clone)]
+pub struct RunRow {
+    /// Run index.
+    pub index: usize,
+    /// The line: `run`, the axis values, then [`METRIC_COLUMNS`].
+    pub line: String,
+    /// How the run ended (a sweep records `finished` or `diverged`).
+    pub status: Status,
+    /// An Expand run's summary (the sweep keeps a diverged one in `OUT/run_NNNNN`).
+    pub expand: Option<Box<ExpandSummary>>,
+}
+
+/// Simulate run `index` (axis `values`) of scenario `scen` as the sweep does, without files:
+/// Expand with [`crate::run::expand::simulate`] (the output schedule and steady test of `hoop
+/// run`), the rigid modes with [`crate::run::rigid::simulate`].
+fn simulate_run(index: usize, values: &[f64], scen: &Scenario, base_path: &Path) -> Result<RunRow> {
+    if scen.mode == Mode::Expand {
+        let prob = crate::scenario::build::build_expand(scen, base_path)?;
+        let mut memory = crate::run::Memory::default();
+        let sum = crate::run::expand::simulate(&prob, &mut memory, |_| {})?;
+        Ok(RunRow {
+            index,
+            line: expand_row(index, values, &sum),
+            status: sum.status,
+            expand: Some(Box::new(sum)),
+        })
+    } else {
+        let prob = crate::scenario::build::build_rigid(scen, base_path)?;
+        let m = crate::run::rigid::simulate(&prob)?;
+        Ok(RunRow {
+            index,
+            line: row(index, values, &m),
+            status: m.status,
+            expand: None,
+        })
+    }
+}
+
+/// Plan a sweep for another executor: its [`Layout`] and one [`RunSpec`] per run, in run order
+/// (every run's scenario built and checked, as `hoop sweep` does before running any).
+pub fn run_specs(spec: &SweepSpec) -> Result<(Layout, Vec<RunSpec>)> {
+    let plans = plan(spec)?;
+    let expand = plans.iter().any(|p| p.scenario.mode == Mode::Expand);
+    let specs = plans
+        .into_iter()
+        .map(|p| RunSpec {
+            index: p.index,
+            values: p.values,
+            sets: p.sets,
+            base_toml: spec.base_text.clone(),
+            base_path: spec.base_path.clone(),
+        })
+        .collect();
+    Ok((Layout::of(spec, expand), specs))
+}
+
+/// Run one [`RunSpec`]: the same scenario and simulation as the run of `hoop sweep`, so its
+/// line is the CLI's byte for byte. Errors name the run and its overrides.
+pub fn run_spec(s: &RunSpec) -> Result<RunRow> {
+    let err = |e: HoopError| {
+        sweep_err(
+            &s.base_path,
+            format!("run {} ({}): {e}", s.index, s.sets.join(" ")),
+        )
+    };
+    let scen = Scenario::from_toml_with(&s.base_toml, &s.base_path, &s.sets).map_err(err)?;
+    simulate_run(s.index, &s.values, &scen, &s.base_path).map_err(err)
+}
+
+/// What [`collect`] built.
+#[derive(Debug, Clone)]
+pub struct Collected {
+    /// The text of `results.csv`, as `hoop sweep` writes it.
+    pub text: String,
+    /// Distinct runs among the rows.
+    pub rows: usize,
+    /// Whether every run of the sweep is there.
+    pub complete: bool,
+    /// The files written (with an output folder): `results.csv`, then the grids of a complete
+    /// product sweep.
+    pub files: Vec<PathBuf>,
+}
+
+/// Build `results.csv` from rows done anywhere (`(index, line)`, any order; a run given twice
+/// must have the same line, as a retried task has): the same text as `hoop sweep`'s, and with
+/// `out` the folder's `results.csv` and grids as the sweep writes them (not `sweep.json`).
+pub fn collect(
+    lay: &Layout,
+    rows: impl IntoIterator<Item = (usize, String)>,
+    out: Option<&Path>,
+) -> Result<Collected> {
+    let columns = lay.columns();
+    let here = Path::new("<results>");
+    let mut table: BTreeMap<usize, String> = BTreeMap::new();
+    for (i, line) in rows {
+        let bad = |why: String| sweep_err(here, format!("run {i}: {why}"));
+        if i >= lay.runs {
+            return Err(bad(format!("outside the sweep's {} runs", lay.runs)));
+        }
+        if line.contains(['\n', '\r']) {
+            return Err(bad("the row holds a line break".into()));
+        }
+        let cells: Vec<&str> = line.split(',').collect();
+        if cells.len() != columns.len() {
+            return Err(bad(format!(
+                "{} cells, expected {} (`{}`)",
+                cells.len(),
+                columns.len(),
+                columns.join(",")
+            )));
+        }
+        if cells[0] != i.to_string() {
+            return Err(bad(format!("the row is of run `{}`", cells[0])));
+        }
+        match table.get(&i) {
+            Some(prev) if *prev != line => {
+                return Err(bad("given twice with different rows".into()));
+            }
+            Some(_) => {}
+            None => {
+                table.insert(i, line);
+            }
+        }
+    }
+    let complete = table.len() == lay.runs;
+    let text = results_text(&columns, &table);
+    let mut files = Vec::new();
+    if let Some(out) = out {
+        std::fs::create_dir_all(out).map_err(io_err(out))?;
+        let (_, grids) = finish(out, &columns, lay, &table)?;
+        files.push(out.join("results.csv"));
+        files.extend(grids);
+    }
+    Ok(Collected {
+        text,
+        rows: table.len(),
+        complete,
+        files,
+    })
+}
+
+// ------------------------------------------------------------------------------------------
+// status across shard folders (`hoop sweep status DIR...`)
+
+/// `OUT/.hoop.sweep`: written while a sweep works in a folder (beside the folder lock), so
+/// that [`status`] can tell a live sweep from a stopped one: the process, the host it runs on
+/// and its number of parallel runs. Removed when the sweep ends; a sweep killed outright
+/// leaves it, and its process is then gone.
+pub const LIVE_MARKER: &str = ".hoop.sweep";
+
+struct LiveMarker {
+    path: PathBuf,
+}
+
+/// This machine's host name (Linux: the kernel's; elsewhere `$HOSTNAME`), `?` when unknown.
+fn host_name() -> String {
+    std::fs::read_to_string("/proc/sys/kernel/hostname")
+        .ok()
+        .or_else(|| std::env::var("HOSTNAME").ok())
+        .map(|h| h.trim().to_string())
+        .filter(|h| !h.is_empty())
+        .unwrap_or_else(|| "?".into())
+}
+
+impl LiveMarker {
+    fn write(out: &Path, jobs: usize, shard: Option<(usize, usize)>) -> Result<LiveMarker> {
+        let path = out.join(LIVE_MARKER);
+        let text = serde_json::json!({
+            "pid": std::process::id(),
+            "host": host_name(),
+            "jobs": jobs,
+            "shard": shard.map(|(i, n)| format!("{i}/{n}")),
+        })
+        .to_string();
+        write_atomic(&path, text.as_bytes())?;
+        Ok(LiveMarker { path })
+    }
+}
+
+impl Drop for LiveMarker {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_file(&self.path);
+    }
+}
+
+/// The sweep working in a folder, from its [`LIVE_MARKER`].
+#[derive(Debug, Clone, Serialize, PartialEq, Eq)]
+pub struct LiveSweep {
+    /// Its process id.
+    pub pid: u32,
+    /// The host it runs on.
+    pub host: String,
+    /// Its parallel runs.
+    pub jobs: usize,
+    /// Whether the process was seen alive: `Some(true)`/`Some(false)` on the same host,
+    /// `None` on another host (not checkable from here; taken as alive).
+    pub alive: Option<bool>,
+}
+
+fn live_sweep(dir: &Path) -> Option<LiveSweep> {
+    let text = std::fs::read_to_string(dir.join(LIVE_MARKER)).ok()?;
+    let v: serde_json::Value = serde_json::from_str(&text).ok()?;
+    let pid = u32::try_from(v.get("pid")?.as_u64()?).ok()?;
+    let host = v.get("host")?.as_str()?.to_string();
+    let jobs = usize::try_from(v.get("jobs")?.as_u64()?).ok()?.max(1);
+    let alive = (host == host_name()).then(|| Path::new(&format!("/proc/{pid}")).exists());
+    Some(LiveSweep {
+        pid,
+        host,
+        jobs,
+        alive,
+    })
+}
+
+/// One folder in a [`SweepStatus`].
+#[derive(Debug, Clone, Serialize)]
+pub struct FolderStatus {
+    /// The folder.
+    pub dir: PathBuf,
+    /// Its shard `(I, N)`, `None` for an unsharded sweep or a merge.
+    pub shard: Option<(usize, usize)>,
+    /// Runs of its shard (of the sweep without a shard).
+    pub shard_runs: usize,
+    /// Rows in its `results.csv`.
+    pub done: usize,
+    /// Of those, runs that did not finish (status `diverged`).
+    pub failed: usize,
+    /// The sweep working in it, if its marker is there (alive or not).
+    pub live: Option<LiveSweep>,
+}
+
+/// Which runs of a sweep are done, failed, running, queued or missing across its folders.
+#[derive(Debug, Clone, Serialize)]
+pub struct SweepStatus {
+    /// Runs in the whole sweep.
+    pub runs: usize,
+    /// The folders, in the order given.
+    pub folders: Vec<FolderStatus>,
+    /// Runs with a row in some folder's `results.csv` (failed ones included).
+    pub done: Vec<usize>,
+    /// Of `done`, runs whose row's status is not `finished` (`diverged`): a rerun does not redo
+    /// them (rerun one with `hoop run` to see why).
+    pub failed: Vec<usize>,
+    /// Runs without a row that a live sweep is simulating now: it takes its runs in index
+    /// order, `jobs` at a time, so these are the first `jobs` of its missing ones.
+    pub running: Vec<usize>,
+    /// Runs without a row that a live sweep will take when a slot frees.
+    pub queued: Vec<usize>,
+    /// Runs without a row that no live sweep will do: rerun their shard (the same command).
+    pub missing: Vec<usize>,
+    /// The shard count common to the folders, if they are shards of one count: then
+    /// `missing` runs belong to shard `i % N + 1`.
+    pub shards: Option<usize>,
+}
+
+impl SweepStatus {
+    /// Every run has a row.
+    pub fn complete(&self) -> bool {
+        self.done.len() == self.runs
+    }
+}
+
+fn parse_shard_text(s: &str) -> Option<(usize, usize)> {
+    let (i, n) = s.split_once('/')?;
+    Some((i.parse().ok()?, n.parse().ok()?))
+}
+
+/// Read the folders of one sweep (each with `sweep.json`, as [`merge`] takes them) and say
+/// which runs are done, failed, running, queued or missing. Folders of different sweeps are
+/// refused. Reads only; safe while sweeps write (a row being written is not yet counted).
+pub fn status(dirs: &[PathBuf]) -> Result<SweepStatus> {
+    let Some(first) = dirs.first() else {
+        return Err(HoopError::param("DIR", "status needs at least one folder"));
+    };
+    let mut man0: Option<serde_json::Value> = None;
+    let mut lay: Option<Layout> = None;
+    let mut done: BTreeMap<usize, bool> = BTreeMap::new();
+    let mut folders = Vec::new();
+    // per folder: its shard and the live sweep in it, for the runs without a row
+    let mut live_shards: Vec<(Option<(usize, usize)>, usize)> = Vec::new();
+    for d in dirs {
+        let mp = d.join("sweep.json");
+        let m = read_manifest(d)?
+            .ok_or_else(|| sweep_err(&mp, "missing: not the output folder of `hoop sweep`"))?;
+        match &man0 {
+            None => {
+                lay = Some(layout(&mp, &m)?);
+                man0 = Some(m.clone());
+            }
+            Some(m0) if identity(m0) != identity(&m) => {
+                return Err(sweep_err(
+                    &mp,
+                    format!(
+                        "from another sweep than {} (base, set, combine or axes differ)",
+                        first.join("sweep.json").display()
+                    ),
+                ));
+            }
+            Some(_) => {}
+        }
+        let Some(l) = lay.as_ref() else {
+            return Err(HoopError::param("DIR", "status needs at least one folder"));
+        };
+        let columns = l.columns();
+        let status_col = columns.iter().position(|c| c == "status").unwrap_or(0);
+        let shard = match m.get("shard") {
+            Some(serde_json::Value::String(t)) => Some(
+                parse_shard_text(t)
+                    .filter(|&(i, n)| n >= 1 && (1..=n).contains(&i))
+                    .ok_or_else(|| sweep_err(&mp, format!("`shard` = `{t}` is not I/N")))?,
+            ),
+            _ => None,
+        };
+        let rows = read_results(&d.join("results.csv"), &columns, l.runs)?;
+        let mut failed = 0;
+        for (i, r) in &rows {
+            let ok = r.split(',').nth(status_col) == Some("finished");
+            failed += usize::from(!ok);
+            done.entry(*i).or_insert(ok);
+        }
+        let shard_runs = match shard {
+            Some((i, n)) => (0..l.runs).filter(|k| k % n == i - 1).count(),
+            None => l.runs,
+        };
+        let live = live_sweep(d);
+        if let Some(ls) = &live {
+            if ls.alive != Some(false) {
+                live_shards.push((shard, ls.jobs));
+            }
+        }
+        folders.push(FolderStatus {
+            dir: d.clone(),
+            shard,
+            shard_runs,
+            done: rows.len(),
+            failed,
+            live,
+        });
+    }
+    let runs = lay.map_or(0, |l| l.runs);
+    let (mut running, mut queued, mut missing) = (Vec::new(), Vec::new(), Vec::new());
+    let mut taken = vec![0usize; live_shards.len()];
+    for i in (0..runs).filter(|i| !done.contains_key(i)) {
+        let owner = live_shards
+            .iter()
+            .position(|(sh, _)| sh.is_none_or(|(k, n)| i % n == k - 1));
+        match owner {
+            Some(o) if taken[o] < live_shards[o].1 => {
+                taken[o] += 1;
+                running.push(i);
+            }
+            Some(_) => queued.push(i),
+            None => missing.push(i),
+        }
+    }
+    let counts: Vec<usize> = folders
+        .iter()
+        .filter_map(|f| f.shard.map(|s| s.1))
+        .collect();
+    let shards = match counts.first() {
+        Some(&n) if counts.iter().all(|&c| c == n) => Some(n),
+        _ => None,
+    };
+    Ok(SweepStatus {
+        runs,
+        failed: done
+            .iter()
+            .filter(|(_, ok)| !**ok)
+            .map(|(i, _)| *i)
+            .collect(),
+        done: done.into_keys().collect(),
+        folders,
+        running,
+        queued,
+        missing,
+        shards,
     })
 }
 
