@@ -143,3 +143,28 @@ def sweep(
 ) -> Any:
     """Run a sweep as `hoop sweep SWEEP.toml --out OUT --jobs J`; the results.csv table as a
     dict of 1-D arrays, or a pandas DataFrame when pandas is installed (frame=None)."""
+
+RunSpec = Dict[str, Any]
+"""One run of a sweep (hoop.sweep_plan): index (int), values (List[float], the axis values in
+the SI units of the results.csv columns), sets (List[str], its --set overrides), base_toml
+(str), base_path (str), and the sweep's keys (Tuple[str, ...]), shape (Tuple[int, ...]),
+runs (int), combine ("product" | "zip"), mode ("rigid" | "expand"). Plain data: it pickles."""
+
+RunResult = Dict[str, Any]
+"""A run done (hoop.run_spec): index (int), row (str, the results.csv line), status
+("finished" | "diverged"), metrics (Dict[str, None | bool | int | float | str] by column:
+deployment_time_s in s, separation_m in m, hinge_angle_deg in degrees, steps, ...; None
+where the CSV cell is empty), and the spec's keys, shape, runs, combine, mode."""
+
+def sweep_plan(sweep_toml: PathLike, overrides: Optional[Mapping[str, Value]] = None) -> List[RunSpec]:
+    """The runs of `hoop sweep SWEEP.toml [--set ...]` as picklable specs, in run order, for any
+    executor (concurrent.futures, Dask, Ray); every run's scenario is checked first."""
+
+def run_spec(spec: RunSpec) -> RunResult:
+    """Run one spec of sweep_plan, no files written: the same simulation as that run of
+    `hoop sweep`, so its row is the CLI's byte for byte. The GIL is released."""
+
+def sweep_collect(results: Sequence[RunResult], out: Optional[PathLike] = None) -> str:
+    """results.csv from run_spec results (any order; a repeated run must have the same row), as
+    `hoop sweep` writes it; with out (a folder): also writes OUT/results.csv and, when a product
+    sweep is complete, the .npy grids (not sweep.json). Returns the text."""

@@ -1154,6 +1154,240 @@ fn sweep<'py>(
 }
 
 // ------------------------------------------------------------------------------------------
+// sweeps on any executor: sweep_plan -> run_spec (anywhere) -> sweep_collect
+
+/// The keys of a run specification (`hoop.sweep_plan`) that describe the whole sweep; every
+/// result of `hoop.run_spec` carries them on, so that `sweep_collect` needs nothing else.
+const LAYOUT_KEYS: [&str; 5] = ["keys", "shape", "runs", "combine", "mode"];
+
+fn item<'py>(d: &Bound<'py, PyDict>, what: &str, key: &str) -> PyResult<Bound<'py, PyAny>> {
+    d.get_item(key)?.ok_or_else(|| {
+        value_err(format!(
+            "{what}: no `{key}`; pass a dict from hoop.{} unchanged",
+            if what == "spec" {
+                "sweep_plan"
+            } else {
+                "run_spec"
+            }
+        ))
+    })
+}
+
+fn field_of<'py, T: FromPyObject<'py>>(
+    d: &Bound<'py, PyDict>,
+    what: &str,
+    key: &str,
+) -> PyResult<T> {
+    item(d, what, key)?
+        .extract()
+        .map_err(|e| PyTypeError::new_err(format!("{what}: `{key}` has the wrong type ({e})")))
+}
+
+fn dict_arg<'py>(obj: &Bound<'py, PyAny>, what: &str) -> PyResult<Bound<'py, PyDict>> {
+    obj.downcast::<PyDict>().cloned().map_err(|_| {
+        PyTypeError::new_err(format!(
+            "{what}: expected a dict from hoop.{}, got {}",
+            if what == "spec" {
+                "sweep_plan"
+            } else {
+                "run_spec"
+            },
+            obj.get_type()
+                .name()
+                .map(|n| n.to_string())
+                .unwrap_or_else(|_| "?".into())
+        ))
+    })
+}
+
+fn layout_of(d: &Bound<'_, PyDict>, what: &str) -> PyResult<hoop::studies::sweep::Layout> {
+    let combine: String = field_of(d, what, "combine")?;
+    let mode: String = field_of(d, what, "mode")?;
+    Ok(hoop::studies::sweep::Layout {
+        keys: field_of(d, what, "keys")?,
+        shape: field_of(d, what, "shape")?,
+        runs: field_of(d, what, "runs")?,
+        product: combine == "product",
+        expand: mode == "expand",
+    })
+}
+
+/// A results.csv cell as a Python value: None (empty), bool, int, float or str.
+fn cell_value<'py>(py: Python<'py>, c: &str) -> PyResult<Bound<'py, PyAny>> {
+    Ok(match c {
+        "" => py.None().into_bound(py),
+        "true" => PyBool::new(py, true).to_owned().into_any(),
+        "false" => PyBool::new(py, false).to_owned().into_any(),
+        _ => match (c.parse::<i64>(), c.parse::<f64>()) {
+            (Ok(i), _) => i.into_pyobject(py)?.into_any(),
+            (_, Ok(f)) => f.into_pyobject(py)?.into_any(),
+            _ => PyString::new(py, c).into_any(),
+        },
+    })
+}
+
+/// Plan a sweep for any executor (concurrent.futures, Dask, Ray, a queue of your own): the
+/// runs of `hoop sweep SWEEP.toml`, each as a plain dict that pickles, in run order.
+///
+/// sweep_toml: path of the sweep file (docs/trades.md). overrides: dict of --set keys applied
+/// to every run after the file's `set` (as `hoop sweep --set`).
+///
+/// Each spec: index (int, the row's `run`), values (the axis values, SI units as the
+/// results.csv columns), sets (the run's --set overrides), base_toml and base_path (the base
+/// scenario), and the sweep's keys, shape, runs, combine and mode (shared objects). Every
+/// run's scenario is built and checked first (ValueError naming the run and key). Map
+/// hoop.run_spec over the list and give the results to hoop.sweep_collect.
+#[pyfunction]
+#[pyo3(signature = (sweep_toml, overrides=None))]
+fn sweep_plan<'py>(
+    py: Python<'py>,
+    sweep_toml: PathBuf,
+    overrides: Option<&Bound<'py, PyAny>>,
+) -> PyResult<Bound<'py, PyList>> {
+    let sets = sets_of(overrides)?;
+    let planned = py.allow_threads(|| {
+        guard(|| {
+            let mut spec = hoop::studies::sweep::SweepSpec::read(&sweep_toml)?;
+            spec.set.extend(sets);
+            hoop::studies::sweep::run_specs(&spec)
+        })
+    })?;
+    let (lay, specs) = planned.map_err(to_py)?;
+    // one object each for what every spec shares (a 100k-run plan holds one base text)
+    let shared: [(&str, Bound<'py, PyAny>); 7] = [
+        ("keys", PyTuple::new(py, &lay.keys)?.into_any()),
+        ("shape", PyTuple::new(py, &lay.shape)?.into_any()),
+        ("runs", lay.runs.into_pyobject(py)?.into_any()),
+        (
+            "combine",
+            PyString::new(py, if lay.product { "product" } else { "zip" }).into_any(),
+        ),
+        (
+            "mode",
+            PyString::new(py, if lay.expand { "expand" } else { "rigid" }).into_any(),
+        ),
+        (
+            "base_toml",
+            PyString::new(py, specs.first().map_or("", |s| s.base_toml.as_str())).into_any(),
+        ),
+        (
+            "base_path",
+            PyString::new(
+                py,
+                &specs
+                    .first()
+                    .map_or(String::new(), |s| s.base_path.display().to_string()),
+            )
+            .into_any(),
+        ),
+    ];
+    let out = PyList::empty(py);
+    for s in &specs {
+        let d = PyDict::new(py);
+        d.set_item("index", s.index)?;
+        d.set_item("values", PyList::new(py, &s.values)?)?;
+        d.set_item("sets", PyList::new(py, &s.sets)?)?;
+        for (k, v) in &shared {
+            d.set_item(*k, v)?;
+        }
+        out.append(d)?;
+    }
+    Ok(out)
+}
+
+/// Run one spec of hoop.sweep_plan, anywhere (no files written): the same scenario and
+/// simulation as that run of `hoop sweep`, so its row is the CLI's byte for byte.
+///
+/// Returns a dict: index; row (the results.csv line, without newline); status ("finished"
+/// or "diverged"); metrics (the metric columns by name: deployment_time_s in s,
+/// separation_m in m, hinge_angle_deg in degrees, ..., None where empty); and the sweep's
+/// keys, shape, runs, combine and mode, carried on for hoop.sweep_collect. The GIL is
+/// released while it runs; ValueError for an invalid spec, RuntimeError if the stepping fails.
+#[pyfunction]
+fn run_spec<'py>(py: Python<'py>, spec: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyDict>> {
+    let d = dict_arg(spec, "spec")?;
+    let index: usize = field_of(&d, "spec", "index")?;
+    let rs = hoop::studies::sweep::RunSpec {
+        index,
+        values: field_of(&d, "spec", "values")?,
+        sets: field_of(&d, "spec", "sets")?,
+        base_toml: field_of(&d, "spec", "base_toml")?,
+        base_path: PathBuf::from(field_of::<String>(&d, "spec", "base_path")?),
+    };
+    let lay = layout_of(&d, "spec")?;
+    if index >= lay.runs || rs.values.len() != lay.keys.len() {
+        return Err(value_err(format!(
+            "spec: run {index} with {} values does not fit a sweep of {} runs over {} axes",
+            rs.values.len(),
+            lay.runs,
+            lay.keys.len()
+        )));
+    }
+    let done = py.allow_threads(|| guard(|| hoop::studies::sweep::run_spec(&rs)))?;
+    let done = done.map_err(to_py)?;
+    let r = PyDict::new(py);
+    r.set_item("index", done.index)?;
+    r.set_item("row", &done.line)?;
+    r.set_item("status", status_name(done.status))?;
+    let metrics = PyDict::new(py);
+    let cells: Vec<&str> = done.line.split(',').collect();
+    for (name, c) in hoop::studies::sweep::METRIC_COLUMNS
+        .iter()
+        .zip(cells.iter().skip(1 + lay.keys.len()))
+    {
+        metrics.set_item(*name, cell_value(py, c)?)?;
+    }
+    r.set_item("metrics", metrics)?;
+    for k in LAYOUT_KEYS {
+        r.set_item(k, item(&d, "spec", k)?)?;
+    }
+    Ok(r)
+}
+
+/// Build results.csv from the results of hoop.run_spec (any order; a run given twice must
+/// have the same row, as a retried task has): the text `hoop sweep` writes, byte for byte.
+///
+/// out: a folder (None: nothing written) to write results.csv into and, when every run of a
+/// product sweep is there, the .npy grids, as `hoop sweep --out` does (not sweep.json).
+/// Returns the text. ValueError for results of different sweeps or a row that is not one.
+#[pyfunction]
+#[pyo3(signature = (results, out=None))]
+fn sweep_collect(
+    py: Python<'_>,
+    results: &Bound<'_, PyAny>,
+    out: Option<PathBuf>,
+) -> PyResult<String> {
+    let mut lay: Option<hoop::studies::sweep::Layout> = None;
+    let mut rows = Vec::new();
+    for (k, r) in results.try_iter()?.enumerate() {
+        let r = r?;
+        let d = dict_arg(&r, "result")?;
+        let l = layout_of(&d, "result")?;
+        match &lay {
+            None => lay = Some(l),
+            Some(l0) if *l0 != l => {
+                return Err(value_err(format!(
+                    "results[{k}]: from another sweep than results[0] (keys, shape, runs,                      combine or mode differ)"
+                )))
+            }
+            Some(_) => {}
+        }
+        rows.push((
+            field_of::<usize>(&d, "result", "index")?,
+            field_of::<String>(&d, "result", "row")?,
+        ));
+    }
+    let Some(lay) = lay else {
+        return Err(value_err(
+            "results: empty; give the dicts hoop.run_spec returned",
+        ));
+    };
+    let c =
+        py.allow_threads(|| guard(|| hoop::studies::sweep::collect(&lay, rows, out.as_deref())))?;
+    Ok(c.map_err(to_py)?.text)
+}
+
+// ------------------------------------------------------------------------------------------
 // benchmark helpers (docs/performance.md): the Rust calls timed inside Rust
 
 /// _bench_self_force(nodes, current, wire_radius, repeats) -> seconds per call (the fastest),
@@ -1235,7 +1469,8 @@ fn _bench_run_memory(py: Python<'_>, scenario: &Bound<'_, PyAny>, repeats: usize
 /// flexible and rigid coil dynamics), the Rust library with NumPy arrays in and out.
 ///
 /// Magnetics: self_force, field, mutual_force, inductance, mutual_inductance.
-/// Scenarios and runs: Scenario, preset, params, force_report, run, sweep.
+/// Scenarios and runs: Scenario, preset, params, force_report, run, sweep; sweeps on any
+/// executor: sweep_plan, run_spec, sweep_collect.
 /// Units are SI throughout (m, A, N, T, H, s, kg). See docs/python.md.
 #[pymodule]
 #[pyo3(name = "hoop")]
@@ -1255,6 +1490,9 @@ fn hoop_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(run, m)?)?;
     m.add_function(wrap_pyfunction!(resume, m)?)?;
     m.add_function(wrap_pyfunction!(sweep, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep_plan, m)?)?;
+    m.add_function(wrap_pyfunction!(run_spec, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep_collect, m)?)?;
     m.add_function(wrap_pyfunction!(_bench_self_force, m)?)?;
     m.add_function(wrap_pyfunction!(_bench_simulate, m)?)?;
     m.add_function(wrap_pyfunction!(_bench_run_memory, m)?)?;
@@ -1272,6 +1510,9 @@ fn hoop_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
         "run",
         "resume",
         "sweep",
+        "sweep_plan",
+        "run_spec",
+        "sweep_collect",
         "MU0",
     ];
     m.add("__all__", PyList::new(m.py(), all)?)?;
