@@ -5,7 +5,9 @@
 # sweep in 3 shards; one shard is scancelled while it runs and resubmitted, and must do only
 # its missing runs; `hoop sweep status` must see the live, the cancelled and the finished
 # shards; `hoop sweep merge` of the shards must be byte-identical (results.csv and grids) to
-# the same sweep run locally. Every daemon started here is stopped on exit.
+# the same sweep run locally. A long shard with a time limit of a minute must end TIMEOUT with
+# its rows kept, and its resubmission skip them all. Every daemon started here is stopped on
+# exit.
 #
 #   bash tests/cluster/slurm.sh [HOOP_BIN]      (default: target/release/hoop; needs root to
 #                                               install slurm-wlm and munge when missing)
@@ -155,6 +157,15 @@ t0=$SECONDS
 hoop sweep sweep.toml --out local --jobs 2 >/dev/null 2>&1 || die "the local sweep"
 say "local sweep: 12 runs in $((SECONDS - t0)) s on 2 cores"
 
+# ---- a shard that hits its time limit: 400 runs of the same kind (minutes of work) in one
+# shard with `--time=1`, a minute (slurmctld checks time limits every 30 s: it is stopped
+# 60-90 s in); its resubmission must skip every run it kept and go on with the others
+tl_runs=400
+sed "s/^linspace = .*/linspace = [0.05, 0.2, $tl_runs]/; s/^values = .*/values = [0.05]/" sweep.toml >limit.toml
+t_submit=$SECONDS
+tl_job=$(sbatch --parsable --cpus-per-task=1 --time=1 --array=1 "$here/sweep_array.sbatch" limit.toml limit 1)
+say "submitted job $tl_job: $tl_runs runs in one shard with a time limit of a minute"
+
 job_state() { scontrol show job "$1" 2>/dev/null | sed -n 's/.*JobState=\([A-Z_]*\).*/\1/p' | head -1; }
 wait_gone() { # wait until no task of job $1 is queued or running, at most $2 s
   local until=$((SECONDS + $2))
@@ -167,8 +178,8 @@ rows() { # rows of a results.csv (0 when there is none yet)
   if [ -f "$1" ]; then echo $(($(wc -l <"$1") - 1)); else echo 0; fi
 }
 
-# ---- the job array of docs/trades.md, 3 shards, one CPU per task (2 tasks at once)
-t0=$SECONDS
+# ---- the job array of docs/trades.md, 3 shards, one CPU per task (one task at a time
+# beside the time-limited one)
 job=$(sbatch --parsable --cpus-per-task=1 --array=1-3 "$here/sweep_array.sbatch" sweep.toml shard 3)
 say "submitted job array $job (3 shards of 4 runs)"
 # cancel shard 2 once it has written a row, while it still has runs to do
@@ -228,4 +239,28 @@ for g in local/*.npy; do
 done
 [ "$grids" = 3 ] || die "$grids grids in the local sweep, expected 3"
 say "merged results.csv ($(rows merged/results.csv) rows) and $grids grids byte-identical to the local sweep"
-say "slurm: $((SECONDS - t0)) s for the array, the cancel and the resubmission; $((SECONDS - started)) s in all"
+# ---- the time-limited shard: stopped by Slurm with runs left, then resubmitted
+wait_gone "$tl_job" 200
+[ "$(job_state "${tl_job}_1")" = TIMEOUT ] || die "the time-limited task: $(job_state "${tl_job}_1"), not TIMEOUT"
+tl_kept=$(rows limit_1/results.csv)
+[ "$tl_kept" -ge 1 ] && [ "$tl_kept" -lt "$tl_runs" ] || die "the time-limited shard kept $tl_kept of $tl_runs rows"
+grep -q "interrupted after $tl_kept of $tl_runs runs" "hoop-sweep_${tl_job}_1.out" ||
+  die "the time-limited task's log: $(cat "hoop-sweep_${tl_job}_1.out")"
+tl_job2=$(sbatch --parsable --cpus-per-task=1 --array=1 "$here/sweep_array.sbatch" limit.toml limit 1)
+# it has shown what it does once it has written a run of its own: then cancel it (the rest
+# would take minutes)
+until=$((SECONDS + 120))
+while [ "$(rows limit_1/results.csv)" -le "$tl_kept" ]; do
+  [ $SECONDS -lt $until ] || die "the resubmitted time-limited shard wrote no row in 120 s"
+  sleep 0.2
+done
+scancel "$tl_job2"
+wait_gone "$tl_job2" 60
+line=$(grep '^limit_1: ' "hoop-sweep_${tl_job2}_1.out") || die "its log: $(cat "hoop-sweep_${tl_job2}_1.out")"
+say "resubmitted after the time limit (and cancelled): $line"
+tl_ran=$(($(rows limit_1/results.csv) - tl_kept))
+echo "$line" | grep -q "ran $tl_ran, skipped $tl_kept already done" ||
+  die "the resubmitted time-limited shard did not skip its $tl_kept runs and go on: $line"
+say "time limit and resubmit: $tl_kept of $tl_runs runs done before the limit; the resubmission skipped them all and ran $tl_ran new ones"
+
+say "slurm: $((SECONDS - t_submit)) s from the first submission to the end; $((SECONDS - started)) s in all"
