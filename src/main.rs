@@ -100,7 +100,8 @@ enum Cmd {
     /// Parameter sweep of a scenario of any mode (docs/trades.md): every combination of the
     /// axes of SWEEP.toml, in parallel; writes DIR/results.csv, DIR/sweep.json and, for a
     /// complete product sweep, DIR/<metric>.npy grids. Reruns skip finished runs.
-    /// `hoop sweep merge DIR... --out DIR` joins shards.
+    /// `hoop sweep merge DIR... --out DIR` joins shards; `hoop sweep status DIR...` says which
+    /// runs are done, failed, running, queued or missing.
     Sweep(SweepArgs),
     /// Write the library of stowed-fold meshes (1 m deployed diameter).
     Mesh {
