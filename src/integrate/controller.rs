@@ -16,6 +16,10 @@ pub struct StepStats {
     /// Work of the flexible coil's explicit forces over the step, by the trapezoidal rule (J):
     /// the integrator-only energy balance.
     pub work_j: f64,
+    /// The supplies' share of the mechanical energy over the step (J): with prescribed
+    /// currents `I(t)`, the integral of `∂U/∂t` of the magnetic potential `U(q, t)`
+    /// ([`crate::system::rigid::RigidSystem::supply_step`]); zero at constant current.
+    pub supply_j: f64,
     /// Attempts rejected on the way.
     pub rejected: u64,
     /// Whether the step was cut to land on an event (a tether going slack or taut).

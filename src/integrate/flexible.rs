@@ -194,6 +194,7 @@ impl ExpandModel {
             dissipated_j: dissipated,
             impulse_j: impulse,
             work_j: work,
+            supply_j: 0.0,
             rejected: done.rejected,
             event: done.event,
         })

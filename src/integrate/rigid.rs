@@ -115,7 +115,10 @@ impl RigidSystem {
         h: f64,
     ) -> (Vec<f64>, RigidState, f64) {
         let (s1, mid, th, rate) = self.trial(s0, u, h);
-        let e = self.eval(&mid, &s0.taut, &th, &rate, Some(&s0.seed_signs));
+        // a prescribed current at the midpoint time: the midpoint rule of the non-autonomous
+        // system, f(t + h/2, q̄)
+        let cur = self.currents(s0, s0.t + 0.5 * h);
+        let e = self.eval(&mid, &cur, &s0.taut, &th, &rate, Some(&s0.seed_signs));
         let mut r = Vec::with_capacity(u.len());
         for (i, b) in self.bodies.iter().enumerate() {
             let (b0, b1) = (&s0.bodies[i], &s1.bodies[i]);
@@ -250,26 +253,82 @@ impl RigidSystem {
     /// magnetic, tethers, springs and dampers) under the shared step-size controller,
     /// slack/taut switches located as events. Errors when the step size collapses or a state
     /// is not finite.
+    ///
+    /// With time-varying currents ([`crate::system::drive`]): a controller due to sample at
+    /// the step's start samples first (its jump in the current, if any, is booked as supply
+    /// work), the step is cut to land on the currents' next breakpoint (the proposed step is
+    /// kept for the one after), and the supply's share of the mechanical energy over the step,
+    /// [`RigidSystem::supply_step`], is returned as `supply_j`.
     pub fn step(&self, st: &mut RigidState) -> Result<StepStats> {
+        let mut supply_j = self.sample_controller(st);
+        let proposed = st.dt.min(self.dt_max);
+        // a step that ends within 1e3 time tolerances past the breakpoint (the driver landing
+        // on an output that is the breakpoint up to round-off) is not cut: a cut would leave
+        // the driver a remainder of a few 1e-12 s
+        let brk = self
+            .drive
+            .next_break(st.t, st.hold.as_ref())
+            .filter(|&b| st.t + proposed - b > 1e3 * crate::system::drive::time_eps(b));
+        let h0 = brk.map_or(proposed, |b| (b - st.t).max(1e-12));
         let done = controlled_step(
             st.t,
-            st.dt.min(self.dt_max),
+            h0,
             |h| self.split_attempt(st, h),
             |s: &(RigidState, f64)| self.event_fn(st, &s.0),
             self.event_tol(),
             |s: &(RigidState, f64), h| self.event_guess(st, &s.0, h),
         )?;
         let (mut s1, dissipated_j) = done.state;
+        let mut next_h = done.next_h;
+        if let Some(b) = brk {
+            // on the breakpoint: exactly there, and the step after is not shortened by the cut
+            if (s1.t - b).abs() <= crate::system::drive::time_eps(b) {
+                s1.t = b;
+                next_h = next_h.max(proposed);
+            }
+        }
         self.settle(&mut s1, done.event, &[]);
-        s1.dt = done.next_h.min(self.dt_max);
+        s1.dt = next_h.min(self.dt_max);
+        if !self.drive.is_constant() {
+            supply_j += self.supply_step(st, &s1);
+        }
         *st = s1;
         Ok(StepStats {
             dissipated_j,
             impulse_j: 0.0,
             work_j: 0.0,
+            supply_j,
             rejected: done.rejected,
             event: done.event,
         })
+    }
+
+    /// The controller's samples due at `st.t` (one, unless steps were missed): the new hold,
+    /// and, where the current jumps (no slew limit), the jump's supply work
+    /// `U(q, t⁺) − U(q, t⁻) = −Σ (P⁺ − P⁻) M(q)` (J) with the accelerations refreshed.
+    fn sample_controller(&self, st: &mut RigidState) -> f64 {
+        let Some(c) = &self.drive.controller else {
+            return 0.0;
+        };
+        let mut supply = 0.0;
+        while let Some(h) = st.hold {
+            let ts = c.sample_time(h.samples);
+            if st.t < ts - crate::system::drive::time_eps(ts) {
+                break;
+            }
+            let before = self.currents(st, st.t);
+            let (x, rate) = self.measure(st, c.measure);
+            let i_now = c.current(&h, st.t);
+            st.hold = Some(c.sample(Some(&h), st.t, i_now, x, rate));
+            let after = self.currents(st, st.t);
+            if before != after {
+                let poses = self.poses(st);
+                supply += self.magnetic_energy_with(&poses, &after)
+                    - self.magnetic_energy_with(&poses, &before);
+                st.accel = self.accelerations(st, &st.taut, Some(&st.seed_signs));
+            }
+        }
+        supply
     }
 
     /// After an accepted step: the tether modes at an event, the seed damping's signs, and the

@@ -50,8 +50,11 @@ pub fn steady_measures(p: &RigidProblem, st: &RigidState) -> (f64, f64) {
 }
 
 /// Columns of a rigid run's timeseries.csv (`hinge_angle_deg` in unfold mode only; then one
-/// `tether_tension_<k>_n` per tether).
-pub const COLUMNS: [&str; 22] = [
+/// `tether_tension_<k>_n` per tether and one `current_<k>_a` per coil, A per turn).
+/// `magnetic_j` is the potential `U = −Σ I_i I_j M_ij` at the currents of the time,
+/// `field_energy_j` the field's energy `W_m = ½ Σ L_i I_i² + Σ_{i<j} M_ij I_i I_j` (effective
+/// currents), `supply_work_j` the supplies' work `W_s = ∫ Σ I_i dΦ_i`.
+pub const COLUMNS: [&str; 24] = [
     "t",
     "separation_m",
     "hinge_angle_deg",
@@ -62,6 +65,8 @@ pub const COLUMNS: [&str; 22] = [
     "tether_j",
     "spring_j",
     "dissipated_j",
+    "field_energy_j",
+    "supply_work_j",
     "energy_balance_error_rel",
     "spring_torque_n_m",
     "momentum_x_kg_m_s",
@@ -104,6 +109,19 @@ pub struct RigidBooks {
     pub separation_time: Option<f64>,
     /// Smallest coil-to-coil node distance (m).
     pub closest: f64,
+    /// The supplies' share of the mechanical energy so far (J), `∫ ∂U/∂t dt` of the potential
+    /// `U(q, t)` at prescribed currents ([`RigidSystem::supply_step`]).
+    #[serde(default)]
+    pub supply_mech_j: f64,
+    /// The potential `U` at t = 0 (J).
+    #[serde(default)]
+    pub u0: f64,
+    /// The self-field energy `½ Σ L_i I_i²` at t = 0 (J).
+    #[serde(default)]
+    pub self0: f64,
+    /// Largest current magnitude per turn of each coil so far (A).
+    #[serde(default)]
+    pub peak_current: Vec<f64>,
 }
 
 /// A rigid coil in a rigid run's summary.
@@ -115,8 +133,14 @@ pub struct RigidBody {
     pub mass_kg: f64,
     /// Nodes.
     pub nodes: usize,
-    /// Effective current (A).
+    /// Effective current (A): `turns × current`, the constant (or nominal) one.
     pub current_eff_a: f64,
+    /// Current per turn at the end (A).
+    pub current_final_a: f64,
+    /// Largest current magnitude per turn over the run (A).
+    pub current_peak_a: f64,
+    /// How the current was set: `constant`, `profile`, `ramp` or `controller`.
+    pub current_source: &'static str,
     /// Moment of inertia about the hinge (kg m²), hinged coils.
     pub inertia_hinge_kg_m2: Option<f64>,
 }
@@ -143,6 +167,10 @@ pub struct RigidPeak {
     pub separation_m: f64,
     /// Largest angle between the panels (deg), Unfold.
     pub hinge_angle_deg: Option<f64>,
+    /// Overshoot past the end state, `peak − final` separation (m), when steady.
+    pub overshoot_m: Option<f64>,
+    /// Overshoot past the end state, `peak − final` angle (deg), Unfold when steady.
+    pub overshoot_deg: Option<f64>,
 }
 
 /// The summary of a rigid run (summary.json; the sweeps' and figures' metrics).
@@ -188,8 +216,13 @@ pub struct RigidSummary {
     /// Time to reach `solver.stop_separation` (s).
     pub separation_time_s: Option<f64>,
     /// Energy-balance error relative to the largest energy that flowed: the largest over the
-    /// outputs, or at the end for a run without outputs.
+    /// outputs, or at the end for a run without outputs; with varying currents the supply's
+    /// work included (docs/rigid.md, "Current profiles and a controller").
     pub energy_balance_error_rel: f64,
+    /// The supplies' work `W_s = ∫ Σ I_i dΦ_i` over the run (J).
+    pub supply_work_j: f64,
+    /// The controller's law (`seed`, `pd`), if any.
+    pub controller: Option<&'static str>,
     /// Change of the total linear momentum (kg m/s).
     pub momentum_change_kg_m_s: f64,
     /// Change of the total angular momentum (kg m²/s).
@@ -198,19 +231,48 @@ pub struct RigidSummary {
     pub min_coil_distance_m: Option<f64>,
 }
 
-/// Energy-balance error `|KE + U_mag + U_tether + U_spring + W_diss − E0|` relative to the
+/// Energy-balance error `|KE + U + U_tether + U_spring + W_diss − S − E0|` relative to the
 /// largest energy that has flowed so far, `scale` (J, updated): the largest of
-/// `KE + U_tether + U_spring + W_diss` and of the change of the conservative energy.
-fn energy_balance(e: &RigidEnergy, dissipated_j: f64, e0: f64, scale: &mut f64) -> f64 {
+/// `KE + U_tether + U_spring + W_diss`, of the change of the conservative energy and of `|S|`.
+/// `U(q, t) = −Σ I_i(t) I_j(t) M_ij(q)` is the magnetic potential at the currents of the time
+/// and `S = ∫ ∂U/∂t dt` the supplies' share (`supply`, J; zero at constant current); the
+/// same balance as `KE + U_tether + U_spring + W_m + W_diss − W_s`, with the field energy
+/// `W_m = ½ Σ L_i I_i² − U` and the supplies' work `W_s = Δ(½ Σ L_i I_i²) − 2ΔU + S`.
+fn energy_balance(
+    e: &RigidEnergy,
+    dissipated_j: f64,
+    supply: f64,
+    e0: f64,
+    scale: &mut f64,
+) -> f64 {
     let conservative = e.kinetic_j + e.magnetic_j + e.tether_j + e.spring_j;
     *scale = scale
         .max(e.kinetic_j + e.tether_j + e.spring_j + dissipated_j)
-        .max((conservative - e0).abs());
+        .max((conservative - e0).abs())
+        .max(supply.abs());
     if *scale > 0.0 {
-        (conservative + dissipated_j - e0).abs() / *scale
+        (conservative + dissipated_j - supply - e0).abs() / *scale
     } else {
         0.0
     }
+}
+
+/// The supplies' work `W_s = Δ(½ Σ L_i I_i²) − 2ΔU + S` (J) and the field energy
+/// `W_m = ½ Σ L_i I_i² − U` (J) of a state whose potential is `u` (J), from the books.
+fn supply_and_field(sys: &RigidSystem, st: &RigidState, u: f64, books: &RigidBooks) -> (f64, f64) {
+    let self_j = sys.self_field_energy(&sys.currents(st, st.t));
+    let w_s = (self_j - books.self0) - 2.0 * (u - books.u0) + books.supply_mech_j;
+    (w_s, self_j - u)
+}
+
+/// Currents per turn (A) of every coil at a state.
+fn currents_per_turn(sys: &RigidSystem, st: &RigidState) -> Vec<f64> {
+    sys.currents(st, st.t)
+        .iter()
+        .enumerate()
+        // a system built without a scenario lists no turns: the effective current
+        .map(|(k, i)| i / sys.drive.turns.get(k).copied().unwrap_or(1.0))
+        .collect()
 }
 
 /// A rigid run: the built problem as a [`Simulation`].
@@ -236,6 +298,9 @@ impl RigidRun<'_> {
         for k in 0..self.prob.system.tether_count() {
             columns.push(format!("tether_tension_{k}_n"));
         }
+        for k in 0..self.prob.system.bodies.len() {
+            columns.push(format!("current_{k}_a"));
+        }
         columns
     }
 }
@@ -257,6 +322,13 @@ impl Simulation for RigidRun<'_> {
         let st = self.prob.state0.clone();
         let e = sys.energy(&st);
         let books = RigidBooks {
+            supply_mech_j: 0.0,
+            u0: e.magnetic_j,
+            self0: sys.self_field_energy(&sys.currents(&st, st.t)),
+            peak_current: currents_per_turn(sys, &st)
+                .iter()
+                .map(|i| i.abs())
+                .collect(),
             e0: e.kinetic_j + e.magnetic_j + e.tether_j + e.spring_j,
             e_scale: 0.0,
             max_balance: 0.0,
@@ -302,6 +374,7 @@ impl Simulation for RigidRun<'_> {
         books.rejected += s.rejected;
         books.events += s.event as u64;
         books.dissipated_j += s.dissipated_j;
+        books.supply_mech_j += s.supply_j;
         Ok(())
     }
 
@@ -328,6 +401,13 @@ impl Simulation for RigidRun<'_> {
             }
         }
         books.peak_separation = books.peak_separation.max(sep);
+        if !sys.drive.is_constant() {
+            let cur = currents_per_turn(sys, next);
+            books.peak_current.resize(cur.len(), 0.0);
+            for (p, i) in books.peak_current.iter_mut().zip(&cur) {
+                *p = p.max(i.abs());
+            }
+        }
         if self.unfold() {
             books.peak_angle = books.peak_angle.max(hinge_angle(next));
         }
@@ -350,7 +430,14 @@ impl Simulation for RigidRun<'_> {
     fn output(&self, st: &mut RigidState, books: &mut RigidBooks) -> Result<Output<Vec<f64>>> {
         let sys = &self.prob.system;
         let e = sys.energy(st);
-        let balance = energy_balance(&e, books.dissipated_j, books.e0, &mut books.e_scale);
+        let balance = energy_balance(
+            &e,
+            books.dissipated_j,
+            books.supply_mech_j,
+            books.e0,
+            &mut books.e_scale,
+        );
+        let (w_s, w_m) = supply_and_field(sys, st, e.magnetic_j, books);
         books.max_balance = books.max_balance.max(balance);
         let (p, l) = sys.momentum(st);
         let (sv_, sa_) = steady_measures(self.prob, st);
@@ -369,6 +456,8 @@ impl Simulation for RigidRun<'_> {
             e.tether_j,
             e.spring_j,
             books.dissipated_j,
+            w_m,
+            w_s,
             balance,
             torque,
             p.x,
@@ -383,6 +472,7 @@ impl Simulation for RigidRun<'_> {
             books.events as f64,
         ]);
         row.extend(sys.tethers_now(st).iter().map(|(t, _)| *t));
+        row.extend(currents_per_turn(sys, st));
         let poses = sys.poses(st);
         let loops: Vec<Vec<Vec3>> = (0..sys.bodies.len())
             .map(|i| sys.nodes(i, &poses[i]))
@@ -437,8 +527,30 @@ impl Simulation for RigidRun<'_> {
         } else {
             // without outputs: the balance of the end state
             let mut scale = books.e_scale;
-            energy_balance(&sys.energy(st), books.dissipated_j, books.e0, &mut scale)
+            let e = sys.energy(st);
+            energy_balance(
+                &e,
+                books.dissipated_j,
+                books.supply_mech_j,
+                books.e0,
+                &mut scale,
+            )
         };
+        let u_end = sys.energy(st).magnetic_j;
+        let (supply_work_j, _) = supply_and_field(sys, st, u_end, books);
+        let cur_end = currents_per_turn(sys, st);
+        let source = |k: usize| -> &'static str {
+            let d = &sys.drive;
+            if d.controller.as_ref().is_some_and(|c| c.coil == k) {
+                return "controller";
+            }
+            match d.profiles.get(k) {
+                Some(Some(crate::system::drive::CurrentProfile::Ramp { .. })) => "ramp",
+                Some(Some(_)) => "profile",
+                _ => "constant",
+            }
+        };
+        let steady = books.steady.steady;
         let mode = match self.prob.mode {
             Mode::Separate => "separate",
             Mode::Unfold => "unfold",
@@ -464,11 +576,20 @@ impl Simulation for RigidRun<'_> {
             bodies: sys
                 .bodies
                 .iter()
-                .map(|b| RigidBody {
+                .enumerate()
+                .map(|(k, b)| RigidBody {
                     name: b.name.clone(),
                     mass_kg: b.mass_kg,
                     nodes: b.local.len(),
                     current_eff_a: b.current_eff_a,
+                    current_final_a: cur_end[k],
+                    current_peak_a: books
+                        .peak_current
+                        .get(k)
+                        .copied()
+                        .unwrap_or(0.0)
+                        .max(cur_end[k].abs()),
+                    current_source: source(k),
                     inertia_hinge_kg_m2: matches!(b.joint, Joint::Hinge { .. })
                         .then_some(b.inertia_hinge),
                 })
@@ -483,9 +604,17 @@ impl Simulation for RigidRun<'_> {
             peak: RigidPeak {
                 separation_m: books.peak_separation,
                 hinge_angle_deg: unfold.then(|| books.peak_angle.to_degrees()),
+                overshoot_m: steady.then(|| books.peak_separation - separation(sys, st)),
+                overshoot_deg: (steady && unfold)
+                    .then(|| (books.peak_angle - hinge_angle(st)).to_degrees()),
             },
             separation_time_s: books.separation_time,
             energy_balance_error_rel: balance,
+            supply_work_j,
+            controller: sys.drive.controller.as_ref().map(|c| match c.law {
+                crate::system::drive::ControlLaw::Seed { .. } => "seed",
+                crate::system::drive::ControlLaw::Pd { .. } => "pd",
+            }),
             momentum_change_kg_m_s: (p - p0).norm(),
             angular_momentum_change_kg_m2_s: (l - l0).norm(),
             min_coil_distance_m: (books.closest < f64::MAX).then_some(books.closest),

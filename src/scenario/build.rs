@@ -3,14 +3,15 @@
 //! ([`ExpandProblem`]) and a rigid-only system ([`RigidProblem`]).
 
 use super::{
-    scen, CoilSpec, HingeDampingModel, HingeSpec, HingeStart, Keys, Mode, Motion, Scenario, Shape,
-    Solver, TetherSpec,
+    scen, CoilSpec, ControlLawName, HingeDampingModel, HingeSpec, HingeStart, Keys, Mode, Motion,
+    Scenario, Shape, Solver, TetherSpec,
 };
 use crate::error::{HoopError, Result};
 use crate::geometry::{folds, mesh, min_clearance, Polyline};
 use crate::limits;
 use crate::magnetics::self_force::{Exclusion, SelfForceParams};
 use crate::mechanics::Mechanics;
+use crate::system::drive::{ControlLaw, Controller, CurrentProfile, Drive, Measure};
 use crate::system::flexible::ExpandModel;
 use crate::system::rigid::{
     Attachment, Body, HingeDamper, HingeSpring, Joint, RigidState, RigidSystem, Tether,
@@ -377,6 +378,26 @@ pub fn build_expand(scen: &Scenario, path: &Path) -> Result<ExpandProblem> {
     }
     let solver = scen.solver.resolve(Mode::Expand, path)?;
     let summation = scen.summation(path)?;
+    if scen.controller.is_some() {
+        return Err(Keys::new(path, "").err(
+            "controller",
+            "a controller acts on the rigid modes (separate, unfold, free); Expand takes \
+             `current_profile` or `current_ramp_s` on its flexible coil",
+        ));
+    }
+    for (i, c) in scen.coil.iter().enumerate() {
+        if current_profile(c, i, path)?.is_some() {
+            let key = if c.current_ramp_s.is_some() {
+                "current_ramp_s"
+            } else {
+                "current_profile"
+            };
+            return Err(Keys::new(path, format!("coil[{i}]")).err(
+                key,
+                "not available in mode = \"expand\" yet (rigid modes only)",
+            ));
+        }
+    }
     let flexible = |nodes: usize| {
         limits::check_memory("an Expand run", nodes, limits::EXPAND_BYTES_PER_NODE)
             .map_err(|e| bad(format!("`coil[0].nodes`: {}", limit_reason(e))))
@@ -431,6 +452,7 @@ pub fn build_expand(scen: &Scenario, path: &Path) -> Result<ExpandProblem> {
         tolerance: solver.tolerance,
         dt_max: solver.dt_max,
         summation,
+        drive: Drive::default(),
     };
     let rigid0 = rigid.initial_state(&velocity, &omega, &[], &[])?;
     if !rigid.bodies.is_empty() {
@@ -515,6 +537,248 @@ pub fn build_expand(scen: &Scenario, path: &Path) -> Result<ExpandProblem> {
         cross_section: s.cross_section,
     })
 }
+/// The current profile of coil `i` (A per turn in time): `current_profile`, the ramp
+/// `current_ramp_s` to `current`, or none (constant `current`); every value checked, errors
+/// naming the key.
+pub fn current_profile(c: &CoilSpec, i: usize, path: &Path) -> Result<Option<CurrentProfile>> {
+    let k = Keys::new(path, format!("coil[{i}]"));
+    match (&c.current_profile, c.current_ramp_s) {
+        (Some(_), Some(_)) => Err(k.err(
+            "current_ramp_s",
+            "give either `current_profile` or `current_ramp_s`, not both",
+        )),
+        (None, None) => Ok(None),
+        (None, Some(r)) => {
+            k.non_negative("current_ramp_s", r)?;
+            Ok((r > 0.0).then_some(CurrentProfile::Ramp {
+                ramp_s: r,
+                current_a: c.current,
+            }))
+        }
+        (Some(points), None) => {
+            if points.is_empty() {
+                return Err(k.err(
+                    "current_profile",
+                    "an empty table: give at least one point [t_s, I_A]",
+                ));
+            }
+            for (n, p) in points.iter().enumerate() {
+                if p.len() != 2 {
+                    return Err(k.err(
+                        "current_profile",
+                        format!(
+                            "point {n} is {p:?}: each point is a pair [t_s, I_A] (time in s, \
+                             current per turn in A)"
+                        ),
+                    ));
+                }
+                if !(p[0].is_finite() && p[1].is_finite()) {
+                    return Err(k.err(
+                        "current_profile",
+                        format!("point {n} is {p:?}: times and currents must be finite"),
+                    ));
+                }
+                if n > 0 && p[0] <= points[n - 1][0] {
+                    return Err(k.err(
+                        "current_profile",
+                        format!(
+                            "times must be strictly increasing: point {n} at t = {} s follows \
+                             t = {} s",
+                            p[0],
+                            points[n - 1][0]
+                        ),
+                    ));
+                }
+            }
+            Ok(Some(CurrentProfile::Table {
+                t: points.iter().map(|p| p[0]).collect(),
+                i: points.iter().map(|p| p[1]).collect(),
+            }))
+        }
+    }
+}
+
+/// The most controller samples a run may take (a typo in `sample_rate_hz` would otherwise
+/// plan billions of steps).
+const MAX_SAMPLES: f64 = 1e7;
+
+/// The currents of a rigid problem in time: each coil's profile and the `[controller]`,
+/// checked (errors name the key).
+fn build_drive(scen: &Scenario, coils: &[Coil], solver: &Solver, path: &Path) -> Result<Drive> {
+    let mut profiles = scen
+        .coil
+        .iter()
+        .enumerate()
+        .map(|(i, c)| current_profile(c, i, path))
+        .collect::<Result<Vec<_>>>()?;
+    let turns = scen.coil.iter().map(|c| c.turns).collect();
+    let controller = match &scen.controller {
+        None => None,
+        Some(spec) => Some(build_controller(scen, spec, coils.len(), solver, path)?),
+    };
+    if let Some(c) = &controller {
+        if profiles[c.coil].is_some() {
+            let which = if scen.coil[c.coil].current_ramp_s.is_some() {
+                "current_ramp_s"
+            } else {
+                "current_profile"
+            };
+            return Err(Keys::new(path, format!("coil[{}]", c.coil)).err(
+                which,
+                "this coil's current is set by the [controller]; remove the profile (or \
+                             control another coil)",
+            ));
+        }
+        profiles[c.coil] = None;
+    }
+    Ok(Drive {
+        profiles,
+        turns,
+        self_inductance_h: Vec::new(),
+        controller,
+    })
+}
+
+/// The `[controller]` of a rigid scenario, checked: the law and its keys (a key the law does
+/// not use is refused), the controlled coil, the sample rate, the current and slew limits.
+fn build_controller(
+    scen: &Scenario,
+    spec: &super::ControllerSpec,
+    n_coils: usize,
+    solver: &Solver,
+    path: &Path,
+) -> Result<Controller> {
+    let k = Keys::new(path, "controller");
+    let measure = match scen.mode {
+        Mode::Separate | Mode::Free => Measure::Separation,
+        Mode::Unfold => Measure::HingeAngle,
+        Mode::Expand => {
+            return Err(k.err(
+                "law",
+                "a controller acts on the rigid modes (separate, unfold, free); Expand takes                  `current_profile` or `current_ramp_s`",
+            ))
+        }
+    };
+    let Some(law) = spec.law else {
+        return Err(k.err("law", "required: \"seed\" or \"pd\""));
+    };
+    let coil = spec.coil.unwrap_or(1);
+    if coil >= n_coils {
+        return Err(k.err(
+            "coil",
+            format!("coil {coil} does not exist: the scenario has {n_coils} [[coil]]"),
+        ));
+    }
+    let rate = spec.sample_rate_hz.unwrap_or(10.0);
+    k.positive("sample_rate_hz", rate)?;
+    if rate * solver.t_end > MAX_SAMPLES {
+        return Err(k.err(
+            "sample_rate_hz",
+            format!(
+                "{rate} Hz over t_end = {} s is {:.3e} samples, more than {MAX_SAMPLES:.0e}",
+                solver.t_end,
+                rate * solver.t_end
+            ),
+        ));
+    }
+    let unused = |key: &str, given: bool| -> Result<()> {
+        if given {
+            let name = match law {
+                ControlLawName::Seed => "seed",
+                ControlLawName::Pd => "pd",
+            };
+            Err(k.err(key, format!("not used by law = \"{name}\"; remove it")))
+        } else {
+            Ok(())
+        }
+    };
+    if let Some(t) = spec.target {
+        k.finite("target", &[t])?;
+    }
+    let law = match law {
+        ControlLawName::Seed => {
+            unused("kp", spec.kp.is_some())?;
+            unused("kd", spec.kd.is_some())?;
+            if let Some(v) = spec.rate_limit {
+                k.non_negative("rate_limit", v)?;
+            }
+            if spec.rate_limit.is_none() && spec.target.is_none() {
+                return Err(k.err(
+                    "rate_limit",
+                    "the seed law brakes above a `rate_limit`, past a `target`, or both: give \
+                             at least one",
+                ));
+            }
+            if spec.overshoot_rate.is_some() && spec.target.is_none() {
+                return Err(k.err(
+                    "overshoot_rate",
+                    "applies past the `target`, which is not given",
+                ));
+            }
+            let overshoot_rate = spec.overshoot_rate.unwrap_or(0.0);
+            k.non_negative("overshoot_rate", overshoot_rate)?;
+            let brake = spec.brake.unwrap_or(-1.0);
+            if !(brake.is_finite() && (-1.0..1.0).contains(&brake)) {
+                return Err(k.err(
+                    "brake",
+                    format!(
+                        "must be in [-1, 1) (a fraction of the coil's current: -1 reversed, 0 \
+                         off), got {brake}"
+                    ),
+                ));
+            }
+            ControlLaw::Seed {
+                rate_limit: spec.rate_limit,
+                target: spec.target,
+                overshoot_rate,
+                brake,
+            }
+        }
+        ControlLawName::Pd => {
+            unused("rate_limit", spec.rate_limit.is_some())?;
+            unused("overshoot_rate", spec.overshoot_rate.is_some())?;
+            unused("brake", spec.brake.is_some())?;
+            let Some(target) = spec.target else {
+                return Err(k.err(
+                    "target",
+                    format!(
+                        "required by law = \"pd\": the equilibrium to reach ({})",
+                        measure.unit()
+                    ),
+                ));
+            };
+            let (kp, kd) = (spec.kp.unwrap_or(0.0), spec.kd.unwrap_or(0.0));
+            k.non_negative("kp", kp)?;
+            k.non_negative("kd", kd)?;
+            ControlLaw::Pd { target, kp, kd }
+        }
+    };
+    let nominal = scen.coil[coil].current;
+    let max_current = spec.max_current.unwrap_or(nominal.abs());
+    k.positive("max_current", max_current)?;
+    if nominal.abs() > max_current {
+        return Err(k.err(
+            "max_current",
+            format!(
+                "{max_current} A is below the coil's current ({} A per turn, `coil[{coil}].current`)",
+                nominal.abs()
+            ),
+        ));
+    }
+    if let Some(s) = spec.max_slew {
+        k.positive("max_slew", s)?;
+    }
+    Ok(Controller {
+        law,
+        coil,
+        sample_s: 1.0 / rate,
+        nominal_a: nominal,
+        max_current_a: max_current,
+        max_slew_a_s: spec.max_slew,
+        measure,
+    })
+}
+
 /// A built rigid problem.
 pub struct RigidProblem {
     /// The system.
@@ -819,6 +1083,21 @@ pub fn build_rigid(scen: &Scenario, path: &Path) -> Result<RigidProblem> {
         }
         Mode::Expand => unreachable!("checked above"),
     }
+    let summation = scen.summation(path)?;
+    let mut drive = build_drive(scen, &coils, &solver, path)?;
+    // the self-inductance per turn² of each coil (the regularised polygon inductance of
+    // Expand), for the field energy ½ L (nI)² in the supply's books
+    drive.self_inductance_h = coils
+        .iter()
+        .map(|c| {
+            crate::magnetics::consistent::inductance_gradient_with(
+                c.geometry.nodes(),
+                c.wire_radius_m,
+                &summation,
+            )
+            .0
+        })
+        .collect();
     let system = RigidSystem {
         bodies,
         attachments,
@@ -826,7 +1105,8 @@ pub fn build_rigid(scen: &Scenario, path: &Path) -> Result<RigidProblem> {
         length_scale_m: radius,
         tolerance: solver.tolerance,
         dt_max: solver.dt_max,
-        summation: scen.summation(path)?,
+        summation,
+        drive,
     };
     let rates = vec![0.0; coils.len()];
     let state0 = system.initial_state(&velocity, &omega, &theta, &rates)?;

@@ -246,6 +246,15 @@ pub struct CoilSpec {
     pub current: f64,
     /// Number of turns; the effective current is `turns × current`.
     pub turns: f64,
+    /// The current per turn in time, `[[t_s, I_A], ...]` (s, A per turn): piecewise linear
+    /// through the points (times strictly increasing), the first value before the first time
+    /// and the last after the last. Replaces `current` (rigid modes, and Expand's flexible coil
+    /// at constant current). Default: none (`current` throughout).
+    pub current_profile: Option<Vec<Vec<f64>>>,
+    /// A smooth start (s): the current rises from 0 to `current` over this time as the C¹
+    /// smoothstep `I(t) = current (3τ² − 2τ³)`, `τ = t / current_ramp_s`, and is held after.
+    /// 0 or none: `current` from t = 0. Not with `current_profile`.
+    pub current_ramp_s: Option<f64>,
     /// Radius of the winding bundle `a` (m); unset: a mesh file's header `wire_radius_m`, else
     /// [`DEFAULT_WIRE_RADIUS_M`].
     pub wire_radius: Option<f64>,
@@ -391,6 +400,8 @@ impl Default for CoilSpec {
             normal: [0.0, 0.0, 1.0],
             current: 100.0,
             turns: 90.0,
+            current_profile: None,
+            current_ramp_s: None,
             wire_radius: None,
             exclusion: Exclusion::Cutoff,
             quadrature: 2,
@@ -439,6 +450,54 @@ pub struct Scenario {
     pub tethers: Option<TetherSpec>,
     /// Hinged panels (`mode = "unfold"`); Table 5 values when absent.
     pub hinge: Option<HingeSpec>,
+    /// A feedback controller of one coil's current (rigid modes; issue 20).
+    pub controller: Option<ControllerSpec>,
+}
+
+/// The feedback law of a `[controller]` (`law`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ControlLawName {
+    /// The seed's brake (§3.2.1): the current is reduced or reversed (`brake`) while the
+    /// coils open faster than `rate_limit` or move outwards past `target`.
+    Seed,
+    /// PD on the distance to `target`: `I = current + sign(current) (kp (target − x) − kd ẋ)`.
+    Pd,
+}
+
+/// `[controller]`: a sampled feedback controller of one coil's current (rigid modes). It
+/// reads the separation of the first two coils (m, m/s; Separate, free) or the hinge angle
+/// (deg, deg/s; Unfold) every `1/sample_rate_hz` s, and the current follows its command
+/// between samples (zero-order hold: at `max_slew` towards it, or at once without one).
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ControllerSpec {
+    /// `"seed"` or `"pd"` (required).
+    pub law: Option<ControlLawName>,
+    /// The coil whose current it sets (index; default 1). Its `current` is the nominal one.
+    pub coil: Option<usize>,
+    /// Samples per second (Hz; default 10).
+    pub sample_rate_hz: Option<f64>,
+    /// The target equilibrium (m, or deg in Unfold): required by `pd`; `seed` brakes any
+    /// outward motion past it.
+    pub target: Option<f64>,
+    /// `seed`: the outward rate above which it brakes (m/s, or deg/s).
+    pub rate_limit: Option<f64>,
+    /// `seed`: past `target`, the outward rate above which it brakes (m/s or deg/s; default 0).
+    pub overshoot_rate: Option<f64>,
+    /// `seed`: the current while braking as a fraction of `current` (−1 ≤ brake < 1;
+    /// default −1, reversed: an attractive force).
+    pub brake: Option<f64>,
+    /// `pd`: proportional gain (A per m, or per deg; default 0).
+    pub kp: Option<f64>,
+    /// `pd`: derivative gain (A s per m, or per deg; default 0).
+    pub kd: Option<f64>,
+    /// Largest current magnitude per turn (A; the tape's critical current). Default: the
+    /// magnitude of the coil's `current`.
+    pub max_current: Option<f64>,
+    /// Largest rate of change of the current (A/s per turn). Default: none (the current
+    /// takes each command at its sample).
+    pub max_slew: Option<f64>,
 }
 
 /// Integrator settings (`[solver]`). Every key is optional; the defaults depend on the mode
@@ -558,6 +617,7 @@ impl Default for Scenario {
             solver: SolverSpec::default(),
             tethers: None,
             hinge: None,
+            controller: None,
         }
     }
 }

@@ -19,8 +19,9 @@
 use crate::error::{HoopError, Result};
 use toml::{Table, Value};
 
-/// Keys whose integer values stay integers (the scenario's `usize` fields).
-const INTEGER_KEYS: [&str; 3] = ["nodes", "quadrature", "count"];
+/// Keys whose integer values stay integers (the scenario's `usize` fields; `coil` as the last
+/// segment is `controller.coil`).
+const INTEGER_KEYS: [&str; 4] = ["nodes", "quadrature", "count", "coil"];
 
 /// Names that are always arrays of tables in a scenario: `NAME.KEY` parses as
 /// [`Segment::Every`].

@@ -10,6 +10,7 @@ use super::attachments::Config;
 pub use super::attachments::{Attachment, HingeDamper, HingeSpring, Tether, TetherDamping};
 pub(crate) use super::body::{quat, quat_arr};
 pub use super::body::{Body, BodyState, Joint, Load, Pose, Wrench};
+use super::drive::{Drive, Hold, Measure};
 use crate::error::Result;
 use crate::geometry::Polyline;
 use crate::magnetics::dipole::{dipole_field, dipole_force};
@@ -37,6 +38,9 @@ pub struct RigidSystem {
     pub dt_max: f64,
     /// How the coil-on-coil sums are evaluated (the scenario's `summation` keys).
     pub summation: crate::magnetics::summation::Summation,
+    /// The currents in time: profiles and the controller ([`super::drive`]); the default
+    /// holds every body's `current_eff_a`.
+    pub drive: Drive,
 }
 
 /// State of the system.
@@ -63,6 +67,10 @@ pub struct RigidState {
     /// error estimate's predictor (empty before the first step).
     #[serde(default)]
     pub accel_mean: Vec<f64>,
+    /// The controller's hold since its last sample ([`super::drive::Hold`]; none without a
+    /// controller).
+    #[serde(default)]
+    pub hold: Option<Hold>,
 }
 
 /// Forces evaluated at one configuration.
@@ -187,7 +195,13 @@ impl RigidSystem {
             seed_signs: Vec::new(),
             h_last: 0.0,
             accel_mean: Vec::new(),
+            hold: None,
         };
+        // the controller's first sample, at rest at t = 0
+        if let Some(c) = &self.drive.controller {
+            let (x, rate) = self.measure(&st, c.measure);
+            st.hold = Some(c.sample(None, 0.0, c.nominal_a, x, rate));
+        }
         self.set_modes(&mut st, false);
         st.seed_signs = self.seed_signs(&st);
         st.accel = self.accelerations(&st, &st.taut, Some(&st.seed_signs));
@@ -250,8 +264,43 @@ impl RigidSystem {
         pose.point(&self.bodies[i].centroid_local)
     }
 
-    /// Magnetic loads on every body (force, moment about its reference point).
-    pub(crate) fn magnetic(&self, poses: &[Pose], loads: &mut [Load]) {
+    /// The effective current `nI` (A) of every body at time `t` (s) under the state's
+    /// controller hold ([`Drive::current_eff`]).
+    pub fn currents(&self, st: &RigidState, t: f64) -> Vec<f64> {
+        self.bodies
+            .iter()
+            .enumerate()
+            .map(|(k, b)| {
+                self.drive
+                    .current_eff(k, b.current_eff_a, t, st.hold.as_ref())
+            })
+            .collect()
+    }
+
+    /// What a controller measures in a state ([`Measure`]): the centre distance of the first
+    /// two coils `d` (m) and its rate `ḋ = (c₁ − c₀)·(v₁ − v₀)/d` (m/s), or the angle between
+    /// the panels `θ₁ − θ₀` (deg) and its rate (deg/s).
+    pub fn measure(&self, st: &RigidState, m: Measure) -> (f64, f64) {
+        match m {
+            Measure::Separation => {
+                let p = self.poses(st);
+                let d = self.centroid(1, &p[1]) - self.centroid(0, &p[0]);
+                let (v0, _) = self.centroid_motion(st, 0);
+                let (v1, _) = self.centroid_motion(st, 1);
+                let n = d.norm();
+                let rate = if n > 0.0 { d.dot(&(v1 - v0)) / n } else { 0.0 };
+                (n, rate)
+            }
+            Measure::HingeAngle => (
+                (st.bodies[1].theta - st.bodies[0].theta).to_degrees(),
+                (st.bodies[1].theta_dot - st.bodies[0].theta_dot).to_degrees(),
+            ),
+        }
+    }
+
+    /// Magnetic loads on every body (force, moment about its reference point) at the
+    /// effective currents `cur` (A).
+    pub(crate) fn magnetic(&self, poses: &[Pose], cur: &[f64], loads: &mut [Load]) {
         let nb = self.bodies.len();
         let polys: Vec<Option<Polyline>> = if self.law == ForceLaw::BiotSavart {
             (0..nb)
@@ -270,9 +319,9 @@ impl RigidSystem {
                         };
                         let mf = mutual_force_with(
                             pj,
-                            bj.current_eff_a,
+                            cur[j],
                             pi,
-                            bi.current_eff_a,
+                            cur[i],
                             bj.quadrature.max(bi.quadrature),
                             poses[j].rho,
                             &self.summation,
@@ -286,8 +335,8 @@ impl RigidSystem {
                     ForceLaw::Dipole | ForceLaw::DipoleSeed => {
                         let ci = self.centroid(i, &poses[i]);
                         let cj = self.centroid(j, &poses[j]);
-                        let mi = poses[i].rot * bi.area_local * bi.current_eff_a;
-                        let mj = poses[j].rot * bj.area_local * bj.current_eff_a;
+                        let mi = poses[i].rot * bi.area_local * cur[i];
+                        let mj = poses[j].rot * bj.area_local * cur[j];
                         let r = cj - ci;
                         let fj = dipole_force(mi, mj, r);
                         loads[j].f += fj;
@@ -304,20 +353,22 @@ impl RigidSystem {
         }
     }
 
-    /// Loads at a configuration. `signs`: the component signs of each tether's relative
-    /// velocity for the seed's damping formula, frozen over a step (its sign switches are then
-    /// taken between steps, which keeps the step's equations smooth); `None` uses the current
-    /// velocities.
+    /// Loads at a configuration, the coils carrying the effective currents `cur` (A).
+    /// `signs`: the component signs of each tether's relative velocity for the seed's damping
+    /// formula, frozen over a step (its sign switches are then taken between steps, which
+    /// keeps the step's equations smooth); `None` uses the current velocities.
+    #[allow(clippy::too_many_arguments)]
     pub(crate) fn eval(
         &self,
         poses: &[Pose],
+        cur: &[f64],
         taut: &[bool],
         thetas: &[f64],
         rates: &[f64],
         signs: Option<&[[f64; 3]]>,
     ) -> Eval {
         let mut loads = vec![Load::default(); self.bodies.len()];
-        self.magnetic(poses, &mut loads);
+        self.magnetic(poses, cur, &mut loads);
         let cfg = Config {
             bodies: &self.bodies,
             poses,
@@ -372,7 +423,8 @@ impl RigidSystem {
     ) -> Vec<f64> {
         let poses = self.poses(st);
         let (thetas, rates) = Self::angles(st);
-        let mut e = self.eval(&poses, taut, &thetas, &rates, signs);
+        let cur = self.currents(st, st.t);
+        let mut e = self.eval(&poses, &cur, taut, &thetas, &rates, signs);
         for (l, (f, tau)) in e.loads.iter_mut().zip(extra) {
             l.f += f;
             l.tau += tau;
@@ -405,11 +457,12 @@ impl RigidSystem {
         })
     }
 
-    /// Magnetic force (N) and moment about the reference point (N m) on every body.
+    /// Magnetic force (N) and moment about the reference point (N m) on every body, at the
+    /// currents of the state's time.
     pub fn magnetic_wrenches(&self, st: &RigidState) -> Vec<Wrench> {
         let poses = self.poses(st);
         let mut loads = vec![Load::default(); self.bodies.len()];
-        self.magnetic(&poses, &mut loads);
+        self.magnetic(&poses, &self.currents(st, st.t), &mut loads);
         loads.iter().map(|l| (l.f, l.tau)).collect()
     }
 
@@ -502,49 +555,100 @@ impl RigidSystem {
         e
     }
 
-    /// Energies of a state.
+    /// Energies of a state (the magnetic potential at the currents of its time).
     pub fn energy(&self, st: &RigidState) -> RigidEnergy {
         let mut e = self.mechanical_energy(st);
-        e.magnetic_j = self.magnetic_energy(&self.poses(st));
+        e.magnetic_j = self.magnetic_energy_with(&self.poses(st), &self.currents(st, st.t));
         e
     }
 
-    /// Magnetic potential at constant currents (J): `−Σ_{i<j} I_i I_j M_ij` (Biot-Savart) or
-    /// `−Σ m_j · B_i(r_j)` (dipole), so that the magnetic force is minus its gradient.
+    /// Magnetic potential at the bodies' constant currents `current_eff_a` (J):
+    /// [`RigidSystem::magnetic_energy_with`].
     pub fn magnetic_energy(&self, poses: &[Pose]) -> f64 {
-        let nb = self.bodies.len();
+        let cur: Vec<f64> = self.bodies.iter().map(|b| b.current_eff_a).collect();
+        self.magnetic_energy_with(poses, &cur)
+    }
+
+    /// Magnetic potential at fixed effective currents `cur` (A), in J:
+    /// `U = −Σ_{i<j} I_i I_j M_ij` (Biot-Savart) or `−Σ m_j · B_i(r_j)` (dipole), so that the
+    /// magnetic force at those currents is `−∇U`.
+    pub fn magnetic_energy_with(&self, poses: &[Pose], cur: &[f64]) -> f64 {
         let mut u = 0.0;
-        for j in 0..nb {
-            for i in 0..j {
+        for ((i, j), m) in self.pairs().zip(self.couplings(poses)) {
+            u -= cur[i] * cur[j] * m;
+        }
+        u
+    }
+
+    /// The supplies' share of the mechanical energy over a step from `s0` to `s1` (J), with
+    /// prescribed currents: the potential `U(q, t) = −Σ_{i<j} P_ij(t) M_ij(q)`, `P_ij = I_i I_j`,
+    /// changes by `dU = −Σ P dM − Σ M dP`; the first part is minus the work of the magnetic
+    /// force at fixed currents, the second is `∂U/∂t dt`, what the supplies add to the
+    /// mechanical energy `KE + U + U_tether + U_spring + W_diss`. Over the step,
+    /// `∫ ∂U/∂t dt ≈ −Σ (P_ij(t₁) − P_ij(t₀)) (M_ij(q₀) + M_ij(q₁))/2`, the trapezoidal rule in M
+    /// (the same as `ΔU` less the trapezoidal work `Σ (P₀ + P₁)/2 ΔM`). Zero at constant
+    /// current.
+    pub fn supply_step(&self, s0: &RigidState, s1: &RigidState) -> f64 {
+        let (c0, c1) = (self.currents(s0, s0.t), self.currents(s1, s1.t));
+        let m0 = self.couplings(&self.poses(s0));
+        let m1 = self.couplings(&self.poses(s1));
+        self.pairs()
+            .zip(m0.iter().zip(&m1))
+            .map(|((i, j), (a, b))| -(c1[i] * c1[j] - c0[i] * c0[j]) * 0.5 * (a + b))
+            .sum()
+    }
+
+    /// The self-field energy `½ Σ L_k (n_k I_k)²` (J) at the effective currents `cur` (A), with
+    /// each coil's self-inductance per turn² ([`Drive::self_inductance_h`]; zero where it is
+    /// not known). Constant for a rigid coil at constant current.
+    pub fn self_field_energy(&self, cur: &[f64]) -> f64 {
+        cur.iter()
+            .zip(&self.drive.self_inductance_h)
+            .map(|(i, l)| 0.5 * l * i * i)
+            .sum()
+    }
+
+    /// The coil pairs `(i, j)`, `i < j`, in the order of [`RigidSystem::couplings`].
+    pub fn pairs(&self) -> impl Iterator<Item = (usize, usize)> {
+        let nb = self.bodies.len();
+        (0..nb).flat_map(|j| (0..j).map(move |i| (i, j)))
+    }
+
+    /// The coupling of every pair of coils per unit effective currents (H), in the order of
+    /// [`RigidSystem::pairs`]: the mutual inductance `M_ij` of the node loops (Biot-Savart),
+    /// or `â_j · B(â_i, r_ij)` of the dipoles of unit current (`â` the vector areas), so that
+    /// `U = −Σ I_i I_j M_ij`.
+    pub fn couplings(&self, poses: &[Pose]) -> Vec<f64> {
+        let polys: Vec<Option<Polyline>> = if self.law == ForceLaw::BiotSavart {
+            (0..self.bodies.len())
+                .map(|i| Polyline::new(self.nodes(i, &poses[i])).ok())
+                .collect()
+        } else {
+            Vec::new()
+        };
+        self.pairs()
+            .map(|(i, j)| {
                 let (bi, bj) = (&self.bodies[i], &self.bodies[j]);
                 match self.law {
-                    ForceLaw::BiotSavart => {
-                        let (Ok(pi), Ok(pj)) = (
-                            Polyline::new(self.nodes(i, &poses[i])),
-                            Polyline::new(self.nodes(j, &poses[j])),
-                        ) else {
-                            continue;
-                        };
-                        u -= bi.current_eff_a
-                            * bj.current_eff_a
-                            * mutual_inductance_with(
-                                &pj,
-                                &pi,
-                                bj.quadrature.max(bi.quadrature),
-                                &self.summation,
-                            );
-                    }
+                    ForceLaw::BiotSavart => match (&polys[i], &polys[j]) {
+                        (Some(pi), Some(pj)) => mutual_inductance_with(
+                            pj,
+                            pi,
+                            bj.quadrature.max(bi.quadrature),
+                            &self.summation,
+                        ),
+                        _ => 0.0,
+                    },
                     _ => {
                         let ci = self.centroid(i, &poses[i]);
                         let cj = self.centroid(j, &poses[j]);
-                        let mi = poses[i].rot * bi.area_local * bi.current_eff_a;
-                        let mj = poses[j].rot * bj.area_local * bj.current_eff_a;
-                        u -= mj.dot(&dipole_field(mi, cj - ci));
+                        let ai = poses[i].rot * bi.area_local;
+                        let aj = poses[j].rot * bj.area_local;
+                        aj.dot(&dipole_field(ai, cj - ci))
                     }
                 }
-            }
-        }
-        u
+            })
+            .collect()
     }
 
     /// Linear momentum (kg m/s) and angular momentum about the origin (kg m²/s) of the free
@@ -565,7 +669,8 @@ impl RigidSystem {
     pub fn tethers_now(&self, st: &RigidState) -> Vec<(f64, f64)> {
         let poses = self.poses(st);
         let (th, rates) = Self::angles(st);
-        let e = self.eval(&poses, &st.taut, &th, &rates, None);
+        let cur = self.currents(st, st.t);
+        let e = self.eval(&poses, &cur, &st.taut, &th, &rates, None);
         self.tethers()
             .zip(&e.tensions)
             .map(|(t, &tn)| (tn, t.geometry(&poses).0))

@@ -1,0 +1,396 @@
+//! Currents in time (issue 20): prescribed profiles and ramps in the rigid modes, the supply's
+//! work in the energy balance, steps landing on the profile's breakpoints, the feedback
+//! controller (the seed's brake and PD), its resume, and bad profiles and controller settings.
+mod common;
+use common::hoop;
+use hoop::run::driver::{drive, start, Drive, Memory};
+use hoop::run::rigid::{simulate_observed, RigidRun, RigidSummary};
+use hoop::scenario::build::build_rigid;
+use hoop::scenario::presets::preset;
+use hoop::scenario::Scenario;
+use std::path::Path;
+
+fn scenario(name: &str, sets: &[&str]) -> Scenario {
+    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+    Scenario::from_toml_with(preset(name).unwrap(), Path::new("<t>"), &sets).unwrap()
+}
+
+/// A rigid run with outputs (the energy balance is the largest over them) into memory: its
+/// summary and the timeseries.
+fn run(name: &str, sets: &[&str]) -> (RigidSummary, Memory) {
+    let s = scenario(name, sets);
+    let prob = build_rigid(&s, Path::new("<t>")).unwrap();
+    let sim = RigidRun { prob: &prob };
+    let never = std::sync::atomic::AtomicBool::new(false);
+    let mut mem = Memory::default();
+    let d = Drive {
+        outputs: true,
+        stop: &never,
+        progress: &mut |_, _| {},
+        observe: &mut |_| {},
+    };
+    let out = drive(&sim, start(&sim).unwrap(), false, &mut mem, d).unwrap();
+    (out.summary, mem)
+}
+
+fn column<'a>(m: &'a Memory, name: &str) -> impl Iterator<Item = f64> + 'a {
+    let k = m
+        .columns
+        .iter()
+        .position(|c| c == name)
+        .unwrap_or_else(|| panic!("no column {name} in {:?}", m.columns));
+    m.rows.iter().map(move |r| r[k])
+}
+
+/// Long enough for the ring-down to reach round-off, the steady stop disabled.
+const LONG: [&str; 2] = ["solver.steady_hold=1e9", "solver.output_every=10"];
+
+#[test]
+fn a_ramped_separate_start_keeps_the_equilibrium_and_lowers_the_overshoot() {
+    let mut c_sets = LONG.to_vec();
+    c_sets.push("solver.t_end=1000");
+    let (c, _) = run("separate-baseline", &c_sets);
+    let mut r_sets = c_sets.clone();
+    r_sets.push("coil.current_ramp_s=40");
+    let (r, mem) = run("separate-baseline", &r_sets);
+    let (dc, dr) = (c.final_state.separation_m, r.final_state.separation_m);
+    assert!((dr - dc).abs() <= 1e-9 * dc, "{dc} vs {dr}");
+    let (oc, or) = (c.peak.separation_m - dc, r.peak.separation_m - dr);
+    assert!(or < 0.9 * oc, "overshoot {or} m vs {oc} m");
+    assert!(
+        c.energy_balance_error_rel < 1e-4,
+        "{}",
+        c.energy_balance_error_rel
+    );
+    assert!(
+        r.energy_balance_error_rel < 1e-4,
+        "{}",
+        r.energy_balance_error_rel
+    );
+    // the supply's work is what the balance needed: the run took ½ L I² + ... from it
+    assert!(r.supply_work_j > 0.0);
+    // the current columns: from 0 to the coils' currents, A per turn
+    let i1: Vec<f64> = column(&mem, "current_1_a").collect();
+    assert_eq!(i1[0], 0.0);
+    assert_eq!(*i1.last().unwrap(), -100.0);
+    assert_eq!(r.bodies[0].current_source, "ramp");
+    assert_eq!(c.bodies[0].current_source, "constant");
+}
+
+#[test]
+fn a_ramped_unfold_start_keeps_the_equilibrium_and_lowers_the_overshoot() {
+    let mut c_sets = LONG.to_vec();
+    c_sets.push("solver.t_end=3000");
+    let (c, _) = run("unfold-baseline", &c_sets);
+    let mut r_sets = c_sets.clone();
+    r_sets.push("coil.current_ramp_s=150");
+    let (r, _) = run("unfold-baseline", &r_sets);
+    let (ac, ar) = (
+        c.final_state.hinge_angle_deg.unwrap(),
+        r.final_state.hinge_angle_deg.unwrap(),
+    );
+    assert!((ar - ac).abs() <= 1e-9 * ac, "{ac} vs {ar}");
+    let (oc, or) = (
+        c.peak.hinge_angle_deg.unwrap() - ac,
+        r.peak.hinge_angle_deg.unwrap() - ar,
+    );
+    assert!(or < 0.7 * oc, "overshoot {or}° vs {oc}°");
+    assert!(
+        r.energy_balance_error_rel < 1e-4,
+        "{}",
+        r.energy_balance_error_rel
+    );
+}
+
+#[test]
+fn held_coils_under_a_profile_book_the_supply_work_as_the_field_energy() {
+    // nothing moves: the supplies' work is the change of the field energy, ½ Σ L I² + Σ M I I,
+    // and the balance KE + U − ∫∂U/∂t closes to round-off
+    let (s, mem) = run(
+        "separate-baseline",
+        &[
+            "coil.motion=fixed",
+            "coil[0].current_profile=[[0.0, 0.0], [2.0, 50.0], [5.0, -30.0]]",
+            "coil[1].current_profile=[[1.0, 10.0], [4.0, -100.0]]",
+            "solver.t_end=8",
+            "solver.output_every=0.5",
+            "solver.steady_hold=1e9",
+        ],
+    );
+    assert!(
+        s.energy_balance_error_rel < 1e-12,
+        "{}",
+        s.energy_balance_error_rel
+    );
+    let wm: Vec<f64> = column(&mem, "field_energy_j").collect();
+    let ws: Vec<f64> = column(&mem, "supply_work_j").collect();
+    for (m, w) in wm.iter().zip(&ws) {
+        assert!((w - (m - wm[0])).abs() <= 1e-12 * wm.iter().fold(0.0_f64, |a, b| a.max(b.abs())));
+    }
+    // the currents as prescribed (A per turn): 25 A at 1 s, held at -30 A after 5 s
+    let t: Vec<f64> = column(&mem, "t").collect();
+    let i0: Vec<f64> = column(&mem, "current_0_a").collect();
+    let i1: Vec<f64> = column(&mem, "current_1_a").collect();
+    let at = |tt: f64| t.iter().position(|x| (x - tt).abs() < 1e-9).unwrap();
+    assert!((i0[at(1.0)] - 25.0).abs() < 1e-12);
+    assert!((i0[at(3.5)] - 10.0).abs() < 1e-12);
+    assert_eq!(i0[at(7.0)], -30.0);
+    assert_eq!(i1[at(0.5)], 10.0);
+    assert!((i1[at(2.5)] + 45.0).abs() < 1e-12);
+}
+
+#[test]
+fn steps_land_on_the_breakpoints_and_a_one_point_profile_is_the_constant_current() {
+    let s = scenario(
+        "separate-baseline",
+        &[
+            "coil[1].current_profile=[[0.0, -100.0], [3.3, -120.0], [17.77, -60.0], [30.1, -100.0]]",
+            "solver.t_end=60",
+        ],
+    );
+    let prob = build_rigid(&s, Path::new("<t>")).unwrap();
+    let mut times = Vec::new();
+    simulate_observed(&prob, |_, st| times.push(st.t)).unwrap();
+    for b in [3.3, 17.77, 30.1] {
+        assert!(times.contains(&b), "no step ends at {b} s");
+    }
+    // a profile of one point holds its value: the trajectory of the constant current
+    let track = |sets: &[&str]| {
+        let s = scenario("separate-baseline", sets);
+        let prob = build_rigid(&s, Path::new("<t>")).unwrap();
+        let mut xs = Vec::new();
+        let m = simulate_observed(&prob, |sys, st| {
+            xs.push((st.t, hoop::run::rigid::separation(sys, st)))
+        })
+        .unwrap();
+        (xs, m)
+    };
+    let (a, ma) = track(&["solver.t_end=100"]);
+    let (b, mb) = track(&[
+        "solver.t_end=100",
+        "coil[0].current_profile=[[0.0, 100.0]]",
+        "coil[1].current_profile=[[0.0, -100.0]]",
+    ]);
+    assert_eq!(a, b);
+    assert_eq!(ma.final_state.separation_m, mb.final_state.separation_m);
+    assert_eq!(mb.bodies[0].current_source, "profile");
+}
+
+#[test]
+fn the_seed_brake_deploys_sooner_with_the_peak_within_one_percent() {
+    let (c, _) = run("separate-baseline", &[]);
+    let (b, mem) = run(
+        "separate-baseline",
+        &[
+            "controller.law=seed",
+            "controller.rate_limit=0.04",
+            "controller.target=6.0681",
+            "controller.overshoot_rate=0.0005",
+            "solver.output_every=0.1",
+        ],
+    );
+    let (tc, tb) = (c.deployment_time_s.unwrap(), b.deployment_time_s.unwrap());
+    assert!(tb < tc, "deployment {tb} s vs {tc} s");
+    let eq = c.final_state.separation_m;
+    assert!((b.final_state.separation_m - eq).abs() < 1e-9 * eq);
+    assert!(
+        b.peak.separation_m < 1.01 * eq,
+        "peak {} m, equilibrium {eq} m",
+        b.peak.separation_m
+    );
+    assert!(
+        b.energy_balance_error_rel < 1e-4,
+        "{}",
+        b.energy_balance_error_rel
+    );
+    assert_eq!(b.controller, Some("seed"));
+    assert_eq!(b.bodies[1].current_source, "controller");
+    // it reversed the current (attraction) and ends on the nominal one
+    let i1: Vec<f64> = column(&mem, "current_1_a").collect();
+    assert!(i1.contains(&100.0) && i1.contains(&-100.0));
+    assert_eq!(*i1.last().unwrap(), -100.0);
+}
+
+#[test]
+fn the_pd_controller_respects_its_limits_and_reaches_its_target() {
+    let (c, _) = run("separate-baseline", &[]);
+    let eq = c.final_state.separation_m;
+    let target = format!("controller.target={eq:?}");
+    let (p, mem) = run(
+        "separate-baseline",
+        &[
+            "controller.law=pd",
+            &target,
+            "controller.kp=300",
+            "controller.kd=5000",
+            "controller.max_current=110",
+            "controller.max_slew=100",
+            "controller.sample_rate_hz=10",
+            "solver.output_every=0.1",
+        ],
+    );
+    assert!(p.deployment_time_s.unwrap() < c.deployment_time_s.unwrap());
+    assert!(p.peak.separation_m < 1.01 * eq);
+    assert!((p.final_state.separation_m - eq).abs() < 1e-8 * eq);
+    assert!(
+        p.energy_balance_error_rel < 1e-4,
+        "{}",
+        p.energy_balance_error_rel
+    );
+    let t: Vec<f64> = column(&mem, "t").collect();
+    let i1: Vec<f64> = column(&mem, "current_1_a").collect();
+    assert!(i1.iter().all(|i| i.abs() <= 110.0 + 1e-12));
+    assert!(
+        i1.iter().any(|i| (i.abs() - 110.0).abs() < 1e-9),
+        "never at the limit"
+    );
+    for k in 1..t.len() {
+        let slew = (i1[k] - i1[k - 1]).abs() / (t[k] - t[k - 1]);
+        assert!(slew <= 100.0 * (1.0 + 1e-9), "{slew} A/s at {} s", t[k]);
+    }
+    assert!(p.bodies[1].current_peak_a <= 110.0 + 1e-12);
+}
+
+#[test]
+fn a_controlled_run_resumes_as_the_uninterrupted_one() {
+    let s = scenario(
+        "separate-baseline",
+        &[
+            "controller.law=seed",
+            "controller.rate_limit=0.04",
+            "controller.target=6.0681",
+            "controller.overshoot_rate=0.0005",
+            "controller.sample_rate_hz=3",
+            "solver.t_end=120",
+        ],
+    );
+    let (full, _) = common::run_full(&s);
+    let part = common::run_interrupted(&s, 33.3);
+    common::resume(part.path());
+    common::same_last_row(full.path(), part.path(), "timeseries.csv");
+}
+
+#[test]
+fn bad_profiles_and_controller_settings_are_refused_naming_the_key() {
+    let d = tempfile::tempdir().unwrap();
+    let cases: &[(&[&str], &str)] = &[
+        (&["coil[0].current_profile=[]"], "coil[0].current_profile"),
+        (
+            &["coil[0].current_profile=[[0.0, 0.0], [0.0, 1.0]]"],
+            "strictly increasing",
+        ),
+        (
+            &["coil[0].current_profile=[[1.0, 0.0], [0.5, 1.0]]"],
+            "strictly increasing",
+        ),
+        (&["coil[0].current_profile=[[0.0, nan]]"], "finite"),
+        (&["coil[0].current_profile=[[inf, 1.0]]"], "finite"),
+        (&["coil[0].current_profile=[[0.0, 1.0, 2.0]]"], "pair"),
+        (&["coil[1].current_ramp_s=-1"], "coil[1].current_ramp_s"),
+        (&["coil[1].current_ramp_s=nan"], "coil[1].current_ramp_s"),
+        (
+            &[
+                "coil[0].current_ramp_s=5",
+                "coil[0].current_profile=[[0.0, 1.0]]",
+            ],
+            "not both",
+        ),
+        (&["controller.kp=1"], "controller.law"),
+        (&["controller.law=pid"], "controller.law"),
+        (&["controller.law=pd"], "controller.target"),
+        (&["controller.law=seed"], "controller.rate_limit"),
+        (
+            &[
+                "controller.law=seed",
+                "controller.rate_limit=0.1",
+                "controller.kd=3",
+            ],
+            "controller.kd",
+        ),
+        (
+            &[
+                "controller.law=pd",
+                "controller.target=6",
+                "controller.brake=0",
+            ],
+            "controller.brake",
+        ),
+        (
+            &[
+                "controller.law=seed",
+                "controller.rate_limit=0.1",
+                "controller.brake=1",
+            ],
+            "controller.brake",
+        ),
+        (
+            &[
+                "controller.law=seed",
+                "controller.rate_limit=0.1",
+                "controller.coil=2",
+            ],
+            "controller.coil",
+        ),
+        (
+            &[
+                "controller.law=pd",
+                "controller.target=6",
+                "controller.sample_rate_hz=0",
+            ],
+            "controller.sample_rate_hz",
+        ),
+        (
+            &[
+                "controller.law=pd",
+                "controller.target=6",
+                "controller.sample_rate_hz=1e12",
+            ],
+            "controller.sample_rate_hz",
+        ),
+        (
+            &[
+                "controller.law=pd",
+                "controller.target=6",
+                "controller.max_current=50",
+            ],
+            "controller.max_current",
+        ),
+        (
+            &[
+                "controller.law=pd",
+                "controller.target=6",
+                "controller.max_slew=-1",
+            ],
+            "controller.max_slew",
+        ),
+        (
+            &["controller.law=pd", "controller.target=nan"],
+            "controller.target",
+        ),
+        (
+            &[
+                "controller.law=pd",
+                "controller.target=6",
+                "coil[1].current_ramp_s=3",
+            ],
+            "set by the [controller]",
+        ),
+    ];
+    for (sets, needle) in cases {
+        let mut args = vec!["run", "--preset", "separate-baseline"];
+        for s in *sets {
+            args.extend(["--set", s]);
+        }
+        args.extend(["--out", "o", "--force"]);
+        let (code, _, err) = hoop(&args, d.path());
+        assert_eq!(code, 2, "{sets:?}: {err}");
+        assert!(err.contains(needle), "{sets:?}: {err}");
+    }
+    // a controller in Expand is refused (Expand takes the profile of its flexible coil)
+    let (code, _, err) = hoop(
+        &["run", "--set", "controller.law=seed", "--out", "e"],
+        d.path(),
+    );
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("`controller`"), "{err}");
+}
