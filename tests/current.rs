@@ -394,3 +394,66 @@ fn bad_profiles_and_controller_settings_are_refused_naming_the_key() {
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("`controller`"), "{err}");
 }
+
+#[test]
+fn ramp_and_controller_keys_sweep_and_match_the_single_runs() {
+    let d = tempfile::tempdir().unwrap();
+    let p = d.path();
+    std::fs::write(
+        p.join("s.toml"),
+        r#"base = "separate-baseline"
+set = ["controller.law=pd", "controller.target=6.068135391320204", "controller.max_current=110"]
+[[axis]]
+key = "coil[0].current_ramp_s"
+values = [0.0, 40.0]
+[[axis]]
+key = "controller.kd"
+values = [1000.0, 5000.0]
+"#,
+    )
+    .unwrap();
+    let (code, _, err) = hoop(&["sweep", "s.toml", "--out", "o", "--jobs", "2"], p);
+    assert_eq!(code, 0, "{err}");
+    let csv = std::fs::read_to_string(p.join("o/results.csv")).unwrap();
+    let mut lines = csv.lines();
+    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+    assert_eq!(
+        &head[..3],
+        ["run", "coil[0].current_ramp_s", "controller.kd"]
+    );
+    let k = head.iter().position(|c| *c == "deployment_time_s").unwrap();
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 4);
+    // run 3: ramp 40 s, kd 5000 A s/m, as one run of the library
+    let one = scenario(
+        "separate-baseline",
+        &[
+            "controller.law=pd",
+            "controller.target=6.068135391320204",
+            "controller.max_current=110",
+            "coil[0].current_ramp_s=40",
+            "controller.kd=5000",
+        ],
+    );
+    let m = hoop::run::rigid::simulate(&build_rigid(&one, Path::new("<t>")).unwrap()).unwrap();
+    let t: f64 = rows[3][k].parse().unwrap();
+    assert_eq!(Some(t), m.deployment_time_s);
+}
+
+#[test]
+fn the_ramp_figure_is_written() {
+    let d = tempfile::tempdir().unwrap();
+    let (code, out, err) = hoop(&["figures", "--only", "ramp", "--out", "f"], d.path());
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("seed brake"), "{out}");
+    let f = d.path().join("f");
+    assert!(std::fs::read(f.join("ramp.png"))
+        .unwrap()
+        .starts_with(b"\x89PNG"));
+    assert!(std::fs::read_to_string(f.join("ramp.svg"))
+        .unwrap()
+        .contains("<text"));
+    let csv = std::fs::read_to_string(f.join("ramp.csv")).unwrap();
+    // a row per ramp time and per controller
+    assert_eq!(csv.lines().count(), 1 + 16 + 2, "{csv}");
+}

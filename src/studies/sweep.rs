@@ -445,7 +445,8 @@ pub fn key_unit(key: &str) -> Option<&'static str> {
     };
     let coil = table.starts_with("coil");
     Some(match last {
-        "current" => "a",
+        "current" | "max_current" => "a",
+        "max_slew" => "a_s",
         "radius" | "wire_radius" | "length" | "arm" | "panel_length" | "center"
         | "attach_radius" | "stop_separation" => "m",
         "mass" | "panel_mass" => "kg",

@@ -262,6 +262,31 @@ pub fn save(plot: &Plot, stem: &Path) -> Result<Vec<PathBuf>> {
     Ok(vec![png, svg])
 }
 
+/// Write `stem.png` and `stem.svg` with the charts `plots` side by side (each 700 × 560 px).
+pub fn save_panels(plots: &[Plot], stem: &Path) -> Result<Vec<PathBuf>> {
+    register_font();
+    let png = stem.with_extension("png");
+    let svg = stem.with_extension("svg");
+    let fail = |p: &Path, m: String| HoopError::Io {
+        path: p.to_path_buf(),
+        source: std::io::Error::other(m),
+    };
+    let size = (700 * plots.len().max(1) as u32, 560);
+    {
+        let root = BitMapBackend::new(&png, size).into_drawing_area();
+        for (a, p) in root.split_evenly((1, plots.len().max(1))).iter().zip(plots) {
+            draw(a, p).map_err(|m| fail(&png, m))?;
+        }
+    }
+    {
+        let root = SVGBackend::new(&svg, size).into_drawing_area();
+        for (a, p) in root.split_evenly((1, plots.len().max(1))).iter().zip(plots) {
+            draw(a, p).map_err(|m| fail(&svg, m))?;
+        }
+    }
+    Ok(vec![png, svg])
+}
+
 /// A figure written.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct Figure {
@@ -637,10 +662,164 @@ pub fn fig25(out: &Path) -> Result<Vec<Figure>> {
 }
 
 /// Seed figure numbers `hoop figures` regenerates, in order.
-pub const NUMBERS: [&str; 23] = [
+pub const NUMBERS: [&str; 24] = [
     "16", "17", "18", "19", "20", "21", "22", "24", "25", "26", "27", "28", "29", "30", "31", "32",
-    "33", "34", "35", "36", "37", "38", "39",
+    "33", "34", "35", "36", "37", "38", "39", "ramp",
 ];
+
+/// The ramp times of [`ramp`] (s).
+pub const RAMP_TIMES_S: [f64; 16] = [
+    0.0, 5.0, 10.0, 20.0, 30.0, 40.0, 60.0, 80.0, 100.0, 125.0, 150.0, 200.0, 250.0, 300.0, 350.0,
+    400.0,
+];
+
+/// The controllers drawn beside the ramps in [`ramp`]: label and `--set` overrides.
+pub const RAMP_CONTROLLERS: [(&str, &[&str]); 2] = [
+    (
+        "seed brake (rate_limit 0.04 m/s, past 6.0681 m)",
+        &[
+            "controller.law=seed",
+            "controller.rate_limit=0.04",
+            "controller.target=6.0681",
+            "controller.overshoot_rate=0.0005",
+        ],
+    ),
+    (
+        "PD (kp 300 A/m, kd 5000 A s/m, 110 A, 100 A/s)",
+        &[
+            "controller.law=pd",
+            "controller.target=6.068135391320204",
+            "controller.kp=300",
+            "controller.kd=5000",
+            "controller.max_current=110",
+            "controller.max_slew=100",
+        ],
+    ),
+];
+
+/// Not in the seed (issue 20): the Separate baseline started with a current ramp
+/// (`coil.current_ramp_s`, swept as `hoop sweep` plans it, [`RAMP_TIMES_S`]): deployment time
+/// and overshoot past the equilibrium against the ramp time, with the two controllers of
+/// [`RAMP_CONTROLLERS`] (their values as horizontal lines). Writes `ramp.png`, `ramp.svg` and
+/// `ramp.csv` (`ramp_s, deployment_time_s, overshoot_m, peak_separation_m, separation_m,
+/// energy_balance_error_rel`).
+pub fn ramp(out: &Path) -> Result<Vec<Figure>> {
+    use crate::run::rigid::{simulate, RigidSummary};
+    let path = Path::new("<figures: ramp sweep>");
+    let text = format!(
+        "base = \"separate-baseline\"\nset = [\"solver.t_end=1500\"]\n[[axis]]\n\
+         key = \"coil.current_ramp_s\"\nvalues = {RAMP_TIMES_S:?}\n"
+    );
+    let spec = crate::studies::sweep::SweepSpec::from_toml(&text, path)?;
+    let plans = crate::studies::sweep::plan(&spec)?;
+    let runs: Vec<(f64, RigidSummary)> = plans
+        .par_iter()
+        .map(|p| Ok((p.values[0], simulate(&build(&p.scenario, path)?)?)))
+        .collect::<Result<_>>()?;
+    let ctl: Vec<(&str, RigidSummary)> = RAMP_CONTROLLERS
+        .par_iter()
+        .map(|(label, sets)| {
+            let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+            Ok((
+                *label,
+                simulate(&build(&scenario("separate-baseline", &sets)?, path)?)?,
+            ))
+        })
+        .collect::<Result<_>>()?;
+    let overshoot = |m: &RigidSummary| m.peak.separation_m - m.final_state.separation_m;
+    let steady = |m: &&(f64, RigidSummary)| m.1.steady;
+    let t_dep: Curve = runs
+        .iter()
+        .filter(steady)
+        .filter_map(|(r, m)| m.deployment_time_s.map(|t| (*r, t)))
+        .collect();
+    let over: Curve = runs
+        .iter()
+        .filter(steady)
+        .map(|(r, m)| (*r, 1e3 * overshoot(m)))
+        .collect();
+    let x1 = RAMP_TIMES_S[RAMP_TIMES_S.len() - 1];
+    let flat = |y: f64| vec![(0.0, y), (x1, y)];
+    let mut left = vec![
+        Line::new("ramp (3τ² − 2τ³)", t_dep.clone(), 0),
+        Line::new("", t_dep, 0).styled("markers"),
+    ];
+    let mut right = vec![
+        Line::new("ramp (3τ² − 2τ³)", over.clone(), 0),
+        Line::new("", over, 0).styled("markers"),
+    ];
+    for (k, (label, m)) in ctl.iter().enumerate() {
+        if let Some(t) = m.deployment_time_s {
+            left.push(Line::new(*label, flat(t), k + 1).styled("dashed"));
+        }
+        right.push(Line::new(*label, flat(1e3 * overshoot(m)), k + 1).styled("dashed"));
+    }
+    let plots = [
+        Plot {
+            title: "Separate baseline: deployment time vs current ramp".into(),
+            xlabel: "ramp time current_ramp_s (s)".into(),
+            ylabel: "deployment time, seed criterion (s)".into(),
+            xlog: false,
+            ylog: false,
+            equal: false,
+            lines: left,
+        },
+        Plot {
+            title: "Separate baseline: overshoot vs current ramp".into(),
+            xlabel: "ramp time current_ramp_s (s)".into(),
+            ylabel: "peak - final separation (mm)".into(),
+            xlog: false,
+            ylog: true,
+            equal: false,
+            lines: right,
+        },
+    ];
+    let mut files = save_panels(&plots, &out.join("ramp"))?;
+    let csv = out.join("ramp.csv");
+    let mut text = String::from(
+        "ramp_s,deployment_time_s,overshoot_m,peak_separation_m,separation_m,\
+         energy_balance_error_rel\n",
+    );
+    let row = |name: String, m: &RigidSummary| {
+        format!(
+            "{name},{},{:.9e},{:.9e},{:.9e},{:.3e}\n",
+            m.deployment_time_s
+                .map_or(String::new(), |t| format!("{t:.6}")),
+            overshoot(m),
+            m.peak.separation_m,
+            m.final_state.separation_m,
+            m.energy_balance_error_rel
+        )
+    };
+    for (r, m) in &runs {
+        text.push_str(&row(format!("{r}"), m));
+    }
+    for (label, m) in &ctl {
+        text.push_str(&row(format!("\"{label}\""), m));
+    }
+    std::fs::write(&csv, text).map_err(crate::run::output::io(&csv))?;
+    files.push(csv);
+    let (c0, last) = (&runs[0].1, &runs[runs.len() - 1]);
+    let note = format!(
+        "Separate baseline, current ramp 0-{x1} s: deployment {:.1} s and overshoot {:.1} mm at \
+         constant current, {:.1} s and {:.3} mm with a {} s ramp; seed brake {:.1} s / {:.1} mm, \
+         PD {:.1} s / {:.1} mm",
+        c0.deployment_time_s.unwrap_or(f64::NAN),
+        1e3 * overshoot(c0),
+        last.1.deployment_time_s.unwrap_or(f64::NAN),
+        1e3 * overshoot(&last.1),
+        last.0,
+        ctl[0].1.deployment_time_s.unwrap_or(f64::NAN),
+        1e3 * overshoot(&ctl[0].1),
+        ctl[1].1.deployment_time_s.unwrap_or(f64::NAN),
+        1e3 * overshoot(&ctl[1].1),
+    );
+    Ok(vec![Figure {
+        number: "ramp".into(),
+        files,
+        note,
+    }])
+}
 
 /// Points per trade curve (the seed's figures use about 40).
 pub const TRADE_POINTS: usize = 40;
@@ -667,10 +846,14 @@ pub fn all(out: &Path, only: Option<&str>, started: impl Fn(&str)) -> Result<Vec
                 .filter(|f| only.is_none_or(|o| f.number.starts_with(o))),
         );
     }
-    let trade_numbers = &NUMBERS[9..];
+    let trade_numbers = &NUMBERS[9..23];
     if only.is_none_or(|o| trade_numbers.contains(&o)) {
         started("26-39 (trade sweeps)");
         figs.extend(trades(out, only, TRADE_POINTS)?);
+    }
+    if only.is_none_or(|o| o == "ramp") {
+        started("ramp (not in the seed: current ramp and controllers)");
+        figs.extend(ramp(out)?);
     }
     Ok(figs)
 }
