@@ -281,12 +281,14 @@ def test_ctrl_c_keeps_the_frames(tmp_path):
             sent.append(t)
             os.kill(os.getpid(), signal.SIGINT)
 
-    scen = hoop.preset("separate-baseline", {"coil.nodes": 64})
+    # 512 nodes a coil, a run of about a second: the signal lands before it ends on a fast,
+    # idle machine too (64 nodes finished in about 10 ms, before the first signal check)
+    scen = hoop.preset("separate-baseline", {"coil.nodes": 512})
     with pytest.raises(KeyboardInterrupt) as e:
         hoop.run(scen, out=tmp_path / "run", progress=ctrl_c)
     res = e.value.result
     assert res.status == "interrupted"
-    assert res.positions.shape[0] >= 1 and res.positions.shape[1:] == (128, 3)
+    assert res.positions.shape[0] >= 1 and res.positions.shape[1:] == (1024, 3)
     summary = json.loads((tmp_path / "run" / "summary.json").read_text())
     assert summary["status"] == "interrupted"
     assert summary["t_end_s"] < 177.0  # stopped before the steady state the full run reaches
