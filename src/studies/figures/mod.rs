@@ -244,26 +244,16 @@ where
 
 /// Write `stem.png` and `stem.svg` (900 × 600 px).
 pub fn save(plot: &Plot, stem: &Path) -> Result<Vec<PathBuf>> {
-    register_font();
-    let png = stem.with_extension("png");
-    let svg = stem.with_extension("svg");
-    let fail = |p: &Path, m: String| HoopError::Io {
-        path: p.to_path_buf(),
-        source: std::io::Error::other(m),
-    };
-    {
-        let root = BitMapBackend::new(&png, (900, 600)).into_drawing_area();
-        draw(&root, plot).map_err(|m| fail(&png, m))?;
-    }
-    {
-        let root = SVGBackend::new(&svg, (900, 600)).into_drawing_area();
-        draw(&root, plot).map_err(|m| fail(&svg, m))?;
-    }
-    Ok(vec![png, svg])
+    write_panels(std::slice::from_ref(plot), stem, (900, 600))
 }
 
 /// Write `stem.png` and `stem.svg` with the charts `plots` side by side (each 700 × 560 px).
 pub fn save_panels(plots: &[Plot], stem: &Path) -> Result<Vec<PathBuf>> {
+    write_panels(plots, stem, (700 * plots.len().max(1) as u32, 560))
+}
+
+/// The charts `plots` side by side in a PNG and an SVG of `size` px.
+fn write_panels(plots: &[Plot], stem: &Path, size: (u32, u32)) -> Result<Vec<PathBuf>> {
     register_font();
     let png = stem.with_extension("png");
     let svg = stem.with_extension("svg");
@@ -271,7 +261,6 @@ pub fn save_panels(plots: &[Plot], stem: &Path) -> Result<Vec<PathBuf>> {
         path: p.to_path_buf(),
         source: std::io::Error::other(m),
     };
-    let size = (700 * plots.len().max(1) as u32, 560);
     {
         let root = BitMapBackend::new(&png, size).into_drawing_area();
         for (a, p) in root.split_evenly((1, plots.len().max(1))).iter().zip(plots) {
