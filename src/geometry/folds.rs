@@ -758,7 +758,7 @@ pub fn flower_fold(
     }
     let k = petals as f64;
     let rho = 0.5 * gap_m;
-    let ri_min = gap_m / (PI / k).sin() - rho;
+    let ri_min = flower_min_inner_radius(petals, gap_m);
     let spacing = dense_spacing(length_m, nodes, rho);
     let build = |ri: f64| flower_dense(outer_radius_m, ri, petals, rho, spacing);
     let ri_max = outer_radius_m - 4.0 * gap_m;
@@ -807,6 +807,12 @@ pub fn flower_fold(
     Ok(fit_to_length(length_m, nodes, leg, 2.0 * k, |leg| {
         build(outer_radius_m - leg)
     }))
+}
+
+/// The smallest inner wire radius (m) of a [`flower_fold`] of `petals` at `gap_m`: consecutive
+/// inner caps (radius `gap/2`) `gap` apart, `r_i = gap / sin(π/petals) − gap/2`.
+pub fn flower_min_inner_radius(petals: usize, gap_m: f64) -> f64 {
+    gap_m / (PI / petals as f64).sin() - 0.5 * gap_m
 }
 
 /// The dense flower of [`flower_fold`]: inner wire radius `ri`, caps of radius `rho`.

@@ -185,7 +185,7 @@ pub fn stow(pattern: Pattern, spec: &StowSpec) -> Result<Stowed> {
                     let mut found = None;
                     let mut last_err = None;
                     for k in 3..=4096 {
-                        let ri_min = g / (PI / k as f64).sin() - 0.5 * g;
+                        let ri_min = folds::flower_min_inner_radius(k, g);
                         if ri_min + 4.0 * g > ro {
                             break;
                         }
