@@ -42,6 +42,11 @@ fn column<'a>(m: &'a Memory, name: &str) -> impl Iterator<Item = f64> + 'a {
     m.rows.iter().map(move |r| r[k])
 }
 
+/// Whether a step ends on the breakpoint `b` (s), up to round-off.
+fn on(times: &[f64], b: f64) -> bool {
+    times.iter().any(|t| (t - b).abs() <= 1e-12 * (1.0 + b))
+}
+
 /// Long enough for the ring-down to reach round-off, the steady stop disabled.
 const LONG: [&str; 2] = ["solver.steady_hold=1e9", "solver.output_every=10"];
 
@@ -152,7 +157,7 @@ fn steps_land_on_the_breakpoints_and_a_one_point_profile_is_the_constant_current
     let mut times = Vec::new();
     simulate_observed(&prob, |_, st| times.push(st.t)).unwrap();
     for b in [3.3, 17.77, 30.1] {
-        assert!(times.contains(&b), "no step ends at {b} s");
+        assert!(on(&times, b), "no step ends at {b} s");
     }
     // a profile of one point holds its value: the trajectory of the constant current
     let track = |sets: &[&str]| {
@@ -456,4 +461,129 @@ fn the_ramp_figure_is_written() {
     let csv = std::fs::read_to_string(f.join("ramp.csv")).unwrap();
     // a row per ramp time and per controller
     assert_eq!(csv.lines().count(), 1 + 16 + 2, "{csv}");
+}
+
+/// An Expand run of the default scenario with overrides: its summary, timeseries and the time
+/// of every accepted step.
+fn expand(sets: &[&str]) -> (hoop::run::expand::ExpandSummary, Memory, Vec<f64>) {
+    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+    let text = hoop::scenario::Scenario::default().to_toml().unwrap();
+    let s = Scenario::from_toml_with(&text, Path::new("<t>"), &sets).unwrap();
+    let prob = hoop::scenario::build::build_expand(&s, Path::new("<t>")).unwrap();
+    let mut mem = Memory::default();
+    let mut times = Vec::new();
+    let sum = hoop::run::expand::simulate(&prob, &mut mem, |st| times.push(st.t)).unwrap();
+    (sum, mem, times)
+}
+
+#[test]
+fn a_ramped_expand_closes_its_balance_better_than_the_constant_current() {
+    let base = [
+        "coil.shape=half_fold",
+        "coil.nodes=64",
+        "solver.t_end=1.5",
+        "solver.output_every=0.05",
+        "solver.steady_hold=1e9",
+    ];
+    let (c, _, _) = expand(&base);
+    let mut sets = base.to_vec();
+    sets.push("coil.current_ramp_s=0.47");
+    let (r, mem, times) = expand(&sets);
+    assert!(
+        r.energy_balance_error_rel < c.energy_balance_error_rel,
+        "ramp {} vs constant {}",
+        r.energy_balance_error_rel,
+        c.energy_balance_error_rel
+    );
+    assert!(on(&times, 0.47), "no step ends on the ramp's end");
+    let i: Vec<f64> = column(&mem, "current_a").collect();
+    assert_eq!(i[0], 0.0);
+    assert_eq!(*i.last().unwrap(), 9000.0);
+    assert!(
+        r.final_state.circularity > 0.99,
+        "{}",
+        r.final_state.circularity
+    );
+}
+
+#[test]
+fn a_ring_under_a_profile_takes_its_field_energy_from_the_supply() {
+    // a deployed ring does not move: the supply gives ½ L I², what the field holds
+    let (s, mem, times) = expand(&[
+        "coil.shape=circle",
+        "coil.nodes=32",
+        "coil.current_profile=[[0.0, 0.0], [0.13, 60.0], [0.31, -100.0]]",
+        "solver.t_end=0.5",
+        "solver.output_every=0.05",
+        "solver.steady_hold=1e9",
+    ]);
+    for b in [0.13, 0.31] {
+        assert!(on(&times, b), "no step ends at {b} s: {times:?}");
+    }
+    let wm: Vec<f64> = column(&mem, "magnetic_j").collect();
+    let ws: Vec<f64> = column(&mem, "supply_work_j").collect();
+    let top = wm.iter().fold(0.0_f64, |a, b| a.max(b.abs()));
+    for (m, w) in wm.iter().zip(&ws) {
+        assert!((m - w).abs() <= 1e-9 * top, "W_m {m} J, W_s {w} J");
+    }
+    assert!(
+        s.energy_balance_error_rel < 1e-6,
+        "{}",
+        s.energy_balance_error_rel
+    );
+    assert_eq!(s.current_final_a, -9000.0);
+}
+
+#[test]
+fn expand_profiles_are_refused_where_the_supply_work_is_not_accounted() {
+    let d = tempfile::tempdir().unwrap();
+    for (sets, needle) in [
+        (
+            vec!["current_mode=persistent", "coil.current_ramp_s=1"],
+            "current_mode = \"constant\"",
+        ),
+        (
+            vec!["coil[0].current_profile=[[0.0, 1.0], [-1.0, 2.0]]"],
+            "strictly increasing",
+        ),
+    ] {
+        let mut args = vec!["run"];
+        for s in &sets {
+            args.extend(["--set", s]);
+        }
+        args.extend(["--out", "o", "--force"]);
+        let (code, _, err) = hoop(&args, d.path());
+        assert_eq!(code, 2, "{sets:?}: {err}");
+        assert!(err.contains(needle) && err.contains("coil[0]"), "{err}");
+    }
+    // a rigid coil beside the flexible one: constant current only
+    std::fs::write(
+        d.path().join("m.toml"),
+        "[[coil]]\nshape = \"half_fold\"\nnodes = 32\n[[coil]]\ncenter = [0.0, 0.0, 3.0]\n\
+         motion = \"fixed\"\ncurrent_ramp_s = 1.0\n",
+    )
+    .unwrap();
+    let (code, _, err) = hoop(&["run", "m.toml", "--out", "m"], d.path());
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("coil[1].current_ramp_s"), "{err}");
+}
+
+#[test]
+fn a_ramped_expand_run_resumes_as_the_uninterrupted_one() {
+    let text = Scenario::default().to_toml().unwrap();
+    let sets: Vec<String> = [
+        "coil.shape=half_fold",
+        "coil.nodes=48",
+        "coil.current_ramp_s=0.37",
+        "solver.t_end=0.8",
+        "solver.output_every=0.05",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    let s = Scenario::from_toml_with(&text, Path::new("<t>"), &sets).unwrap();
+    let (full, _) = common::run_full(&s);
+    let part = common::run_interrupted(&s, 0.21);
+    common::resume(part.path());
+    common::same_last_row(full.path(), part.path(), "timeseries.csv");
 }

@@ -98,6 +98,9 @@ struct FirstHalf {
 struct SecondHalf {
     v1: Vec<Vec3>,
     f1: Vec<Vec3>,
+    /// What the next step's first half takes as its start force: `f1`, or with a prescribed
+    /// current the force per unit `I²` at `x₁`.
+    f1_cache: Vec<Vec3>,
     fb1: Vec<Wrench>,
     current: f64,
     inductance: f64,
@@ -160,13 +163,23 @@ pub type Blocks = [(usize, usize, Matrix3<f64>)];
 impl ExpandModel {
     /// Advance by one accepted step (retrying with smaller steps as needed): what the step
     /// dissipated, the explicit forces' work, rejections and whether it landed on an event.
+    /// With a prescribed current `I(t)` ([`ExpandModel::profile`]) the step lands on its next
+    /// breakpoint and returns the supply's share of the mechanical energy,
+    /// `S = ∫ ∂U/∂t dt ≈ −½ (L₀ + L₁)/2 (I₁² − I₀²)` of the potential `U = −½ L(x) I(t)²`.
     pub fn step(&self, st: &mut State, ws: &mut Workspace) -> Result<StepStats> {
         let tol = self.tolerance * self.radius;
         let rig = &self.rigid;
         let s0 = &st.rigid;
+        let proposed = st.dt.min(self.dt_max);
+        let eps = crate::system::drive::time_eps;
+        let brk = self
+            .profile
+            .as_ref()
+            .and_then(|p| p.next_break(st.t))
+            .filter(|&b| st.t + proposed - b > 1e3 * eps(b));
         let done = controlled_step(
             st.t,
-            st.dt.min(self.dt_max),
+            brk.map_or(proposed, |b| (b - st.t).max(1e-12)),
             |h| {
                 self.try_step(st, ws, h)
                     .map(|(trial, err)| (trial, err / tol))
@@ -183,7 +196,23 @@ impl ExpandModel {
             impulse,
             work,
         } = done.state;
-        new.dt = done.next_h.min(self.dt_max);
+        let mut next_h = done.next_h;
+        if let Some(b) = brk {
+            // on the breakpoint: exactly there, the step after not shortened by the cut
+            if (new.t - b).abs() <= eps(b) {
+                new.t = b;
+                new.rigid.t = b;
+                next_h = next_h.max(proposed);
+            }
+        }
+        new.dt = next_h.min(self.dt_max);
+        let supply_j = match self.profile {
+            Some(_) => {
+                let (i0, i1) = (st.current, new.current);
+                -0.25 * (st.inductance + new.inductance) * (i1 * i1 - i0 * i0)
+            }
+            None => 0.0,
+        };
         let r = &mut new.rigid;
         rig.settle(r, done.event, &fb1);
         r.dt = new.dt;
@@ -194,7 +223,7 @@ impl ExpandModel {
             dissipated_j: dissipated,
             impulse_j: impulse,
             work_j: work,
-            supply_j: 0.0,
+            supply_j,
             rejected: done.rejected,
             event: done.event,
         })
@@ -649,13 +678,17 @@ impl ExpandModel {
         new.tension = lam.iter().map(|l| 2.0 * l / h).collect();
         new.current = second.current;
         new.inductance = second.inductance;
+        if self.profile.is_some() {
+            // the flux of the prescribed current (the energy check's scale)
+            new.flux = second.inductance * second.current;
+        }
         new.accel = accel;
         new.h_last = h;
         new.rigid = second.bodies;
         let work = second.body_work + work_internal + w_mag;
         let trial = Trial {
             state: new,
-            f1: second.f1,
+            f1: second.f1_cache,
             fb1: second.fb1,
             dissipated,
             impulse: second.impulse,
@@ -679,13 +712,28 @@ impl ExpandModel {
         let n = x0.len();
         let m = &self.mech.mass;
         let fatal = StepFail::Fatal;
+        // with a prescribed current the cache holds the force per unit I² (the flexible coil
+        // alone: no rigid coils beside it), and both half kicks take the midpoint time's
+        // current, so that a coil the lengths hold (a ring whose current changes) gets no
+        // unbalanced kick
+        let i_cache = if self.profile.is_some() {
+            1.0
+        } else {
+            st.current
+        };
         let (f0, fb0) = match (&ws.f_cons, &ws.b_cons) {
             (Some(f), Some(b)) if b.len() == self.rigid.bodies.len() => (f.clone(), b.clone()),
             _ => {
-                let f = self.magnetic_force(x0, st.current).map_err(fatal)?;
-                self.with_bodies(x0, st.current, &st.rigid, f)
-                    .map_err(fatal)?
+                let f = self.magnetic_force(x0, i_cache).map_err(fatal)?;
+                self.with_bodies(x0, i_cache, &st.rigid, f).map_err(fatal)?
             }
+        };
+        let f0 = match &self.profile {
+            Some(p) => {
+                let s = p.at(st.t + 0.5 * h).powi(2);
+                f0.iter().map(|f| f * s).collect()
+            }
+            None => f0,
         };
         let rig = &self.rigid;
         let mut bs = st.rigid.clone();
@@ -902,8 +950,25 @@ impl ExpandModel {
         let m = &self.mech.mass;
         let fatal = StepFail::Fatal;
         let rig = &self.rigid;
-        let (l1, i1, f1) = self.magnetics_at(x1, st).map_err(fatal)?;
+        let (l1, i1, f1, f1_cache) = match &self.profile {
+            Some(p) => {
+                // the force per unit I² at x₁, the kick at the midpoint time's current
+                let (l1, g1) = self.unit_magnetics(x1).map_err(fatal)?;
+                let s = p.at(st.t + 0.5 * h).powi(2);
+                let f1 = g1.iter().map(|g| g * s).collect();
+                (l1, p.at(st.t + h), f1, g1)
+            }
+            None => {
+                let (l1, i1, f1) = self.magnetics_at(x1, st, st.t + h).map_err(fatal)?;
+                (l1, i1, f1, Vec::new())
+            }
+        };
         let (f1, fb1) = self.with_bodies(x1, i1, &bs, f1).map_err(fatal)?;
+        let f1_cache = if self.profile.is_some() {
+            f1_cache
+        } else {
+            f1.clone()
+        };
         let (kick_work, body_err) =
             rig.finish(&st.rigid, &mut bs, (fb0, &fb1), h, body_lu.as_ref());
         let body_work = kick_work + rig.magnetic_work(&st.rigid, &bs);
@@ -934,6 +999,7 @@ impl ExpandModel {
         Ok(SecondHalf {
             v1,
             f1,
+            f1_cache,
             fb1,
             current: i1,
             inductance: l1,

@@ -218,6 +218,13 @@ pub struct ExpandBooks {
     pub peak_curvature: f64,
     /// Largest stress so far (Pa).
     pub peak_stress: f64,
+    /// With a prescribed current: the supply's share of the mechanical energy so far (J),
+    /// `S = ∫ ∂U/∂t dt` of `U = −½ L(x) I(t)²` ([`ExpandModel::step`]).
+    #[serde(default)]
+    pub supply_mech_j: f64,
+    /// The effective current at the start (A).
+    #[serde(default)]
+    pub current0_a: f64,
 }
 
 /// The final shape in an Expand summary.
@@ -415,6 +422,8 @@ impl Simulation for ExpandRun<'_> {
             min_clearance: f64::MAX,
             peak_curvature: 0.0,
             peak_stress: 0.0,
+            supply_mech_j: 0.0,
+            current0_a: st.current,
         };
         let (total, mech, _) = self.totals(&st, &books, contact);
         books.energy0_j = total;
@@ -459,6 +468,7 @@ impl Simulation for ExpandRun<'_> {
         books.dissipated_j += s.dissipated_j;
         books.impulse_loss_j += s.impulse_j;
         books.work_j += s.work_j;
+        books.supply_mech_j += s.supply_j;
         Ok(())
     }
 
@@ -484,9 +494,16 @@ impl Simulation for ExpandRun<'_> {
         let m = &self.prob.model;
         m.refresh(st)?;
         if m.mode == CurrentMode::Constant {
-            // the supplies of all coils: Σ I_a ΔΦ_a = I² ΔL + 2 Δ(Σ I_a I_b M_ab)
-            books.supply_work_j = st.current * st.current * (st.inductance - books.inductance0_h)
-                + 2.0 * (st.mutual - books.mutual0_j);
+            books.supply_work_j = if m.profile.is_some() {
+                // ∫ I dΦ = Δ(L I²) + S with S = −∫ ½ L d(I²) (a prescribed current, one coil)
+                st.current * st.current * st.inductance
+                    - books.current0_a * books.current0_a * books.inductance0_h
+                    + books.supply_mech_j
+            } else {
+                // the supplies of all coils: Σ I_a ΔΦ_a = I² ΔL + 2 Δ(Σ I_a I_b M_ab)
+                st.current * st.current * (st.inductance - books.inductance0_h)
+                    + 2.0 * (st.mutual - books.mutual0_j)
+            };
         }
         let d = diagnostics(self, st, books);
         let mut tables = Vec::new();
@@ -685,11 +702,21 @@ pub fn diagnostics(run: &ExpandRun<'_>, st: &State, books: &ExpandBooks) -> Diag
     let contact = m.mech.add_contact_force(&x, &mut scratch);
     let (total, _, [kinetic, elastic, bending, contact, magnetic]) = run.totals(st, books, contact);
     let l0 = books.inductance0_h;
-    let released = match m.mode {
-        CurrentMode::Constant => 0.5 * st.current * st.current * (st.inductance - l0),
-        CurrentMode::Persistent => st.flux * st.flux / (2.0 * l0) - magnetic,
+    let released = match (m.mode, &m.profile) {
+        (CurrentMode::Constant, None) => 0.5 * st.current * st.current * (st.inductance - l0),
+        // the magnetic force's work at a prescribed current, −ΔU + S
+        (CurrentMode::Constant, Some(_)) => {
+            0.5 * (st.current * st.current * st.inductance
+                - books.current0_a * books.current0_a * l0)
+                + books.supply_mech_j
+        }
+        (CurrentMode::Persistent, _) => st.flux * st.flux / (2.0 * l0) - magnetic,
     };
-    let e_mag0 = 0.5 * st.flux * st.flux / l0;
+    // the magnetic energy scale: at the start, or ½ L₀ I² at a prescribed current's peak
+    let e_mag0 = match &m.profile {
+        Some(p) => 0.5 * l0 * p.peak() * p.peak(),
+        None => 0.5 * st.flux * st.flux / l0,
+    };
     // the scale of the balance: the largest energy involved, never zero while anything moved
     // (a coil with little or no current is a mechanical problem; issue 17)
     let losses = books.dissipated_j + books.impulse_loss_j;

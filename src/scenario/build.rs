@@ -385,18 +385,40 @@ pub fn build_expand(scen: &Scenario, path: &Path) -> Result<ExpandProblem> {
              `current_profile` or `current_ramp_s` on its flexible coil",
         ));
     }
+    let mut profile = None;
     for (i, c) in scen.coil.iter().enumerate() {
-        if current_profile(c, i, path)?.is_some() {
-            let key = if c.current_ramp_s.is_some() {
-                "current_ramp_s"
-            } else {
-                "current_profile"
-            };
-            return Err(Keys::new(path, format!("coil[{i}]")).err(
+        let Some(p) = current_profile(c, i, path)? else {
+            continue;
+        };
+        let key = if c.current_ramp_s.is_some() {
+            "current_ramp_s"
+        } else {
+            "current_profile"
+        };
+        let k = Keys::new(path, format!("coil[{i}]"));
+        if i > 0 {
+            return Err(k.err(
                 key,
-                "not available in mode = \"expand\" yet (rigid modes only)",
+                "a rigid coil beside the flexible one takes a constant current in mode = \
+                 \"expand\" (the flexible coil, coil[0], may take a profile)",
             ));
         }
+        if scen.coil.len() > 1 {
+            return Err(k.err(
+                key,
+                "a prescribed current of the flexible coil with rigid coils beside it is not \
+                 supported (their mutual inductances would enter the supply's work); remove \
+                 the other [[coil]] or the profile",
+            ));
+        }
+        if scen.current_mode == crate::magnetics::laws::CurrentMode::Persistent {
+            return Err(k.err(
+                key,
+                "a prescribed current needs current_mode = \"constant\" (a persistent loop \
+                 holds its flux, not its current)",
+            ));
+        }
+        profile = Some(p.scaled(c.turns));
     }
     let flexible = |nodes: usize| {
         limits::check_memory("an Expand run", nodes, limits::EXPAND_BYTES_PER_NODE)
@@ -497,7 +519,8 @@ pub fn build_expand(scen: &Scenario, path: &Path) -> Result<ExpandProblem> {
     let mut magnetic = SelfForceParams::new(c.current_eff_a, c.wire_radius_m);
     magnetic.exclusion = c.exclusion;
     magnetic.order = c.quadrature;
-    let i = c.current_eff_a;
+    // a prescribed current's peak sets the barrier's scale
+    let i = profile.as_ref().map_or(c.current_eff_a, |p| p.peak());
     let model = ExpandModel {
         mech: Mechanics {
             rest,
@@ -524,6 +547,7 @@ pub fn build_expand(scen: &Scenario, path: &Path) -> Result<ExpandProblem> {
         self_force: scen.self_force,
         summation,
         mode: scen.current_mode,
+        profile,
         radius,
         tolerance: solver.tolerance,
         dt_max: solver.dt_max,

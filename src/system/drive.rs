@@ -93,6 +93,31 @@ impl CurrentProfile {
         }
     }
 
+    /// The same profile with every current multiplied by `k` (the effective current of `k`
+    /// turns).
+    pub fn scaled(&self, k: f64) -> CurrentProfile {
+        match self {
+            CurrentProfile::Constant(i) => CurrentProfile::Constant(k * i),
+            CurrentProfile::Table { t, i } => CurrentProfile::Table {
+                t: t.clone(),
+                i: i.iter().map(|v| k * v).collect(),
+            },
+            CurrentProfile::Ramp { ramp_s, current_a } => CurrentProfile::Ramp {
+                ramp_s: *ramp_s,
+                current_a: k * current_a,
+            },
+        }
+    }
+
+    /// The largest current magnitude of the profile (A).
+    pub fn peak(&self) -> f64 {
+        match self {
+            CurrentProfile::Constant(i) => i.abs(),
+            CurrentProfile::Table { i, .. } => i.iter().fold(0.0, |a, v| a.max(v.abs())),
+            CurrentProfile::Ramp { current_a, .. } => current_a.abs(),
+        }
+    }
+
     /// The current per turn once the profile has ended (A).
     pub fn final_current(&self) -> f64 {
         match self {

@@ -28,6 +28,10 @@ pub struct ExpandModel {
     pub summation: Summation,
     /// Current law.
     pub mode: CurrentMode,
+    /// The effective current `nI(t)` (A) when prescribed in time (`current_profile` or
+    /// `current_ramp_s`, constant-current mode only; [`crate::system::drive`]); none:
+    /// `magnetic.current_a` throughout.
+    pub profile: Option<crate::system::drive::CurrentProfile>,
     /// Length scale `R = P / 2π` (m).
     pub radius: f64,
     /// Local error tolerance, relative to `R`.
@@ -153,23 +157,44 @@ impl ExpandModel {
         Ok(self_inductance(&coil, &self.magnetic))
     }
 
-    /// The inductance (H), current (A) and magnetic force (N) at `x` in one pass where the model
-    /// allows.
-    pub(crate) fn magnetics_at(&self, x: &[Vec3], st: &State) -> Result<(f64, f64, Vec<Vec3>)> {
+    /// The inductance (H) and the magnetic force per unit effective current squared (N/A²) at
+    /// `x`, in one pass where the model allows: the force is `I²` times it (a prescribed
+    /// current, [`ExpandModel::profile`]).
+    pub(crate) fn unit_magnetics(&self, x: &[Vec3]) -> Result<(f64, Vec<Vec3>)> {
         if self.consistent() {
             let (l, g) = consistent::inductance_gradient_with(
                 x,
                 self.magnetic.wire_radius_m,
                 &self.summation,
             );
-            let i = self.current_for(st, l);
+            return Ok((l, self.finish_force(x, g, 0.5)?));
+        }
+        Ok((self.inductance(x)?, self.magnetic_force(x, 1.0)?))
+    }
+
+    /// The inductance (H), current (A) and magnetic force (N) at `x` and time `t` (s) in one
+    /// pass where the model allows (the spline model's inductance is computed only where the
+    /// current law or a prescribed current needs it).
+    pub(crate) fn magnetics_at(
+        &self,
+        x: &[Vec3],
+        st: &State,
+        t: f64,
+    ) -> Result<(f64, f64, Vec<Vec3>)> {
+        if self.consistent() {
+            let (l, g) = consistent::inductance_gradient_with(
+                x,
+                self.magnetic.wire_radius_m,
+                &self.summation,
+            );
+            let i = self.current_for(st, l, t);
             return Ok((l, i, self.finish_force(x, g, 0.5 * i * i)?));
         }
-        let l = match self.mode {
-            CurrentMode::Persistent => self.inductance(x)?,
-            CurrentMode::Constant => st.inductance,
+        let l = match (self.mode, &self.profile) {
+            (CurrentMode::Constant, None) => st.inductance,
+            _ => self.inductance(x)?,
         };
-        let i = self.current_for(st, l);
+        let i = self.current_for(st, l, t);
         Ok((l, i, self.magnetic_force(x, i)?))
     }
 
@@ -213,11 +238,13 @@ impl ExpandModel {
         crate::system::coupling::mutual_energy(&coil, i_eff, self.magnetic.order, &self.rigid, rs)
     }
 
-    /// Current for positions with inductance `l`.
-    pub(crate) fn current_for(&self, st: &State, l: f64) -> f64 {
-        match self.mode {
-            CurrentMode::Constant => self.magnetic.current_a,
-            CurrentMode::Persistent => st.flux / l,
+    /// The effective current (A) at time `t` (s) for positions with inductance `l` (H): the
+    /// supply's `I` (constant, or the prescribed `I(t)`), or `Φ / l` (persistent).
+    pub(crate) fn current_for(&self, st: &State, l: f64, t: f64) -> f64 {
+        match (self.mode, &self.profile) {
+            (CurrentMode::Constant, None) => self.magnetic.current_a,
+            (CurrentMode::Constant, Some(p)) => p.at(t),
+            (CurrentMode::Persistent, _) => st.flux / l,
         }
     }
 
@@ -229,7 +256,10 @@ impl ExpandModel {
     ) -> Result<State> {
         let n = x.len();
         let l = self.inductance(x)?;
-        let i0 = self.magnetic.current_a;
+        let i0 = self
+            .profile
+            .as_ref()
+            .map_or(self.magnetic.current_a, |p| p.at(0.0));
         if !self.rigid.bodies.is_empty() && self.mode == CurrentMode::Persistent {
             return Err(HoopError::param(
                 "current_mode",
