@@ -587,3 +587,19 @@ fn a_ramped_expand_run_resumes_as_the_uninterrupted_one() {
     common::resume(part.path());
     common::same_last_row(full.path(), part.path(), "timeseries.csv");
 }
+
+#[test]
+fn no_deployment_before_the_profile_ends() {
+    // the baseline is steady at 76.6 s; a current that still changes at 250 s holds it back
+    let (c, _) = run("separate-baseline", &[]);
+    assert!(c.deployment_time_s.unwrap() < 100.0);
+    let (p, _) = run(
+        "separate-baseline",
+        &[
+            "coil[1].current_profile=[[0.0, -100.0], [200.0, -100.0], [250.0, -101.0]]",
+            "solver.t_end=600",
+        ],
+    );
+    let t = p.deployment_time_s.expect("steady");
+    assert!(t >= 250.0, "{t}");
+}

@@ -365,6 +365,20 @@ impl Restart for Workspace {
 }
 
 impl ExpandRun<'_> {
+    /// The deformation speed the steady test sees (× T/R): the system's, or at least twice ε
+    /// while a prescribed current still changes (the deployment time is never before the
+    /// profile's end).
+    fn steady_speed(&self, st: &State) -> f64 {
+        let m = &self.prob.model;
+        let speed = system_deformation_speed(m, st) / m.radius;
+        match m.profile.as_ref().and_then(|p| p.end()) {
+            Some(end) if st.t < end - crate::system::drive::time_eps(end) => {
+                speed.max(2.0 * self.prob.solver.steady_eps)
+            }
+            _ => speed,
+        }
+    }
+
     /// Energies of `st` with the books: (total, kinetic + elastic) (J), the balances'
     /// quantities.
     fn totals(&self, st: &State, books: &ExpandBooks, contact: f64) -> (f64, f64, [f64; 5]) {
@@ -478,8 +492,7 @@ impl Simulation for ExpandRun<'_> {
         st: &State,
         books: &mut ExpandBooks,
     ) -> std::result::Result<(), String> {
-        let m = &self.prob.model;
-        let speed = system_deformation_speed(m, st) / m.radius;
+        let speed = self.steady_speed(st);
         books
             .steady
             .after_step(st.t, speed, self.prob.solver.steady_eps);
@@ -540,7 +553,7 @@ impl Simulation for ExpandRun<'_> {
             tables.push(rows);
         }
         let sv = &self.prob.solver;
-        let speed = system_deformation_speed(m, st) / m.radius;
+        let speed = self.steady_speed(st);
         let test = (sv.steady_eps, sv.steady_hold, sv.output_every, m.radius);
         books.steady.at_output(st.t, speed, &st.v, test);
         if d.energy_balance_error_rel > books.max_balance {

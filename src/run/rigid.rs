@@ -388,7 +388,18 @@ impl Simulation for RigidRun<'_> {
     ) -> std::result::Result<(), String> {
         let sys = &self.prob.system;
         let sv = &self.prob.solver;
-        let measures = steady_measures(self.prob, next);
+        let mut measures = steady_measures(self.prob, next);
+        if self
+            .prob
+            .system
+            .drive
+            .profiles_end()
+            .is_some_and(|end| next.t < end - crate::system::drive::time_eps(end))
+        {
+            // not steady while a prescribed current still changes: the deployment time is
+            // never before the profiles' end
+            measures.0 = measures.0.max(2.0 * sv.steady_eps);
+        }
         books
             .steady
             .after_step((prev.t, next.t), measures, sv.steady_eps, sv.steady_hold);

@@ -118,6 +118,16 @@ impl CurrentProfile {
         }
     }
 
+    /// The time (s) after which the current is constant: the table's last time (of a table of
+    /// two points or more), the ramp's end; none for a constant.
+    pub fn end(&self) -> Option<f64> {
+        match self {
+            CurrentProfile::Constant(_) => None,
+            CurrentProfile::Table { t, .. } => (t.len() > 1).then(|| t[t.len() - 1]),
+            CurrentProfile::Ramp { ramp_s, .. } => Some(*ramp_s),
+        }
+    }
+
     /// The current per turn once the profile has ended (A).
     pub fn final_current(&self) -> f64 {
         match self {
@@ -321,6 +331,16 @@ impl Drive {
             Some(Some(p)) => turns * p.at(t),
             _ => constant,
         }
+    }
+
+    /// The time (s) after which every prescribed current is constant (the controller aside):
+    /// the latest [`CurrentProfile::end`]; none without a profile.
+    pub fn profiles_end(&self) -> Option<f64> {
+        self.profiles
+            .iter()
+            .flatten()
+            .filter_map(|p| p.end())
+            .reduce(f64::max)
     }
 
     /// The first breakpoint of any current after `t` (s): a profile's point, a sample or the
