@@ -466,9 +466,14 @@ fn the_ramp_figure_is_written() {
 /// An Expand run of the default scenario with overrides: its summary, timeseries and the time
 /// of every accepted step.
 fn expand(sets: &[&str]) -> (hoop::run::expand::ExpandSummary, Memory, Vec<f64>) {
-    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
     let text = hoop::scenario::Scenario::default().to_toml().unwrap();
-    let s = Scenario::from_toml_with(&text, Path::new("<t>"), &sets).unwrap();
+    expand_toml(&text, sets)
+}
+
+/// An Expand run of the scenario `text` with overrides, as [`expand`].
+fn expand_toml(text: &str, sets: &[&str]) -> (hoop::run::expand::ExpandSummary, Memory, Vec<f64>) {
+    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+    let s = Scenario::from_toml_with(text, Path::new("<t>"), &sets).unwrap();
     let prob = hoop::scenario::build::build_expand(&s, Path::new("<t>")).unwrap();
     let mut mem = Memory::default();
     let mut times = Vec::new();
@@ -556,16 +561,110 @@ fn expand_profiles_are_refused_where_the_supply_work_is_not_accounted() {
         assert_eq!(code, 2, "{sets:?}: {err}");
         assert!(err.contains(needle) && err.contains("coil[0]"), "{err}");
     }
-    // a rigid coil beside the flexible one: constant current only
+    // a rigid coil's bad profile names that coil
     std::fs::write(
         d.path().join("m.toml"),
         "[[coil]]\nshape = \"half_fold\"\nnodes = 32\n[[coil]]\ncenter = [0.0, 0.0, 3.0]\n\
-         motion = \"fixed\"\ncurrent_ramp_s = 1.0\n",
+         motion = \"fixed\"\ncurrent_ramp_s = -1.0\n",
     )
     .unwrap();
     let (code, _, err) = hoop(&["run", "m.toml", "--out", "m"], d.path());
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("coil[1].current_ramp_s"), "{err}");
+}
+
+/// A flexible ring (`nodes` nodes) and a fixed concentric coplanar coil of radius 0.2 m with the
+/// same number of nodes, both currents prescribed: by symmetry the forces are radial and equal
+/// at every node, so nothing moves.
+const HELD_PAIR: &str = r#"
+mode = "expand"
+[[coil]]
+shape = "circle"
+nodes = 32
+current_profile = [[0.0, 0.0], [0.1, 60.0], [0.3, -100.0]]
+[[coil]]
+shape = "circle"
+radius = 0.2
+nodes = 32
+motion = "fixed"
+turns = 30
+current_profile = [[0.0, 50.0], [0.2, -80.0], [0.35, 10.0]]
+[solver]
+t_end = 0.5
+output_every = 0.05
+steady_hold = 1e9
+"#;
+
+#[test]
+fn held_coils_of_a_mixed_system_take_their_field_energy_from_the_supplies() {
+    // nothing moves, so the supplies give what the field holds:
+    // W_s = W = ½ L I_f² + I_f I_k M at every output
+    let (s, mem, times) = expand_toml(HELD_PAIR, &[]);
+    for b in [0.1, 0.2, 0.3, 0.35] {
+        assert!(on(&times, b), "no step ends at {b} s: {times:?}");
+    }
+    let wm: Vec<f64> = column(&mem, "magnetic_j").collect();
+    let ws: Vec<f64> = column(&mem, "supply_work_j").collect();
+    let top = wm.iter().fold(0.0_f64, |a, b| a.max(b.abs()));
+    assert!(top > 10.0, "{top}");
+    for (m, w) in wm.iter().zip(&ws) {
+        assert!((m - w).abs() <= 1e-9 * top, "W_m {m} J, W_s {w} J");
+    }
+    assert!(
+        s.energy_balance_error_rel < 1e-9,
+        "{}",
+        s.energy_balance_error_rel
+    );
+    assert_eq!(s.current_final_a, -9000.0);
+}
+
+/// A peanut opening under a tilted, off-centre free ring with the opposite current (the mixed
+/// system of tests/mixed_system.rs), 1 s.
+const PEANUT_UNDER_A_RING: &str = r#"
+mode = "expand"
+[[coil]]
+shape = "peanut"
+nodes = 64
+[[coil]]
+shape = "circle"
+radius = 0.3
+nodes = 48
+center = [0.05, 0.0, 0.25]
+normal = [0.2, 0.0, 1.0]
+current = -100.0
+motion = "free"
+mass = 0.5
+[solver]
+t_end = 1.0
+output_every = 0.05
+steady_hold = 1e9
+"#;
+
+#[test]
+fn a_moving_mixed_system_under_profiles_closes_its_balance_at_second_order() {
+    // the free ring's current ramps from zero while the peanut opens under it: the balance,
+    // supply work included, falls with the step tolerance as the method's order says
+    // (local error ∝ tol, global ∝ tol^(2/3)), as the constant-current run's does
+    let ramp = "coil[1].current_ramp_s=0.4";
+    let err = |tol: &str, sets: &[&str]| {
+        let mut v = sets.to_vec();
+        v.push(tol);
+        expand_toml(PEANUT_UNDER_A_RING, &v)
+            .0
+            .energy_balance_error_rel
+    };
+    let coarse = err("solver.tolerance=2e-6", &[ramp]);
+    let fine = err("solver.tolerance=5e-7", &[ramp]);
+    eprintln!("balance {coarse:.3e} (tolerance 2e-6), {fine:.3e} (5e-7)");
+    // 4^(2/3) = 2.5 expected; a supply share booked wrong would stay put
+    assert!(coarse / fine > 2.0, "{coarse:.3e} -> {fine:.3e}");
+    assert!(fine < 1e-4, "{fine:.3e}");
+    // both currents prescribed
+    let both = err(
+        "solver.tolerance=2e-6",
+        &[ramp, "coil[0].current_profile=[[0.0, 20.0], [0.5, 100.0]]"],
+    );
+    assert!(both < 1e-4, "{both:.3e}");
 }
 
 #[test]

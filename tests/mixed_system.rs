@@ -162,23 +162,27 @@ fn a_mixed_run_resumes_to_the_same_state() {
     }
 }
 
-#[test]
-fn separate_through_the_expand_integrator_follows_the_rigid_mode() {
-    // the Separate baseline (two axial coils, three tethers) as the rigid part of an Expand
-    // run, beside a flexible coil 50 m away carrying 1 µA (no coupling to speak of): the same
-    // split step and rigid stage, so the same trajectory as the rigid mode, tether events and all
+/// The Separate baseline (two axial coils, three tethers) run to `t_end` (s) as the rigid part
+/// of an Expand run, beside a flexible coil 50 m away carrying 1 µA (no coupling to speak of),
+/// and in the rigid mode, each with its `--set` overrides (`expand_sets` number the coils with
+/// the flexible one first): the separations (m), tether events and steps of both.
+fn separate_both_ways(
+    t_end: f64,
+    expand_sets: &[String],
+    rigid_sets: &[String],
+) -> ((f64, u64, u64), (f64, u64, u64)) {
     let base = hoop::scenario::presets::preset("separate-baseline").unwrap();
     let flexible = "[[coil]]\nname = \"flexible\"\nshape = \"circle\"\nradius = 0.05\nnodes = 16\n\
                     center = [50.0, 0.0, 0.0]\ncurrent = 1e-6\nturns = 1.0\n\n";
     let k = base.find("[[coil]]").unwrap();
-    let t_end = 40.0;
     let text = format!(
         "{}{flexible}{}",
         &base[..k],
         &base[k..].replace("t_end = 400.0", "tolerance = 1e-7\ndt_max = 0.5\n")
     )
     .replace("mode = \"separate\"", "mode = \"expand\"");
-    let p = hoop::scenario::build::build_expand(&scenario(&text), Path::new("<test>")).unwrap();
+    let se = Scenario::from_toml_with(&text, Path::new("<test>"), expand_sets).unwrap();
+    let p = hoop::scenario::build::build_expand(&se, Path::new("<test>")).unwrap();
     let m = &p.model;
     assert_eq!(m.rigid.tether_count(), 3);
     let mut ws = Workspace::default();
@@ -192,12 +196,13 @@ fn separate_through_the_expand_integrator_follows_the_rigid_mode() {
     }
     let d_expand = st.rigid.bodies[1].c[2] - st.rigid.bodies[0].c[2];
 
-    let sets = [
+    let mut sets = vec![
         format!("solver.t_end={t_end}"),
         "solver.steady_hold=1e9".into(),
         "solver.tolerance=1e-7".into(),
         "solver.dt_max=0.5".into(),
     ];
+    sets.extend(rigid_sets.iter().cloned());
     let sr = Scenario::from_toml_with(base, Path::new("<test>"), &sets).unwrap();
     let pr = hoop::scenario::build::build_rigid(&sr, Path::new("<test>")).unwrap();
     let mut last = None;
@@ -205,18 +210,51 @@ fn separate_through_the_expand_integrator_follows_the_rigid_mode() {
     let sr_end = last.unwrap();
     let d_rigid = sr_end.bodies[1].c[2] - sr_end.bodies[0].c[2];
     eprintln!(
-        "separation {d_expand} m (expand, {} events) vs {d_rigid} m (rigid, {} events)",
-        events, sum.events
+        "separation {d_expand} m (expand, {events} events) vs {d_rigid} m (rigid, {} events)",
+        sum.events
     );
+    ((d_expand, events, steps), (d_rigid, sum.events, sum.steps))
+}
+
+#[test]
+fn separate_through_the_expand_integrator_follows_the_rigid_mode() {
+    // the same split step and rigid stage, so the same trajectory as the rigid mode, tether
+    // events and all
+    let ((d_expand, events, steps), (d_rigid, events_r, steps_r)) =
+        separate_both_ways(40.0, &[], &[]);
     // the coils pull the tethers taut (at 6 m, a located event) and stretch them
-    assert!(events >= 1 && events == sum.events);
+    assert!(events >= 1 && events == events_r);
     assert!(d_rigid > 6.0 && d_rigid < 6.1, "{d_rigid}");
     // both at a local tolerance of 1e-7 R (R = 0.5 m) per step: the global difference stays
     // below that times the number of steps
-    let bound = 1e-7 * 0.5 * (steps.max(sum.steps) as f64);
+    let bound = 1e-7 * 0.5 * (steps.max(steps_r) as f64);
     assert!(
         (d_expand - d_rigid).abs() < bound,
         "separation {d_expand} m (expand) vs {d_rigid} m (rigid), bound {bound:.1e} m"
+    );
+}
+
+#[test]
+fn a_ramped_rigid_coil_in_the_expand_integrator_follows_the_rigid_mode() {
+    // issue 20: the second Separate coil's current follows a table (a start from a third of
+    // its current, a dip, the full current from 12 s) in both integrators
+    let table = "current_profile=[[0.0, -30.0], [5.0, -60.0], [8.0, -40.0], [12.0, -100.0]]";
+    let ((d_expand, events, steps), (d_rigid, events_r, steps_r)) = separate_both_ways(
+        40.0,
+        &[format!("coil[2].{table}")],
+        &[format!("coil[1].{table}")],
+    );
+    assert!(events == events_r, "{events} vs {events_r} tether events");
+    let bound = 1e-7 * 0.5 * (steps.max(steps_r) as f64);
+    assert!(
+        (d_expand - d_rigid).abs() < bound,
+        "separation {d_expand} m (expand) vs {d_rigid} m (rigid), bound {bound:.1e} m"
+    );
+    // and the profile changed the trajectory: not the constant-current one
+    let ((d_const, _, _), _) = separate_both_ways(40.0, &[], &[]);
+    assert!(
+        (d_expand - d_const).abs() > 100.0 * bound,
+        "{d_expand} vs {d_const}"
     );
 }
 

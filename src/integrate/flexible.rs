@@ -181,9 +181,7 @@ impl ExpandModel {
         let proposed = st.dt.min(self.dt_max);
         let eps = crate::system::drive::time_eps;
         let brk = self
-            .profile
-            .as_ref()
-            .and_then(|p| p.next_break(st.t))
+            .next_break(st.t)
             .filter(|&b| st.t + proposed - b > 1e3 * eps(b));
         let done = controlled_step(
             st.t,
@@ -230,19 +228,20 @@ impl ExpandModel {
         if new.dt_cap > 0.0 {
             new.dt = new.dt.min(new.dt_cap);
         }
-        let supply_j = match self.profile {
-            Some(_) => {
-                let (i0, i1) = (st.current, new.current);
-                -0.25 * (st.inductance + new.inductance) * (i1 * i1 - i0 * i0)
-            }
-            None => 0.0,
+        let supply_j = if self.varying() {
+            self.supply_step(st, &new)?
+        } else {
+            0.0
         };
         let r = &mut new.rigid;
         rig.settle(r, done.event, &fb1);
         r.dt = new.dt;
         *st = new;
-        ws.f_cons = Some(f1);
-        ws.b_cons = Some(fb1);
+        // a mixed system under prescribed currents: its force is not one current's square
+        // times a cache, so the next step's start force is computed afresh
+        let fresh = self.varying() && !self.rigid.bodies.is_empty();
+        ws.f_cons = (!fresh).then_some(f1);
+        ws.b_cons = (!fresh).then_some(fb1);
         Ok(StepStats {
             dissipated_j: dissipated,
             impulse_j: impulse,
@@ -704,7 +703,7 @@ impl ExpandModel {
         new.tension = lam.iter().map(|l| 2.0 * l / h).collect();
         new.current = second.current;
         new.inductance = second.inductance;
-        if self.profile.is_some() {
+        if self.varying() {
             // the flux of the prescribed current (the energy check's scale)
             new.flux = second.inductance * second.current;
         }
@@ -742,24 +741,36 @@ impl ExpandModel {
         // alone: no rigid coils beside it), and both half kicks take the midpoint time's
         // current, so that a coil the lengths hold (a ring whose current changes) gets no
         // unbalanced kick
-        let i_cache = if self.profile.is_some() {
-            1.0
+        // (a mixed system under prescribed currents: every current at the midpoint time,
+        // computed afresh each step)
+        let t_mid = st.t + 0.5 * h;
+        let (f0, fb0) = if self.varying() && !self.rigid.bodies.is_empty() {
+            let i = self.supply_current(t_mid);
+            let f = self.magnetic_force(x0, i).map_err(fatal)?;
+            self.with_bodies(x0, i, &st.rigid, f, t_mid)
+                .map_err(fatal)?
         } else {
-            st.current
-        };
-        let (f0, fb0) = match (&ws.f_cons, &ws.b_cons) {
-            (Some(f), Some(b)) if b.len() == self.rigid.bodies.len() => (f.clone(), b.clone()),
-            _ => {
-                let f = self.magnetic_force(x0, i_cache).map_err(fatal)?;
-                self.with_bodies(x0, i_cache, &st.rigid, f).map_err(fatal)?
-            }
-        };
-        let f0 = match &self.profile {
-            Some(p) => {
-                let s = p.at(st.t + 0.5 * h).powi(2);
-                f0.iter().map(|f| f * s).collect()
-            }
-            None => f0,
+            let i_cache = if self.profile.is_some() {
+                1.0
+            } else {
+                st.current
+            };
+            let (f0, fb0) = match (&ws.f_cons, &ws.b_cons) {
+                (Some(f), Some(b)) if b.len() == self.rigid.bodies.len() => (f.clone(), b.clone()),
+                _ => {
+                    let f = self.magnetic_force(x0, i_cache).map_err(fatal)?;
+                    self.with_bodies(x0, i_cache, &st.rigid, f, st.t)
+                        .map_err(fatal)?
+                }
+            };
+            let f0 = match &self.profile {
+                Some(p) => {
+                    let s = p.at(t_mid).powi(2);
+                    f0.iter().map(|f| f * s).collect()
+                }
+                None => f0,
+            };
+            (f0, fb0)
         };
         let rig = &self.rigid;
         let mut bs = st.rigid.clone();
@@ -979,20 +990,23 @@ impl ExpandModel {
         let m = &self.mech.mass;
         let fatal = StepFail::Fatal;
         let rig = &self.rigid;
-        let (l1, i1, f1, f1_cache) = match &self.profile {
-            Some(p) => {
-                // the force per unit I² at x₁, the kick at the midpoint time's current
-                let (l1, g1) = self.unit_magnetics(x1).map_err(fatal)?;
-                let s = p.at(st.t + 0.5 * h).powi(2);
-                let f1 = g1.iter().map(|g| g * s).collect();
-                (l1, p.at(st.t + h), f1, g1)
-            }
-            None => {
-                let (l1, i1, f1) = self.magnetics_at(x1, st, st.t + h).map_err(fatal)?;
-                (l1, i1, f1, Vec::new())
-            }
+        let t_mid = st.t + 0.5 * h;
+        let (l1, i1, f1, f1_cache) = if self.varying() {
+            // the force per unit I² at x₁, the kick at the midpoint time's currents
+            let (l1, g1) = self.unit_magnetics(x1).map_err(fatal)?;
+            let s = self.supply_current(t_mid).powi(2);
+            let f1 = g1.iter().map(|g| g * s).collect();
+            (l1, self.supply_current(st.t + h), f1, g1)
+        } else {
+            let (l1, i1, f1) = self.magnetics_at(x1, st, st.t + h).map_err(fatal)?;
+            (l1, i1, f1, Vec::new())
         };
-        let (f1, fb1) = self.with_bodies(x1, i1, &bs, f1).map_err(fatal)?;
+        let (f1, fb1) = if self.varying() {
+            let i = self.supply_current(t_mid);
+            self.with_bodies(x1, i, &bs, f1, t_mid).map_err(fatal)?
+        } else {
+            self.with_bodies(x1, i1, &bs, f1, st.t + h).map_err(fatal)?
+        };
         let f1_cache = if self.profile.is_some() {
             f1_cache
         } else {

@@ -23,10 +23,25 @@ use serde::{Deserialize, Serialize};
 pub const TETHER_COLUMNS: [&str; 6] = ["t", "tether", "coil_a", "coil_b", "tension_n", "length_m"];
 
 /// Column names of `bodies.csv` (mixed systems): the rigid coil's index in `[[coil]]`, its
-/// centre, velocity, orientation quaternion and angular velocity (world axes).
-pub const BODY_COLUMNS: [&str; 15] = [
-    "t", "coil", "x_m", "y_m", "z_m", "vx_m_s", "vy_m_s", "vz_m_s", "qw", "qx", "qy", "qz",
-    "wx_rad_s", "wy_rad_s", "wz_rad_s",
+/// centre, velocity, orientation quaternion and angular velocity (world axes), and its effective
+/// current `nI` (A; prescribed in time by `current_profile` or `current_ramp_s`).
+pub const BODY_COLUMNS: [&str; 16] = [
+    "t",
+    "coil",
+    "x_m",
+    "y_m",
+    "z_m",
+    "vx_m_s",
+    "vy_m_s",
+    "vz_m_s",
+    "qw",
+    "qx",
+    "qy",
+    "qz",
+    "wx_rad_s",
+    "wy_rad_s",
+    "wz_rad_s",
+    "current_a",
 ];
 
 /// Column names of `timeseries.csv`, units in the names.
@@ -371,7 +386,7 @@ impl ExpandRun<'_> {
     fn steady_speed(&self, st: &State) -> f64 {
         let m = &self.prob.model;
         let speed = system_deformation_speed(m, st) / m.radius;
-        match m.profile.as_ref().and_then(|p| p.end()) {
+        match m.profiles_end() {
             Some(end) if st.t < end - crate::system::drive::time_eps(end) => {
                 speed.max(2.0 * self.prob.solver.steady_eps)
             }
@@ -507,10 +522,12 @@ impl Simulation for ExpandRun<'_> {
         let m = &self.prob.model;
         m.refresh(st)?;
         if m.mode == CurrentMode::Constant {
-            books.supply_work_j = if m.profile.is_some() {
-                // ∫ I dΦ = Δ(L I²) + S with S = −∫ ½ L d(I²) (a prescribed current, one coil)
+            books.supply_work_j = if m.varying() {
+                // ∫ I dΦ summed over the supplies = 2 ΔW + S, W = ½ L I² + Σ I_a I_b M_ab the
+                // field energy and S = ∫ ∂U/∂t dt (prescribed currents)
                 st.current * st.current * st.inductance
                     - books.current0_a * books.current0_a * books.inductance0_h
+                    + 2.0 * (st.mutual - books.mutual0_j)
                     + books.supply_mech_j
             } else {
                 // the supplies of all coils: Σ I_a ΔΦ_a = I² ΔL + 2 Δ(Σ I_a I_b M_ab)
@@ -522,6 +539,7 @@ impl Simulation for ExpandRun<'_> {
         let mut tables = Vec::new();
         if !m.rigid.bodies.is_empty() {
             let poses = m.rigid.poses(&st.rigid);
+            let cur = m.rigid.currents(&st.rigid, st.t);
             let rows = st
                 .rigid
                 .bodies
@@ -531,7 +549,7 @@ impl Simulation for ExpandRun<'_> {
                     let w = poses[k].omega;
                     let mut row = vec![st.t, k as f64 + 1.0];
                     row.extend(s.c.iter().chain(&s.v).chain(&s.q));
-                    row.extend([w.x, w.y, w.z]);
+                    row.extend([w.x, w.y, w.z, cur[k]]);
                     row
                 })
                 .collect();
@@ -715,12 +733,13 @@ pub fn diagnostics(run: &ExpandRun<'_>, st: &State, books: &ExpandBooks) -> Diag
     let contact = m.mech.add_contact_force(&x, &mut scratch);
     let (total, _, [kinetic, elastic, bending, contact, magnetic]) = run.totals(st, books, contact);
     let l0 = books.inductance0_h;
-    let released = match (m.mode, &m.profile) {
-        (CurrentMode::Constant, None) => 0.5 * st.current * st.current * (st.inductance - l0),
-        // the magnetic force's work at a prescribed current, −ΔU + S
-        (CurrentMode::Constant, Some(_)) => {
+    let released = match (m.mode, m.varying()) {
+        (CurrentMode::Constant, false) => 0.5 * st.current * st.current * (st.inductance - l0),
+        // the magnetic forces' work at prescribed currents, −ΔU + S = ΔW + S
+        (CurrentMode::Constant, true) => {
             0.5 * (st.current * st.current * st.inductance
                 - books.current0_a * books.current0_a * l0)
+                + (st.mutual - books.mutual0_j)
                 + books.supply_mech_j
         }
         (CurrentMode::Persistent, _) => st.flux * st.flux / (2.0 * l0) - magnetic,

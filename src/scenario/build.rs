@@ -396,21 +396,6 @@ pub fn build_expand(scen: &Scenario, path: &Path) -> Result<ExpandProblem> {
             "current_profile"
         };
         let k = Keys::new(path, format!("coil[{i}]"));
-        if i > 0 {
-            return Err(k.err(
-                key,
-                "a rigid coil beside the flexible one takes a constant current in mode = \
-                 \"expand\" (the flexible coil, coil[0], may take a profile)",
-            ));
-        }
-        if scen.coil.len() > 1 {
-            return Err(k.err(
-                key,
-                "a prescribed current of the flexible coil with rigid coils beside it is not \
-                 supported (their mutual inductances would enter the supply's work); remove \
-                 the other [[coil]] or the profile",
-            ));
-        }
         if scen.current_mode == crate::magnetics::laws::CurrentMode::Persistent {
             return Err(k.err(
                 key,
@@ -418,7 +403,9 @@ pub fn build_expand(scen: &Scenario, path: &Path) -> Result<ExpandProblem> {
                  holds its flux, not its current)",
             ));
         }
-        profile = Some(p.scaled(c.turns));
+        if i == 0 {
+            profile = Some(p.scaled(c.turns));
+        }
     }
     let flexible = |nodes: usize| {
         limits::check_memory("an Expand run", nodes, limits::EXPAND_BYTES_PER_NODE)
@@ -474,7 +461,17 @@ pub fn build_expand(scen: &Scenario, path: &Path) -> Result<ExpandProblem> {
         tolerance: solver.tolerance,
         dt_max: solver.dt_max,
         summation,
-        drive: Drive::default(),
+        // the rigid coils' prescribed currents (per turn, with their turns)
+        drive: Drive {
+            profiles: scen.coil[1..]
+                .iter()
+                .enumerate()
+                .map(|(i, c)| current_profile(c, i + 1, path))
+                .collect::<Result<Vec<_>>>()?,
+            turns: scen.coil[1..].iter().map(|c| c.turns).collect(),
+            self_inductance_h: Vec::new(),
+            controller: None,
+        },
     };
     let rigid0 = rigid.initial_state(&velocity, &omega, &[], &[])?;
     if !rigid.bodies.is_empty() {
@@ -679,7 +676,8 @@ fn build_controller(
         Mode::Expand => {
             return Err(k.err(
                 "law",
-                "a controller acts on the rigid modes (separate, unfold, free); Expand takes                  `current_profile` or `current_ramp_s`",
+                "a controller acts on the rigid modes (separate, unfold, free); Expand takes \
+                 `current_profile` or `current_ramp_s`",
             ))
         }
     };

@@ -25,12 +25,13 @@ pub fn node_loops(sys: &RigidSystem, st: &RigidState) -> Vec<Vec<Vec3>> {
 }
 
 /// Magnetic interactions of the flexible coil `flex` (effective current `i_flex`, A) with the
-/// bodies (those among the bodies are in their implicit stage): the node forces on the
-/// flexible coil are added to `f` (N), and each body's force (N) and moment about its
-/// reference point (N m) are returned.
+/// bodies at effective currents `cur` (A, one per body; those among the bodies are in their
+/// implicit stage): the node forces on the flexible coil are added to `f` (N), and each body's
+/// force (N) and moment about its reference point (N m) are returned.
 pub fn interactions(
     flex: &Polyline,
     i_flex: f64,
+    cur: &[f64],
     order: usize,
     sys: &RigidSystem,
     st: &RigidState,
@@ -41,7 +42,7 @@ pub fn interactions(
     for (k, b) in sys.bodies.iter().enumerate() {
         let p = Polyline::new_named(sys.nodes(k, &poses[k]), &b.name)?;
         let c = poses[k].rho;
-        let m = mutual_force_with(flex, i_flex, &p, b.current_eff_a, order, c, &sys.summation);
+        let m = mutual_force_with(flex, i_flex, &p, cur[k], order, c, &sys.summation);
         for (fi, (mi, xi)) in f.iter_mut().zip(m.node_force.iter().zip(flex.nodes())) {
             *fi += mi;
             out[k].0 -= mi;
@@ -63,21 +64,41 @@ pub fn clearance(flex: &[Vec3], sys: &RigidSystem, st: &RigidState) -> (f64, usi
     })
 }
 
-/// Mutual magnetic energy `Σ I_a I_b M_ab` over the pairs of coils (flexible coil first), in J:
-/// the flexible coil's pairs here, those among the rigid coils from
-/// [`RigidSystem::magnetic_energy`] (the quadrature of their forces).
+/// The mutual inductance (H) of the flexible coil `flex` with each body, per unit effective
+/// currents: `M_fk`.
+pub fn mutual_inductances(
+    flex: &Polyline,
+    order: usize,
+    sys: &RigidSystem,
+    st: &RigidState,
+) -> crate::error::Result<Vec<f64>> {
+    let poses = sys.poses(st);
+    sys.bodies
+        .iter()
+        .enumerate()
+        .map(|(k, b)| {
+            let p = Polyline::new_named(sys.nodes(k, &poses[k]), &b.name)?;
+            Ok(mutual_inductance_with(flex, &p, order, &sys.summation))
+        })
+        .collect()
+}
+
+/// Mutual magnetic energy `Σ I_a I_b M_ab` over the pairs of coils (flexible coil first), in J,
+/// the bodies at effective currents `cur` (A): the flexible coil's pairs here, those among the
+/// rigid coils from [`RigidSystem::magnetic_energy_with`] (the quadrature of their forces).
 pub fn mutual_energy(
     flex: &Polyline,
     i_flex: f64,
+    cur: &[f64],
     order: usize,
     sys: &RigidSystem,
     st: &RigidState,
 ) -> crate::error::Result<f64> {
     let poses = sys.poses(st);
-    let mut e = -sys.magnetic_energy(&poses);
-    for (k, b) in sys.bodies.iter().enumerate() {
-        let p = Polyline::new_named(sys.nodes(k, &poses[k]), &b.name)?;
-        e += i_flex * b.current_eff_a * mutual_inductance_with(flex, &p, order, &sys.summation);
+    let m = mutual_inductances(flex, order, sys, st)?;
+    let mut e = -sys.magnetic_energy_with(&poses, cur);
+    for (m, c) in m.iter().zip(cur) {
+        e += i_flex * c * m;
     }
     Ok(e)
 }

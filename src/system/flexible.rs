@@ -204,14 +204,15 @@ impl ExpandModel {
 
     /// The flexible coil's force (N) with the rigid coils' contributions, and each rigid coil's
     /// force (N) and moment about its reference point (N m), for flexible nodes `x` at effective
-    /// current `i_eff` and rigid coil state `rs`; `f` the flexible coil's own and external
-    /// force.
+    /// current `i_eff` and rigid coil state `rs`, the rigid coils' currents those of time `t`
+    /// (s); `f` the flexible coil's own and external force.
     pub(crate) fn with_bodies(
         &self,
         x: &[Vec3],
         i_eff: f64,
         rs: &crate::system::rigid::RigidState,
         mut f: Vec<Vec3>,
+        t: f64,
     ) -> Result<(Vec<Vec3>, Vec<Wrench>)> {
         if self.rigid.bodies.is_empty() {
             return Ok((f, Vec::new()));
@@ -220,6 +221,7 @@ impl ExpandModel {
         let fb = crate::system::coupling::interactions(
             &coil,
             i_eff,
+            &self.rigid.currents(rs, t),
             self.magnetic.order,
             &self.rigid,
             rs,
@@ -228,18 +230,86 @@ impl ExpandModel {
         Ok((f, fb))
     }
 
-    /// Mutual magnetic energy of all coil pairs (J) at flexible nodes `x` and current `i_eff`.
+    /// Mutual magnetic energy of all coil pairs (J) at flexible nodes `x` and current `i_eff`,
+    /// the rigid coils at their currents of time `t` (s).
     pub(crate) fn mutual_energy(
         &self,
         x: &[Vec3],
         i_eff: f64,
         rs: &crate::system::rigid::RigidState,
+        t: f64,
     ) -> Result<f64> {
         if self.rigid.bodies.is_empty() {
             return Ok(0.0);
         }
         let coil = crate::geometry::Polyline::new(x.to_vec())?;
-        crate::system::coupling::mutual_energy(&coil, i_eff, self.magnetic.order, &self.rigid, rs)
+        crate::system::coupling::mutual_energy(
+            &coil,
+            i_eff,
+            &self.rigid.currents(rs, t),
+            self.magnetic.order,
+            &self.rigid,
+            rs,
+        )
+    }
+
+    /// Whether any current is prescribed in time: the flexible coil's
+    /// [`ExpandModel::profile`] or a rigid coil's (`self.rigid.drive`).
+    pub fn varying(&self) -> bool {
+        self.profile.is_some() || !self.rigid.drive.is_constant()
+    }
+
+    /// The flexible coil's effective current (A) at time `t` (s) under the constant-current
+    /// law: its profile's, or `magnetic.current_a`.
+    pub(crate) fn supply_current(&self, t: f64) -> f64 {
+        self.profile
+            .as_ref()
+            .map_or(self.magnetic.current_a, |p| p.at(t))
+    }
+
+    /// The first breakpoint of any prescribed current after `t` (s).
+    pub fn next_break(&self, t: f64) -> Option<f64> {
+        let own = self.profile.as_ref().and_then(|p| p.next_break(t));
+        match (own, self.rigid.drive.next_break(t, None)) {
+            (Some(a), Some(b)) => Some(a.min(b)),
+            (a, b) => a.or(b),
+        }
+    }
+
+    /// The time (s) after which every prescribed current is constant; none without one.
+    pub fn profiles_end(&self) -> Option<f64> {
+        let own = self.profile.as_ref().and_then(|p| p.end());
+        match (own, self.rigid.drive.profiles_end()) {
+            (Some(a), Some(b)) => Some(a.max(b)),
+            (a, b) => a.or(b),
+        }
+    }
+
+    /// The supplies' share of the mechanical energy over a step from `s0` to `s1` (J) with
+    /// prescribed currents, `S = ∫ ∂U/∂t dt` of the potential
+    /// `U = −½ L I_f² − Σ_k I_f I_k M_fk − Σ_{k<l} I_k I_l M_kl` (the flexible coil `f`, the rigid
+    /// coils `k`, `l`), by the trapezoidal rule in the inductances:
+    /// `S ≈ −¼ (L₀ + L₁)(I_f1² − I_f0²) − Σ_k ½ (M_fk,0 + M_fk,1)(I_f1 I_k1 − I_f0 I_k0)` plus the
+    /// rigid pairs' [`crate::system::rigid::RigidSystem::supply_step`]. Zero at constant
+    /// currents.
+    pub fn supply_step(&self, s0: &State, s1: &State) -> Result<f64> {
+        let (i0, i1) = (s0.current, s1.current);
+        let mut s = -0.25 * (s0.inductance + s1.inductance) * (i1 * i1 - i0 * i0);
+        if self.rigid.bodies.is_empty() {
+            return Ok(s);
+        }
+        let rig = &self.rigid;
+        let order = self.magnetic.order;
+        let m = |st: &State| {
+            let coil = crate::geometry::Polyline::new(to_v(&st.x))?;
+            crate::system::coupling::mutual_inductances(&coil, order, rig, &st.rigid)
+        };
+        let (m0, m1) = (m(s0)?, m(s1)?);
+        let (c0, c1) = (rig.currents(&s0.rigid, s0.t), rig.currents(&s1.rigid, s1.t));
+        for k in 0..m0.len() {
+            s -= 0.5 * (m0[k] + m1[k]) * (i1 * c1[k] - i0 * c0[k]);
+        }
+        Ok(s + rig.supply_step(&s0.rigid, &s1.rigid))
     }
 
     /// The effective current (A) at time `t` (s) for positions with inductance `l` (H): the
@@ -260,10 +330,7 @@ impl ExpandModel {
     ) -> Result<State> {
         let n = x.len();
         let l = self.inductance(x)?;
-        let i0 = self
-            .profile
-            .as_ref()
-            .map_or(self.magnetic.current_a, |p| p.at(0.0));
+        let i0 = self.supply_current(0.0);
         if !self.rigid.bodies.is_empty() && self.mode == CurrentMode::Persistent {
             return Err(HoopError::param(
                 "current_mode",
@@ -272,7 +339,7 @@ impl ExpandModel {
             ));
         }
         let b0 = rigid0.clone();
-        let mutual = self.mutual_energy(x, i0, &b0)?;
+        let mutual = self.mutual_energy(x, i0, &b0, 0.0)?;
         Ok(State {
             t: 0.0,
             x: to_a(x),
@@ -299,7 +366,7 @@ impl ExpandModel {
             if !self.consistent() {
                 st.inductance = self.inductance(&to_v(&st.x))?;
             }
-            st.mutual = self.mutual_energy(&to_v(&st.x), st.current, &st.rigid)?;
+            st.mutual = self.mutual_energy(&to_v(&st.x), st.current, &st.rigid, st.t)?;
         }
         Ok(())
     }
