@@ -112,8 +112,27 @@ pub fn rigid_residual<const K: usize>(p: &[Vec3; K], u: &[Vec3; K]) -> [Vec3; K]
     if !(tr > 0.0 && det > 1e-9 * tr * tr * tr) {
         return rigid_residual_basis(p, u);
     }
-    let om = j.try_inverse().map_or(Vec3::zeros(), |ji| ji * tau);
-    std::array::from_fn(|k| u[k] - vm - om.cross(&(p[k] - c)))
+    let Some(ji) = j.try_inverse() else {
+        return rigid_residual_basis(p, u);
+    };
+    let om = ji * tau;
+    let mut res: [Vec3; K] = std::array::from_fn(|k| u[k] - vm - om.cross(&(p[k] - c)));
+    // one step of iterative refinement: the normal equations square the fit's condition
+    // number, so ω carries an error ~1e-16 cond(J) (1e-8 of |u| near the threshold), which
+    // for a nearly rigid motion exceeds the residual itself and made `u·(u − P u)` negative
+    // (the bending viscosity creating energy); the residual's own torque and mean
+    // correct it to round-off
+    let vr = res.iter().sum::<Vec3>() / K as f64;
+    let tr: Vec3 = p
+        .iter()
+        .zip(&res)
+        .map(|(pk, rk)| (pk - c).cross(&(rk - vr)))
+        .sum();
+    let dom = ji * tr;
+    for (rk, pk) in res.iter_mut().zip(p) {
+        *rk -= vr + dom.cross(&(pk - c));
+    }
+    res
 }
 
 /// `u − P u` with `P` built from the orthonormal rigid basis of the points `p`: the same
@@ -307,5 +326,46 @@ pub(crate) mod tests {
             q >= 0.0 && (q - rr).abs() <= 1e-9 * scale * scale,
             "{q} {rr}"
         );
+    }
+
+    #[test]
+    fn a_nearly_rigid_motion_of_a_nearly_straight_quintuple_dissipates() {
+        // a 0.1 m run of five points 2.5e-5 m off its line (det J / (tr J)³ ≈ 2e-8, above the
+        // basis threshold), moving rigidly at 3 m/s and 30 rad/s plus a 1e-6 m/s deformation:
+        // without refinement the fit's ω erred by ~1e-8 of |u|, which gave u·(u − Pu) ≈
+        // −4.6e-9 |u|² where |u − Pu|² ≈ 1e-12 (the bending viscosity creating energy in the
+        // half fold, step rejected at every length down to 1e-14 s)
+        let p: [Vec3; 5] = std::array::from_fn(|k| {
+            let s = 0.025 * k as f64;
+            let off = [0.3, -0.7, 0.9, -0.2, 0.5][k] * 2.5e-5;
+            Vec3::new(0.2 + 0.8 * s, -0.1 + 0.6 * s, 0.0) + Vec3::new(-0.6, 0.8, 0.0) * off
+        });
+        let (v, w) = (Vec3::new(1.0, -2.0, 1.5), Vec3::new(-10.0, 25.0, 12.0));
+        let d = [
+            [0.4, -0.9, 0.1],
+            [-0.3, 0.2, 0.8],
+            [0.9, 0.5, -0.6],
+            [-0.7, -0.1, 0.3],
+            [0.2, 0.6, -0.4],
+        ];
+        let u: [Vec3; 5] = std::array::from_fn(|k| v + w.cross(&p[k]) + Vec3::from(d[k]) * 1e-6);
+        let r = rigid_residual(&p, &u);
+        let rb = rigid_residual_basis(&p, &u);
+        let nu: f64 = u.iter().map(|x| x.norm_squared()).sum::<f64>().sqrt();
+        let q: f64 = (0..5).map(|k| u[k].dot(&r[k])).sum();
+        let rr: f64 = (0..5).map(|k| r[k].norm_squared()).sum();
+        // round-off of u·r: ~1e-16 |u| |r|
+        assert!(
+            q >= 0.0 && (q - rr).abs() <= 1e-13 * nu * rr.sqrt(),
+            "{q:e} vs {rr:e}"
+        );
+        for k in 0..5 {
+            assert!(
+                (r[k] - rb[k]).norm() <= 1e-13 * nu,
+                "{k}: {} vs {}",
+                r[k],
+                rb[k]
+            );
+        }
     }
 }
