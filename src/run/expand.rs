@@ -240,6 +240,29 @@ pub struct ExpandBooks {
     /// The effective current at the start (A).
     #[serde(default)]
     pub current0_a: f64,
+    /// The first times (s) the enclosed area reached [`OPENING_FRACTIONS`] of the circle's
+    /// ([`opening_fraction`]), between accepted steps by linear interpolation.
+    #[serde(default)]
+    pub opening_s: [Option<f64>; 2],
+}
+
+/// The fractions of the circle's area whose first crossings are the opening times
+/// (`opening_time_90_s`, `opening_time_99_s`).
+pub const OPENING_FRACTIONS: [f64; 2] = [0.90, 0.99];
+
+/// The flexible coil's enclosed area `|½ Σ (x_i − c) × (x_{i+1} − c)|` (m², `c` the mean node)
+/// over the area `π R²` of the circle of its length, `R = L/2π` (the deployed shape; the regular
+/// N-gon of that perimeter encloses `1 − π²/3N²` of it).
+pub fn opening_fraction(x: &[[f64; 3]], radius_m: f64) -> f64 {
+    let n = x.len();
+    if n < 3 || radius_m <= 0.0 {
+        return 0.0;
+    }
+    let c = x.iter().map(|p| Vec3::from(*p)).sum::<Vec3>() / n as f64;
+    let a: Vec3 = (0..n)
+        .map(|i| (Vec3::from(x[i]) - c).cross(&(Vec3::from(x[(i + 1) % n]) - c)))
+        .sum();
+    0.5 * a.norm() / (std::f64::consts::PI * radius_m * radius_m)
 }
 
 /// The final shape in an Expand summary.
@@ -321,6 +344,11 @@ pub struct ExpandSummary {
     pub deployment_time_s: Option<f64>,
     /// The seed's rule read literally: the last time the criterion failed (s), when steady.
     pub deployment_time_last_exceedance_s: Option<f64>,
+    /// The first time the enclosed area reached 90% of the circle's `π R²` (s), a measure of
+    /// the opening that the damping of the ring-down does not set; none if it never did.
+    pub opening_time_90_s: Option<f64>,
+    /// The same at 99% (s).
+    pub opening_time_99_s: Option<f64>,
     /// Time at the end (s).
     pub t_end_s: f64,
     /// Accepted steps.
@@ -453,7 +481,14 @@ impl Simulation for ExpandRun<'_> {
             peak_stress: 0.0,
             supply_mech_j: 0.0,
             current0_a: st.current,
+            opening_s: [None; 2],
         };
+        let a0 = opening_fraction(&st.x, m.radius);
+        for (t, f) in books.opening_s.iter_mut().zip(OPENING_FRACTIONS) {
+            if a0 >= f {
+                *t = Some(0.0);
+            }
+        }
         let (total, mech, _) = self.totals(&st, &books, contact);
         books.energy0_j = total;
         books.energy0_mech_j = mech;
@@ -503,10 +538,21 @@ impl Simulation for ExpandRun<'_> {
 
     fn after_step(
         &self,
-        _prev: &State,
+        prev: &State,
         st: &State,
         books: &mut ExpandBooks,
     ) -> std::result::Result<(), String> {
+        if books.opening_s.iter().any(|t| t.is_none()) {
+            let r = self.prob.model.radius;
+            let (a0, a1) = (opening_fraction(&prev.x, r), opening_fraction(&st.x, r));
+            for (t, f) in books.opening_s.iter_mut().zip(OPENING_FRACTIONS) {
+                if t.is_none() && a1 >= f {
+                    // the crossing between the two steps, or the step's start if already past
+                    let w = if a0 < f { (f - a0) / (a1 - a0) } else { 0.0 };
+                    *t = Some(prev.t + w * (st.t - prev.t));
+                }
+            }
+        }
         let speed = self.steady_speed(st);
         books
             .steady
@@ -644,6 +690,8 @@ impl Simulation for ExpandRun<'_> {
             steady,
             deployment_time_s: steady.then(|| books.steady.deployment_time()),
             deployment_time_last_exceedance_s: steady.then_some(books.steady.last_unsteady),
+            opening_time_90_s: books.opening_s[0],
+            opening_time_99_s: books.opening_s[1],
             t_end_s: st.t,
             steps: books.steps,
             rejected_steps: books.rejected,

@@ -50,7 +50,7 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::Mutex;
 
 /// The metric columns of `results.csv`, after `run` and the axis columns.
-pub const METRIC_COLUMNS: [&str; 15] = [
+pub const METRIC_COLUMNS: [&str; 17] = [
     "status",
     "steady",
     "deployment_time_s",
@@ -67,6 +67,8 @@ pub const METRIC_COLUMNS: [&str; 15] = [
     "tension_max_n",
     "peak_curvature_per_m",
     "min_clearance_m",
+    "opening_time_90_s",
+    "opening_time_99_s",
 ];
 
 /// The metrics written as `<metric>.npy` grids by complete product sweeps of the rigid modes.
@@ -851,6 +853,8 @@ fn row(index: usize, values: &[f64], m: &RigidSummary) -> String {
             e(),
             e(),
             e(),
+            e(),
+            e(),
         ],
     )
 }
@@ -878,6 +882,8 @@ fn expand_row(index: usize, values: &[f64], sum: &ExpandSummary) -> String {
             num(f.tension_max_n),
             num(sum.peak_curvature_per_m),
             opt(sum.min_clearance_m),
+            opt(sum.opening_time_90_s),
+            opt(sum.opening_time_99_s),
         ],
     )
 }
