@@ -3,7 +3,6 @@ arrays' shapes and dtypes, errors, interruption."""
 
 import json
 import math
-import os
 import signal
 import subprocess
 import time
@@ -279,7 +278,9 @@ def test_ctrl_c_keeps_the_frames(tmp_path):
     def ctrl_c(t, t_end):
         if not sent:
             sent.append(t)
-            os.kill(os.getpid(), signal.SIGINT)
+            # to this thread (a process-directed os.kill may land on any thread of the process;
+            # once, in CI after the Dask test had started its threads, it was never seen)
+            signal.raise_signal(signal.SIGINT)
 
     # 512 nodes a coil, a run of about a second: the signal lands before it ends on a fast,
     # idle machine too (64 nodes finished in about 10 ms, before the first signal check)
