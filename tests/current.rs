@@ -391,13 +391,13 @@ fn bad_profiles_and_controller_settings_are_refused_naming_the_key() {
         assert_eq!(code, 2, "{sets:?}: {err}");
         assert!(err.contains(needle), "{sets:?}: {err}");
     }
-    // a controller in Expand is refused (Expand takes the profile of its flexible coil)
+    // in Expand too (the seed law without a rate limit or target)
     let (code, _, err) = hoop(
         &["run", "--set", "controller.law=seed", "--out", "e"],
         d.path(),
     );
     assert_eq!(code, 2, "{err}");
-    assert!(err.contains("`controller`"), "{err}");
+    assert!(err.contains("`controller.rate_limit`"), "{err}");
 }
 
 #[test]
@@ -667,24 +667,29 @@ fn a_moving_mixed_system_under_profiles_closes_its_balance_at_second_order() {
     assert!(both < 1e-4, "{both:.3e}");
 }
 
-#[test]
-fn a_ramped_expand_run_resumes_as_the_uninterrupted_one() {
+/// A 48-node half fold with `sets`, interrupted at `cut_s` and resumed, ends on the same last
+/// row of timeseries.csv as the uninterrupted run.
+fn expand_resumes_as_uninterrupted(sets: &[&str], cut_s: f64) {
     let text = Scenario::default().to_toml().unwrap();
     let sets: Vec<String> = [
         "coil.shape=half_fold",
         "coil.nodes=48",
-        "coil.current_ramp_s=0.37",
-        "solver.t_end=0.8",
         "solver.output_every=0.05",
     ]
     .iter()
+    .chain(sets)
     .map(|s| s.to_string())
     .collect();
     let s = Scenario::from_toml_with(&text, Path::new("<t>"), &sets).unwrap();
     let (full, _) = common::run_full(&s);
-    let part = common::run_interrupted(&s, 0.21);
+    let part = common::run_interrupted(&s, cut_s);
     common::resume(part.path());
     common::same_last_row(full.path(), part.path(), "timeseries.csv");
+}
+
+#[test]
+fn a_ramped_expand_run_resumes_as_the_uninterrupted_one() {
+    expand_resumes_as_uninterrupted(&["coil.current_ramp_s=0.37", "solver.t_end=0.8"], 0.21);
 }
 
 #[test]
@@ -701,4 +706,158 @@ fn no_deployment_before_the_profile_ends() {
     );
     let t = p.deployment_time_s.expect("steady");
     assert!(t >= 250.0, "{t}");
+}
+
+/// The half fold at 64 nodes with overrides: summary and timeseries.
+fn half_fold(sets: &[&str]) -> (hoop::run::expand::ExpandSummary, Memory) {
+    let mut v = vec!["coil.shape=half_fold", "coil.nodes=64"];
+    v.extend_from_slice(sets);
+    let (s, m, _) = expand(&v);
+    (s, m)
+}
+
+#[test]
+fn the_seed_brake_opens_the_half_fold_gentler_and_sooner() {
+    // issue 20 on Expand: the current is switched off (brake 0) while the area opens faster than
+    // the circle's per second, sampled at 200 Hz; the opening's kinetic energy, which the damping
+    // must take, is what the brake withholds
+    let (c, mc) = half_fold(&[]);
+    let (b, mb) = half_fold(&[
+        "controller.law=seed",
+        "controller.rate_limit=1",
+        "controller.sample_rate_hz=200",
+    ]);
+    let vmax = |m: &Memory| column(m, "max_speed_m_s").fold(0.0, f64::max);
+    let (vc, vb) = (vmax(&mc), vmax(&mb));
+    eprintln!(
+        "constant: {vc} m/s, {} Pa, deployed {:?} s, dissipated {} J, balance {:.2e}; \
+         brake: {vb} m/s, {} Pa, deployed {:?} s, dissipated {} J, balance {:.2e}",
+        c.peak_stress_pa,
+        c.deployment_time_s,
+        c.final_state.dissipated_j,
+        c.energy_balance_error_rel,
+        b.peak_stress_pa,
+        b.deployment_time_s,
+        b.final_state.dissipated_j,
+        b.energy_balance_error_rel
+    );
+    assert_eq!(b.controller, Some("seed"));
+    assert!(vb < 0.75 * vc, "{vb} vs {vc} m/s");
+    assert!(b.peak_stress_pa < 0.75 * c.peak_stress_pa);
+    assert!(b.deployment_time_s.unwrap() < c.deployment_time_s.unwrap());
+    assert!(b.final_state.circularity > 0.99);
+    // the supply's jumps booked: the balance as the integrator's order allows
+    assert!(
+        b.energy_balance_error_rel < 1e-3,
+        "{}",
+        b.energy_balance_error_rel
+    );
+    // the current is the nominal 90 × 100 A or off
+    let cur: Vec<f64> = column(&mb, "current_a").collect();
+    assert!(cur.iter().all(|&i| i == 9000.0 || i == 0.0), "{cur:?}");
+    assert!(cur.contains(&0.0));
+}
+
+#[test]
+fn the_expand_pd_controller_keeps_its_current_and_slew_limits() {
+    // PD on the opening towards the circle: more current while it lags, less while it opens
+    // fast, within 120 A per turn and 2000 A/s per turn (× 90 turns)
+    let (s, m) = half_fold(&[
+        "controller.law=pd",
+        "controller.target=1.0",
+        "controller.kp=20",
+        "controller.kd=30",
+        "controller.max_current=120",
+        "controller.max_slew=2000",
+        "controller.sample_rate_hz=100",
+        "solver.t_end=2",
+        "solver.steady_hold=1e9",
+        "solver.output_every=0.01",
+    ]);
+    assert_eq!(s.controller, Some("pd"));
+    let t: Vec<f64> = column(&m, "t").collect();
+    let cur: Vec<f64> = column(&m, "current_a").collect();
+    let top = cur.iter().fold(0.0_f64, |a, b| a.max(b.abs()));
+    assert!(top <= 90.0 * 120.0 * (1.0 + 1e-12), "{top}");
+    assert!(top > 9000.0, "never above the nominal current: {top}");
+    for k in 1..t.len() {
+        let rate = (cur[k] - cur[k - 1]).abs() / (t[k] - t[k - 1]);
+        assert!(
+            rate <= 90.0 * 2000.0 * (1.0 + 1e-9),
+            "{rate} A/s at {} s",
+            t[k]
+        );
+    }
+    assert!(
+        s.energy_balance_error_rel < 1e-3,
+        "{}",
+        s.energy_balance_error_rel
+    );
+}
+
+#[test]
+fn a_controlled_expand_run_resumes_as_the_uninterrupted_one() {
+    expand_resumes_as_uninterrupted(
+        &[
+            "controller.law=seed",
+            "controller.rate_limit=1",
+            "controller.sample_rate_hz=200",
+            "solver.t_end=0.6",
+        ],
+        0.23,
+    );
+}
+
+#[test]
+fn expand_controller_settings_are_refused_naming_the_key() {
+    let d = tempfile::tempdir().unwrap();
+    for (sets, needle) in [
+        (
+            vec![
+                "controller.law=seed",
+                "controller.rate_limit=1",
+                "controller.coil=1",
+            ],
+            "controller.coil",
+        ),
+        (
+            vec![
+                "controller.law=seed",
+                "controller.rate_limit=1",
+                "coil.current_ramp_s=1",
+            ],
+            "coil[0].current_ramp_s",
+        ),
+        (
+            vec![
+                "controller.law=seed",
+                "controller.rate_limit=1",
+                "current_mode=persistent",
+            ],
+            "controller.law",
+        ),
+        (
+            vec!["controller.law=pd", "controller.kp=1"],
+            "controller.target",
+        ),
+    ] {
+        let mut args = vec!["run"];
+        for s in &sets {
+            args.extend(["--set", s]);
+        }
+        args.extend(["--out", "o", "--force"]);
+        let (code, _, err) = hoop(&args, d.path());
+        assert_eq!(code, 2, "{sets:?}: {err}");
+        assert!(err.contains(needle), "{sets:?}: {err}");
+    }
+    // with a rigid coil beside the flexible one
+    std::fs::write(
+        d.path().join("m.toml"),
+        "[[coil]]\nshape = \"half_fold\"\nnodes = 32\n[[coil]]\ncenter = [0.0, 0.0, 3.0]\n\
+         motion = \"fixed\"\n[controller]\nlaw = \"seed\"\nrate_limit = 1.0\n",
+    )
+    .unwrap();
+    let (code, _, err) = hoop(&["run", "m.toml", "--out", "m"], d.path());
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("controller.law"), "{err}");
 }

@@ -175,13 +175,14 @@ impl ExpandModel {
     /// breakpoint and returns the supply's share of the mechanical energy,
     /// `S = ∫ ∂U/∂t dt ≈ −½ (L₀ + L₁)/2 (I₁² − I₀²)` of the potential `U = −½ L(x) I(t)²`.
     pub fn step(&self, st: &mut State, ws: &mut Workspace) -> Result<StepStats> {
+        let jump_j = self.sample_controller(st);
         let tol = self.tolerance * self.radius;
         let rig = &self.rigid;
         let s0 = &st.rigid;
         let proposed = st.dt.min(self.dt_max);
         let eps = crate::system::drive::time_eps;
         let brk = self
-            .next_break(st.t)
+            .next_break(st.t, st.hold.as_ref())
             .filter(|&b| st.t + proposed - b > 1e3 * eps(b));
         let done = controlled_step(
             st.t,
@@ -229,7 +230,7 @@ impl ExpandModel {
             new.dt = new.dt.min(new.dt_cap);
         }
         let supply_j = if self.varying() {
-            self.supply_step(st, &new)?
+            jump_j + self.supply_step(st, &new)?
         } else {
             0.0
         };
@@ -250,6 +251,24 @@ impl ExpandModel {
             rejected: done.rejected,
             event: done.event,
         })
+    }
+
+    /// The controller's samples due at `st.t` (one, unless steps were missed): it measures the
+    /// opening ([`ExpandModel::opening_measure`]) and sets its hold; where the current jumps (no
+    /// slew limit) the state takes the new current, and the jump's supply share
+    /// `U(x, t⁺) − U(x, t⁻) = −½ L (I⁺² − I⁻²)` (J) is returned.
+    fn sample_controller(&self, st: &mut State) -> f64 {
+        let Some(c) = &self.controller else {
+            return 0.0;
+        };
+        let measure = self.opening_measure(&st.x, &st.v);
+        if !c.sample_due(&mut st.hold, st.t, || measure) {
+            return 0.0;
+        }
+        let (before, after) = (st.current, self.supply_current(st.hold.as_ref(), st.t));
+        st.current = after;
+        st.flux = st.inductance * after;
+        -0.5 * st.inductance * (after * after - before * before)
     }
 
     /// The Newton matrix of the implicit stage (into `t`),
@@ -745,16 +764,12 @@ impl ExpandModel {
         // computed afresh each step)
         let t_mid = st.t + 0.5 * h;
         let (f0, fb0) = if self.varying() && !self.rigid.bodies.is_empty() {
-            let i = self.supply_current(t_mid);
+            let i = self.supply_current(st.hold.as_ref(), t_mid);
             let f = self.magnetic_force(x0, i).map_err(fatal)?;
             self.with_bodies(x0, i, &st.rigid, f, t_mid)
                 .map_err(fatal)?
         } else {
-            let i_cache = if self.profile.is_some() {
-                1.0
-            } else {
-                st.current
-            };
+            let i_cache = if self.own_varying() { 1.0 } else { st.current };
             let (f0, fb0) = match (&ws.f_cons, &ws.b_cons) {
                 (Some(f), Some(b)) if b.len() == self.rigid.bodies.len() => (f.clone(), b.clone()),
                 _ => {
@@ -763,12 +778,11 @@ impl ExpandModel {
                         .map_err(fatal)?
                 }
             };
-            let f0 = match &self.profile {
-                Some(p) => {
-                    let s = p.at(t_mid).powi(2);
-                    f0.iter().map(|f| f * s).collect()
-                }
-                None => f0,
+            let f0 = if self.own_varying() {
+                let s = self.supply_current(st.hold.as_ref(), t_mid).powi(2);
+                f0.iter().map(|f| f * s).collect()
+            } else {
+                f0
             };
             (f0, fb0)
         };
@@ -994,20 +1008,21 @@ impl ExpandModel {
         let (l1, i1, f1, f1_cache) = if self.varying() {
             // the force per unit I² at x₁, the kick at the midpoint time's currents
             let (l1, g1) = self.unit_magnetics(x1).map_err(fatal)?;
-            let s = self.supply_current(t_mid).powi(2);
+            let hold = st.hold.as_ref();
+            let s = self.supply_current(hold, t_mid).powi(2);
             let f1 = g1.iter().map(|g| g * s).collect();
-            (l1, self.supply_current(st.t + h), f1, g1)
+            (l1, self.supply_current(hold, st.t + h), f1, g1)
         } else {
             let (l1, i1, f1) = self.magnetics_at(x1, st, st.t + h).map_err(fatal)?;
             (l1, i1, f1, Vec::new())
         };
         let (f1, fb1) = if self.varying() {
-            let i = self.supply_current(t_mid);
+            let i = self.supply_current(st.hold.as_ref(), t_mid);
             self.with_bodies(x1, i, &bs, f1, t_mid).map_err(fatal)?
         } else {
             self.with_bodies(x1, i1, &bs, f1, st.t + h).map_err(fatal)?
         };
-        let f1_cache = if self.profile.is_some() {
+        let f1_cache = if self.own_varying() {
             f1_cache
         } else {
             f1.clone()

@@ -310,25 +310,20 @@ impl RigidSystem {
         let Some(c) = &self.drive.controller else {
             return 0.0;
         };
-        let mut supply = 0.0;
-        while let Some(h) = st.hold {
-            let ts = c.sample_time(h.samples);
-            if st.t < ts - crate::system::drive::time_eps(ts) {
-                break;
-            }
-            let before = self.currents(st, st.t);
-            let (x, rate) = self.measure(st, c.measure);
-            let i_now = c.current(&h, st.t);
-            st.hold = Some(c.sample(Some(&h), st.t, i_now, x, rate));
-            let after = self.currents(st, st.t);
-            if before != after {
-                let poses = self.poses(st);
-                supply += self.magnetic_energy_with(&poses, &after)
-                    - self.magnetic_energy_with(&poses, &before);
-                st.accel = self.accelerations(st, &st.taut, Some(&st.seed_signs));
-            }
+        let before = self.currents(st, st.t);
+        let measure = self.measure(st, c.measure);
+        let mut hold = st.hold;
+        if !c.sample_due(&mut hold, st.t, || measure) {
+            return 0.0;
         }
-        supply
+        st.hold = hold;
+        let after = self.currents(st, st.t);
+        if before == after {
+            return 0.0;
+        }
+        let poses = self.poses(st);
+        st.accel = self.accelerations(st, &st.taut, Some(&st.seed_signs));
+        self.magnetic_energy_with(&poses, &after) - self.magnetic_energy_with(&poses, &before)
     }
 
     /// After an accepted step: the tether modes at an event, the seed damping's signs, and the

@@ -388,6 +388,9 @@ pub struct ExpandSummary {
     pub peak_stress_pa: f64,
     /// Effective current at the end (A).
     pub current_final_a: f64,
+    /// The `[controller]`'s law (`seed`, `pd`), if any.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub controller: Option<&'static str>,
     /// The tape's limits.
     pub hts_limits: HtsLimits,
     /// The rigid coils of a mixed system at the end (their histories are in bodies.csv).
@@ -721,6 +724,10 @@ impl Simulation for ExpandRun<'_> {
             peak_curvature_per_m: books.peak_curvature,
             peak_stress_pa: books.peak_stress,
             current_final_a: st.current,
+            controller: m.controller.as_ref().map(|c| match c.law {
+                crate::system::drive::ControlLaw::Seed { .. } => "seed",
+                crate::system::drive::ControlLaw::Pd { .. } => "pd",
+            }),
             hts_limits: HtsLimits {
                 min_bend_diameter_m: HTS_MIN_BEND_DIAMETER_M,
                 curvature_limit_per_m: curvature_limit,
@@ -793,9 +800,10 @@ pub fn diagnostics(run: &ExpandRun<'_>, st: &State, books: &ExpandBooks) -> Diag
         (CurrentMode::Persistent, _) => st.flux * st.flux / (2.0 * l0) - magnetic,
     };
     // the magnetic energy scale: at the start, or ½ L₀ I² at a prescribed current's peak
-    let e_mag0 = match &m.profile {
-        Some(p) => 0.5 * l0 * p.peak() * p.peak(),
-        None => 0.5 * st.flux * st.flux / l0,
+    let e_mag0 = match (&m.profile, &m.controller) {
+        (Some(p), _) => 0.5 * l0 * p.peak() * p.peak(),
+        (None, Some(c)) => 0.5 * l0 * c.max_current_a * c.max_current_a,
+        (None, None) => 0.5 * st.flux * st.flux / l0,
     };
     // the scale of the balance: the largest energy involved, never zero while anything moved
     // (a coil with little or no current is a mechanical problem; issue 17)

@@ -378,13 +378,41 @@ pub fn build_expand(scen: &Scenario, path: &Path) -> Result<ExpandProblem> {
     }
     let solver = scen.solver.resolve(Mode::Expand, path)?;
     let summation = scen.summation(path)?;
-    if scen.controller.is_some() {
-        return Err(Keys::new(path, "").err(
-            "controller",
-            "a controller acts on the rigid modes (separate, unfold, free); Expand takes \
-             `current_profile` or `current_ramp_s` on its flexible coil",
-        ));
-    }
+    let controller = match &scen.controller {
+        None => None,
+        Some(spec) => {
+            let k = Keys::new(path, "controller");
+            if scen.coil.len() > 1 {
+                return Err(k.err(
+                    "law",
+                    "in mode = \"expand\" a controller sets the flexible coil's current alone \
+                     (no rigid coils beside it); prescribe their currents with \
+                     `current_profile` instead",
+                ));
+            }
+            if scen.current_mode == crate::magnetics::laws::CurrentMode::Persistent {
+                return Err(k.err(
+                    "law",
+                    "a controller sets the current: it needs current_mode = \"constant\"",
+                ));
+            }
+            if scen.coil[0].current_profile.is_some() || scen.coil[0].current_ramp_s.is_some() {
+                let which = if scen.coil[0].current_ramp_s.is_some() {
+                    "current_ramp_s"
+                } else {
+                    "current_profile"
+                };
+                return Err(Keys::new(path, "coil[0]").err(
+                    which,
+                    "this coil's current is set by the [controller]; remove the profile",
+                ));
+            }
+            Some(
+                build_controller(scen, spec, scen.coil.len(), &solver, path)?
+                    .scaled(scen.coil[0].turns),
+            )
+        }
+    };
     let mut profile = None;
     for (i, c) in scen.coil.iter().enumerate() {
         let Some(p) = current_profile(c, i, path)? else {
@@ -517,7 +545,11 @@ pub fn build_expand(scen: &Scenario, path: &Path) -> Result<ExpandProblem> {
     magnetic.exclusion = c.exclusion;
     magnetic.order = c.quadrature;
     // a prescribed current's peak sets the barrier's scale
-    let i = profile.as_ref().map_or(c.current_eff_a, |p| p.peak());
+    let i = match (&profile, &controller) {
+        (Some(p), _) => p.peak(),
+        (None, Some(k)) => k.max_current_a,
+        (None, None) => c.current_eff_a,
+    };
     let model = ExpandModel {
         mech: Mechanics {
             rest,
@@ -545,6 +577,7 @@ pub fn build_expand(scen: &Scenario, path: &Path) -> Result<ExpandProblem> {
         summation,
         mode: scen.current_mode,
         profile,
+        controller,
         radius,
         tolerance: solver.tolerance,
         dt_max: solver.dt_max,
@@ -673,18 +706,21 @@ fn build_controller(
     let measure = match scen.mode {
         Mode::Separate | Mode::Free => Measure::Separation,
         Mode::Unfold => Measure::HingeAngle,
-        Mode::Expand => {
-            return Err(k.err(
-                "law",
-                "a controller acts on the rigid modes (separate, unfold, free); Expand takes \
-                 `current_profile` or `current_ramp_s`",
-            ))
-        }
+        Mode::Expand => Measure::Opening,
     };
     let Some(law) = spec.law else {
         return Err(k.err("law", "required: \"seed\" or \"pd\""));
     };
-    let coil = spec.coil.unwrap_or(1);
+    // the second coil of a rigid pair, Expand's flexible coil
+    let coil = spec
+        .coil
+        .unwrap_or(if measure == Measure::Opening { 0 } else { 1 });
+    if measure == Measure::Opening && coil != 0 {
+        return Err(k.err(
+            "coil",
+            "in mode = \"expand\" the controller sets the flexible coil's current (coil 0)",
+        ));
+    }
     if coil >= n_coils {
         return Err(k.err(
             "coil",
@@ -739,7 +775,13 @@ fn build_controller(
             }
             let overshoot_rate = spec.overshoot_rate.unwrap_or(0.0);
             k.non_negative("overshoot_rate", overshoot_rate)?;
-            let brake = spec.brake.unwrap_or(-1.0);
+            // a single coil's force goes as I²: reversing it pushes the same, so Expand
+            // switches the current off
+            let brake = spec.brake.unwrap_or(if measure == Measure::Opening {
+                0.0
+            } else {
+                -1.0
+            });
             if !(brake.is_finite() && (-1.0..1.0).contains(&brake)) {
                 return Err(k.err(
                     "brake",

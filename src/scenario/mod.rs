@@ -450,7 +450,8 @@ pub struct Scenario {
     pub tethers: Option<TetherSpec>,
     /// Hinged panels (`mode = "unfold"`); Table 5 values when absent.
     pub hinge: Option<HingeSpec>,
-    /// A feedback controller of one coil's current (rigid modes; issue 20).
+    /// A feedback controller of one coil's current (issue 20; in Expand the flexible coil's,
+    /// on its opening).
     pub controller: Option<ControllerSpec>,
 }
 
@@ -465,28 +466,31 @@ pub enum ControlLawName {
     Pd,
 }
 
-/// `[controller]`: a sampled feedback controller of one coil's current (rigid modes). It
-/// reads the separation of the first two coils (m, m/s; Separate, free) or the hinge angle
-/// (deg, deg/s; Unfold) every `1/sample_rate_hz` s, and the current follows its command
+/// `[controller]`: a sampled feedback controller of one coil's current. It reads the
+/// separation of the first two coils (m, m/s; Separate, free), the hinge angle (deg, deg/s;
+/// Unfold) or the flexible coil's opening, its enclosed area over `π R²` (1, 1/s; Expand, the
+/// flexible coil alone) every `1/sample_rate_hz` s, and the current follows its command
 /// between samples (zero-order hold: at `max_slew` towards it, or at once without one).
 #[derive(Debug, Clone, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ControllerSpec {
     /// `"seed"` or `"pd"` (required).
     pub law: Option<ControlLawName>,
-    /// The coil whose current it sets (index; default 1). Its `current` is the nominal one.
+    /// The coil whose current it sets (index; default 1, Expand 0). Its `current` is the
+    /// nominal one.
     pub coil: Option<usize>,
     /// Samples per second (Hz; default 10).
     pub sample_rate_hz: Option<f64>,
-    /// The target equilibrium (m, or deg in Unfold): required by `pd`; `seed` brakes any
-    /// outward motion past it.
+    /// The target equilibrium (m, deg in Unfold, the area fraction in Expand): required by
+    /// `pd`; `seed` brakes any outward motion past it.
     pub target: Option<f64>,
-    /// `seed`: the outward rate above which it brakes (m/s, or deg/s).
+    /// `seed`: the outward rate above which it brakes (m/s, deg/s, or 1/s in Expand).
     pub rate_limit: Option<f64>,
     /// `seed`: past `target`, the outward rate above which it brakes (m/s or deg/s; default 0).
     pub overshoot_rate: Option<f64>,
     /// `seed`: the current while braking as a fraction of `current` (−1 ≤ brake < 1;
-    /// default −1, reversed: an attractive force).
+    /// default −1, reversed: an attractive force; Expand 0, off: a single coil's force goes as
+    /// I²).
     pub brake: Option<f64>,
     /// `pd`: proportional gain (A per m, or per deg; default 0).
     pub kp: Option<f64>,

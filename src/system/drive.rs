@@ -7,8 +7,9 @@
 //!   ramp shorthand `I(t) = I_end s(t/T)` with the C¹ smoothstep `s(τ) = 3τ² − 2τ³` (τ ≤ 1,
 //!   `s = 1` after).
 //! - [`Controller`]: every `1/f_s` seconds it reads one measured quantity `x` and its rate `ẋ`
-//!   (the separation of the first two coils in m and m/s, or the Unfold hinge angle in degrees
-//!   and degrees/s: what hoop reports) and sets a command `I_cmd` for its coil ([`ControlLaw`]),
+//!   (the separation of the first two coils in m and m/s, the Unfold hinge angle in degrees
+//!   and degrees/s, or Expand's enclosed area as a fraction of the circle's and its rate in
+//!   1/s: what hoop reports) and sets a command `I_cmd` for its coil ([`ControlLaw`]),
 //!   limited to `|I_cmd| ≤ I_max`. Between samples the current is a prescribed function of
 //!   time ([`Hold`]): it moves from its value at the sample towards `I_cmd` at the slew limit
 //!   `Ṡ` (a linear ramp, then held), or jumps to it when there is no slew limit.
@@ -145,6 +146,9 @@ pub enum Measure {
     Separation,
     /// The angle between the Unfold panels (deg) and its rate (deg/s).
     HingeAngle,
+    /// Expand: the flexible coil's enclosed area over the circle's `π R²` (1 when open) and its
+    /// rate (1/s) ([`crate::run::expand::opening_fraction`]).
+    Opening,
 }
 
 impl Measure {
@@ -153,6 +157,7 @@ impl Measure {
         match self {
             Measure::Separation => "m",
             Measure::HingeAngle => "deg",
+            Measure::Opening => "of the circle's area",
         }
     }
 }
@@ -223,6 +228,19 @@ pub struct Hold {
 }
 
 impl Controller {
+    /// The same controller for `k` turns: its currents, slew limit and gains in effective
+    /// amperes `k I` (the seed law's brake is a fraction and stays).
+    pub fn scaled(mut self, k: f64) -> Controller {
+        self.nominal_a *= k;
+        self.max_current_a *= k;
+        self.max_slew_a_s = self.max_slew_a_s.map(|s| s * k);
+        if let ControlLaw::Pd { kp, kd, .. } = &mut self.law {
+            *kp *= k;
+            *kd *= k;
+        }
+        self
+    }
+
     /// The law's command (A per turn) for the measured `x` and rate `rate` (m, m/s or deg,
     /// deg/s), limited to `±max_current_a`.
     pub fn command(&self, x: f64, rate: f64) -> f64 {
@@ -270,6 +288,27 @@ impl Controller {
             },
             cmd,
         }
+    }
+
+    /// Take the samples due at `t` (s) (one, unless steps were missed) into `hold`, each with
+    /// the measurement `measure()` (`x`, `ẋ`); whether any was taken.
+    pub fn sample_due(
+        &self,
+        hold: &mut Option<Hold>,
+        t: f64,
+        mut measure: impl FnMut() -> (f64, f64),
+    ) -> bool {
+        let mut taken = false;
+        while let Some(h) = *hold {
+            let ts = self.sample_time(h.samples);
+            if t < ts - time_eps(ts) {
+                break;
+            }
+            let (x, rate) = measure();
+            *hold = Some(self.sample(Some(&h), t, self.current(&h, t), x, rate));
+            taken = true;
+        }
+        taken
     }
 
     /// The current per turn (A) at `t` (s) under `hold`: `i0 + sign(cmd − i0) min(Ṡ (t − t0),

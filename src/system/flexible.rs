@@ -32,6 +32,10 @@ pub struct ExpandModel {
     /// `current_ramp_s`, constant-current mode only; [`crate::system::drive`]); none:
     /// `magnetic.current_a` throughout.
     pub profile: Option<crate::system::drive::CurrentProfile>,
+    /// A feedback controller of the effective current `nI` on the opening (`[controller]`, the
+    /// flexible coil alone, constant-current mode; [`crate::system::drive::Controller`], its
+    /// currents, slew and gains here in effective amperes).
+    pub controller: Option<crate::system::drive::Controller>,
     /// Length scale `R = P / 2π` (m).
     pub radius: f64,
     /// Local error tolerance, relative to `R`.
@@ -83,6 +87,9 @@ pub struct State {
     /// `inductance`.
     #[serde(default)]
     pub mutual: f64,
+    /// The controller's hold since its last sample (none without a controller).
+    #[serde(default)]
+    pub hold: Option<crate::system::drive::Hold>,
 }
 
 impl State {
@@ -194,9 +201,10 @@ impl ExpandModel {
             let i = self.current_for(st, l, t);
             return Ok((l, i, self.finish_force(x, g, 0.5 * i * i)?));
         }
-        let l = match (self.mode, &self.profile) {
-            (CurrentMode::Constant, None) => st.inductance,
-            _ => self.inductance(x)?,
+        let l = if self.mode == CurrentMode::Constant && !self.own_varying() {
+            st.inductance
+        } else {
+            self.inductance(x)?
         };
         let i = self.current_for(st, l, t);
         Ok((l, i, self.magnetic_force(x, i)?))
@@ -256,20 +264,57 @@ impl ExpandModel {
     /// Whether any current is prescribed in time: the flexible coil's
     /// [`ExpandModel::profile`] or a rigid coil's (`self.rigid.drive`).
     pub fn varying(&self) -> bool {
-        self.profile.is_some() || !self.rigid.drive.is_constant()
+        self.own_varying() || !self.rigid.drive.is_constant()
+    }
+
+    /// Whether the flexible coil's own current varies in time (a profile or the controller).
+    pub fn own_varying(&self) -> bool {
+        self.profile.is_some() || self.controller.is_some()
     }
 
     /// The flexible coil's effective current (A) at time `t` (s) under the constant-current
-    /// law: its profile's, or `magnetic.current_a`.
-    pub(crate) fn supply_current(&self, t: f64) -> f64 {
+    /// law: its profile's, the controller's under `hold`, or `magnetic.current_a`.
+    pub(crate) fn supply_current(&self, hold: Option<&crate::system::drive::Hold>, t: f64) -> f64 {
+        if let (Some(c), Some(h)) = (&self.controller, hold) {
+            return c.current(h, t);
+        }
         self.profile
             .as_ref()
             .map_or(self.magnetic.current_a, |p| p.at(t))
     }
 
-    /// The first breakpoint of any prescribed current after `t` (s).
-    pub fn next_break(&self, t: f64) -> Option<f64> {
-        let own = self.profile.as_ref().and_then(|p| p.next_break(t));
+    /// The controller's measurement at nodes `x` (m) moving at `v` (m/s): the enclosed area
+    /// over `π R²` and its rate (1/s), `â · ½ Σ (v_i × r_{i+1} + r_i × v_{i+1})` over `π R²`
+    /// (`r` about the mean node).
+    pub fn opening_measure(&self, x: &[[f64; 3]], v: &[[f64; 3]]) -> (f64, f64) {
+        let n = x.len();
+        if n < 3 || v.len() != n {
+            return (0.0, 0.0);
+        }
+        let x = to_v(x);
+        let v = to_v(v);
+        let c = x.iter().sum::<Vec3>() / n as f64;
+        let (mut a, mut da) = (Vec3::zeros(), Vec3::zeros());
+        for i in 0..n {
+            let k = (i + 1) % n;
+            let (ri, rk) = (x[i] - c, x[k] - c);
+            a += ri.cross(&rk);
+            da += v[i].cross(&rk) + ri.cross(&v[k]);
+        }
+        let circle = std::f64::consts::PI * self.radius * self.radius;
+        let norm = a.norm();
+        let rate = if norm > 0.0 { a.dot(&da) / norm } else { 0.0 };
+        (0.5 * norm / circle, 0.5 * rate / circle)
+    }
+
+    /// The first breakpoint of any prescribed current after `t` (s), the controller's under
+    /// `hold` included.
+    pub fn next_break(&self, t: f64, hold: Option<&crate::system::drive::Hold>) -> Option<f64> {
+        let mut own = self.profile.as_ref().and_then(|p| p.next_break(t));
+        if let (Some(c), Some(h)) = (&self.controller, hold) {
+            let b = c.next_break(h, t);
+            own = Some(own.map_or(b, |a: f64| a.min(b)));
+        }
         match (own, self.rigid.drive.next_break(t, None)) {
             (Some(a), Some(b)) => Some(a.min(b)),
             (a, b) => a.or(b),
@@ -313,12 +358,11 @@ impl ExpandModel {
     }
 
     /// The effective current (A) at time `t` (s) for positions with inductance `l` (H): the
-    /// supply's `I` (constant, or the prescribed `I(t)`), or `Φ / l` (persistent).
+    /// supply's `I` (constant, prescribed `I(t)` or the controller's), or `Φ / l` (persistent).
     pub(crate) fn current_for(&self, st: &State, l: f64, t: f64) -> f64 {
-        match (self.mode, &self.profile) {
-            (CurrentMode::Constant, None) => self.magnetic.current_a,
-            (CurrentMode::Constant, Some(p)) => p.at(t),
-            (CurrentMode::Persistent, _) => st.flux / l,
+        match self.mode {
+            CurrentMode::Constant => self.supply_current(st.hold.as_ref(), t),
+            CurrentMode::Persistent => st.flux / l,
         }
     }
 
@@ -330,7 +374,12 @@ impl ExpandModel {
     ) -> Result<State> {
         let n = x.len();
         let l = self.inductance(x)?;
-        let i0 = self.supply_current(0.0);
+        // the controller's first sample, at rest at the start
+        let hold = self.controller.as_ref().map(|c| {
+            let (m, r) = self.opening_measure(&to_a(x), &vec![[0.0; 3]; x.len()]);
+            c.sample(None, 0.0, c.nominal_a, m, r)
+        });
+        let i0 = self.supply_current(hold.as_ref(), 0.0);
         if !self.rigid.bodies.is_empty() && self.mode == CurrentMode::Persistent {
             return Err(HoopError::param(
                 "current_mode",
@@ -354,6 +403,7 @@ impl ExpandModel {
             dt_cap: 0.0,
             rigid: b0,
             mutual,
+            hold,
         })
     }
 

@@ -295,6 +295,8 @@ impl RigidSystem {
                 (st.bodies[1].theta - st.bodies[0].theta).to_degrees(),
                 (st.bodies[1].theta_dot - st.bodies[0].theta_dot).to_degrees(),
             ),
+            // a flexible coil's (built for mode = "expand" only)
+            Measure::Opening => (0.0, 0.0),
         }
     }
 
