@@ -65,6 +65,23 @@ fn scenario_errors_name_the_key() {
         &["mode.toml", "inflate"],
     );
     expect_error(p, "nodes.toml", "[[coil]]\nnodes = 2\n", &["coil[0].nodes"]);
+    // a 3-vector takes exactly three numbers (a fourth was once dropped without a word)
+    for (key, value) in [
+        ("center", "[0.0, 0.0, 5.0, 99.0]"),
+        ("normal", "[0.0, 1.0]"),
+    ] {
+        expect_error(
+            p,
+            "vec.toml",
+            &format!("[[coil]]\n{key} = {value}\n"),
+            &[
+                "vec.toml",
+                "line 2",
+                &format!("coil[0].{key}"),
+                "three numbers",
+            ],
+        );
+    }
     expect_error(
         p,
         "rad.toml",

@@ -239,8 +239,10 @@ pub struct CoilSpec {
     /// ([`crate::geometry::folds::DEFAULT_FOLD_GAP_M`]). Ignored by the other shapes and by `mesh`.
     pub fold_gap: Option<f64>,
     /// Centre (m).
+    #[serde(deserialize_with = "exactly_three")]
     pub center: [f64; 3],
     /// Axis (unit vector after normalisation).
+    #[serde(deserialize_with = "exactly_three")]
     pub normal: [f64; 3],
     /// Current per turn (A); its sign is the sense about `normal`.
     pub current: f64,
@@ -300,8 +302,10 @@ pub struct CoilSpec {
     /// implies about 0.1 kg (Unfold, PHYSICS.md §4).
     pub mass: Option<f64>,
     /// Initial velocity of a rigid coil's centre (m/s).
+    #[serde(deserialize_with = "exactly_three")]
     pub initial_velocity: [f64; 3],
     /// Initial angular velocity of a free rigid coil (rad/s, world axes).
+    #[serde(deserialize_with = "exactly_three")]
     pub initial_angular_velocity: [f64; 3],
     /// Rigid modes `separate`/`free`: `free` (6 DoF), `axial` (translation along `normal`
     /// only, orientation held: the seed's Separate model) or `fixed`. Expand: the first coil is
@@ -464,6 +468,16 @@ pub enum ControlLawName {
     Seed,
     /// PD on the distance to `target`: `I = current + sign(current) (kp (target − x) − kd ẋ)`.
     Pd,
+}
+
+/// A 3-vector key: exactly three numbers (serde's fixed-size arrays let a longer TOML array
+/// through, its extra values dropped: `center = [0, 0, 5, 99]` ran as `[0, 0, 5]`).
+fn exactly_three<'de, D: serde::Deserializer<'de>>(
+    d: D,
+) -> std::result::Result<[f64; 3], D::Error> {
+    let v = Vec::<f64>::deserialize(d)?;
+    <[f64; 3]>::try_from(v.as_slice())
+        .map_err(|_| serde::de::Error::invalid_length(v.len(), &"three numbers [x, y, z]"))
 }
 
 /// `[controller]`: a sampled feedback controller of one coil's current. It reads the
