@@ -521,7 +521,10 @@ pub fn drive<S: Simulation>(
     let mut last = sim.report(&ck.state, &ck.books);
     (d.observe)(&ck.state);
     loop {
-        if S::time(&ck.state) + 1e-12 >= ck.next_output {
+        // within the time tolerance of the clock (1e-12 (1 + t) s): a step the controller may
+        // take (it refuses steps below 1e-14 (1 + t) s), so no remainder is left that it cannot
+        let eps = crate::system::drive::time_eps(S::time(&ck.state));
+        if S::time(&ck.state) + eps >= ck.next_output {
             let out = sim.output(&mut ck.state, &mut ck.books)?;
             sink.row(&out.row)?;
             for (k, rows) in out.tables.iter().enumerate() {
@@ -544,7 +547,7 @@ pub fn drive<S: Simulation>(
             }
         }
         let t = S::time(&ck.state);
-        if sim.done(&ck.books) || t >= sv.t_end - 1e-12 {
+        if sim.done(&ck.books) || t >= sv.t_end - eps {
             break;
         }
         if d.stop.load(Ordering::Relaxed) {
@@ -557,7 +560,7 @@ pub fn drive<S: Simulation>(
         let mut next = ck.state.clone();
         let proposed = *S::dt_mut(&mut next);
         let truncated = target - t < proposed;
-        *S::dt_mut(&mut next) = proposed.min(target - t).max(1e-12);
+        *S::dt_mut(&mut next) = proposed.min(target - t).max(eps);
         let mut books = ck.books.clone();
         if let Err(e) = sim.step(&mut next, &mut books, &mut ws) {
             status = Status::Diverged;
