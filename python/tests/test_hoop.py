@@ -270,7 +270,17 @@ def test_progress_callback():
     assert [t for t, _ in seen] == sorted(t for t, _ in seen)
 
 
-def test_ctrl_c_keeps_the_frames(tmp_path):
+@pytest.fixture
+def sigint_raises():
+    # Python's own SIGINT handler, whatever the process inherited: a shell without job control
+    # starts a background command with SIGINT ignored, and Python then installs no handler, so
+    # the Ctrl-C below would go unseen (DID NOT RAISE, twice, in CI runs started with `&`)
+    old = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, old)
+
+
+def test_ctrl_c_keeps_the_frames(tmp_path, sigint_raises):
     # a SIGINT while the run steps (sent from the progress callback, as a user's Ctrl-C):
     # KeyboardInterrupt with the partial result, the frames kept in the folder
     sent = []
@@ -278,8 +288,6 @@ def test_ctrl_c_keeps_the_frames(tmp_path):
     def ctrl_c(t, t_end):
         if not sent:
             sent.append(t)
-            # to this thread (a process-directed os.kill may land on any thread of the process;
-            # once, in CI after the Dask test had started its threads, it was never seen)
             signal.raise_signal(signal.SIGINT)
 
     # 512 nodes a coil, a run of about a second: the signal lands before it ends on a fast,

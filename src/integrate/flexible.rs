@@ -171,9 +171,9 @@ pub const FAILED_STEP_CAP: (f64, f64) = (0.8, 1.02);
 impl ExpandModel {
     /// Advance by one accepted step (retrying with smaller steps as needed): what the step
     /// dissipated, the explicit forces' work, rejections and whether it landed on an event.
-    /// With a prescribed current `I(t)` ([`ExpandModel::profile`]) the step lands on its next
-    /// breakpoint and returns the supply's share of the mechanical energy,
-    /// `S = ∫ ∂U/∂t dt ≈ −½ (L₀ + L₁)/2 (I₁² − I₀²)` of the potential `U = −½ L(x) I(t)²`.
+    /// With prescribed currents (profiles, the controller) the step lands on their next
+    /// breakpoint and returns the supplies' share of the mechanical energy,
+    /// `S = ∫ ∂U/∂t dt` ([`ExpandModel::supply_step`], a controller's jump included).
     pub fn step(&self, st: &mut State, ws: &mut Workspace) -> Result<StepStats> {
         let jump_j = self.sample_controller(st);
         let tol = self.tolerance * self.radius;
@@ -756,12 +756,9 @@ impl ExpandModel {
         let n = x0.len();
         let m = &self.mech.mass;
         let fatal = StepFail::Fatal;
-        // with a prescribed current the cache holds the force per unit I² (the flexible coil
-        // alone: no rigid coils beside it), and both half kicks take the midpoint time's
-        // current, so that a coil the lengths hold (a ring whose current changes) gets no
-        // unbalanced kick
-        // (a mixed system under prescribed currents: every current at the midpoint time,
-        // computed afresh each step)
+        // both half kicks take the midpoint time's currents, so that a coil the lengths hold (a
+        // ring whose current changes) gets no unbalanced kick; the flexible coil alone under a
+        // prescribed current caches the force per unit I², a mixed system computes it afresh
         let t_mid = st.t + 0.5 * h;
         let (f0, fb0) = if self.varying() && !self.rigid.bodies.is_empty() {
             let i = self.supply_current(st.hold.as_ref(), t_mid);

@@ -250,19 +250,11 @@ pub struct ExpandBooks {
 /// (`opening_time_90_s`, `opening_time_99_s`).
 pub const OPENING_FRACTIONS: [f64; 2] = [0.90, 0.99];
 
-/// The flexible coil's enclosed area `|½ Σ (x_i − c) × (x_{i+1} − c)|` (m², `c` the mean node)
-/// over the area `π R²` of the circle of its length, `R = L/2π` (the deployed shape; the regular
-/// N-gon of that perimeter encloses `1 − π²/3N²` of it).
+/// The flexible coil's enclosed area over the area `π R²` of the circle of its length,
+/// `R = L/2π` ([`crate::system::flexible::opening`]; the deployed shape: the regular N-gon of
+/// that perimeter encloses `1 − π²/3N²` of it).
 pub fn opening_fraction(x: &[[f64; 3]], radius_m: f64) -> f64 {
-    let n = x.len();
-    if n < 3 || radius_m <= 0.0 {
-        return 0.0;
-    }
-    let c = x.iter().map(|p| Vec3::from(*p)).sum::<Vec3>() / n as f64;
-    let a: Vec3 = (0..n)
-        .map(|i| (Vec3::from(x[i]) - c).cross(&(Vec3::from(x[(i + 1) % n]) - c)))
-        .sum();
-    0.5 * a.norm() / (std::f64::consts::PI * radius_m * radius_m)
+    crate::system::flexible::opening(x, None, radius_m).0
 }
 
 /// The final shape in an Expand summary.

@@ -283,28 +283,9 @@ impl ExpandModel {
             .map_or(self.magnetic.current_a, |p| p.at(t))
     }
 
-    /// The controller's measurement at nodes `x` (m) moving at `v` (m/s): the enclosed area
-    /// over `π R²` and its rate (1/s), `â · ½ Σ (v_i × r_{i+1} + r_i × v_{i+1})` over `π R²`
-    /// (`r` about the mean node).
+    /// The controller's measurement at nodes `x` (m) moving at `v` (m/s): [`opening`].
     pub fn opening_measure(&self, x: &[[f64; 3]], v: &[[f64; 3]]) -> (f64, f64) {
-        let n = x.len();
-        if n < 3 || v.len() != n {
-            return (0.0, 0.0);
-        }
-        let x = to_v(x);
-        let v = to_v(v);
-        let c = x.iter().sum::<Vec3>() / n as f64;
-        let (mut a, mut da) = (Vec3::zeros(), Vec3::zeros());
-        for i in 0..n {
-            let k = (i + 1) % n;
-            let (ri, rk) = (x[i] - c, x[k] - c);
-            a += ri.cross(&rk);
-            da += v[i].cross(&rk) + ri.cross(&v[k]);
-        }
-        let circle = std::f64::consts::PI * self.radius * self.radius;
-        let norm = a.norm();
-        let rate = if norm > 0.0 { a.dot(&da) / norm } else { 0.0 };
-        (0.5 * norm / circle, 0.5 * rate / circle)
+        opening(x, Some(v), self.radius)
     }
 
     /// The first breakpoint of any prescribed current after `t` (s), the controller's under
@@ -451,6 +432,35 @@ impl ExpandModel {
             magnetic,
         }
     }
+}
+
+/// The opening of a coil at nodes `x` (m): its enclosed area `|½ Σ r_i × r_{i+1}|` (`r` about
+/// the mean node) over the area `π R²` of the circle of radius `radius_m`, and, with the node
+/// velocities `v` (m/s), its rate (1/s), `â · ½ Σ (v_i × r_{i+1} + r_i × v_{i+1})` over `π R²`.
+pub fn opening(x: &[[f64; 3]], v: Option<&[[f64; 3]]>, radius_m: f64) -> (f64, f64) {
+    let n = x.len();
+    if n < 3 || radius_m <= 0.0 {
+        return (0.0, 0.0);
+    }
+    let c = x.iter().map(|p| Vec3::from(*p)).sum::<Vec3>() / n as f64;
+    let r = |i: usize| Vec3::from(x[i % n]) - c;
+    let mut a = Vec3::zeros();
+    for i in 0..n {
+        a += r(i).cross(&r(i + 1));
+    }
+    let circle = std::f64::consts::PI * radius_m * radius_m;
+    let norm = a.norm();
+    let rate = match v {
+        Some(v) if v.len() == n && norm > 0.0 => {
+            let u = |i: usize| Vec3::from(v[i % n]);
+            let da: Vec3 = (0..n)
+                .map(|i| u(i).cross(&r(i + 1)) + r(i).cross(&u(i + 1)))
+                .sum();
+            a.dot(&da) / norm
+        }
+        _ => 0.0,
+    };
+    (0.5 * norm / circle, 0.5 * rate / circle)
 }
 
 /// Energies of a state (J).
