@@ -539,6 +539,20 @@ fn a_ring_under_a_profile_takes_its_field_energy_from_the_supply() {
     assert_eq!(s.current_final_a, -9000.0);
 }
 
+/// `hoop run --set ...` (the default Expand scenario) in `dir` exits 2 with a message holding
+/// `needle`; the message.
+fn refused(dir: &Path, sets: &[&str], needle: &str) -> String {
+    let mut args = vec!["run"];
+    for s in sets {
+        args.extend(["--set", s]);
+    }
+    args.extend(["--out", "o", "--force"]);
+    let (code, _, err) = hoop(&args, dir);
+    assert_eq!(code, 2, "{sets:?}: {err}");
+    assert!(err.contains(needle), "{sets:?}: {err}");
+    err
+}
+
 #[test]
 fn expand_profiles_are_refused_where_the_supply_work_is_not_accounted() {
     let d = tempfile::tempdir().unwrap();
@@ -552,14 +566,8 @@ fn expand_profiles_are_refused_where_the_supply_work_is_not_accounted() {
             "strictly increasing",
         ),
     ] {
-        let mut args = vec!["run"];
-        for s in &sets {
-            args.extend(["--set", s]);
-        }
-        args.extend(["--out", "o", "--force"]);
-        let (code, _, err) = hoop(&args, d.path());
-        assert_eq!(code, 2, "{sets:?}: {err}");
-        assert!(err.contains(needle) && err.contains("coil[0]"), "{err}");
+        let err = refused(d.path(), &sets, needle);
+        assert!(err.contains("coil[0]"), "{err}");
     }
     // a rigid coil's bad profile names that coil
     std::fs::write(
@@ -618,28 +626,6 @@ fn held_coils_of_a_mixed_system_take_their_field_energy_from_the_supplies() {
     assert_eq!(s.current_final_a, -9000.0);
 }
 
-/// A peanut opening under a tilted, off-centre free ring with the opposite current (the mixed
-/// system of tests/mixed_system.rs), 1 s.
-const PEANUT_UNDER_A_RING: &str = r#"
-mode = "expand"
-[[coil]]
-shape = "peanut"
-nodes = 64
-[[coil]]
-shape = "circle"
-radius = 0.3
-nodes = 48
-center = [0.05, 0.0, 0.25]
-normal = [0.2, 0.0, 1.0]
-current = -100.0
-motion = "free"
-mass = 0.5
-[solver]
-t_end = 1.0
-output_every = 0.05
-steady_hold = 1e9
-"#;
-
 #[test]
 fn a_moving_mixed_system_under_profiles_closes_its_balance_at_second_order() {
     // the free ring's current ramps from zero while the peanut opens under it: the balance,
@@ -649,9 +635,16 @@ fn a_moving_mixed_system_under_profiles_closes_its_balance_at_second_order() {
     let err = |tol: &str, sets: &[&str]| {
         let mut v = sets.to_vec();
         v.push(tol);
-        expand_toml(PEANUT_UNDER_A_RING, &v)
-            .0
-            .energy_balance_error_rel
+        expand_toml(
+            &common::peanut_under_a_ring(
+                64,
+                48,
+                "[solver]\nt_end = 1.0\noutput_every = 0.05\nsteady_hold = 1e9\n",
+            ),
+            &v,
+        )
+        .0
+        .energy_balance_error_rel
     };
     let coarse = err("solver.tolerance=2e-6", &[ramp]);
     let fine = err("solver.tolerance=5e-7", &[ramp]);
@@ -841,14 +834,7 @@ fn expand_controller_settings_are_refused_naming_the_key() {
             "controller.target",
         ),
     ] {
-        let mut args = vec!["run"];
-        for s in &sets {
-            args.extend(["--set", s]);
-        }
-        args.extend(["--out", "o", "--force"]);
-        let (code, _, err) = hoop(&args, d.path());
-        assert_eq!(code, 2, "{sets:?}: {err}");
-        assert!(err.contains(needle), "{sets:?}: {err}");
+        refused(d.path(), &sets, needle);
     }
     // with a rigid coil beside the flexible one
     std::fs::write(

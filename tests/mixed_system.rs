@@ -13,24 +13,12 @@ fn scenario(text: &str) -> Scenario {
 }
 
 /// A peanut opening under a tilted, off-centre ring with the opposite current, followed by
-/// `extra` TOML.
+/// `extra` TOML ([`common::peanut_under_a_ring`]).
 fn peanut_under_a_ring(peanut_nodes: usize, ring_nodes: usize, extra: &str) -> Scenario {
-    scenario(&format!(
-        r#"
-mode = "expand"
-[[coil]]
-shape = "peanut"
-nodes = {peanut_nodes}
-[[coil]]
-shape = "circle"
-radius = 0.3
-nodes = {ring_nodes}
-center = [0.05, 0.0, 0.25]
-normal = [0.2, 0.0, 1.0]
-current = -100.0
-motion = "free"
-mass = 0.5
-{extra}"#
+    scenario(&common::peanut_under_a_ring(
+        peanut_nodes,
+        ring_nodes,
+        extra,
     ))
 }
 

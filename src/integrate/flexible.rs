@@ -261,8 +261,8 @@ impl ExpandModel {
         let Some(c) = &self.controller else {
             return 0.0;
         };
-        let measure = self.opening_measure(&st.x, &st.v);
-        if !c.sample_due(&mut st.hold, st.t, || measure) {
+        let (x, v) = (&st.x, &st.v);
+        if !c.sample_due(&mut st.hold, st.t, || self.opening_measure(x, v)) {
             return 0.0;
         }
         let (before, after) = (st.current, self.supply_current(st.hold.as_ref(), st.t));

@@ -310,12 +310,11 @@ impl RigidSystem {
         let Some(c) = &self.drive.controller else {
             return 0.0;
         };
-        let before = self.currents(st, st.t);
-        let measure = self.measure(st, c.measure);
         let mut hold = st.hold;
-        if !c.sample_due(&mut hold, st.t, || measure) {
+        if !c.sample_due(&mut hold, st.t, || self.measure(st, c.measure)) {
             return 0.0;
         }
+        let before = self.currents(st, st.t);
         st.hold = hold;
         let after = self.currents(st, st.t);
         if before == after {

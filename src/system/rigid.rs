@@ -564,13 +564,6 @@ impl RigidSystem {
         e
     }
 
-    /// Magnetic potential at the bodies' constant currents `current_eff_a` (J):
-    /// [`RigidSystem::magnetic_energy_with`].
-    pub fn magnetic_energy(&self, poses: &[Pose]) -> f64 {
-        let cur: Vec<f64> = self.bodies.iter().map(|b| b.current_eff_a).collect();
-        self.magnetic_energy_with(poses, &cur)
-    }
-
     /// Magnetic potential at fixed effective currents `cur` (A), in J:
     /// `U = −Σ_{i<j} I_i I_j M_ij` (Biot-Savart) or `−Σ m_j · B_i(r_j)` (dipole), so that the
     /// magnetic force at those currents is `−∇U`.

@@ -69,3 +69,25 @@ pub fn resume(dir: &Path) -> hoop::run::Outcome {
     assert_eq!(o.status, hoop::run::Status::Finished, "{:?}", o.message);
     o
 }
+
+/// The TOML of a mixed system: a peanut (`peanut_nodes`) opening under a tilted, off-centre free
+/// ring of radius 0.3 m (`ring_nodes`) with the opposite current, followed by `extra` TOML.
+pub fn peanut_under_a_ring(peanut_nodes: usize, ring_nodes: usize, extra: &str) -> String {
+    format!(
+        r#"
+mode = "expand"
+[[coil]]
+shape = "peanut"
+nodes = {peanut_nodes}
+[[coil]]
+shape = "circle"
+radius = 0.3
+nodes = {ring_nodes}
+center = [0.05, 0.0, 0.25]
+normal = [0.2, 0.0, 1.0]
+current = -100.0
+motion = "free"
+mass = 0.5
+{extra}"#
+    )
+}
