@@ -269,3 +269,34 @@ fn a_misspelt_choice_fails_when_read_naming_the_file_line_and_key() {
         "{err}"
     );
 }
+
+#[test]
+fn the_energy_tolerance_is_checked_and_refused_outside_expand() {
+    let d = tempfile::tempdir().unwrap();
+    for (args, why) in [
+        (
+            vec!["run", "--set", "solver.energy_tolerance=0"],
+            "positive",
+        ),
+        (vec!["run", "--set", "solver.energy_tolerance=1.5"], "< 1"),
+        (
+            vec![
+                "run",
+                "--preset",
+                "separate-baseline",
+                "--set",
+                "solver.energy_tolerance=1e-3",
+            ],
+            "Expand's flexible coil only",
+        ),
+    ] {
+        let out = d.path().join("out");
+        let mut a = args.clone();
+        a.extend(["--out", out.to_str().unwrap()]);
+        let (code, _, err) = hoop(&a, d.path());
+        assert_eq!(code, 2, "{args:?}: exit {code}: {err}");
+        assert!(err.contains("`solver.energy_tolerance`"), "{err}");
+        assert!(err.contains(why), "{err}");
+        assert!(!err.contains("panicked"), "{err}");
+    }
+}

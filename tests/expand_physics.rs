@@ -104,6 +104,36 @@ fn lengths_momentum_and_clearance_during_a_deployment() {
 }
 
 #[test]
+fn energy_error_follows_the_energy_tolerance() {
+    // the same undamped peanut at a loose position tolerance: the step's energy bound alone sets
+    // the error. Each step's error is below η of the energy it exchanges, so the run's balance
+    // is below η times the total exchanged over the scale (a few, here), and it falls with η
+    // at the bound's order (h ∝ η^(1/2) against a local O(h³): the sum falls about as η)
+    let mut errs = Vec::new();
+    for eta in [1e-2, 1e-3, 1e-4] {
+        let mut s = scenario("peanut", 48, 0.15);
+        s.current_mode = CurrentMode::Persistent;
+        s.coil[0].damping = 0.0;
+        s.coil[0].shape_damping = 0.0;
+        s.coil[0].bending_stiffness = 0.0;
+        s.solver.tolerance = Some(1e-4);
+        s.solver.energy_tolerance = Some(eta);
+        let (_d, sum) = go(&s);
+        let e = sum["energy_balance_error_rel"].as_f64().unwrap();
+        println!(
+            "energy_tolerance {eta:.0e}: balance {e:.2e}, {} steps",
+            sum["steps"]
+        );
+        assert!(e < 3.0 * eta, "energy_tolerance {eta:e}: balance {e:e}");
+        errs.push(e);
+    }
+    assert!(
+        errs[1] < 0.3 * errs[0] && errs[2] < 0.3 * errs[1],
+        "{errs:?}"
+    );
+}
+
+#[test]
 fn total_energy_error_falls_with_the_tolerance() {
     // undamped, no bending; persistent current (KE + U_el + Φ²/2L conserved) and constant
     // current (KE + U_el − ½ L I² + supply work); the self-force is the exact gradient of the
@@ -118,6 +148,9 @@ fn total_energy_error_falls_with_the_tolerance() {
             s.coil[0].shape_damping = 0.0;
             s.coil[0].bending_stiffness = 0.0;
             s.solver.tolerance = Some(tol);
+            // the position tolerance alone: the energy bound, which would cap the error near
+            // itself, set far above (see energy_error_follows_the_energy_tolerance)
+            s.solver.energy_tolerance = Some(0.9);
             let (d, sum) = go(&s);
             errs.push(sum["energy_balance_error_rel"].as_f64().unwrap());
             let wb = series(d.path(), "work_balance_error_rel");
@@ -482,6 +515,9 @@ fn an_overdamped_mode_creeps_back_without_ringing_at_long_steps() {
     let mut s = bumped_circle(d.path(), n, r0, eps, m, 0.5);
     s.solver.output_every = Some(0.05);
     s.solver.steady_eps = Some(1e-12);
+    // the long steps this test is about: the step's energy bound, whose floor binds on a ring this
+    // close to rest, held them to 2-5 ms through 0.1 s, where the speed was 4.0e-4 m/s
+    s.solver.energy_tolerance = Some(0.9);
     let c = &s.coil[0];
     let (ei, cb) = (c.bending_stiffness, c.damping);
     let i_eff = c.current * c.turns;

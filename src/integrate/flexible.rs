@@ -14,7 +14,8 @@
 //! limits the step. `F` has its net force and torque, a discretisation residual, removed, and
 //! every implicit force is central or rotation-invariant at `x̄`: momentum and angular momentum
 //! are conserved. The error estimate is the distance from a Taylor predictor filtered through
-//! the Newton matrix, against `tolerance × R`, `R = P/2π`; steps that bring non-adjacent wire
+//! the Newton matrix, against `tolerance × R`, `R = P/2π`, and the step's own energy error
+//! against `energy_tolerance` of the energy it exchanges; steps that bring non-adjacent wire
 //! closer than `2a` are rejected and retried at a quarter of the length.
 
 use super::controller::{controlled_step, StepFail, StepStats};
@@ -176,7 +177,6 @@ impl ExpandModel {
     /// `S = ∫ ∂U/∂t dt` ([`ExpandModel::supply_step`], a controller's jump included).
     pub fn step(&self, st: &mut State, ws: &mut Workspace) -> Result<StepStats> {
         let jump_j = self.sample_controller(st);
-        let tol = self.tolerance * self.radius;
         let rig = &self.rigid;
         let s0 = &st.rigid;
         let proposed = st.dt.min(self.dt_max);
@@ -187,10 +187,7 @@ impl ExpandModel {
         let done = controlled_step(
             st.t,
             brk.map_or(proposed, |b| (b - st.t).max(1e-12)),
-            |h| {
-                self.try_step(st, ws, h)
-                    .map(|(trial, err)| (trial, err / tol))
-            },
+            |h| self.try_step(st, ws, h),
             |trial: &Trial| rig.event_fn(s0, &trial.state.rigid),
             rig.event_tol(),
             |trial: &Trial, h| rig.event_guess(s0, &trial.state.rigid, h),
@@ -687,7 +684,16 @@ impl ExpandModel {
         self.exact_momentum(&x0, &vp, &mut vb, &mut x1, h);
         let v1: Vec<Vec3> = (0..n).map(|i| vb[i] * 2.0 - vp[i]).collect();
         let work_internal = self.stage_books(&x0, &x1, &vb, (&fint, &fd), h, &mut dissipated)?;
-        self.end_checks(st, &x1, &cands, &bodies.0, h)?;
+        let uc1 = self.end_checks(st, &x1, &cands, &bodies.0, h)?;
+        // the stored energies of the implicit forces at both ends (their work at x̄ is exact
+        // only to O(h³): a stiff contact's share of the step's energy error)
+        let uc0 = self
+            .mech
+            .add_contact_force_among(&x0, Some(&cands), &mut vec![Vec3::zeros(); n]);
+        let stored = (
+            self.mech.bending_energy(&x0) + uc0,
+            self.mech.bending_energy(&x1) + uc1,
+        );
         let second = self.second_half(
             st,
             ws,
@@ -702,19 +708,21 @@ impl ExpandModel {
         let w_mag: f64 = (0..n)
             .map(|i| 0.5 * (f0[i] + f1[i]).dot(&(x1[i] - x0[i])))
             .sum::<f64>();
-        self.energy_check(
+        let energy_err = self.energy_check(
             st,
             (&x0, &v0),
             (&x1, &second.v1),
             &second,
-            (dissipated, work_internal + w_mag),
+            (dissipated, work_internal, w_mag),
+            stored,
         )?;
         let (err, accel) = self.error_estimate(st, ws, (&x0, &v0), (&x1, &second.v1), h)?;
         // rigid coils: the same predictor, filtered through their stage's Newton matrix
         let err = err.max(second.body_err * self.radius);
         // predictor error ≈ h²(h/6 + h_prev/4) ȧ; the method's local error ≈ h³ ȧ / 12
         let h_prev = if st.h_last > 0.0 { st.h_last } else { h };
-        let err = err * h / (2.0 * h + 3.0 * h_prev);
+        let err = err * h / (2.0 * h + 3.0 * h_prev) / (self.tolerance * self.radius);
+        let err = err.max(energy_err);
         let mut new = st.clone();
         new.t = st.t + h;
         new.x = to_a(&x1);
@@ -946,7 +954,7 @@ impl ExpandModel {
 
     /// The end position's checks, before any O(N²) work: non-adjacent wire within 2a rejects
     /// the step (retried shorter); another coil within 2a ends the run (contact between coils
-    /// is not modelled).
+    /// is not modelled). Returns the contact energy at `x₁` (J).
     fn end_checks(
         &self,
         st: &State,
@@ -954,7 +962,7 @@ impl ExpandModel {
         cands: &[(usize, usize)],
         bs: &crate::system::rigid::RigidState,
         h: f64,
-    ) -> std::result::Result<(), StepFail> {
+    ) -> std::result::Result<f64, StepFail> {
         let uc1 =
             self.mech
                 .add_contact_force_among(x1, Some(cands), &mut vec![Vec3::zeros(); x1.len()]);
@@ -976,7 +984,7 @@ impl ExpandModel {
                 )));
             }
         }
-        Ok(())
+        Ok(uc1)
     }
 
     /// Stage 4: the current law and the magnetic forces at `x₁` (the spline model's
@@ -1071,34 +1079,58 @@ impl ExpandModel {
     /// exactly), is the splitting's O(h³) error. A step that creates more than 1e-4 of the
     /// magnetic energy `½ Φ I` (or of the mechanical energy at its start, where that is larger:
     /// a coil with little or no current) is not dynamics but a broken sub-step, and is retried
-    /// shorter:
-    /// the position error estimate cannot see it, since a velocity error δv moves the nodes by
-    /// `h δv` only and shorter steps pass it. (A damping force that was not dissipative once
-    /// took steps of 1e-8 s that created 19 J each, issue 21.) Relative to the kinetic energy
-    /// or to the energy exchanged in the step the limit would be unusable: near the end of a
-    /// deployment, at `dt_max`, sound steps create 6% of the kinetic energy.
+    /// shorter: the position error estimate cannot see it, since a velocity error δv moves the
+    /// nodes by `h δv` only and shorter steps pass it. (A damping force that was not
+    /// dissipative once took steps of 1e-8 s that created 19 J each, issue 21.)
+    ///
+    /// Returned: the step's error relative to `energy_tolerance` times the energy it exchanges
+    /// (`|W_internal| + |W_mag| + losses`, at least 1e-6 of that scale), to the power 3/2 so that
+    /// it scales with `h` as the position error does. The position tolerance is relative to `R`:
+    /// on a 10 m coil whose lobes are 0.06-0.8 m it let the energy balance reach 1.8e-3 in the
+    /// first 10 ms (issue 21); this bound holds the sum of the steps' errors to about
+    /// `energy_tolerance` of the energy moved.
     fn energy_check(
         &self,
         st: &State,
         (x0, v0): (&[Vec3], &[Vec3]),
         (x1, v1): (&[Vec3], &[Vec3]),
         second: &SecondHalf,
-        (dissipated, work): (f64, f64),
-    ) -> std::result::Result<(), StepFail> {
+        (dissipated, work_internal, w_mag): (f64, f64, f64),
+        (stored0, stored1): (f64, f64),
+    ) -> std::result::Result<f64, StepFail> {
         let m = &self.mech.mass;
-        let created = (kinetic(v1, m) - kinetic(v0, m))
+        let diss = dissipated - second.body_diss;
+        let moved = (kinetic(v1, m) - kinetic(v0, m))
             + (self.mech.elastic_energy(x1) - self.mech.elastic_energy(x0))
-            + (dissipated - second.body_diss)
-            + second.impulse
-            - work;
+            + diss
+            + second.impulse;
+        let created = moved - (work_internal + w_mag);
         // at constant current Φ I is L₀ I₀², at persistent current L I²; with little or no
         // current the mechanical energy at the step's start is the scale (computed only when
         // the magnetic scale is passed)
-        let mech = || kinetic(v0, m) + self.mech.elastic_energy(x0) + self.mech.bending_energy(x0);
-        if created > 1e-4 * 0.5 * (st.flux * st.current).abs() && created > 1e-4 * mech() {
+        let mech = kinetic(v0, m) + self.mech.elastic_energy(x0) + self.mech.bending_energy(x0);
+        let scale = (0.5 * (st.flux * st.current).abs()).max(mech);
+        if created > 1e-4 * scale {
             return Err(StepFail::Reject("energy created in the step"));
         }
-        Ok(())
+        // the error relative to the energy the step exchanges falls as h² (a local O(h³)
+        // error against O(h) exchanged): to the power 3/2 it scales as the position error.
+        // The floor, 1e-6 of the energy scale, is far above the books' noise that no step
+        // length reduces (the lengths restored to 1e-11, Newton's own tolerance: ~1e-12 of
+        // ½LI² per step)
+        let exchanged =
+            (work_internal.abs() + w_mag.abs() + diss + second.impulse).max(1e-6 * scale);
+        if exchanged <= 0.0 {
+            return Ok(0.0);
+        }
+        // the books' own error of the step: the stored energies' change in place of the
+        // implicit forces' work, and the magnetic energy's in place of the trapezoidal work
+        // where the current is the coil's own (alone, no profile: ½I²ΔL at constant current,
+        // ½Φ²(1/L₀ − 1/L₁) at persistent flux)
+        let released = self.own_release(st, second.inductance).unwrap_or(w_mag);
+        let books = moved + (stored1 - stored0) - released;
+        let err = created.abs().max(books.abs());
+        Ok((err / (self.energy_tolerance * exchanged)).powf(1.5))
     }
 
     /// The error estimate: the distance from the Taylor predictor with the last step's mean

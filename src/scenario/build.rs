@@ -580,6 +580,7 @@ pub fn build_expand(scen: &Scenario, path: &Path) -> Result<ExpandProblem> {
         controller,
         radius,
         tolerance: solver.tolerance,
+        energy_tolerance: solver.energy_tolerance,
         dt_max: solver.dt_max,
         rigid,
     };

@@ -529,6 +529,11 @@ pub struct SolverSpec {
     /// (velocities). Default 2e-6 (expand; 1e-5 before issue 17: energy balance up to 2.5e-3),
     /// 1e-7 (rigid modes).
     pub tolerance: Option<f64>,
+    /// Expand only: the largest energy error of a step (the integrator's work balance
+    /// `ΔKE + ΔU_el + W_diss − W_forces`) relative to the energy the step exchanges
+    /// (`|W_forces| + W_diss`, its terms' magnitudes). Default 5e-4: the run's energy balance
+    /// error stays near it where the time stepping sets it (docs/expand.md, Energy accuracy).
+    pub energy_tolerance: Option<f64>,
     /// Interval between output frames (s). Default 0.02 (expand), 1 (rigid modes).
     pub output_every: Option<f64>,
     /// Steady-state threshold ε in the seed's units (seed §4.3.2.1, T = 1 s, lengths in R,
@@ -556,6 +561,8 @@ pub struct Solver {
     pub t_end: f64,
     /// Relative local error tolerance.
     pub tolerance: f64,
+    /// Expand: a step's energy error relative to the energy it exchanges.
+    pub energy_tolerance: f64,
     /// Output interval (s).
     pub output_every: f64,
     /// Steady-state threshold (seed units).
@@ -581,9 +588,11 @@ impl SolverSpec {
         let pick = |v: Option<f64>, e: f64, r: f64| v.unwrap_or(if expand { e } else { r });
         let s = Solver {
             t_end: self.t_end.unwrap_or(t_end_default),
-            // Expand's 2e-6 keeps the energy balance below 1e-3 on every fold of the library,
-            // 3-D folds and persistent current included (docs/expand.md, Energy accuracy)
+            // Expand's 2e-6 with energy_tolerance 5e-4 keeps the energy balance below 1e-3
+            // on every fold of the library at 1 m and 10 m, 3-D folds and persistent current
+            // included (docs/expand.md, Energy accuracy)
             tolerance: pick(self.tolerance, 2e-6, 1e-7),
+            energy_tolerance: self.energy_tolerance.unwrap_or(5e-4),
             output_every: pick(self.output_every, 0.02, 1.0),
             steady_eps: pick(self.steady_eps, 1e-3, 2e-6),
             steady_hold: pick(self.steady_hold, 0.5, 100.0),
@@ -616,6 +625,24 @@ impl SolverSpec {
             return Err(k.err(
                 "tolerance",
                 format!("{} is not a relative tolerance (must be < 1)", s.tolerance),
+            ));
+        }
+        if !expand && self.energy_tolerance.is_some() {
+            return Err(k.err(
+                "energy_tolerance",
+                "applies to Expand's flexible coil only: the rigid modes' step control is \
+                 `tolerance`"
+                    .to_string(),
+            ));
+        }
+        k.positive("energy_tolerance", s.energy_tolerance)?;
+        if s.energy_tolerance >= 1.0 {
+            return Err(k.err(
+                "energy_tolerance",
+                format!(
+                    "{} is not a relative tolerance (must be < 1)",
+                    s.energy_tolerance
+                ),
             ));
         }
         Ok(s)

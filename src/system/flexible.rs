@@ -40,6 +40,9 @@ pub struct ExpandModel {
     pub radius: f64,
     /// Local error tolerance, relative to `R`.
     pub tolerance: f64,
+    /// A step's largest energy error relative to the energy it exchanges
+    /// ([`crate::scenario::Solver::energy_tolerance`]).
+    pub energy_tolerance: f64,
     /// Largest step (s).
     pub dt_max: f64,
     /// Rigid coils moving with the flexible one, with their tethers, springs and dampers
@@ -181,6 +184,21 @@ impl ExpandModel {
             return Ok((l, self.finish_force(x, g, 0.5)?));
         }
         Ok((self.inductance(x)?, self.magnetic_force(x, 1.0)?))
+    }
+
+    /// The magnetic energy a step from `st` to inductance `l1` (H) releases to the mechanics
+    /// (J), where the coil's own current sets it and the model's force is its gradient (the
+    /// consistent model, alone, no prescribed current): `½I²(L₁ − L₀)` at constant current,
+    /// `½Φ²(1/L₀ − 1/L₁)` at persistent flux (PHYSICS.md §3).
+    pub(crate) fn own_release(&self, st: &State, l1: f64) -> Option<f64> {
+        if !self.consistent() || self.varying() || !self.rigid.bodies.is_empty() {
+            return None;
+        }
+        let l0 = st.inductance;
+        Some(match self.mode {
+            CurrentMode::Constant => 0.5 * st.current * st.current * (l1 - l0),
+            CurrentMode::Persistent => 0.5 * st.flux * st.flux * (1.0 / l0 - 1.0 / l1),
+        })
     }
 
     /// The inductance (H), current (A) and magnetic force (N) at `x` and time `t` (s) in one
