@@ -347,7 +347,6 @@ fn force_default() -> Scenario {
         coil: vec![CoilSpec {
             shape: Some(Shape::HalfFold),
             nodes: 256,
-            name: Some("half_fold".into()),
             ..CoilSpec::default()
         }],
         ..Scenario::default()

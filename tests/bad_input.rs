@@ -300,3 +300,26 @@ fn the_energy_tolerance_is_checked_and_refused_outside_expand() {
         assert!(!err.contains("panicked"), "{err}");
     }
 }
+
+#[test]
+fn a_shape_set_on_the_default_scenario_is_not_named_half_fold() {
+    // the default scenario once named its coil `half_fold`, and an accordion set on it that
+    // could not be meshed was reported as "coil 'half_fold'"
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("out");
+    let (code, _, err) = hoop(
+        &[
+            "run",
+            "--set",
+            "coil.shape=accordion3",
+            "--set",
+            "coil.radius=5",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        d.path(),
+    );
+    assert_eq!(code, 2, "exit {code}: {err}");
+    assert!(err.contains("penetrate"), "{err}");
+    assert!(!err.contains("half_fold"), "{err}");
+}

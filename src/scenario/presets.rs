@@ -140,7 +140,6 @@ pub fn default_scenario() -> Scenario {
     let mut s = Scenario::default();
     s.coil[0].shape = Some(super::Shape::HalfFold);
     s.coil[0].nodes = 128;
-    s.coil[0].name = Some("half_fold".into());
     s.solver.t_end = Some(6.0);
     s.solver.output_every = Some(0.05);
     s
