@@ -250,3 +250,52 @@ fn every_fold_at_1_m_and_10_m_books_non_decreasing_losses() {
         }
     }
 }
+
+#[test]
+fn contact_damping_stops_the_10_m_tents_turns_that_the_elastic_barrier_cannot() {
+    // the 10 m pop-up tent (the 1 m fold scaled, 64 nodes): its turns attract and close at
+    // about 16 m/s; on the elastic barrier alone the steps collapse at 0.037 s. With the
+    // contact's normal damping the run goes on, its losses non-decreasing and its balance
+    // below 1e-3 (docs/expand.md, Energy accuracy)
+    let go = |c: f64| {
+        let mut s = ring(64);
+        s.coil[0].shape = Some(hoop::scenario::Shape::PopUpTent);
+        s.coil[0].radius = 5.0;
+        s.coil[0].fold_gap = Some(0.254);
+        s.coil[0].contact_damping = c;
+        s.solver.t_end = Some(0.06);
+        s.solver.output_every = Some(0.002);
+        let d = tempfile::tempdir().expect("temp dir");
+        let never = std::sync::atomic::AtomicBool::new(false);
+        let o =
+            hoop::run::run(&s, Path::new("<t>"), d.path(), false, &never, |_, _| {}).expect("run");
+        (o, d)
+    };
+    let (bare, _) = go(0.0);
+    assert_eq!(
+        bare.status,
+        hoop::run::Status::Diverged,
+        "{:?}",
+        bare.message
+    );
+    let (damped, d) = go(1e4);
+    assert_eq!(
+        damped.status,
+        hoop::run::Status::Finished,
+        "{:?}",
+        damped.message
+    );
+    let summary = damped.json();
+    let bal = summary["energy_balance_error_rel"]
+        .as_f64()
+        .expect("balance");
+    let diss = column(d.path(), "dissipated_j");
+    let speed = column(d.path(), "max_speed_m_s");
+    println!(
+        "dissipated {:.1} J, peak speed {:.1} m/s, balance {bal:.2e}",
+        diss.last().expect("rows"),
+        speed.iter().cloned().fold(0.0, f64::max)
+    );
+    assert!(bal < 1e-3, "balance {bal:e}");
+    assert!(diss.windows(2).all(|w| w[1] >= w[0]), "{diss:?}");
+}

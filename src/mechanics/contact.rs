@@ -6,6 +6,10 @@ use super::Mechanics;
 use crate::geometry::{near_pairs, segment_segment_distance, Polyline};
 use crate::Vec3;
 
+/// A damped contact pair: its four nodes with their weights (positive on the i side), the unit
+/// normal from j to i and the coefficient (N s/m).
+type DampedPair = ([(usize, f64); 4], Vec3, f64);
+
 impl Mechanics {
     /// The arc-length gap beyond which two parts of the wire are non-adjacent (m):
     /// `max(πa, 1.5 h_max)` (a hairpin of radius a, or more than one segment between them).
@@ -97,5 +101,81 @@ impl Mechanics {
             f[(j + 1) % n] -= fi * v;
         }
         energy
+    }
+
+    /// The contact's normal damping: for each pair within the barrier range, the closing
+    /// speed `v_n = n·(v_i(u) − v_j(w))` of its closest points (`n` from j to i) is resisted by
+    /// `−c(d) v_n n` on the i side and the opposite on the j side, spread over the segments'
+    /// ends with the closest-point weights; `c(d) = c_n ℓ (d̂ − d)/(d̂ − 2a)` rises from 0 at
+    /// `d̂ = 3a`, `c_n` per unit length of wire (N s/m²), `ℓ` the pair's mean segment length. Dissipation `c v_n²` per pair; central, so momentum and angular momentum are
+    /// conserved. Returns `D v`, the force being `−D v` ([`Mechanics::contact_damping_blocks`]).
+    pub fn contact_damping_force(
+        &self,
+        x: &[Vec3],
+        v: &[Vec3],
+        cands: Option<&[(usize, usize)]>,
+    ) -> Vec<Vec3> {
+        let n = x.len();
+        let mut dv = vec![Vec3::zeros(); n];
+        if self.contact_damping <= 0.0 {
+            return dv;
+        }
+        for (w, nrm, c) in self.damped_pairs(x, cands) {
+            let vn: f64 = w.iter().map(|&(k, a)| a * nrm.dot(&v[k])).sum();
+            for &(k, a) in &w {
+                dv[k] += nrm * (c * a * vn);
+            }
+        }
+        dv
+    }
+
+    /// `D` of [`Mechanics::contact_damping_force`] at `x` (every non-adjacent pair within
+    /// reach): the blocks `c a_k a_l n nᵀ`, positive semi-definite.
+    pub fn contact_damping_blocks(
+        &self,
+        x: &[Vec3],
+    ) -> Vec<(usize, usize, nalgebra::Matrix3<f64>)> {
+        let mut out = Vec::new();
+        if self.contact_damping <= 0.0 {
+            return out;
+        }
+        for (w, nrm, c) in self.damped_pairs(x, None) {
+            let nn = nrm * nrm.transpose();
+            for &(k, a) in &w {
+                for &(l, b) in &w {
+                    out.push((k, l, nn * (c * a * b)));
+                }
+            }
+        }
+        out
+    }
+
+    /// The damped pairs: the four nodes with their weights (positive on the i side), the unit
+    /// normal from j to i and the pair's coefficient `c(d)` (N s/m).
+    fn damped_pairs(&self, x: &[Vec3], cands: Option<&[(usize, usize)]>) -> Vec<DampedPair> {
+        let a = self.wire_radius;
+        let (d0, dhat) = (2.0 * a, 3.0 * a);
+        let n = x.len();
+        self.contact_pairs(x, cands)
+            .into_iter()
+            .filter(|&(_, _, d, _, _)| d > d0)
+            .map(|(i, j, d, u, w)| {
+                let pi = x[i] + (x[(i + 1) % n] - x[i]) * u;
+                let pj = x[j] + (x[(j + 1) % n] - x[j]) * w;
+                let nrm = (pi - pj) / d;
+                let len = 0.5 * (self.rest[i] + self.rest[j]);
+                let c = self.contact_damping * len * (dhat - d) / (dhat - d0);
+                (
+                    [
+                        (i, 1.0 - u),
+                        ((i + 1) % n, u),
+                        (j, -(1.0 - w)),
+                        ((j + 1) % n, -w),
+                    ],
+                    nrm,
+                    c,
+                )
+            })
+            .collect()
     }
 }

@@ -130,19 +130,54 @@ impl ForceTerm for Viscosity<'_> {
     }
 }
 
+/// The contact's normal damping ([`Mechanics::contact_damping_force`]): `−c(d) v_n n` per pair
+/// within `3a`, dissipation `c v_n²`; stacked tapes that meet do not bounce.
+pub struct ContactDamping<'a>(pub &'a Mechanics);
+
+impl ForceTerm for ContactDamping<'_> {
+    fn name(&self) -> &'static str {
+        "contact_damping"
+    }
+    fn dissipative(&self) -> bool {
+        true
+    }
+    /// Adds `−D(x) v`.
+    fn add_force(&self, at: &At<'_>, f: &mut [Vec3]) -> bool {
+        for (fi, d) in f
+            .iter_mut()
+            .zip(self.0.contact_damping_force(at.x, at.v, at.pairs))
+        {
+            *fi -= d;
+        }
+        true
+    }
+    fn energy(&self, _at: &At<'_>) -> f64 {
+        0.0
+    }
+    fn jacobian(&self, x: &[Vec3]) -> Jacobian {
+        Jacobian::Damping(self.0.contact_damping_blocks(x))
+    }
+}
+
 /// The flexible coil's force terms.
 pub struct Terms<'a> {
     contact: Contact<'a>,
     bending: Bending<'a>,
     viscosity: Viscosity<'a>,
+    contact_damping: ContactDamping<'a>,
 }
 
 impl Terms<'_> {
-    /// Every term, in the order the forces add up: contact, bending, viscosity (the implicit
-    /// stage takes the conservative ones at the midpoint `x̄` and the dissipative ones with
-    /// the mean velocity `v̄` there, [`crate::integrate::flexible`]).
-    pub fn all(&self) -> [&dyn ForceTerm; 3] {
-        [&self.contact, &self.bending, &self.viscosity]
+    /// Every term, in the order the forces add up: contact, bending, viscosity, contact
+    /// damping (the implicit stage takes the conservative ones at the midpoint `x̄` and the
+    /// dissipative ones with the mean velocity `v̄` there, [`crate::integrate::flexible`]).
+    pub fn all(&self) -> [&dyn ForceTerm; 4] {
+        [
+            &self.contact,
+            &self.bending,
+            &self.viscosity,
+            &self.contact_damping,
+        ]
     }
 }
 
@@ -153,6 +188,7 @@ impl Mechanics {
             contact: Contact(self),
             bending: Bending(self),
             viscosity: Viscosity(self),
+            contact_damping: ContactDamping(self),
         }
     }
 }

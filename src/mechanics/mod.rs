@@ -49,6 +49,9 @@ pub struct Mechanics {
     pub wire_radius: f64,
     /// Contact barrier scale κ_c (N).
     pub contact_scale: f64,
+    /// The contact's normal damping per unit length of wire `c_n` (N s/m²) at the solid-wire
+    /// distance 2a, falling linearly to 0 at 3a; 0 for none.
+    pub contact_damping: f64,
 }
 
 impl Mechanics {
@@ -98,9 +101,63 @@ mod tests {
                 kv_time: 0.0,
                 wire_radius: 0.002,
                 contact_scale: 1.0,
+                contact_damping: 0.5,
             },
             x,
         )
+    }
+
+    /// Two parallel runs 2.5a apart (the contact barrier acts) joined by two corners (bending).
+    fn strands() -> (Mechanics, Vec<Vec3>) {
+        let (mut m, _) = mech(40, 0.3);
+        let a = m.wire_radius;
+        let mut x: Vec<Vec3> = (0..20)
+            .map(|k| Vec3::new(0.01 * k as f64, 0.0, 0.0))
+            .collect();
+        x.extend(
+            (0..20)
+                .rev()
+                .map(|k| Vec3::new(0.01 * k as f64 + 0.003, 2.5 * a, 0.0001 * k as f64)),
+        );
+        let n = x.len();
+        m.rest = (0..n).map(|j| (x[(j + 1) % n] - x[j]).norm()).collect();
+        (m, x)
+    }
+
+    #[test]
+    fn contact_damping_resists_closing_only_and_conserves_momentum() {
+        // two strands 2.5a apart (within the barrier range): a closing velocity is damped
+        // with power −Σ c v_n², net force and torque zero; sliding along each other is not
+        let (mut m, x) = strands();
+        m.contact_damping = 1e3;
+        let n = x.len();
+        let half = n / 2;
+        let closing: Vec<Vec3> = (0..n)
+            .map(|i| Vec3::new(0.0, if i < half { 1.0 } else { -1.0 }, 0.0))
+            .collect();
+        let sliding: Vec<Vec3> = (0..n)
+            .map(|i| Vec3::new(if i < half { 1.0 } else { -1.0 }, 0.0, 0.0))
+            .collect();
+        let dv = m.contact_damping_force(&x, &closing, None);
+        let power: f64 = -dv.iter().zip(&closing).map(|(d, v)| d.dot(v)).sum::<f64>();
+        assert!(power < 0.0, "power {power}");
+        let net: Vec3 = dv.iter().sum();
+        let torque: Vec3 = x.iter().zip(&dv).map(|(p, d)| p.cross(d)).sum();
+        let scale = dv.iter().map(|d| d.norm()).sum::<f64>();
+        assert!(net.norm() < 1e-12 * scale && torque.norm() < 1e-12 * scale);
+        let slide = m.contact_damping_force(&x, &sliding, None);
+        let ps: f64 = slide.iter().zip(&sliding).map(|(d, v)| d.dot(v)).sum();
+        // the strands are 2.5a apart in y with a 1% z tilt: sliding in x closes only where a
+        // strand turns at the corners, the pairs there seeing part of it as closing (1.3%)
+        assert!(
+            ps.abs() < 0.05 * power.abs(),
+            "sliding {ps} against closing {power}"
+        );
+        m.contact_damping = 0.0;
+        assert!(m
+            .contact_damping_force(&x, &closing, None)
+            .iter()
+            .all(|d| d.norm() == 0.0));
     }
 
     #[test]
@@ -259,6 +316,7 @@ mod tests {
             kv_time: 0.0,
             wire_radius: a,
             contact_scale: 1.0,
+            contact_damping: 0.0,
         };
         let mut f = vec![Vec3::zeros(); x.len()];
         let e0 = m.add_contact_force(&x, &mut f);
@@ -286,20 +344,9 @@ mod tests {
         // through the interface: a conservative term's force is minus the gradient of its
         // energy (central differences; the bending Hessian has its own test); a dissipative
         // term's force is −D v from its damping blocks and does negative work
-        // two parallel runs 2.5a apart (the contact barrier acts) joined by two corners (bending)
-        let (mut m, _) = mech(40, 0.3);
-        let a = m.wire_radius;
-        let mut x: Vec<Vec3> = (0..20)
-            .map(|k| Vec3::new(0.01 * k as f64, 0.0, 0.0))
-            .collect();
-        x.extend(
-            (0..20)
-                .rev()
-                .map(|k| Vec3::new(0.01 * k as f64 + 0.003, 2.5 * a, 0.0001 * k as f64)),
-        );
+        let (m, x) = strands();
         let n = x.len();
         let far = 10;
-        m.rest = (0..n).map(|j| (x[(j + 1) % n] - x[j]).norm()).collect();
         let v: Vec<Vec3> = (0..n)
             .map(|i| Vec3::new((i as f64).sin(), 0.3, (0.7 * i as f64).cos()))
             .collect();
@@ -353,6 +400,9 @@ mod tests {
                 }
             }
         }
-        assert_eq!(names, ["contact", "bending", "viscosity"]);
+        assert_eq!(
+            names,
+            ["contact", "bending", "viscosity", "contact_damping"]
+        );
     }
 }

@@ -86,6 +86,7 @@ impl CoilSpec {
         }
         k.non_negative("damping", self.damping)?;
         k.non_negative("shape_damping", self.shape_damping)?;
+        k.non_negative("contact_damping", self.contact_damping)?;
         k.non_negative("axial_damping", self.axial_damping)?;
         k.finite("current", &[self.current])?;
         k.finite("center", &self.center)?;
@@ -571,6 +572,7 @@ pub fn build_expand(scen: &Scenario, path: &Path) -> Result<ExpandProblem> {
             contact_scale: 1e4
                 * (MU0 / (4.0 * std::f64::consts::PI) * i * i)
                     .max(s.bending_stiffness / (radius * radius)),
+            contact_damping: s.contact_damping,
         },
         magnetic,
         self_force: scen.self_force,

@@ -293,6 +293,12 @@ pub struct CoilSpec {
     /// Conserves momentum and angular momentum. Default 4 (a mode's amplitude decays as
     /// `e^{−2t}`, so the built-in folds settle within about 5 s).
     pub shape_damping: f64,
+    /// Normal damping of contact per unit length of wire, `c_n` (N s/m²): two parts of the
+    /// wire within the barrier range 3a resist their closing speed `v_n` with `c v_n` per unit
+    /// length, `c` rising linearly from 0 at 3a to `c_n` at the solid-wire distance 2a
+    /// (stacked tapes that meet do not bounce). Default 0; 1e4 stops the 10 m pop-up tent's
+    /// turns, which close at 16 m/s (docs/expand.md, Energy accuracy).
+    pub contact_damping: f64,
     /// Kelvin-Voigt strain-rate damping of elastic segments, `c_a` (N s): the tension is
     /// `σ = EA ε + c_a ε̇` (ε the strain), a segment of rest length L dissipating
     /// `(c_a/L)(dℓ/dt)²` (W). Default 0; ignored for inextensible segments.
@@ -418,6 +424,7 @@ impl Default for CoilSpec {
             natural_radius: None,
             damping: 2e-4,
             shape_damping: 4.0,
+            contact_damping: 0.0,
             axial_damping: 0.0,
             mass: None,
             initial_velocity: [0.0; 3],
