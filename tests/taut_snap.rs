@@ -179,6 +179,14 @@ fn column(dir: &Path, col: &str) -> Vec<f64> {
         .collect()
 }
 
+/// Run `s` to its end into a fresh temporary directory (kept alive by the returned handle).
+fn run_in_temp(s: &Scenario) -> (hoop::run::Outcome, tempfile::TempDir) {
+    let d = tempfile::tempdir().expect("temp dir");
+    let never = std::sync::atomic::AtomicBool::new(false);
+    let o = hoop::run::run(s, Path::new("<t>"), d.path(), false, &never, |_, _| {}).expect("run");
+    (o, d)
+}
+
 #[test]
 fn every_fold_at_1_m_and_10_m_books_non_decreasing_losses() {
     // the opening of every library fold, a 1 m and a 10 m coil (64 nodes, 0.3 s; the tent
@@ -201,10 +209,7 @@ fn every_fold_at_1_m_and_10_m_books_non_decreasing_losses() {
             };
             s.solver.t_end = Some(t_end);
             s.solver.output_every = Some(t_end / 30.0);
-            let d = tempfile::tempdir().expect("temp dir");
-            let never = std::sync::atomic::AtomicBool::new(false);
-            let o = hoop::run::run(&s, Path::new("<t>"), d.path(), false, &never, |_, _| {})
-                .expect("run");
+            let (o, d) = run_in_temp(&s);
             assert_eq!(
                 o.status,
                 hoop::run::Status::Finished,
@@ -265,11 +270,7 @@ fn contact_damping_stops_the_10_m_tents_turns_that_the_elastic_barrier_cannot() 
         s.coil[0].contact_damping = c;
         s.solver.t_end = Some(0.06);
         s.solver.output_every = Some(0.002);
-        let d = tempfile::tempdir().expect("temp dir");
-        let never = std::sync::atomic::AtomicBool::new(false);
-        let o =
-            hoop::run::run(&s, Path::new("<t>"), d.path(), false, &never, |_, _| {}).expect("run");
-        (o, d)
+        run_in_temp(&s)
     };
     let (bare, _) = go(0.0);
     assert_eq!(

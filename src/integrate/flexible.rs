@@ -685,14 +685,14 @@ impl ExpandModel {
         let v1: Vec<Vec3> = (0..n).map(|i| vb[i] * 2.0 - vp[i]).collect();
         let work_internal = self.stage_books(&x0, &x1, &vb, (&fint, &fd), h, &mut dissipated)?;
         let uc1 = self.end_checks(st, &x1, &cands, &bodies.0, h)?;
-        // the stored energies of the implicit forces at both ends (their work at x̄ is exact
-        // only to O(h³): a stiff contact's share of the step's energy error)
+        // the stored energies of the implicit forces at both ends, (bending, contact) (their
+        // work at x̄ is exact only to O(h³): a stiff contact's share of the step's energy error)
         let uc0 = self
             .mech
             .add_contact_force_among(&x0, Some(&cands), &mut vec![Vec3::zeros(); n]);
         let stored = (
-            self.mech.bending_energy(&x0) + uc0,
-            self.mech.bending_energy(&x1) + uc1,
+            (self.mech.bending_energy(&x0), uc0),
+            (self.mech.bending_energy(&x1), uc1),
         );
         let second = self.second_half(
             st,
@@ -1096,19 +1096,17 @@ impl ExpandModel {
         (x1, v1): (&[Vec3], &[Vec3]),
         second: &SecondHalf,
         (dissipated, work_internal, w_mag): (f64, f64, f64),
-        (stored0, stored1): (f64, f64),
+        ((bend0, contact0), (bend1, contact1)): ((f64, f64), (f64, f64)),
     ) -> std::result::Result<f64, StepFail> {
         let m = &self.mech.mass;
         let diss = dissipated - second.body_diss;
-        let moved = (kinetic(v1, m) - kinetic(v0, m))
-            + (self.mech.elastic_energy(x1) - self.mech.elastic_energy(x0))
-            + diss
-            + second.impulse;
+        let (ke0, ue0) = (kinetic(v0, m), self.mech.elastic_energy(x0));
+        let moved =
+            (kinetic(v1, m) - ke0) + (self.mech.elastic_energy(x1) - ue0) + diss + second.impulse;
         let created = moved - (work_internal + w_mag);
         // at constant current Φ I is L₀ I₀², at persistent current L I²; with little or no
-        // current the mechanical energy at the step's start is the scale (computed only when
-        // the magnetic scale is passed)
-        let mech = kinetic(v0, m) + self.mech.elastic_energy(x0) + self.mech.bending_energy(x0);
+        // current the mechanical energy at the step's start is the scale
+        let mech = ke0 + ue0 + bend0;
         let scale = (0.5 * (st.flux * st.current).abs()).max(mech);
         if created > 1e-4 * scale {
             return Err(StepFail::Reject("energy created in the step"));
@@ -1128,7 +1126,7 @@ impl ExpandModel {
         // where the current is the coil's own (alone, no profile: ½I²ΔL at constant current,
         // ½Φ²(1/L₀ − 1/L₁) at persistent flux)
         let released = self.own_release(st, second.inductance).unwrap_or(w_mag);
-        let books = moved + (stored1 - stored0) - released;
+        let books = moved + ((bend1 + contact1) - (bend0 + contact0)) - released;
         let err = created.abs().max(books.abs());
         Ok((err / (self.energy_tolerance * exchanged)).powf(1.5))
     }

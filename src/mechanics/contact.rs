@@ -107,8 +107,9 @@ impl Mechanics {
     /// speed `v_n = n·(v_i(u) − v_j(w))` of its closest points (`n` from j to i) is resisted by
     /// `−c(d) v_n n` on the i side and the opposite on the j side, spread over the segments'
     /// ends with the closest-point weights; `c(d) = c_n ℓ (d̂ − d)/(d̂ − 2a)` rises from 0 at
-    /// `d̂ = 3a`, `c_n` per unit length of wire (N s/m²), `ℓ` the pair's mean segment length. Dissipation `c v_n²` per pair; central, so momentum and angular momentum are
-    /// conserved. Returns `D v`, the force being `−D v` ([`Mechanics::contact_damping_blocks`]).
+    /// `d̂ = 3a`, `c_n` per unit length of wire (N s/m²), `ℓ` the pair's mean segment length.
+    /// Dissipation `c v_n²` per pair; central, so momentum and angular momentum are conserved.
+    /// Returns `D v`, the force being `−D v` ([`Mechanics::contact_damping_blocks`]).
     pub fn contact_damping_force(
         &self,
         x: &[Vec3],

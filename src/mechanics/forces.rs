@@ -117,9 +117,7 @@ impl ForceTerm for Viscosity<'_> {
     }
     /// Adds `−D(x) v`.
     fn add_force(&self, at: &At<'_>, f: &mut [Vec3]) -> bool {
-        for (fi, d) in f.iter_mut().zip(self.0.damping_force(at.x, at.v)) {
-            *fi -= d;
-        }
+        subtract(f, &self.0.damping_force(at.x, at.v));
         true
     }
     fn energy(&self, _at: &At<'_>) -> f64 {
@@ -143,12 +141,7 @@ impl ForceTerm for ContactDamping<'_> {
     }
     /// Adds `−D(x) v`.
     fn add_force(&self, at: &At<'_>, f: &mut [Vec3]) -> bool {
-        for (fi, d) in f
-            .iter_mut()
-            .zip(self.0.contact_damping_force(at.x, at.v, at.pairs))
-        {
-            *fi -= d;
-        }
+        subtract(f, &self.0.contact_damping_force(at.x, at.v, at.pairs));
         true
     }
     fn energy(&self, _at: &At<'_>) -> f64 {
@@ -156,6 +149,13 @@ impl ForceTerm for ContactDamping<'_> {
     }
     fn jacobian(&self, x: &[Vec3]) -> Jacobian {
         Jacobian::Damping(self.0.contact_damping_blocks(x))
+    }
+}
+
+/// `f −= D v` for a dissipative term's `D v` (N).
+fn subtract(f: &mut [Vec3], dv: &[Vec3]) {
+    for (fi, d) in f.iter_mut().zip(dv) {
+        *fi -= d;
     }
 }
 

@@ -608,7 +608,7 @@ impl SolverSpec {
         };
         let k = Keys::new(path, "solver");
         k.positive("t_end", s.t_end)?;
-        k.positive("tolerance", s.tolerance)?;
+        k.relative_tolerance("tolerance", s.tolerance)?;
         k.positive("output_every", s.output_every)?;
         k.positive("steady_eps", s.steady_eps)?;
         k.positive("dt_max", s.dt_max)?;
@@ -628,12 +628,6 @@ impl SolverSpec {
                 ),
             ));
         }
-        if s.tolerance >= 1.0 {
-            return Err(k.err(
-                "tolerance",
-                format!("{} is not a relative tolerance (must be < 1)", s.tolerance),
-            ));
-        }
         if !expand && self.energy_tolerance.is_some() {
             return Err(k.err(
                 "energy_tolerance",
@@ -642,16 +636,7 @@ impl SolverSpec {
                     .to_string(),
             ));
         }
-        k.positive("energy_tolerance", s.energy_tolerance)?;
-        if s.energy_tolerance >= 1.0 {
-            return Err(k.err(
-                "energy_tolerance",
-                format!(
-                    "{} is not a relative tolerance (must be < 1)",
-                    s.energy_tolerance
-                ),
-            ));
-        }
+        k.relative_tolerance("energy_tolerance", s.energy_tolerance)?;
         Ok(s)
     }
 }
@@ -810,6 +795,18 @@ impl<'a> Keys<'a> {
         } else {
             Err(self.err(key, format!("must be a positive finite number, got {v}")))
         }
+    }
+
+    /// `v` must be a relative tolerance: finite, > 0 and < 1.
+    pub(crate) fn relative_tolerance(&self, key: &str, v: f64) -> Result<()> {
+        self.positive(key, v)?;
+        if v >= 1.0 {
+            return Err(self.err(
+                key,
+                format!("{v} is not a relative tolerance (must be < 1)"),
+            ));
+        }
+        Ok(())
     }
 
     /// `v` must be finite and >= 0.
