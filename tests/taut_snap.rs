@@ -259,10 +259,10 @@ fn every_fold_at_1_m_and_10_m_books_non_decreasing_losses() {
 #[test]
 fn contact_damping_stops_the_10_m_tents_turns_that_the_elastic_barrier_cannot() {
     // the 10 m pop-up tent (the 1 m fold scaled, 64 nodes): its turns attract and close at
-    // about 16 m/s; on the elastic barrier alone the steps collapse at 0.037 s. With the
-    // contact's normal damping the run goes on, its losses non-decreasing and its balance
-    // below 1e-3 (docs/expand.md, Energy accuracy)
-    let go = |c: f64| {
+    // about 16 m/s; on the elastic barrier alone (contact_damping = 0) the steps collapse at
+    // 0.037 s. With the contact's default normal damping the run goes on, its losses
+    // non-decreasing and its balance below 1e-3 (docs/expand.md, Energy accuracy)
+    let go = |c: Option<f64>| {
         let mut s = ring(64);
         s.coil[0].shape = Some(hoop::scenario::Shape::PopUpTent);
         s.coil[0].radius = 5.0;
@@ -272,14 +272,14 @@ fn contact_damping_stops_the_10_m_tents_turns_that_the_elastic_barrier_cannot() 
         s.solver.output_every = Some(0.002);
         run_in_temp(&s)
     };
-    let (bare, _) = go(0.0);
+    let (bare, _) = go(Some(0.0));
     assert_eq!(
         bare.status,
         hoop::run::Status::Diverged,
         "{:?}",
         bare.message
     );
-    let (damped, d) = go(1e4);
+    let (damped, d) = go(None);
     assert_eq!(
         damped.status,
         hoop::run::Status::Finished,

@@ -2,13 +2,15 @@
 //!
 //! One step of length `h` from `(x₀, v₀)`, a Strang splitting of the explicit magnetic force `F`
 //! around an implicit midpoint stage for everything stiff (docs/expand.md):
-//! 1. shape damping over h/2; kick `v⁺ = v₀ + h/2 M⁻¹F(x₀)`;
+//! 1. shape damping and the contact's normal damping over h/2 (both exact decays); kick
+//!    `v⁺ = v₀ + h/2 M⁻¹F(x₀)`;
 //! 2. `M(v̄ − v⁺) = h/2 (F_b + F_c)(x̄) − h/2 D(x̄) v̄ − Gᵀλ`, `x̄ = x₀ + h v̄/2`, `x₁ = x₀ + h v̄`, with
 //!    discrete-gradient segment directions and `c(x₁) = 0` (inextensible) or `(c₀ + c₁)/2 = ασ`
 //!    (elastic), `λ = hσ/2`: chord Newton on the sparse saddle-point system
 //!    ([`crate::linalg::kkt`], O(N)), lengths restored after every update by an O(N) nonlinear
 //!    projection;
-//! 3. `v₁ = 2v̄ − v⁺ + h/2 M⁻¹F(x₁)`, projected on `G(x₁) v = 0`; shape damping over h/2.
+//! 3. `v₁ = 2v̄ − v⁺ + h/2 M⁻¹F(x₁)`, the contact's normal damping over h/2, projected on
+//!    `G(x₁) v = 0`; shape damping over h/2.
 //!
 //! Tension (axial and transverse), bending, contact and damping are implicit, so no wave speed
 //! limits the step. `F` has its net force and torque, a discretisation residual, removed, and
@@ -800,7 +802,10 @@ impl ExpandModel {
         let mut va = v0.to_vec();
         shape_damp(x0, &mut va, m, self.mech.shape_damping * 0.5 * h);
         let ke0 = kinetic(v0, m);
-        let dissipated = booked_loss(ke0 - kinetic(&va, m), ke0, "shape damping")?;
+        let ke_shape = kinetic(&va, m);
+        let mut dissipated = booked_loss(ke0 - ke_shape, ke0, "shape damping")?;
+        self.mech.contact_damp(x0, &mut va, 0.5 * h);
+        dissipated += booked_loss(ke_shape - kinetic(&va, m), ke_shape, "contact damping")?;
         let vp: Vec<Vec3> = (0..n).map(|i| va[i] + f0[i] * (0.5 * h / m[i])).collect();
         Ok(FirstHalf {
             f0,
@@ -1051,6 +1056,12 @@ impl ExpandModel {
         }
         let ke_visc = kinetic(&v1, m);
         *dissipated += booked_loss(before - ke_visc, before, "viscous end velocity")?;
+        self.mech.contact_damp(x1, &mut v1, 0.5 * h);
+        let ke_visc = {
+            let ke = kinetic(&v1, m);
+            *dissipated += booked_loss(ke_visc - ke, ke_visc, "contact damping")?;
+            ke
+        };
         self.project_velocity(x1, &mut v1)?;
         let ke_proj = kinetic(&v1, m);
         let impulse = booked_loss(ke_visc - ke_proj, ke_visc, "velocity projection")?;

@@ -103,61 +103,42 @@ impl Mechanics {
         energy
     }
 
-    /// The contact's normal damping: for each pair within the barrier range, the closing
-    /// speed `v_n = n·(v_i(u) − v_j(w))` of its closest points (`n` from j to i) is resisted by
-    /// `−c(d) v_n n` on the i side and the opposite on the j side, spread over the segments'
-    /// ends with the closest-point weights; `c(d) = c_n ℓ (d̂ − d)/(d̂ − 2a)` rises from 0 at
-    /// `d̂ = 3a`, `c_n` per unit length of wire (N s/m²), `ℓ` the pair's mean segment length.
-    /// Dissipation `c v_n²` per pair; central, so momentum and angular momentum are conserved.
-    /// Returns `D v`, the force being `−D v` ([`Mechanics::contact_damping_blocks`]).
-    pub fn contact_damping_force(
-        &self,
-        x: &[Vec3],
-        v: &[Vec3],
-        cands: Option<&[(usize, usize)]>,
-    ) -> Vec<Vec3> {
-        let n = x.len();
-        let mut dv = vec![Vec3::zeros(); n];
-        if self.contact_damping <= 0.0 {
-            return dv;
+    /// The contact's normal damping over a time `h` (s), integrated exactly pair by pair: for
+    /// each pair within the barrier range, the closing speed `v_n = n·(v_i(u) − v_j(w))` of its
+    /// closest points (`n` from j to i) is resisted by `−c(d) v_n n` on the i side and the
+    /// opposite on the j side, spread over the segments' ends with the closest-point weights
+    /// `w_k`; `c(d) = c_n ℓ (d̂ − d)/(d̂ − 2a)` rises from 0 at `d̂ = 3a`, `c_n` per unit length
+    /// of wire (N s/m²), `ℓ` the pair's mean segment length. Alone, that force gives
+    /// `v̇_n = −c μ v_n` (`μ = Σ w_k²/m_k`), so `v_n` decays as `e^{−c μ h}`: the impulse
+    /// `p = v_n (1 − e^{−c μ h})/μ` along `n`, `−p w_k/m_k n` on node k. Pairs in sequence; each
+    /// lowers the kinetic energy, and is central (`Σ w_k = 0`, the closest points on the line
+    /// of `n`): momentum and angular momentum are unchanged. The caller books the kinetic
+    /// energy removed as dissipation.
+    pub fn contact_damp(&self, x: &[Vec3], v: &mut [Vec3], h: f64) {
+        if self.contact_damping <= 0.0 || h <= 0.0 {
+            return;
         }
-        for (w, nrm, c) in self.damped_pairs(x, cands) {
+        let m = &self.mass;
+        for (w, nrm, c) in self.damped_pairs(x) {
             let vn: f64 = w.iter().map(|&(k, a)| a * nrm.dot(&v[k])).sum();
+            let mu: f64 = w.iter().map(|&(k, a)| a * a / m[k]).sum();
+            if mu <= 0.0 || !mu.is_finite() {
+                continue;
+            }
+            let p = vn * -(-c * mu * h).exp_m1() / mu;
             for &(k, a) in &w {
-                dv[k] += nrm * (c * a * vn);
+                v[k] -= nrm * (p * a / m[k]);
             }
         }
-        dv
-    }
-
-    /// `D` of [`Mechanics::contact_damping_force`] at `x` (every non-adjacent pair within
-    /// reach): the blocks `c a_k a_l n nᵀ`, positive semi-definite.
-    pub fn contact_damping_blocks(
-        &self,
-        x: &[Vec3],
-    ) -> Vec<(usize, usize, nalgebra::Matrix3<f64>)> {
-        let mut out = Vec::new();
-        if self.contact_damping <= 0.0 {
-            return out;
-        }
-        for (w, nrm, c) in self.damped_pairs(x, None) {
-            let nn = nrm * nrm.transpose();
-            for &(k, a) in &w {
-                for &(l, b) in &w {
-                    out.push((k, l, nn * (c * a * b)));
-                }
-            }
-        }
-        out
     }
 
     /// The damped pairs: the four nodes with their weights (positive on the i side), the unit
     /// normal from j to i and the pair's coefficient `c(d)` (N s/m).
-    fn damped_pairs(&self, x: &[Vec3], cands: Option<&[(usize, usize)]>) -> Vec<DampedPair> {
+    fn damped_pairs(&self, x: &[Vec3]) -> Vec<DampedPair> {
         let a = self.wire_radius;
         let (d0, dhat) = (2.0 * a, 3.0 * a);
         let n = x.len();
-        self.contact_pairs(x, cands)
+        self.contact_pairs(x, None)
             .into_iter()
             .filter(|&(_, _, d, _, _)| d > d0)
             .map(|(i, j, d, u, w)| {

@@ -128,30 +128,6 @@ impl ForceTerm for Viscosity<'_> {
     }
 }
 
-/// The contact's normal damping ([`Mechanics::contact_damping_force`]): `−c(d) v_n n` per pair
-/// within `3a`, dissipation `c v_n²`; stacked tapes that meet do not bounce.
-pub struct ContactDamping<'a>(pub &'a Mechanics);
-
-impl ForceTerm for ContactDamping<'_> {
-    fn name(&self) -> &'static str {
-        "contact_damping"
-    }
-    fn dissipative(&self) -> bool {
-        true
-    }
-    /// Adds `−D(x) v`.
-    fn add_force(&self, at: &At<'_>, f: &mut [Vec3]) -> bool {
-        subtract(f, &self.0.contact_damping_force(at.x, at.v, at.pairs));
-        true
-    }
-    fn energy(&self, _at: &At<'_>) -> f64 {
-        0.0
-    }
-    fn jacobian(&self, x: &[Vec3]) -> Jacobian {
-        Jacobian::Damping(self.0.contact_damping_blocks(x))
-    }
-}
-
 /// `f −= D v` for a dissipative term's `D v` (N).
 fn subtract(f: &mut [Vec3], dv: &[Vec3]) {
     for (fi, d) in f.iter_mut().zip(dv) {
@@ -164,20 +140,16 @@ pub struct Terms<'a> {
     contact: Contact<'a>,
     bending: Bending<'a>,
     viscosity: Viscosity<'a>,
-    contact_damping: ContactDamping<'a>,
 }
 
 impl Terms<'_> {
-    /// Every term, in the order the forces add up: contact, bending, viscosity, contact
-    /// damping (the implicit stage takes the conservative ones at the midpoint `x̄` and the
-    /// dissipative ones with the mean velocity `v̄` there, [`crate::integrate::flexible`]).
-    pub fn all(&self) -> [&dyn ForceTerm; 4] {
-        [
-            &self.contact,
-            &self.bending,
-            &self.viscosity,
-            &self.contact_damping,
-        ]
+    /// Every term, in the order the forces add up: contact, bending, viscosity (the implicit
+    /// stage takes the conservative ones at the midpoint `x̄` and the dissipative ones with the
+    /// mean velocity `v̄` there, [`crate::integrate::flexible`]). The contact's normal damping
+    /// is not among them: it is integrated exactly, split around the stage
+    /// ([`Mechanics::contact_damp`]).
+    pub fn all(&self) -> [&dyn ForceTerm; 3] {
+        [&self.contact, &self.bending, &self.viscosity]
     }
 }
 
@@ -188,7 +160,6 @@ impl Mechanics {
             contact: Contact(self),
             bending: Bending(self),
             viscosity: Viscosity(self),
-            contact_damping: ContactDamping(self),
         }
     }
 }

@@ -126,8 +126,10 @@ mod tests {
 
     #[test]
     fn contact_damping_resists_closing_only_and_conserves_momentum() {
-        // two strands 2.5a apart (within the barrier range): a closing velocity is damped
-        // with power −Σ c v_n², net force and torque zero; sliding along each other is not
+        // two strands 2.5a apart (within the barrier range) closing at 2 m/s: over a short
+        // time the kinetic energy falls at the force law's power Σ c v_n² (c = c_n ℓ/2 at
+        // 2.5a), momentum and angular momentum unchanged; over a long time each pair's closing
+        // speed is gone; sliding along each other is hardly damped
         let (mut m, x) = strands();
         m.contact_damping = 1e3;
         let n = x.len();
@@ -138,26 +140,58 @@ mod tests {
         let sliding: Vec<Vec3> = (0..n)
             .map(|i| Vec3::new(if i < half { 1.0 } else { -1.0 }, 0.0, 0.0))
             .collect();
-        let dv = m.contact_damping_force(&x, &closing, None);
-        let power: f64 = -dv.iter().zip(&closing).map(|(d, v)| d.dot(v)).sum::<f64>();
-        assert!(power < 0.0, "power {power}");
-        let net: Vec3 = dv.iter().sum();
-        let torque: Vec3 = x.iter().zip(&dv).map(|(p, d)| p.cross(d)).sum();
-        let scale = dv.iter().map(|d| d.norm()).sum::<f64>();
-        assert!(net.norm() < 1e-12 * scale && torque.norm() < 1e-12 * scale);
-        let slide = m.contact_damping_force(&x, &sliding, None);
-        let ps: f64 = slide.iter().zip(&sliding).map(|(d, v)| d.dot(v)).sum();
-        // the strands are 2.5a apart in y with a 1% z tilt: sliding in x closes only where a
-        // strand turns at the corners, the pairs there seeing part of it as closing (1.3%)
+        let ke = |v: &[Vec3]| -> f64 {
+            v.iter()
+                .zip(&m.mass)
+                .map(|(v, m)| 0.5 * m * v.norm_squared())
+                .sum()
+        };
+        let a = m.wire_radius;
+        let power: f64 = m
+            .contact_pairs(&x, None)
+            .iter()
+            .map(|&(i, j, d, u, w)| {
+                let c = m.contact_damping * 0.5 * (m.rest[i] + m.rest[j]) * (3.0 * a - d) / a;
+                let pi = x[i] + (x[(i + 1) % n] - x[i]) * u;
+                let pj = x[j] + (x[(j + 1) % n] - x[j]) * w;
+                let vn = 2.0 * ((pi - pj) / d).y.abs();
+                c * vn * vn
+            })
+            .sum();
+        assert!(power > 0.0);
+        let h = 1e-9;
+        let mut v = closing.clone();
+        m.contact_damp(&x, &mut v, h);
+        let rate = (ke(&closing) - ke(&v)) / h;
         assert!(
-            ps.abs() < 0.05 * power.abs(),
-            "sliding {ps} against closing {power}"
+            (rate - power).abs() < 2e-2 * power,
+            "loss rate {rate} W against Σ c v_n² = {power} W"
+        );
+        let mut v = closing.clone();
+        m.contact_damp(&x, &mut v, 1e3);
+        let mom = |v: &[Vec3]| -> (Vec3, Vec3) {
+            let p = (0..n).map(|i| v[i] * m.mass[i]).sum();
+            let l = (0..n).map(|i| x[i].cross(&(v[i] * m.mass[i]))).sum();
+            (p, l)
+        };
+        let (p0, l0) = mom(&closing);
+        let (p1, l1) = mom(&v);
+        let scale: f64 = (0..n).map(|i| m.mass[i]).sum();
+        assert!((p1 - p0).norm() < 1e-12 * scale && (l1 - l0).norm() < 1e-12 * scale);
+        assert!(ke(&v) < 0.5 * ke(&closing), "long damping kept {}", ke(&v));
+        let mut s = sliding.clone();
+        m.contact_damp(&x, &mut s, h);
+        let slide = (ke(&sliding) - ke(&s)) / h;
+        // sliding in x closes only where a strand turns at the corners, the pairs there
+        // seeing part of it as closing
+        assert!(
+            slide < 0.05 * power,
+            "sliding {slide} W against closing {power} W"
         );
         m.contact_damping = 0.0;
-        assert!(m
-            .contact_damping_force(&x, &closing, None)
-            .iter()
-            .all(|d| d.norm() == 0.0));
+        let mut v = closing.clone();
+        m.contact_damp(&x, &mut v, 1e3);
+        assert_eq!(v, closing);
     }
 
     #[test]
@@ -400,9 +434,6 @@ mod tests {
                 }
             }
         }
-        assert_eq!(
-            names,
-            ["contact", "bending", "viscosity", "contact_damping"]
-        );
+        assert_eq!(names, ["contact", "bending", "viscosity"]);
     }
 }

@@ -86,7 +86,9 @@ impl CoilSpec {
         }
         k.non_negative("damping", self.damping)?;
         k.non_negative("shape_damping", self.shape_damping)?;
-        k.non_negative("contact_damping", self.contact_damping)?;
+        if let Some(c) = self.contact_damping {
+            k.non_negative("contact_damping", c)?;
+        }
         k.non_negative("axial_damping", self.axial_damping)?;
         k.finite("current", &[self.current])?;
         k.finite("center", &self.center)?;
@@ -572,7 +574,9 @@ pub fn build_expand(scen: &Scenario, path: &Path) -> Result<ExpandProblem> {
             contact_scale: 1e4
                 * (MU0 / (4.0 * std::f64::consts::PI) * i * i)
                     .max(s.bending_stiffness / (radius * radius)),
-            contact_damping: s.contact_damping,
+            contact_damping: s
+                .contact_damping
+                .unwrap_or_else(|| default_contact_damping(rho, i, radius, c.wire_radius_m)),
         },
         magnetic,
         self_force: scen.self_force,
@@ -594,6 +598,24 @@ pub fn build_expand(scen: &Scenario, path: &Path) -> Result<ExpandProblem> {
         cross_section: s.cross_section,
     })
 }
+/// The default normal damping of contact `c_n = 4 √(ρ_l T)/a` (N s/m²), `ρ_l` the mass per
+/// length (kg/m), `T = μ0 I²/4π (ln(8R/a) − 3/4)` the hoop tension (N) of the deployed ring of
+/// radius `R` at the total current `I` (A), `a` the wire radius (m). The damping's impulse
+/// over the barrier's depth, `c_n a/2` per length, then stops a closing speed of
+/// `2 √(T/ρ_l)`: twice the speed of the ring's transverse waves, the speed the magnetic force
+/// gives the wire (the 10 m pop-up tent's turns close at 16 m/s, `√(T/ρ_l)` = 15 m/s there).
+/// Zero without current.
+pub fn default_contact_damping(
+    rho_l: f64,
+    current_a: f64,
+    radius_m: f64,
+    wire_radius_m: f64,
+) -> f64 {
+    let log = ((8.0 * radius_m / wire_radius_m).ln() - 0.75).max(0.0);
+    let t = MU0 / (4.0 * std::f64::consts::PI) * current_a * current_a * log;
+    4.0 * (rho_l * t).sqrt() / wire_radius_m
+}
+
 /// The current profile of coil `i` (A per turn in time): `current_profile`, the ramp
 /// `current_ramp_s` to `current`, or none (constant `current`); every value checked, errors
 /// naming the key.

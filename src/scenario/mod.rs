@@ -296,9 +296,12 @@ pub struct CoilSpec {
     /// Normal damping of contact per unit length of wire, `c_n` (N s/m²): two parts of the
     /// wire within the barrier range 3a resist their closing speed `v_n` with `c v_n` per unit
     /// length, `c` rising linearly from 0 at 3a to `c_n` at the solid-wire distance 2a
-    /// (stacked tapes that meet do not bounce). Default 0; 1e4 stops the 10 m pop-up tent's
-    /// turns, which close at 16 m/s (docs/expand.md, Energy accuracy).
-    pub contact_damping: f64,
+    /// (stacked tapes that meet do not bounce). Default `4 √(ρ_l T)/a`, which stops within
+    /// the barrier a closing speed of twice `√(T/ρ_l)`, the speed the magnetic force gives the
+    /// wire (`ρ_l` the mass per length, `T = μ0 I²/4π (ln(8R/a) − 3/4)` the deployed ring's
+    /// hoop tension at the peak current): about 8e3 for the default coil at 1 m, 1e4 at 10 m
+    /// ([`default_contact_damping`], docs/expand.md, Energy accuracy). 0 switches it off.
+    pub contact_damping: Option<f64>,
     /// Kelvin-Voigt strain-rate damping of elastic segments, `c_a` (N s): the tension is
     /// `σ = EA ε + c_a ε̇` (ε the strain), a segment of rest length L dissipating
     /// `(c_a/L)(dℓ/dt)²` (W). Default 0; ignored for inextensible segments.
@@ -424,7 +427,7 @@ impl Default for CoilSpec {
             natural_radius: None,
             damping: 2e-4,
             shape_damping: 4.0,
-            contact_damping: 0.0,
+            contact_damping: None,
             axial_damping: 0.0,
             mass: None,
             initial_velocity: [0.0; 3],

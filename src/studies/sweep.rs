@@ -464,6 +464,8 @@ pub fn key_unit(key: &str) -> Option<&'static str> {
         "cross_section" => "m2",
         "bending_stiffness" => "n_m2",
         "shape_damping" => "per_s",
+        "contact_damping" => "n_s_m2",
+        "axial_damping" => "n_s",
         "stiffness" if table == "tethers" => "n_m",
         "stiffness" if table == "hinge" => "n_m_rad",
         "damping" if table == "tethers" => "kg_s",
