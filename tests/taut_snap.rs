@@ -192,7 +192,7 @@ fn every_fold_at_1_m_and_10_m_books_non_decreasing_losses() {
     // the opening of every library fold, a 1 m and a 10 m coil (64 nodes, 0.3 s; the tent
     // 0.02 s): both loss counters never
     // decrease (each step books only non-negative losses; debug builds assert it per step)
-    // and the energy balance, the losses included, stays below the warning level
+    // and the energy balance, the losses included, stays below 1e-3
     for shape in hoop::scenario::Shape::ALL {
         for radius in [0.5, 5.0] {
             let mut s = ring(64);
@@ -244,14 +244,9 @@ fn every_fold_at_1_m_and_10_m_books_non_decreasing_losses() {
             assert!(warned.iter().all(|w| w
                 .as_str()
                 .is_some_and(|w| w.contains("energy_balance_error_rel"))));
-            // the tent's turns slam into the contact barrier, whose midpoint-rule work is not
-            // its energy change (open, docs/expand.md): 7.9e-2 at 1 m, with the warning
-            if shape != hoop::scenario::Shape::PopUpTent {
-                assert!(
-                    bal < hoop::run::expand::ENERGY_BALANCE_WARNING,
-                    "{shape}: balance {bal}"
-                );
-            }
+            // issue 21's bound, twice the default energy_tolerance; the tents too, their turns
+            // slamming into contact (the contact's default damping, docs/expand.md)
+            assert!(bal < 1e-3, "{shape} R = {radius}: balance {bal}");
         }
     }
 }
