@@ -26,7 +26,7 @@ use crate::geometry::rigid_motion::{deformation_speed_of, remove_rigid};
 use crate::integrate::rigid::Lu;
 use crate::linalg::kkt::KktSolver;
 use crate::linalg::tridiagonal::solve_cyclic_tridiagonal;
-use crate::mechanics::{shape_damp, At, Jacobian, Mechanics};
+use crate::mechanics::{shape_damp, At, DampedPair, Jacobian, Mechanics};
 use crate::system::flexible::{to_a, to_v, ExpandModel, State};
 use crate::system::rigid::Wrench;
 use crate::Vec3;
@@ -56,6 +56,9 @@ pub struct Workspace {
     /// The Newton matrix's triplets, kept between refreshes (about 270 per node: at N = 8192,
     /// 54 MB that a fresh allocation took from the kernel page by page at every refresh).
     triplets: Vec<Triplet<usize, usize, f64>>,
+    /// The contact's damped pairs at the last attempt's end, with its positions: the next
+    /// step's start when that attempt is accepted.
+    damped_end: Option<(Vec<Vec3>, Vec<DampedPair>)>,
 }
 
 impl Workspace {
@@ -702,7 +705,7 @@ impl ExpandModel {
             (&x0, &v0),
             (&x1, &vb, v1),
             (bodies, &fb0),
-            h,
+            (h, &cands),
             &mut dissipated,
         )?;
         // the magnetic force's work by the trapezoidal rule
@@ -804,7 +807,16 @@ impl ExpandModel {
         let ke0 = kinetic(v0, m);
         let ke_shape = kinetic(&va, m);
         let mut dissipated = booked_loss(ke0 - ke_shape, ke0, "shape damping")?;
-        self.mech.contact_damp(x0, &mut va, 0.5 * h);
+        // the damped pairs at x₀: those the accepted step before found at its end
+        let own;
+        let pairs = match &ws.damped_end {
+            Some((x, p)) if x.as_slice() == x0 => p,
+            _ => {
+                own = self.mech.damped_pairs(x0, None);
+                &own
+            }
+        };
+        self.mech.contact_damp_pairs(pairs, &mut va, 0.5 * h);
         dissipated += booked_loss(ke_shape - kinetic(&va, m), ke_shape, "contact damping")?;
         let vp: Vec<Vec3> = (0..n).map(|i| va[i] + f0[i] * (0.5 * h / m[i])).collect();
         Ok(FirstHalf {
@@ -1007,7 +1019,7 @@ impl ExpandModel {
         (x0, v0): (&[Vec3], &[Vec3]),
         (x1, vb, mut v1): (&[Vec3], &[Vec3], Vec<Vec3>),
         ((mut bs, body_diss, body_lu), fb0): (RigidStage, &[Wrench]),
-        h: f64,
+        (h, cands): (f64, &[(usize, usize)]),
         dissipated: &mut f64,
     ) -> std::result::Result<SecondHalf, StepFail> {
         let n = x0.len();
@@ -1056,7 +1068,10 @@ impl ExpandModel {
         }
         let ke_visc = kinetic(&v1, m);
         *dissipated += booked_loss(before - ke_visc, before, "viscous end velocity")?;
-        self.mech.contact_damp(x1, &mut v1, 0.5 * h);
+        // every pair within 3a at x₁ is among the step's candidates
+        let pairs = self.mech.damped_pairs(x1, Some(cands));
+        self.mech.contact_damp_pairs(&pairs, &mut v1, 0.5 * h);
+        ws.damped_end = Some((x1.to_vec(), pairs));
         let ke_visc = {
             let ke = kinetic(&v1, m);
             *dissipated += booked_loss(ke_visc - ke, ke_visc, "contact damping")?;

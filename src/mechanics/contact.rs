@@ -8,7 +8,7 @@ use crate::Vec3;
 
 /// A damped contact pair: its four nodes with their weights (positive on the i side), the unit
 /// normal from j to i and the coefficient (N s/m).
-type DampedPair = ([(usize, f64); 4], Vec3, f64);
+pub type DampedPair = ([(usize, f64); 4], Vec3, f64);
 
 impl Mechanics {
     /// The arc-length gap beyond which two parts of the wire are non-adjacent (m):
@@ -115,11 +115,17 @@ impl Mechanics {
     /// of `n`): momentum and angular momentum are unchanged. The caller books the kinetic
     /// energy removed as dissipation.
     pub fn contact_damp(&self, x: &[Vec3], v: &mut [Vec3], h: f64) {
+        self.contact_damp_pairs(&self.damped_pairs(x, None), v, h);
+    }
+
+    /// [`Mechanics::contact_damp`] over the damped pairs `pairs` of the positions
+    /// ([`Mechanics::damped_pairs`]).
+    pub fn contact_damp_pairs(&self, pairs: &[DampedPair], v: &mut [Vec3], h: f64) {
         if self.contact_damping <= 0.0 || h <= 0.0 {
             return;
         }
         let m = &self.mass;
-        for (w, nrm, c) in self.damped_pairs(x) {
+        for &(w, nrm, c) in pairs {
             let vn: f64 = w.iter().map(|&(k, a)| a * nrm.dot(&v[k])).sum();
             let mu: f64 = w.iter().map(|&(k, a)| a * a / m[k]).sum();
             if mu <= 0.0 || !mu.is_finite() {
@@ -132,13 +138,18 @@ impl Mechanics {
         }
     }
 
-    /// The damped pairs: the four nodes with their weights (positive on the i side), the unit
-    /// normal from j to i and the pair's coefficient `c(d)` (N s/m).
-    fn damped_pairs(&self, x: &[Vec3]) -> Vec<DampedPair> {
+    /// The damped pairs at `x`, among `cands` ([`Mechanics::contact_candidates`]) or, without
+    /// them, all non-adjacent pairs: the four nodes with their weights (positive on the i
+    /// side), the unit normal from j to i and the pair's coefficient `c(d)` (N s/m); none when
+    /// `c_n` is 0.
+    pub fn damped_pairs(&self, x: &[Vec3], cands: Option<&[(usize, usize)]>) -> Vec<DampedPair> {
+        if self.contact_damping <= 0.0 {
+            return Vec::new();
+        }
         let a = self.wire_radius;
         let (d0, dhat) = (2.0 * a, 3.0 * a);
         let n = x.len();
-        self.contact_pairs(x, None)
+        self.contact_pairs(x, cands)
             .into_iter()
             .filter(|&(_, _, d, _, _)| d > d0)
             .map(|(i, j, d, u, w)| {

@@ -21,6 +21,7 @@ mod damping;
 pub mod forces;
 mod segments;
 
+pub use contact::DampedPair;
 pub use damping::{shape_damp, Quintuples};
 pub use forces::{At, ForceTerm, Jacobian};
 
