@@ -89,6 +89,19 @@ fn scenario_errors_name_the_key() {
         &["coil[0].radius"],
     );
     expect_error(p, "turns.toml", "[[coil]]\nturns = 0\n", &["coil[0].turns"]);
+    // the contact's damping and friction: finite and non-negative
+    for (key, value) in [
+        ("contact_damping", "-1.0"),
+        ("friction", "-0.3"),
+        ("friction", "nan"),
+    ] {
+        expect_error(
+            p,
+            "contact.toml",
+            &format!("mode = \"expand\"\n[[coil]]\nshape = \"pop_up_tent\"\n{key} = {value}\n"),
+            &["contact.toml", &format!("coil[0].{key}"), ">= 0"],
+        );
+    }
     expect_error(
         p,
         "wr.toml",

@@ -26,7 +26,7 @@ use crate::geometry::rigid_motion::{deformation_speed_of, remove_rigid};
 use crate::integrate::rigid::Lu;
 use crate::linalg::kkt::KktSolver;
 use crate::linalg::tridiagonal::solve_cyclic_tridiagonal;
-use crate::mechanics::{shape_damp, At, DampedPair, Jacobian, Mechanics};
+use crate::mechanics::{shape_damp, At, ContactPair, Jacobian, Mechanics};
 use crate::system::flexible::{to_a, to_v, ExpandModel, State};
 use crate::system::rigid::Wrench;
 use crate::Vec3;
@@ -58,7 +58,7 @@ pub struct Workspace {
     triplets: Vec<Triplet<usize, usize, f64>>,
     /// The contact's damped pairs at the last attempt's end, with its positions: the next
     /// step's start when that attempt is accepted.
-    damped_end: Option<(Vec<Vec3>, Vec<DampedPair>)>,
+    damped_end: Option<(Vec<Vec3>, Vec<ContactPair>)>,
 }
 
 impl Workspace {
@@ -812,7 +812,7 @@ impl ExpandModel {
         let pairs = match &ws.damped_end {
             Some((x, p)) if x.as_slice() == x0 => p,
             _ => {
-                own = self.mech.damped_pairs(x0, None);
+                own = self.mech.dissipative_pairs(x0, None);
                 &own
             }
         };
@@ -1069,14 +1069,17 @@ impl ExpandModel {
         let ke_visc = kinetic(&v1, m);
         *dissipated += booked_loss(before - ke_visc, before, "viscous end velocity")?;
         // every pair within 3a at x₁ is among the step's candidates
-        let pairs = self.mech.damped_pairs(x1, Some(cands));
+        let pairs = self.mech.dissipative_pairs(x1, Some(cands));
         self.mech.contact_damp_pairs(&pairs, &mut v1, 0.5 * h);
+        // Coulomb friction over the whole step at its end: the limit `μ_f N h` is reached
+        // only against the velocity the step built up (split in halves, a pair at rest at the
+        // start would stick only below `μ_f N/2`)
+        let ke_damp = kinetic(&v1, m);
+        *dissipated += booked_loss(ke_visc - ke_damp, ke_visc, "contact damping")?;
+        self.mech.contact_friction_pairs(&pairs, &mut v1, h);
+        let ke_visc = kinetic(&v1, m);
+        *dissipated += booked_loss(ke_damp - ke_visc, ke_damp, "friction")?;
         ws.damped_end = Some((x1.to_vec(), pairs));
-        let ke_visc = {
-            let ke = kinetic(&v1, m);
-            *dissipated += booked_loss(ke_visc - ke, ke_visc, "contact damping")?;
-            ke
-        };
         self.project_velocity(x1, &mut v1)?;
         let ke_proj = kinetic(&v1, m);
         let impulse = booked_loss(ke_visc - ke_proj, ke_visc, "velocity projection")?;

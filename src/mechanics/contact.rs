@@ -6,9 +6,20 @@ use super::Mechanics;
 use crate::geometry::{near_pairs, segment_segment_distance, Polyline};
 use crate::Vec3;
 
-/// A damped contact pair: its four nodes with their weights (positive on the i side), the unit
-/// normal from j to i and the coefficient (N s/m).
-pub type DampedPair = ([(usize, f64); 4], Vec3, f64);
+/// A contact pair within the barrier range, for its damping and friction: its four nodes with
+/// their closest-point weights (positive on the i side), the unit normal from j to i, the
+/// damping coefficient `c(d)` (N s/m) and the barrier's normal force `−dU/dd` (N).
+#[derive(Clone, Copy, Debug)]
+pub struct ContactPair {
+    /// The segments' end nodes and their weights `w_k` (sum zero).
+    pub w: [(usize, f64); 4],
+    /// Unit normal from the j side's closest point to the i side's.
+    pub n: Vec3,
+    /// Normal damping coefficient `c(d)` (N s/m).
+    pub c: f64,
+    /// The barrier's normal force (N), pushing the pair apart.
+    pub normal_force: f64,
+}
 
 impl Mechanics {
     /// The arc-length gap beyond which two parts of the wire are non-adjacent (m):
@@ -115,59 +126,96 @@ impl Mechanics {
     /// of `n`): momentum and angular momentum are unchanged. The caller books the kinetic
     /// energy removed as dissipation.
     pub fn contact_damp(&self, x: &[Vec3], v: &mut [Vec3], h: f64) {
-        self.contact_damp_pairs(&self.damped_pairs(x, None), v, h);
+        self.contact_damp_pairs(&self.dissipative_pairs(x, None), v, h);
     }
 
-    /// [`Mechanics::contact_damp`] over the damped pairs `pairs` of the positions
-    /// ([`Mechanics::damped_pairs`]).
-    pub fn contact_damp_pairs(&self, pairs: &[DampedPair], v: &mut [Vec3], h: f64) {
+    /// [`Mechanics::contact_damp`] over the pairs `pairs` of the positions
+    /// ([`Mechanics::dissipative_pairs`]).
+    pub fn contact_damp_pairs(&self, pairs: &[ContactPair], v: &mut [Vec3], h: f64) {
         if self.contact_damping <= 0.0 || h <= 0.0 {
             return;
         }
         let m = &self.mass;
-        for &(w, nrm, c) in pairs {
-            let vn: f64 = w.iter().map(|&(k, a)| a * nrm.dot(&v[k])).sum();
-            let mu: f64 = w.iter().map(|&(k, a)| a * a / m[k]).sum();
+        for p in pairs {
+            let vn: f64 = p.w.iter().map(|&(k, a)| a * p.n.dot(&v[k])).sum();
+            let mu: f64 = p.w.iter().map(|&(k, a)| a * a / m[k]).sum();
             if mu <= 0.0 || !mu.is_finite() {
                 continue;
             }
-            let p = vn * -(-c * mu * h).exp_m1() / mu;
-            for &(k, a) in &w {
-                v[k] -= nrm * (p * a / m[k]);
+            let imp = vn * -(-p.c * mu * h).exp_m1() / mu;
+            for &(k, a) in &p.w {
+                v[k] -= p.n * (imp * a / m[k]);
             }
         }
     }
 
-    /// The damped pairs at `x`, among `cands` ([`Mechanics::contact_candidates`]) or, without
-    /// them, all non-adjacent pairs: the four nodes with their weights (positive on the i
-    /// side), the unit normal from j to i and the pair's coefficient `c(d)` (N s/m); none when
-    /// `c_n` is 0.
-    pub fn damped_pairs(&self, x: &[Vec3], cands: Option<&[(usize, usize)]>) -> Vec<DampedPair> {
-        if self.contact_damping <= 0.0 {
+    /// Coulomb friction between the wire's parts in contact over a time `tau` (s), as impulses
+    /// at the closest points: a pair's relative tangential velocity
+    /// `v_t = (I − n nᵀ) Σ w_k v_k` is stopped by the impulse `|v_t|/μ` (`μ = Σ w_k²/m_k`)
+    /// when that is within the Coulomb limit `μ_f N tau` (stick), and otherwise reduced by the
+    /// limit (slip), `N` the barrier's normal force at the positions and `μ_f` the coefficient
+    /// [`Mechanics::friction`]. Pairs in sequence. Each impulse only lowers the kinetic
+    /// energy, never reverses `v_t`, and sums to zero over the four nodes (momentum unchanged);
+    /// its moment `d n × p` about the pair, the couple that would spin the two wires about
+    /// their axes (not modelled), changes the angular momentum by `2a` to `3a` times the
+    /// impulse. The caller books the kinetic energy removed as dissipation.
+    pub fn contact_friction_pairs(&self, pairs: &[ContactPair], v: &mut [Vec3], tau: f64) {
+        if self.friction <= 0.0 || tau <= 0.0 {
+            return;
+        }
+        let m = &self.mass;
+        for p in pairs {
+            let vr: Vec3 = p.w.iter().map(|&(k, a)| v[k] * a).sum();
+            let vt = vr - p.n * p.n.dot(&vr);
+            let speed = vt.norm();
+            let mu: f64 = p.w.iter().map(|&(k, a)| a * a / m[k]).sum();
+            if speed <= 0.0 || mu <= 0.0 || !mu.is_finite() {
+                continue;
+            }
+            let imp = (speed / mu).min(self.friction * p.normal_force * tau);
+            let t = vt / speed;
+            for &(k, a) in &p.w {
+                v[k] -= t * (imp * a / m[k]);
+            }
+        }
+    }
+
+    /// The pairs within the barrier range at `x` ([`ContactPair`]), among `cands`
+    /// ([`Mechanics::contact_candidates`]) or, without them, all non-adjacent pairs; none when
+    /// neither the contact's damping nor its friction is on.
+    pub fn dissipative_pairs(
+        &self,
+        x: &[Vec3],
+        cands: Option<&[(usize, usize)]>,
+    ) -> Vec<ContactPair> {
+        if self.contact_damping <= 0.0 && self.friction <= 0.0 {
             return Vec::new();
         }
         let a = self.wire_radius;
         let (d0, dhat) = (2.0 * a, 3.0 * a);
         let n = x.len();
+        let k = self.contact_scale;
         self.contact_pairs(x, cands)
             .into_iter()
             .filter(|&(_, _, d, _, _)| d > d0)
             .map(|(i, j, d, u, w)| {
                 let pi = x[i] + (x[(i + 1) % n] - x[i]) * u;
                 let pj = x[j] + (x[(j + 1) % n] - x[j]) * w;
-                let nrm = (pi - pj) / d;
                 let len = 0.5 * (self.rest[i] + self.rest[j]);
-                let c = self.contact_damping * len * (dhat - d) / (dhat - d0);
-                (
-                    [
+                // −dU/dd of the barrier (add_contact_force_among), ≥ 0
+                let s = d - dhat;
+                let lg = ((dhat - d0) / (d - d0)).ln();
+                ContactPair {
+                    w: [
                         (i, 1.0 - u),
                         ((i + 1) % n, u),
                         (j, -(1.0 - w)),
                         ((j + 1) % n, -w),
                     ],
-                    nrm,
-                    c,
-                )
+                    n: (pi - pj) / d,
+                    c: self.contact_damping * len * (dhat - d) / (dhat - d0),
+                    normal_force: -k * (2.0 * s * lg - s * s / (d - d0)),
+                }
             })
             .collect()
     }

@@ -21,7 +21,7 @@ mod damping;
 pub mod forces;
 mod segments;
 
-pub use contact::DampedPair;
+pub use contact::ContactPair;
 pub use damping::{shape_damp, Quintuples};
 pub use forces::{At, ForceTerm, Jacobian};
 
@@ -53,6 +53,9 @@ pub struct Mechanics {
     /// The contact's normal damping per unit length of wire `c_n` (N s/m²) at the solid-wire
     /// distance 2a, falling linearly to 0 at 3a; 0 for none.
     pub contact_damping: f64,
+    /// Coulomb friction coefficient of the wire on itself `μ_f` (dimensionless), against the
+    /// barrier's normal force; 0 for none ([`Mechanics::contact_friction_pairs`]).
+    pub friction: f64,
 }
 
 impl Mechanics {
@@ -103,6 +106,7 @@ mod tests {
                 wire_radius: 0.002,
                 contact_scale: 1.0,
                 contact_damping: 0.5,
+                friction: 0.0,
             },
             x,
         )
@@ -193,6 +197,85 @@ mod tests {
         let mut v = closing.clone();
         m.contact_damp(&x, &mut v, 1e3);
         assert_eq!(v, closing);
+    }
+
+    /// A loop whose strand A (along x, z = 0) passes under its strand B (along y, z = 2.5a) at
+    /// the origin, both segments centred there: the only pair within the barrier range 3a.
+    /// Strand A's nodes weigh 0.01 kg, the rest 1e9 kg (a fixed layer). Returns the indices of
+    /// A's two nodes at the crossing.
+    fn crossing() -> (Mechanics, Vec<Vec3>, [usize; 2]) {
+        let (mut m, _) = mech(8, 0.0);
+        let z = 2.5 * m.wire_radius;
+        let l = 0.105;
+        let steps = 21;
+        let leg = |a: Vec3, b: Vec3| -> Vec<Vec3> {
+            (0..steps)
+                .map(|k| a + (b - a) * (k as f64 / steps as f64))
+                .collect()
+        };
+        let mut x = leg(Vec3::new(-l, 0.0, 0.0), Vec3::new(l, 0.0, 0.0));
+        let a_end = x.len();
+        x.extend(leg(Vec3::new(l, 0.0, 0.0), Vec3::new(l, -l, z)));
+        x.extend(leg(Vec3::new(l, -l, z), Vec3::new(0.0, -l, z)));
+        x.extend(leg(Vec3::new(0.0, -l, z), Vec3::new(0.0, l, z)));
+        x.extend(leg(Vec3::new(0.0, l, z), Vec3::new(-l, l, z)));
+        x.extend(leg(Vec3::new(-l, l, z), Vec3::new(-l, 0.0, 0.0)));
+        let n = x.len();
+        m.rest = (0..n).map(|j| (x[(j + 1) % n] - x[j]).norm()).collect();
+        m.mass = (0..n).map(|i| if i < a_end { 0.01 } else { 1e9 }).collect();
+        m.contact_damping = 0.0;
+        m.friction = 0.4;
+        (m, x, [10, 11])
+    }
+
+    #[test]
+    fn friction_sticks_below_the_coulomb_limit_and_slips_above_it() {
+        // a block on a table: a tangential force F on the light strand's closest point, each
+        // step of τ its impulse F τ then the friction over τ. Below μN the strand never moves
+        // along the contact; above, its closest point slides at (F − μN) τ μ_A per step
+        // (μ_A = Σ w²/m of its two nodes, the table's share 1e-11 of it). N is the barrier's
+        // force on the strand (add_contact_force, apart from the friction)
+        let (m, x, [k0, k1]) = crossing();
+        let pairs = m.dissipative_pairs(&x, None);
+        assert_eq!(pairs.len(), 1, "{pairs:?}");
+        let mut f = vec![Vec3::zeros(); x.len()];
+        m.add_contact_force(&x, &mut f);
+        let normal = (f[k0] + f[k1]).norm();
+        assert!(normal > 0.0 && (normal - pairs[0].normal_force).abs() < 1e-9 * normal);
+        let w: Vec<f64> = [k0, k1]
+            .iter()
+            .map(|&k| pairs[0].w.iter().find(|e| e.0 == k).map_or(0.0, |e| e.1))
+            .collect();
+        let mu_a = w[0] * w[0] / m.mass[k0] + w[1] * w[1] / m.mass[k1];
+        let limit = m.friction * normal;
+        let tau = 1e-4;
+        let steps = 50;
+        let slide = |force: f64| -> (f64, f64) {
+            let mut v = vec![Vec3::zeros(); x.len()];
+            let p0: Vec3 = Vec3::zeros();
+            for _ in 0..steps {
+                for (&k, wk) in [k0, k1].iter().zip(&w) {
+                    v[k].x += wk * force * tau / m.mass[k];
+                }
+                let before: Vec3 = (0..x.len()).map(|i| v[i] * m.mass[i]).sum();
+                m.contact_friction_pairs(&pairs, &mut v, tau);
+                let after: Vec3 = (0..x.len()).map(|i| v[i] * m.mass[i]).sum();
+                assert!((after - before).norm() <= 1e-12 * (before - p0).norm().max(1e-300));
+            }
+            let speed = w[0] * v[k0].x + w[1] * v[k1].x;
+            (speed, steps as f64 * (force - limit) * tau * mu_a)
+        };
+        for r in [0.0, 0.5, 0.99] {
+            let (speed, _) = slide(r * limit);
+            assert!(speed.abs() < 1e-12, "F = {r} μN slides at {speed} m/s");
+        }
+        for r in [1.01, 1.5, 3.0] {
+            let (speed, expect) = slide(r * limit);
+            assert!(
+                (speed - expect).abs() < 1e-6 * expect,
+                "F = {r} μN: {speed} m/s against the Coulomb {expect} m/s"
+            );
+        }
     }
 
     #[test]
@@ -352,6 +435,7 @@ mod tests {
             wire_radius: a,
             contact_scale: 1.0,
             contact_damping: 0.0,
+            friction: 0.0,
         };
         let mut f = vec![Vec3::zeros(); x.len()];
         let e0 = m.add_contact_force(&x, &mut f);

@@ -89,6 +89,7 @@ impl CoilSpec {
         if let Some(c) = self.contact_damping {
             k.non_negative("contact_damping", c)?;
         }
+        k.non_negative("friction", self.friction)?;
         k.non_negative("axial_damping", self.axial_damping)?;
         k.finite("current", &[self.current])?;
         k.finite("center", &self.center)?;
@@ -577,6 +578,7 @@ pub fn build_expand(scen: &Scenario, path: &Path) -> Result<ExpandProblem> {
             contact_damping: s
                 .contact_damping
                 .unwrap_or_else(|| default_contact_damping(rho, i, radius, c.wire_radius_m)),
+            friction: s.friction,
         },
         magnetic,
         self_force: scen.self_force,

@@ -302,6 +302,11 @@ pub struct CoilSpec {
     /// hoop tension at the peak current): about 8e3 for the default coil at 1 m, 1e4 at 10 m
     /// ([`default_contact_damping`], docs/expand.md, Energy accuracy). 0 switches it off.
     pub contact_damping: Option<f64>,
+    /// Coulomb friction coefficient of the wire on itself, `μ_f` (dimensionless): two parts of
+    /// the wire in contact (within the barrier range 3a) slide on each other only when the
+    /// force along their contact exceeds `μ_f` times the barrier's normal force; otherwise
+    /// they stick. Default 0 (frictionless).
+    pub friction: f64,
     /// Kelvin-Voigt strain-rate damping of elastic segments, `c_a` (N s): the tension is
     /// `σ = EA ε + c_a ε̇` (ε the strain), a segment of rest length L dissipating
     /// `(c_a/L)(dℓ/dt)²` (W). Default 0; ignored for inextensible segments.
@@ -428,6 +433,7 @@ impl Default for CoilSpec {
             damping: 2e-4,
             shape_damping: 4.0,
             contact_damping: None,
+            friction: 0.0,
             axial_damping: 0.0,
             mass: None,
             initial_velocity: [0.0; 3],
