@@ -295,3 +295,53 @@ fn contact_damping_stops_the_10_m_tents_turns_that_the_elastic_barrier_cannot() 
     assert!(bal < 1e-3, "balance {bal:e}");
     assert!(diss.windows(2).all(|w| w[1] >= w[0]), "{diss:?}");
 }
+
+#[test]
+fn a_run_above_the_warning_level_finishes_and_says_so() {
+    // an undamped peanut at a loose position tolerance with the energy bound set far above:
+    // the time stepping's energy error (tol^0.77, tests/expand_physics.rs) is above the
+    // warning level. The run finishes, exit 0, and both summary.json and the printed warning
+    // name the quantity, its value and the time
+    let d = tempfile::tempdir().expect("tempdir");
+    let toml = "mode = \"expand\"\ncurrent_mode = \"persistent\"\n[[coil]]\nshape = \
+                \"peanut\"\nnodes = 48\ndamping = 0.0\nshape_damping = 0.0\n\
+                bending_stiffness = 0.0\n[solver]\nt_end = 0.15\ntolerance = 1e-3\n\
+                energy_tolerance = 0.9\n";
+    let path = d.path().join("loose.toml");
+    std::fs::write(&path, toml).expect("write");
+    let out = d.path().join("run");
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_hoop"))
+        .args(["run", path.to_str().expect("path"), "--out"])
+        .arg(&out)
+        .output()
+        .expect("hoop run");
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{stderr}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).expect("summary"))
+            .expect("json");
+    let bal = summary["energy_balance_error_rel"]
+        .as_f64()
+        .expect("balance");
+    assert!(
+        bal > hoop::run::expand::ENERGY_BALANCE_WARNING,
+        "the setup must exceed the warning level: {bal:e}"
+    );
+    assert_eq!(summary["status"], "finished");
+    let warned: Vec<&str> = summary["warnings"]
+        .as_array()
+        .expect("warnings")
+        .iter()
+        .filter_map(|w| w.as_str())
+        .collect();
+    assert_eq!(warned.len(), 1, "{warned:?}");
+    let t = summary["energy_balance_error_t_s"].as_f64().expect("time");
+    for text in [warned[0], &stderr] {
+        assert!(
+            text.contains("energy_balance_error_rel")
+                && text.contains(&format!("{bal:.3e}"))
+                && text.contains(&format!("t = {t:.6} s")),
+            "{text}"
+        );
+    }
+}
