@@ -75,6 +75,18 @@ impl Mechanics {
             .collect()
     }
 
+    /// A pair's barrier at the distance `d` (m), `2a < d < 3a`: the energy
+    /// `U = κ_c (d − d̂)² ln((d̂ − 2a)/(d − 2a))` (J) and `dU/dd = κ_c (2 s lg − s²/(d − 2a))`
+    /// (N, ≤ 0), `s = d − d̂`, `lg` the logarithm.
+    fn barrier(&self, d: f64) -> (f64, f64) {
+        let a = self.wire_radius;
+        let (d0, dhat) = (2.0 * a, 3.0 * a);
+        let k = self.contact_scale;
+        let s = d - dhat;
+        let lg = ((dhat - d0) / (d - d0)).ln();
+        (k * s * s * lg, k * (2.0 * s * lg - s * s / (d - d0)))
+    }
+
     /// Contact barrier energy (J) and force added to `f`; returns the energy.
     pub fn add_contact_force(&self, x: &[Vec3], f: &mut [Vec3]) -> f64 {
         self.add_contact_force_among(x, None, f)
@@ -87,8 +99,7 @@ impl Mechanics {
         cands: Option<&[(usize, usize)]>,
         f: &mut [Vec3],
     ) -> f64 {
-        let a = self.wire_radius;
-        let (d0, dhat) = (2.0 * a, 3.0 * a);
+        let d0 = 2.0 * self.wire_radius;
         let n = x.len();
         let mut energy = 0.0;
         for (i, j, d, u, v) in self.contact_pairs(x, cands) {
@@ -96,12 +107,8 @@ impl Mechanics {
                 energy = f64::INFINITY;
                 continue;
             }
-            let k = self.contact_scale;
-            let s = d - dhat;
-            let lg = ((dhat - d0) / (d - d0)).ln();
-            energy += k * s * s * lg;
-            // dU/dd = k (2 s lg - s^2/(d - d0))
-            let du = k * (2.0 * s * lg - s * s / (d - d0));
+            let (u_pair, du) = self.barrier(d);
+            energy += u_pair;
             let pi = x[i] + (x[(i + 1) % n] - x[i]) * u;
             let pj = x[j] + (x[(j + 1) % n] - x[j]) * v;
             let dir = (pi - pj) / d;
@@ -194,7 +201,6 @@ impl Mechanics {
         let a = self.wire_radius;
         let (d0, dhat) = (2.0 * a, 3.0 * a);
         let n = x.len();
-        let k = self.contact_scale;
         self.contact_pairs(x, cands)
             .into_iter()
             .filter(|&(_, _, d, _, _)| d > d0)
@@ -202,9 +208,6 @@ impl Mechanics {
                 let pi = x[i] + (x[(i + 1) % n] - x[i]) * u;
                 let pj = x[j] + (x[(j + 1) % n] - x[j]) * w;
                 let len = 0.5 * (self.rest[i] + self.rest[j]);
-                // −dU/dd of the barrier (add_contact_force_among), ≥ 0
-                let s = d - dhat;
-                let lg = ((dhat - d0) / (d - d0)).ln();
                 ContactPair {
                     w: [
                         (i, 1.0 - u),
@@ -214,7 +217,7 @@ impl Mechanics {
                     ],
                     n: (pi - pj) / d,
                     c: self.contact_damping * len * (dhat - d) / (dhat - d0),
-                    normal_force: -k * (2.0 * s * lg - s * s / (d - d0)),
+                    normal_force: -self.barrier(d).1,
                 }
             })
             .collect()
