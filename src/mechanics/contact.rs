@@ -19,6 +19,8 @@ pub struct ContactPair {
     pub c: f64,
     /// The barrier's normal force (N), pushing the pair apart.
     pub normal_force: f64,
+    /// The closest points' relative inverse mass `μ = Σ w_k²/m_k` (1/kg).
+    pub inv_mass: f64,
 }
 
 impl Mechanics {
@@ -145,7 +147,7 @@ impl Mechanics {
         let m = &self.mass;
         for p in pairs {
             let vn: f64 = p.w.iter().map(|&(k, a)| a * p.n.dot(&v[k])).sum();
-            let mu: f64 = p.w.iter().map(|&(k, a)| a * a / m[k]).sum();
+            let mu = p.inv_mass;
             if mu <= 0.0 || !mu.is_finite() {
                 continue;
             }
@@ -175,7 +177,7 @@ impl Mechanics {
             let vr: Vec3 = p.w.iter().map(|&(k, a)| v[k] * a).sum();
             let vt = vr - p.n * p.n.dot(&vr);
             let speed = vt.norm();
-            let mu: f64 = p.w.iter().map(|&(k, a)| a * a / m[k]).sum();
+            let mu = p.inv_mass;
             if speed <= 0.0 || mu <= 0.0 || !mu.is_finite() {
                 continue;
             }
@@ -208,13 +210,15 @@ impl Mechanics {
                 let pi = x[i] + (x[(i + 1) % n] - x[i]) * u;
                 let pj = x[j] + (x[(j + 1) % n] - x[j]) * w;
                 let len = 0.5 * (self.rest[i] + self.rest[j]);
+                let w = [
+                    (i, 1.0 - u),
+                    ((i + 1) % n, u),
+                    (j, -(1.0 - w)),
+                    ((j + 1) % n, -w),
+                ];
                 ContactPair {
-                    w: [
-                        (i, 1.0 - u),
-                        ((i + 1) % n, u),
-                        (j, -(1.0 - w)),
-                        ((j + 1) % n, -w),
-                    ],
+                    w,
+                    inv_mass: w.iter().map(|&(k, a)| a * a / self.mass[k]).sum(),
                     n: (pi - pj) / d,
                     c: self.contact_damping * len * (dhat - d) / (dhat - d0),
                     normal_force: -self.barrier(d).1,

@@ -117,7 +117,9 @@ impl ForceTerm for Viscosity<'_> {
     }
     /// Adds `−D(x) v`.
     fn add_force(&self, at: &At<'_>, f: &mut [Vec3]) -> bool {
-        subtract(f, &self.0.damping_force(at.x, at.v));
+        for (fi, d) in f.iter_mut().zip(self.0.damping_force(at.x, at.v)) {
+            *fi -= d;
+        }
         true
     }
     fn energy(&self, _at: &At<'_>) -> f64 {
@@ -125,13 +127,6 @@ impl ForceTerm for Viscosity<'_> {
     }
     fn jacobian(&self, x: &[Vec3]) -> Jacobian {
         Jacobian::Damping(self.0.damping_blocks(&self.0.quintuples(x)))
-    }
-}
-
-/// `f −= D v` for a dissipative term's `D v` (N).
-fn subtract(f: &mut [Vec3], dv: &[Vec3]) {
-    for (fi, d) in f.iter_mut().zip(dv) {
-        *fi -= d;
     }
 }
 

@@ -613,9 +613,8 @@ pub fn default_contact_damping(
     radius_m: f64,
     wire_radius_m: f64,
 ) -> f64 {
-    let log = ((8.0 * radius_m / wire_radius_m).ln() - 0.75).max(0.0);
-    let t = MU0 / (4.0 * std::f64::consts::PI) * current_a * current_a * log;
-    4.0 * (rho_l * t).sqrt() / wire_radius_m
+    let t = crate::magnetics::exact::ring_hoop_tension(radius_m, wire_radius_m, current_a);
+    4.0 * (rho_l * t.max(0.0)).sqrt() / wire_radius_m
 }
 
 /// The current profile of coil `i` (A per turn in time): `current_profile`, the ramp
