@@ -108,6 +108,15 @@ def force_report(scenario: Union[Scenario, PathLike, str]) -> Dict[str, Any]:
     """What `hoop force --json` prints: {"coils": [{name, nodes, perimeter_m, current_eff_a,
     force (N), torque (N m), mean_tension_n, node_force (N), ...}, ...]}."""
 
+def modes(
+    scenario: Union[Scenario, PathLike, str], *, count: int = 12, current_fraction: float = 1.0
+) -> Dict[str, Any]:
+    """Small vibrations about the deployed circle, as `hoop modes --json` for one current:
+    {nodes, current_a (A), current_mode, radius_m, mean_tension_n (N), residual_force_n,
+    residual_rel, dofs, modes: [{eigenvalue_rad2_s2, frequency_hz, growth_rate_1_s, kind,
+    out_of_plane_fraction, wavenumber, wavenumber_share}, ...], x: (nodes, 3) array (m),
+    shapes: (count, nodes, 3) array, mass-normalised}."""
+
 class Result:
     """A run's result."""
 

@@ -71,6 +71,37 @@ enum Cmd {
         #[arg(long, value_name = "METHOD[:TOL]")]
         summation: Option<String>,
     },
+    /// Small vibrations of a flexible coil about its deployed circle (or a run's last state):
+    /// the lowest frequencies (Hz), in or out of plane, with their wavenumbers and shapes.
+    /// Without SCENARIO: the built-in half fold of `hoop run`. With --out DIR: DIR/modes.csv,
+    /// modes.json, shapes.npy (modes x nodes x 3) and modes.pvd + .vtp.
+    Modes {
+        /// Scenario file (.toml); its first coil must be flexible (mode = "expand").
+        scenario: Option<PathBuf>,
+        /// A built-in scenario instead of a file (see `hoop run --preset`).
+        #[arg(long)]
+        preset: Option<String>,
+        /// Override a scenario key (see `hoop run --set`).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        sets: Vec<String>,
+        /// Linearise about the last state of this run folder (its scenario.toml and
+        /// checkpoint.json) instead of the deployed circle.
+        #[arg(long, value_name = "DIR")]
+        from: Option<PathBuf>,
+        /// Number of modes (lowest first).
+        #[arg(long, default_value_t = 12)]
+        count: usize,
+        /// Fractions of the scenario's effective current to linearise at, comma separated
+        /// (`--currents 0,0.5,1`).
+        #[arg(long, value_delimiter = ',', default_value = "1")]
+        currents: Vec<f64>,
+        /// Output folder for the tables and mode shapes.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// JSON on stdout instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
     /// Validation table: every model against an exact or independent result.
     Validate {
         /// JSON on stdout instead of a table.
@@ -238,6 +269,27 @@ fn run(cli: Cli) -> Result<ExitCode> {
             &sets,
             json,
             summation.as_deref(),
+        ),
+        Cmd::Modes {
+            scenario,
+            preset,
+            sets,
+            from,
+            count,
+            currents,
+            out,
+            json,
+        } => cmd_modes(
+            (
+                scenario.as_deref(),
+                preset.as_deref(),
+                &sets,
+                from.as_deref(),
+            ),
+            count,
+            &currents,
+            out.as_deref(),
+            json,
         ),
         Cmd::Validate { json, quick } => cmd_validate(json, quick),
         Cmd::Mesh {
@@ -449,6 +501,137 @@ fn cmd_force(
             c.force_zeros.len(),
             c.max_inflection_offset_m
                 .map_or("-".to_string(), |o| format!("{o:.6e} m"))
+        );
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `hoop modes`: the scenario (or a run folder's) and its equilibrium, the modes at each
+/// current fraction, a table or JSON, and the files.
+fn cmd_modes(
+    (scenario, preset, sets, from): (Option<&Path>, Option<&str>, &[String], Option<&Path>),
+    count: usize,
+    currents: &[f64],
+    out: Option<&Path>,
+    json: bool,
+) -> Result<ExitCode> {
+    use hoop::studies::modes;
+    if count == 0 {
+        anyhow::bail!("--count: ask for at least one mode");
+    }
+    if let Some(f) = currents.iter().find(|f| !(f.is_finite() && **f >= 0.0)) {
+        anyhow::bail!(
+            "--currents: fractions of the scenario's current must be finite and >= 0, got {f}"
+        );
+    }
+    let (scen, path, given) = match from {
+        Some(dir) => {
+            if scenario.is_some() || preset.is_some() || !sets.is_empty() {
+                anyhow::bail!(
+                    "--from DIR uses the run's saved scenario; give no SCENARIO, --preset or --set"
+                );
+            }
+            let (s, p) = hoop::run::checkpoint::saved_scenario(dir)?;
+            let ck = dir.join("checkpoint.json");
+            let text = std::fs::read_to_string(&ck)
+                .with_context(|| format!("{}: cannot read the run's checkpoint", ck.display()))?;
+            let v: serde_json::Value = serde_json::from_str(&text)
+                .with_context(|| format!("{}: not a checkpoint (JSON)", ck.display()))?;
+            let x: Vec<[f64; 3]> =
+                serde_json::from_value(v["state"]["x"].clone()).with_context(|| {
+                    format!(
+                        "{}: `state.x` is not a flexible coil's node list (an Expand run?)",
+                        ck.display()
+                    )
+                })?;
+            let x: Vec<hoop::Vec3> = x.into_iter().map(hoop::Vec3::from).collect();
+            (s, p, Some(x))
+        }
+        None => {
+            let (s, p) = load_scenario(
+                scenario,
+                preset,
+                sets,
+                hoop::scenario::presets::default_scenario,
+            )?;
+            (s, p, None)
+        }
+    };
+    if scen.mode != hoop::scenario::Mode::Expand {
+        anyhow::bail!(
+            "{}: `mode` = {:?} has rigid coils only; hoop modes is for a flexible coil (mode = \"expand\")",
+            path.display(),
+            scen.mode
+        );
+    }
+    let prob = hoop::scenario::build::build_expand(&scen, &path)?;
+    let model = &prob.model;
+    let x = match given {
+        Some(x) => x,
+        None => modes::deployed_circle(&model.mech)?,
+    };
+    let nominal = modes::final_current(model);
+    if x.len() >= 512 && !json {
+        eprintln!(
+            "hoop modes: {} nodes: {} stiffness columns per current (two force sums each)...",
+            x.len(),
+            3 * x.len()
+        );
+    }
+    let mut runs = Vec::new();
+    for &frac in currents {
+        runs.push((frac, modes::modes(model, &x, frac * nominal, count)?));
+    }
+    if let Some(dir) = out {
+        modes::write_modes(dir, &x, &runs, &path.display().to_string())?;
+    }
+    if json {
+        let v: Vec<serde_json::Value> = runs
+            .iter()
+            .map(|(f, r)| serde_json::json!({ "current_fraction": f, "report": r }))
+            .collect();
+        println!("{}", serde_json::to_string_pretty(&v)?);
+        return Ok(ExitCode::SUCCESS);
+    }
+    println!("source: {}", path.display());
+    for (frac, rep) in &runs {
+        println!(
+            "current {:.4} x {:.1} A = {:.1} A ({}), nodes {}, radius {:.6} m, mean tension {:.6e} N",
+            frac, nominal, rep.current_a, rep.current_mode, rep.nodes, rep.radius_m, rep.mean_tension_n
+        );
+        println!(
+            "  equilibrium residual {:.3e} N rms ({:.3e} of the force), {} dofs",
+            rep.residual_force_n, rep.residual_rel, rep.dofs
+        );
+        println!(
+            "  {:>4} {:>14} {:>14}  {:<13} {:>3} {:>7}",
+            "mode", "frequency_hz", "omega2_rad2_s2", "kind", "n", "share"
+        );
+        for (k, m) in rep.modes.iter().enumerate() {
+            let kind = match m.kind {
+                modes::ModeKind::InPlane => "in-plane",
+                modes::ModeKind::OutOfPlane => "out-of-plane",
+            };
+            let f = if m.growth_rate_1_s > 0.0 {
+                format!("unstable {:.4e}/s", m.growth_rate_1_s)
+            } else {
+                format!("{:.6e}", m.frequency_hz)
+            };
+            println!(
+                "  {:>4} {:>14} {:>14.6e}  {:<13} {:>3} {:>7.3}",
+                k + 1,
+                f,
+                m.eigenvalue_rad2_s2,
+                kind,
+                m.wavenumber,
+                m.wavenumber_share
+            );
+        }
+    }
+    if let Some(dir) = out {
+        println!(
+            "wrote {}/modes.csv, modes.json, shapes.npy, modes.pvd",
+            dir.display()
         );
     }
     Ok(ExitCode::SUCCESS)

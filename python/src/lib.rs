@@ -666,6 +666,51 @@ fn force_report<'py>(py: Python<'py>, scenario: &Bound<'py, PyAny>) -> PyResult<
     json_to_py(py, &v.map_err(to_py)?)
 }
 
+/// Small vibrations of the flexible coil of an Expand scenario about its deployed circle, as
+/// `hoop modes --json` reports them for one current: a dict with nodes, current_a (A),
+/// current_mode, radius_m, mean_tension_n (N), residual_force_n (N), residual_rel, dofs and
+/// "modes", the lowest `count` by eigenvalue, each {eigenvalue_rad2_s2, frequency_hz,
+/// growth_rate_1_s, kind ("in_plane"/"out_of_plane"), out_of_plane_fraction, wavenumber,
+/// wavenumber_share}; with "x", the equilibrium's nodes in m, a (nodes, 3) array, and
+/// "shapes", the mode shapes, a (count, nodes, 3) array, mass-normalised (sum m |u|² = 1).
+/// scenario: a Scenario, or a path or TOML text; current_fraction: of the scenario's
+/// effective current. Raises ValueError for a rigid scenario or a bad argument.
+#[pyfunction]
+#[pyo3(signature = (scenario, *, count=12, current_fraction=1.0))]
+fn modes<'py>(
+    py: Python<'py>,
+    scenario: &Bound<'py, PyAny>,
+    count: usize,
+    current_fraction: f64,
+) -> PyResult<Bound<'py, PyAny>> {
+    if !(current_fraction.is_finite() && current_fraction >= 0.0) {
+        return Err(PyValueError::new_err(format!(
+            "`current_fraction`: must be finite and >= 0, got {current_fraction}"
+        )));
+    }
+    let s = scenario_arg(scenario)?;
+    let got = py.allow_threads(|| {
+        guard(|| -> hoop::Result<_> {
+            let prob = hoop::scenario::build::build_expand(&s.scen, &s.path)?;
+            let model = &prob.model;
+            let x = hoop::studies::modes::deployed_circle(&model.mech)?;
+            let i = current_fraction * hoop::studies::modes::final_current(model);
+            let rep = hoop::studies::modes::modes(model, &x, i, count)?;
+            let v =
+                serde_json::to_value(&rep).map_err(|e| HoopError::param("modes", e.to_string()))?;
+            let flat =
+                |u: &[hoop::Vec3]| u.iter().flat_map(|p| [p.x, p.y, p.z]).collect::<Vec<f64>>();
+            let shapes: Vec<f64> = rep.modes.iter().flat_map(|m| flat(&m.shape)).collect();
+            Ok((v, flat(&x), shapes, x.len()))
+        })
+    })?;
+    let (v, x, shapes, n) = got.map_err(to_py)?;
+    let d = json_to_py(py, &v)?;
+    d.set_item("x", x.into_pyarray(py).reshape([n, 3])?)?;
+    d.set_item("shapes", positions_array(py, n, shapes)?)?;
+    Ok(d)
+}
+
 // ------------------------------------------------------------------------------------------
 // runs
 
@@ -1506,6 +1551,7 @@ fn hoop_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(preset, m)?)?;
     m.add_function(wrap_pyfunction!(params, m)?)?;
     m.add_function(wrap_pyfunction!(force_report, m)?)?;
+    m.add_function(wrap_pyfunction!(modes, m)?)?;
     m.add_function(wrap_pyfunction!(run, m)?)?;
     m.add_function(wrap_pyfunction!(resume, m)?)?;
     m.add_function(wrap_pyfunction!(sweep, m)?)?;
@@ -1526,6 +1572,7 @@ fn hoop_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
         "preset",
         "params",
         "force_report",
+        "modes",
         "run",
         "resume",
         "sweep",

@@ -170,6 +170,37 @@ def test_force_report():
     assert c0["mean_tension_n"] > 0
 
 
+def test_modes_match_the_ring_closed_form_and_the_cli(tmp_path, hoop_cli):
+    toml = '[[coil]]\nshape = "circle"\nnodes = 64\ncurrent = 0.0\n'
+    rep = hoop.modes(toml, count=4, current_fraction=0.0)
+    assert rep["nodes"] == 64 and rep["dofs"] == 2 * 64 - 6
+    assert rep["x"].shape == (64, 3) and rep["shapes"].shape == (4, 64, 3)
+    # the classical in-plane ring mode n = 2, w^2 = (36/5) EI / (rho R^4), to the O((n/N)^2)
+    # discretisation; defaults EI = 90 * 5e-5 N m^2, rho = 90 * 4e-7 * 8940 kg/m
+    p = np.linalg.norm(np.roll(rep["x"], -1, axis=0) - rep["x"], axis=1).sum()
+    r, ei, rho = p / (2 * math.pi), 90 * 5e-5, 90 * 4e-7 * 8940
+    m0 = next(m for m in rep["modes"] if m["kind"] == "in_plane" and m["wavenumber"] == 2)
+    want = 36 / 5 * ei / (rho * r**4)
+    assert abs(math.sqrt(m0["eigenvalue_rad2_s2"] / want) - 1) < 0.01
+    # mass-normalised: sum m |u|^2 = 1 with equal node masses rho p / N
+    u = rep["shapes"][0]
+    assert abs((u**2).sum() * rho * p / 64 - 1) < 1e-9
+    # the CLI gives the same frequencies
+    sc = tmp_path / "ring.toml"
+    sc.write_text(toml)
+    out = subprocess.run(
+        [hoop_cli, "modes", str(sc), "--json", "--count", "4", "--currents", "0"],
+        check=True, capture_output=True, text=True,
+    ).stdout
+    cli = json.loads(out)[0]["report"]["modes"]
+    for a, b in zip(cli, rep["modes"]):
+        assert a["frequency_hz"] == b["frequency_hz"]
+    with pytest.raises(ValueError, match="current_fraction"):
+        hoop.modes(toml, current_fraction=-1.0)
+    with pytest.raises(ValueError, match="count"):
+        hoop.modes(toml, count=0)
+
+
 def test_sweep(tmp_path):
     sw = tmp_path / "sw.toml"
     sw.write_text(

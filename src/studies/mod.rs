@@ -3,6 +3,7 @@
 //! ([`report`]).
 
 pub mod figures;
+pub mod modes;
 pub mod report;
 pub mod sweep;
 pub mod validate;

@@ -4,7 +4,8 @@
 //! elliptic-integral formula, the on-axis loop field (seed §3.1.1), ring hoop tension vs node
 //! count for cutoff and legacy neighbour exclusion, the energy-consistent discrete inductance and
 //! its gradient (the Expand self-force), and the offset between inflection points
-//! and force zeros (seed §3.4.6) as the wire radius varies.
+//! and force zeros (seed §3.4.6) as the wire radius varies, and the ring's vibration modes
+//! (`hoop modes`) against their closed forms.
 
 use crate::geometry::{folds, Polyline};
 use crate::magnetics::{dipole, exact, mutual, self_force};
@@ -372,6 +373,73 @@ pub fn run_all(quick: bool) -> Vec<Row> {
         &[50.0, 500.0, 5000.0],
         if quick { 256 } else { 512 },
     ));
+    rows.extend(ring_modes(if quick { 128 } else { 256 }));
     let _ = MU0;
     rows
+}
+
+/// Ring modes with the current off (`hoop modes`, [`crate::studies::modes`]): the default
+/// coil as an `n`-node circle, the n = 2 and 3 angular frequencies in plane,
+/// `ω² = λ n²(n²−1)²/(n²+1)`, and out of plane (naturally straight string),
+/// `ω² = λ n²(n²−1)`, `λ = EI/ρR⁴`, `R = P/2π`. Tolerance 1% (the discretisation error is
+/// O((n/N)²)).
+pub fn ring_modes(n: usize) -> Vec<Row> {
+    use crate::scenario::{CoilSpec, Scenario, Shape};
+    use crate::studies::modes::{deployed_circle, modes, ModeKind};
+    let scen = Scenario {
+        coil: vec![CoilSpec {
+            shape: Some(Shape::Circle),
+            nodes: n,
+            current: 0.0,
+            ..CoilSpec::default()
+        }],
+        ..Scenario::default()
+    };
+    let rows = || -> crate::error::Result<Vec<Row>> {
+        let prob = crate::scenario::build::build_expand(&scen, std::path::Path::new("<validate>"))?;
+        let mech = &prob.model.mech;
+        let rep = modes(&prob.model, &deployed_circle(mech)?, 0.0, 16)?;
+        let p: f64 = mech.rest.iter().sum();
+        let r = p / (2.0 * std::f64::consts::PI);
+        let lam = mech.ei / (mech.mass.iter().sum::<f64>() / p * r.powi(4));
+        let mut out = Vec::new();
+        for (kind, label) in [
+            (ModeKind::InPlane, "in plane"),
+            (ModeKind::OutOfPlane, "out of plane"),
+        ] {
+            for h in [2usize, 3] {
+                let hf = h as f64;
+                let want = match kind {
+                    ModeKind::InPlane => hf * hf * (hf * hf - 1.0).powi(2) / (hf * hf + 1.0),
+                    ModeKind::OutOfPlane => hf * hf * (hf * hf - 1.0),
+                } * lam;
+                let got = rep
+                    .modes
+                    .iter()
+                    .find(|m| m.kind == kind && m.wavenumber == h)
+                    .map_or(f64::NAN, |m| m.eigenvalue_rad2_s2);
+                out.push(row(
+                    "ring_modes",
+                    format!("ring N={n}, current off, {label} n={h}"),
+                    got.max(0.0).sqrt(),
+                    want.sqrt(),
+                    0.01,
+                    "angular frequency (rad/s) of `hoop modes` vs the closed form",
+                ));
+            }
+        }
+        Ok(out)
+    };
+    rows().unwrap_or_else(|e| {
+        vec![Row {
+            group: "ring_modes".into(),
+            case: format!("ring N={n}, current off"),
+            computed: f64::NAN,
+            reference: f64::NAN,
+            rel_error: f64::INFINITY,
+            tolerance: 0.01,
+            pass: false,
+            note: format!("failed: {e}"),
+        }]
+    })
 }

@@ -1,0 +1,610 @@
+//! Small vibrations of a flexible coil about an equilibrium (`hoop modes`; issue 18, item 5;
+//! docs/expand.md "Modes of the deployed coil").
+//!
+//! About an equilibrium `x*` with segment tensions `σ*`, the linearised motion is
+//! `M ü = −K u` on the tangent space of the length constraints, `G(x*) u = 0`, where
+//! `K = −∂/∂x [F(x) − G(x)ᵀσ*]` at `x*`: the stiffness of every conservative force `F` (the
+//! magnetic force at the scenario's current law, bending, contact, elastic segments) and the
+//! geometric stiffness of the tensions. In mass-weighted coordinates `y = M^½ u` the modes are
+//! the eigenpairs `Zᵀ M^-½ K M^-½ Z q = ω² q`, `Z` an orthonormal basis of the vectors
+//! orthogonal to the constraint rows `M^-½ Gᵀ` and to the six rigid motions `M^½ r`; the mode
+//! shape is `u = M^-½ Z q` (so `uᵀ M u = 1 kg m²`).
+//!
+//! The magnetic force is that of the run (seed §3.4.6, the consistent gradient of `L_h` or the
+//! spline cutoff force): at constant current `F = ½ I² ∇L`, at persistent current the flux is
+//! held, `I = Φ / L(x)`. `K` is its central difference (3N columns, each two O(N²)
+//! evaluations of the magnetic force and two O(N) of the rest), symmetrised. The damping (bending viscosity, shape damping, contact damping)
+//! is left out: these are the undamped modes.
+
+use crate::error::{HoopError, Result};
+use crate::magnetics::laws::CurrentMode;
+use crate::mechanics::Mechanics;
+use crate::system::flexible::ExpandModel;
+use crate::Vec3;
+use faer::linalg::solvers::Solve;
+use faer::{Mat, Side};
+
+/// Which way a mode moves the coil.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ModeKind {
+    /// Mostly in the coil's plane (radial and tangential).
+    InPlane,
+    /// Mostly normal to the coil's plane.
+    OutOfPlane,
+}
+
+/// One mode of vibration.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct Mode {
+    /// Eigenvalue `ω²` (rad²/s²); negative: the equilibrium is unstable in this mode.
+    pub eigenvalue_rad2_s2: f64,
+    /// Frequency `√ω² / 2π` (Hz); 0 for an unstable mode.
+    pub frequency_hz: f64,
+    /// Growth rate `√(−ω²)` (1/s) of an unstable mode; 0 for a stable one.
+    pub growth_rate_1_s: f64,
+    /// In or out of the coil's plane (the larger share of `Σ m |u|²`).
+    pub kind: ModeKind,
+    /// Share of `Σ m |u|²` normal to the coil's plane.
+    pub out_of_plane_fraction: f64,
+    /// Circumferential wavenumber: the harmonic of the node angle about the centroid that
+    /// carries most of the mode's displacement.
+    pub wavenumber: usize,
+    /// Share of the mode's `Σ m |u|²` in that harmonic.
+    pub wavenumber_share: f64,
+    /// Mode shape per node (m per unit modal amplitude), mass-normalised: `Σ m_i |u_i|² = 1`.
+    #[serde(skip)]
+    pub shape: Vec<Vec3>,
+}
+
+/// The modes of a coil about one equilibrium.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct ModesReport {
+    /// Nodes.
+    pub nodes: usize,
+    /// Effective current `nI` of the linearisation (A).
+    pub current_a: f64,
+    /// Current law held during the vibration.
+    pub current_mode: String,
+    /// Mean radius of the equilibrium about its centroid (m).
+    pub radius_m: f64,
+    /// Mean tension of the constrained segments at equilibrium (N).
+    pub mean_tension_n: f64,
+    /// RMS node force left unbalanced by the tensions at `x*` (N): how far `x*` is from an
+    /// equilibrium.
+    pub residual_force_n: f64,
+    /// That residual over the RMS node force before the tensions balance it plus the bending
+    /// force scale `EI/(R ℓ̄)` (`R = P/2π`, `ℓ̄ = P/N`).
+    pub residual_rel: f64,
+    /// Segments held at their length (inextensible).
+    pub constrained_segments: usize,
+    /// Degrees of freedom of the eigenproblem: `3N` less the constraints and 6 rigid motions.
+    pub dofs: usize,
+    /// Lowest modes, by eigenvalue.
+    pub modes: Vec<Mode>,
+}
+
+/// The deployed circle of a coil: the polygon with the coil's segment lengths inscribed in a
+/// circle in the z = 0 plane (radius `r` from `Σ_j 2 asin(L_j / 2r) = 2π`); an equilibrium of
+/// the uniform coil by symmetry.
+pub fn deployed_circle(mech: &Mechanics) -> Result<Vec<Vec3>> {
+    let rest = &mech.rest;
+    let n = rest.len();
+    let lmax = rest.iter().cloned().fold(0.0, f64::max);
+    if n < 3 || rest.iter().any(|l| !(l.is_finite() && *l > 0.0)) {
+        return Err(HoopError::param(
+            "nodes",
+            "a deployed circle needs at least 3 segments of positive length",
+        ));
+    }
+    let perimeter: f64 = rest.iter().sum();
+    let angle = |r: f64| -> f64 { rest.iter().map(|l| 2.0 * (l / (2.0 * r)).asin()).sum() };
+    // the angle sum falls with r: bisect between the polygon's smallest radius and P/2π·1.1
+    let (mut lo, mut hi) = (0.5 * lmax, perimeter / std::f64::consts::PI);
+    if angle(lo) < 2.0 * std::f64::consts::PI {
+        return Err(HoopError::param(
+            "nodes",
+            "one segment is longer than the rest of the coil: no inscribed circle",
+        ));
+    }
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if angle(mid) > 2.0 * std::f64::consts::PI {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    let r = 0.5 * (lo + hi);
+    let mut phi: f64 = 0.0;
+    Ok(rest
+        .iter()
+        .map(|l| {
+            let p = Vec3::new(r * phi.cos(), r * phi.sin(), 0.0);
+            phi += 2.0 * (l / (2.0 * r)).asin();
+            p
+        })
+        .collect())
+}
+
+/// The current the coil vibrates at: its supply's after every prescribed profile has ended.
+pub fn final_current(model: &ExpandModel) -> f64 {
+    let t = model.profiles_end().unwrap_or(0.0);
+    model.supply_current(None, t)
+}
+
+/// The magnetic node force at `x` (N) at effective current `i_eff` (constant current) or
+/// flux `flux` (persistent).
+fn magnetic(model: &ExpandModel, x: &[Vec3], i_eff: f64, flux: f64) -> Result<Vec<Vec3>> {
+    if i_eff == 0.0 {
+        return Ok(vec![Vec3::zeros(); x.len()]);
+    }
+    let (l, unit) = model.unit_magnetics(x)?;
+    let i = match model.mode {
+        CurrentMode::Constant => i_eff,
+        CurrentMode::Persistent => flux / l,
+    };
+    Ok(unit.into_iter().map(|g| g * (i * i)).collect())
+}
+
+/// Add the local conservative node forces at `x` (N) to `f`: bending, contact and the elastic
+/// segments' tension.
+fn add_local(mech: &Mechanics, x: &[Vec3], f: &mut [Vec3]) {
+    let n = x.len();
+    mech.add_bending_force(x, f);
+    mech.add_contact_force(x, f);
+    for j in 0..n {
+        let a = mech.compliance[j];
+        if a > 0.0 {
+            let k = (j + 1) % n;
+            let e = x[k] - x[j];
+            let len = e.norm();
+            let s = (len - mech.rest[j]) / a;
+            f[j] += e * (s / len);
+            f[k] -= e * (s / len);
+        }
+    }
+}
+
+/// Add `−Gᵀσ` of the constrained segments `cons` (tension `σ`, N) to `f`.
+fn add_tensions(x: &[Vec3], cons: &[usize], sigma: &[f64], f: &mut [Vec3]) {
+    let n = x.len();
+    for (&j, s) in cons.iter().zip(sigma) {
+        let k = (j + 1) % n;
+        let t = (x[k] - x[j]).normalize();
+        f[j] += t * *s;
+        f[k] -= t * *s;
+    }
+}
+
+/// The rows of the length constraints of segments `cons` at `x`, by node: for each node the
+/// (row, gradient block) pairs that touch it (row r: `−ê` at node `cons[r]`, `+ê` at the next),
+/// and `G W Gᵀ` with the node weights `w` (dense, `cons.len()` square).
+fn constraint_rows(
+    x: &[Vec3],
+    cons: &[usize],
+    w: impl Fn(usize) -> f64,
+) -> (Vec<Vec<(usize, Vec3)>>, Mat<f64>) {
+    let n = x.len();
+    let nc = cons.len();
+    let mut at_node: Vec<Vec<(usize, Vec3)>> = vec![Vec::new(); n];
+    for (r, &j) in cons.iter().enumerate() {
+        let k = (j + 1) % n;
+        let e = (x[k] - x[j]).normalize();
+        at_node[j].push((r, -e));
+        at_node[k].push((r, e));
+    }
+    let mut a = Mat::<f64>::zeros(nc, nc);
+    for (node, entries) in at_node.iter().enumerate() {
+        for (r, gr) in entries {
+            for (c, gc) in entries {
+                a[(*r, *c)] += gr.dot(gc) * w(node);
+            }
+        }
+    }
+    (at_node, a)
+}
+
+/// The modes of `model` about the equilibrium `x` (m) at effective current `i_eff` (A): the
+/// lowest `count` (all when fewer remain). Errors when `x` is degenerate or the model has rigid
+/// coils beside the flexible one.
+pub fn modes(model: &ExpandModel, x: &[Vec3], i_eff: f64, count: usize) -> Result<ModesReport> {
+    let mech = &model.mech;
+    let n = x.len();
+    if n != mech.len() || n < 4 {
+        return Err(HoopError::param(
+            "nodes",
+            format!(
+                "the equilibrium has {n} nodes, the coil {}; modes need at least 4",
+                mech.len()
+            ),
+        ));
+    }
+    if !model.rigid.bodies.is_empty() {
+        return Err(HoopError::param(
+            "coil",
+            "modes of a flexible coil with rigid coils beside it are not supported",
+        ));
+    }
+    if count == 0 {
+        return Err(HoopError::param("count", "ask for at least one mode"));
+    }
+    if !i_eff.is_finite() {
+        return Err(HoopError::param(
+            "current",
+            format!("the effective current must be finite, got {i_eff}"),
+        ));
+    }
+    if x.iter().any(|p| !p.iter().all(|c| c.is_finite())) {
+        return Err(HoopError::param(
+            "x",
+            "the equilibrium has a non-finite node",
+        ));
+    }
+    let flux = match model.mode {
+        CurrentMode::Persistent if i_eff != 0.0 => model.inductance(x)? * i_eff,
+        _ => 0.0,
+    };
+    let cons: Vec<usize> = (0..n).filter(|&j| mech.compliance[j] == 0.0).collect();
+    let nc = cons.len();
+    // tensions: least squares of G Gᵀ σ = G F
+    let mut f0 = magnetic(model, x, i_eff, flux)?;
+    add_local(mech, x, &mut f0);
+    let (at_node, ggt) = constraint_rows(x, &cons, |_| 1.0);
+    let mut gf = Mat::<f64>::zeros(nc, 1);
+    for (node, entries) in at_node.iter().enumerate() {
+        for (r, g) in entries {
+            gf[(*r, 0)] += g.dot(&f0[node]);
+        }
+    }
+    let sigma: Vec<f64> = if nc == 0 {
+        Vec::new()
+    } else {
+        let llt = ggt.llt(Side::Lower).map_err(|_| HoopError::Solver {
+            reason: "modes: the segment directions are degenerate (G Gᵀ is singular)".into(),
+        })?;
+        let s = llt.solve(&gf);
+        (0..nc).map(|r| s[(r, 0)]).collect()
+    };
+    let mut res = f0.clone();
+    add_tensions(x, &cons, &sigma, &mut res);
+    let rms = |v: &[Vec3]| (v.iter().map(|p| p.norm_squared()).sum::<f64>() / n as f64).sqrt();
+    let (residual_force_n, f_rms) = (rms(&res), rms(&f0));
+    // against the force, or where it vanishes (a ring at zero current), against the bending
+    // force scale at a node, EI/(R ℓ̄)
+    let perimeter: f64 = mech.rest.iter().sum();
+    let bend_scale = mech.ei * 2.0 * std::f64::consts::PI * n as f64 / (perimeter * perimeter);
+    let residual_rel = residual_force_n / (f_rms + bend_scale).max(f64::MIN_POSITIVE);
+
+    // stiffness by central differences of F(x) − G(x)ᵀσ*. The local terms (bending, contact,
+    // segments) at a step of 1e-6 of the shortest segment. The magnetic force, a sum of N
+    // terms whose round-off would dominate such a step, at 1e-4 of it: the near/far blend of
+    // its pairs is C² in `L_h` (magnetics::consistent), so the stiffness has kinks where a pair
+    // crosses the blend's ends (on a regular N-gon the pairs four segments apart sit 10π²/N²
+    // mean segment lengths inside its start, 9.4e-5 ℓ at N = 1024); the step trades that
+    // against round-off (docs/expand.md: the degenerate pairs split by 8e-5 of ω at N = 1024).
+    let lmin = mech.rest.iter().cloned().fold(f64::INFINITY, f64::min);
+    let dim = 3 * n;
+    let mut k = Mat::<f64>::zeros(dim, dim);
+    let local = |xp: &[Vec3]| -> Result<Vec<Vec3>> {
+        let mut f = vec![Vec3::zeros(); n];
+        add_local(mech, xp, &mut f);
+        add_tensions(xp, &cons, &sigma, &mut f);
+        Ok(f)
+    };
+    let mag = |xp: &[Vec3]| magnetic(model, xp, i_eff, flux);
+    // (force, step δ (m)): K −= (F(x + δ) − F(x − δ)) / 2δ
+    type Part<'a> = (&'a dyn Fn(&[Vec3]) -> Result<Vec<Vec3>>, f64);
+    let mut parts: Vec<Part> = vec![(&local, 1e-6 * lmin)];
+    if i_eff != 0.0 {
+        parts.push((&mag, 1e-4 * lmin));
+    }
+    let mut xp = x.to_vec();
+    for (part, delta) in parts {
+        for col in 0..dim {
+            let (node, c) = (col / 3, col % 3);
+            xp[node][c] = x[node][c] + delta;
+            let fp = part(&xp)?;
+            xp[node][c] = x[node][c] - delta;
+            let fm = part(&xp)?;
+            xp[node][c] = x[node][c];
+            let w = 1.0 / (2.0 * delta);
+            for i in 0..n {
+                for d in 0..3 {
+                    k[(3 * i + d, col)] -= w * (fp[i][d] - fm[i][d]);
+                }
+            }
+        }
+    }
+
+    // mass weighting, constraint rows and rigid motions
+    let m = &mech.mass;
+    let inv_sqrt: Vec<f64> = m.iter().map(|mi| 1.0 / mi.sqrt()).collect();
+    for r in 0..dim {
+        for c in 0..dim {
+            let w = inv_sqrt[r / 3] * inv_sqrt[c / 3];
+            k[(r, c)] *= w;
+        }
+    }
+    let kw = Mat::<f64>::from_fn(dim, dim, |r, c| 0.5 * (k[(r, c)] + k[(c, r)]));
+    drop(k);
+    let mt: f64 = m.iter().sum();
+    let xc: Vec3 = x.iter().zip(m).map(|(p, mi)| p * *mi).sum::<Vec3>() / mt;
+    let mut a = Mat::<f64>::zeros(dim, nc + 6);
+    for (node, entries) in at_node.iter().enumerate() {
+        for (r, g) in entries {
+            for d in 0..3 {
+                a[(3 * node + d, *r)] = g[d] * inv_sqrt[node];
+            }
+        }
+    }
+    for (i, p) in x.iter().enumerate() {
+        let s = m[i].sqrt();
+        for d in 0..3 {
+            let mut e = Vec3::zeros();
+            e[d] = 1.0;
+            let rot = e.cross(&(p - xc));
+            for q in 0..3 {
+                a[(3 * i + q, nc + d)] = if q == d { s } else { 0.0 };
+                a[(3 * i + q, nc + 3 + d)] = rot[q] * s;
+            }
+        }
+    }
+    let q = a.qr().compute_Q();
+    let free = dim - nc - 6;
+    let z = q.subcols(nc + 6, free).to_owned();
+    drop(q);
+    let kz = &kw * &z;
+    let kr = z.transpose() * &kz;
+    let kr = Mat::<f64>::from_fn(free, free, |r, c| 0.5 * (kr[(r, c)] + kr[(c, r)]));
+    let evd = kr
+        .self_adjoint_eigen(Side::Lower)
+        .map_err(|_| HoopError::Solver {
+            reason: "modes: the eigenvalue iteration did not converge".into(),
+        })?;
+    let (s, u) = (evd.S().column_vector(), evd.U());
+
+    // the coil's plane and node angles, for the labels
+    let mut area = Vec3::zeros();
+    for i in 0..n {
+        area += (x[i] - xc).cross(&(x[(i + 1) % n] - xc));
+    }
+    let normal = if area.norm() > 0.0 {
+        area.normalize()
+    } else {
+        Vec3::z()
+    };
+    let e1 = {
+        let r0 = x[0] - xc;
+        let t = r0 - normal * normal.dot(&r0);
+        if t.norm() > 0.0 {
+            t.normalize()
+        } else {
+            normal.cross(&Vec3::x()).normalize()
+        }
+    };
+    let e2 = normal.cross(&e1);
+    let phi: Vec<f64> = x
+        .iter()
+        .map(|p| (p - xc).dot(&e2).atan2((p - xc).dot(&e1)))
+        .collect();
+    let radius_m = x.iter().map(|p| (p - xc).norm()).sum::<f64>() / n as f64;
+
+    let take = count.min(free);
+    let mut out = Vec::with_capacity(take);
+    for col in 0..take {
+        let lam = s[col];
+        let y = &z * u.col(col);
+        let shape: Vec<Vec3> = (0..n)
+            .map(|i| Vec3::new(y[3 * i], y[3 * i + 1], y[3 * i + 2]) * inv_sqrt[i])
+            .collect();
+        let (kind, oop, wn, share) = label(&shape, m, &phi, normal, e1, e2);
+        out.push(Mode {
+            eigenvalue_rad2_s2: lam,
+            frequency_hz: lam.max(0.0).sqrt() / (2.0 * std::f64::consts::PI),
+            growth_rate_1_s: (-lam).max(0.0).sqrt(),
+            kind,
+            out_of_plane_fraction: oop,
+            wavenumber: wn,
+            wavenumber_share: share,
+            shape,
+        });
+    }
+    let mean_tension_n = if nc > 0 {
+        sigma.iter().sum::<f64>() / nc as f64
+    } else {
+        0.0
+    };
+    Ok(ModesReport {
+        nodes: n,
+        current_a: i_eff,
+        current_mode: match model.mode {
+            CurrentMode::Constant => "constant",
+            CurrentMode::Persistent => "persistent",
+        }
+        .into(),
+        radius_m,
+        mean_tension_n,
+        residual_force_n,
+        residual_rel,
+        constrained_segments: nc,
+        dofs: free,
+        modes: out,
+    })
+}
+
+/// Kind, out-of-plane share, wavenumber and its share of a mode shape `u` (masses `m`, node
+/// angles `phi` in the plane of `e1`, `e2` with normal `nrm`): the harmonic `n` of the
+/// mass-weighted normal displacement (out of plane) or of the radial and tangential ones (in
+/// plane) with the largest `|Σ m_i u_i e^{−i n φ_i}|²`.
+fn label(
+    u: &[Vec3],
+    m: &[f64],
+    phi: &[f64],
+    nrm: Vec3,
+    e1: Vec3,
+    e2: Vec3,
+) -> (ModeKind, f64, usize, f64) {
+    let tot: f64 = u.iter().zip(m).map(|(v, mi)| mi * v.norm_squared()).sum();
+    let oop: f64 = u
+        .iter()
+        .zip(m)
+        .map(|(v, mi)| mi * v.dot(&nrm).powi(2))
+        .sum::<f64>()
+        / tot.max(f64::MIN_POSITIVE);
+    let kind = if oop > 0.5 {
+        ModeKind::OutOfPlane
+    } else {
+        ModeKind::InPlane
+    };
+    let comps: Vec<Vec<f64>> = match kind {
+        ModeKind::OutOfPlane => vec![u.iter().map(|v| v.dot(&nrm)).collect()],
+        ModeKind::InPlane => {
+            let radial = |i: usize| e1 * phi[i].cos() + e2 * phi[i].sin();
+            let tang = |i: usize| e2 * phi[i].cos() - e1 * phi[i].sin();
+            vec![
+                (0..u.len()).map(|i| u[i].dot(&radial(i))).collect(),
+                (0..u.len()).map(|i| u[i].dot(&tang(i))).collect(),
+            ]
+        }
+    };
+    let n = u.len();
+    let mut power = vec![0.0; n / 2 + 1];
+    for (h, p) in power.iter_mut().enumerate() {
+        for c in &comps {
+            let (mut re, mut im) = (0.0, 0.0);
+            for i in 0..n {
+                let w = m[i].sqrt() * c[i];
+                re += w * (h as f64 * phi[i]).cos();
+                im -= w * (h as f64 * phi[i]).sin();
+            }
+            *p += re * re + im * im;
+        }
+    }
+    let all: f64 = power.iter().sum();
+    let (wn, best) = power
+        .iter()
+        .enumerate()
+        .fold((0, 0.0), |b, (h, &p)| if p > b.1 { (h, p) } else { b });
+    (kind, oop, wn, if all > 0.0 { best / all } else { 0.0 })
+}
+
+/// Write the modes of one equilibrium `x` (m) at several currents (`runs`: the fraction of the
+/// scenario's current and its report) to `dir`: `modes.csv` (one row per mode and current),
+/// `modes.json` (the reports, `source` naming the scenario), `shapes.npy` (modes × nodes × 3,
+/// the mass-normalised shapes in the csv's row order, m) and the ParaView series `modes.pvd` of
+/// `mode_<c>_<k>.vtp` frames: the equilibrium with point data `mode`, the shape scaled to a
+/// largest node displacement of 1 m (ParaView's Warp By Vector shows it).
+pub fn write_modes(
+    dir: &std::path::Path,
+    x: &[Vec3],
+    runs: &[(f64, ModesReport)],
+    source: &str,
+) -> Result<()> {
+    use crate::run::output::{io, write_json, write_pvd, write_vtp, NpyFrames};
+    use std::fmt::Write as _;
+    std::fs::create_dir_all(dir).map_err(io(dir))?;
+    let mut csv = String::from(
+        "current_fraction,current_a,mode,frequency_hz,eigenvalue_rad2_s2,growth_rate_1_s,kind,\
+         wavenumber,wavenumber_share,out_of_plane_fraction\n",
+    );
+    let mut npy = NpyFrames::open(&dir.join("shapes.npy"), x.len(), 0)?;
+    let mut frames = Vec::new();
+    for (c, (frac, rep)) in runs.iter().enumerate() {
+        for (k, m) in rep.modes.iter().enumerate() {
+            let kind = match m.kind {
+                ModeKind::InPlane => "in_plane",
+                ModeKind::OutOfPlane => "out_of_plane",
+            };
+            // infallible: writing to a String
+            let _ = writeln!(
+                csv,
+                "{frac},{},{},{:.10e},{:.10e},{:.10e},{kind},{},{:.6},{:.6}",
+                rep.current_a,
+                k + 1,
+                m.frequency_hz,
+                m.eigenvalue_rad2_s2,
+                m.growth_rate_1_s,
+                m.wavenumber,
+                m.wavenumber_share,
+                m.out_of_plane_fraction
+            );
+            npy.push(&m.shape)?;
+            let umax = m.shape.iter().map(|u| u.norm()).fold(0.0, f64::max);
+            let scale = if umax > 0.0 { 1.0 / umax } else { 0.0 };
+            let shape: Vec<[f64; 3]> = m
+                .shape
+                .iter()
+                .map(|u| [u.x * scale, u.y * scale, u.z * scale])
+                .collect();
+            let name = format!("mode_{}_{}.vtp", c + 1, k + 1);
+            write_vtp(&dir.join(&name), x, &[("mode", shape)])?;
+            frames.push(((c * rep.modes.len() + k + 1) as f64, name));
+        }
+    }
+    let path = dir.join("modes.csv");
+    std::fs::write(&path, csv).map_err(io(&path))?;
+    write_pvd(&dir.join("modes.pvd"), &frames)?;
+    let reports: Vec<serde_json::Value> = runs
+        .iter()
+        .map(|(frac, rep)| serde_json::json!({ "current_fraction": frac, "report": rep }))
+        .collect();
+    write_json(
+        &dir.join("modes.json"),
+        &serde_json::json!({ "source": source, "currents": reports }),
+    )
+}
+
+/// The equilibrium `x` (m) displaced along a mode `shape` to a largest node displacement of
+/// `amplitude_m` (m), then brought back onto the inextensible segments' lengths by the
+/// mass-weighted least correction (Gauss-Newton on `c(x + M⁻¹Gᵀμ) = 0`): the start of a
+/// ring-down run whose first step is not a projection jump.
+pub fn displaced(
+    mech: &Mechanics,
+    x: &[Vec3],
+    shape: &[Vec3],
+    amplitude_m: f64,
+) -> Result<Vec<Vec3>> {
+    let n = x.len();
+    let umax = shape.iter().map(|u| u.norm()).fold(0.0, f64::max);
+    if shape.len() != n || umax.is_nan() || umax <= 0.0 || !amplitude_m.is_finite() {
+        return Err(HoopError::param(
+            "shape",
+            "a mode shape of the coil's nodes, not all zero, and a finite amplitude",
+        ));
+    }
+    let mut y: Vec<Vec3> = x
+        .iter()
+        .zip(shape)
+        .map(|(p, u)| p + u * (amplitude_m / umax))
+        .collect();
+    let cons: Vec<usize> = (0..n).filter(|&j| mech.compliance[j] == 0.0).collect();
+    let nc = cons.len();
+    if nc == 0 {
+        return Ok(y);
+    }
+    let lmin = mech.rest.iter().cloned().fold(f64::INFINITY, f64::min);
+    for _ in 0..20 {
+        let c: Vec<f64> = cons
+            .iter()
+            .map(|&j| (y[(j + 1) % n] - y[j]).norm() - mech.rest[j])
+            .collect();
+        if c.iter().all(|v| v.abs() < 1e-14 * lmin) {
+            break;
+        }
+        // G M⁻¹ Gᵀ μ = −c
+        let inv = |node: usize| 1.0 / mech.mass[node];
+        let (at_node, a) = constraint_rows(&y, &cons, inv);
+        let b = Mat::<f64>::from_fn(nc, 1, |r, _| -c[r]);
+        let llt = a.llt(Side::Lower).map_err(|_| HoopError::Solver {
+            reason: "modes: the displaced segments are degenerate".into(),
+        })?;
+        let mu = llt.solve(&b);
+        for (node, entries) in at_node.iter().enumerate() {
+            for (r, g) in entries {
+                y[node] += g * (mu[(*r, 0)] * inv(node));
+            }
+        }
+    }
+    Ok(y)
+}

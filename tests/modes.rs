@@ -1,0 +1,250 @@
+//! `hoop modes` (issue 18, item 5): the small vibrations of a flexible coil about its deployed
+//! circle, against closed forms with the current off and against the ring-down of the full
+//! nonlinear time integration with the current on.
+//!
+//! Closed forms for an inextensible ring of radius R, mass per length ρ, bending stiffness EI
+//! (`λ = EI/ρR⁴`):
+//! - in plane, `ω_n² = λ n²(n²−1)²/(n²+1)` (the classical ring; naturally straight or wound on
+//!   the circle alike, since `∫κ ds = 2π` for every closed plane curve);
+//! - out of plane, naturally straight string (no twist; the link stays 0 and the writhe is of
+//!   second order): `ω_n² = λ n²(n²−1)`. The second variation of `½EI∫κ² ds − σ(L − L₀)` with
+//!   the multiplier `σ = dE/dL = −EI/2R²` along `w = ε cos nφ ẑ` is `½πEIε²R⁻³ n²(n²−1)`, the
+//!   kinetic energy `½πρRε̇²`;
+//! - out of plane, wound on the circle (`U = ½EI∫(|κ| − 1/R)²`): `|κ|` changes only at second
+//!   order, so `ω_n = 0` (the string has no stiffness out of plane; the rod of item 1 brings it).
+use hoop::scenario::{CoilSpec, Scenario, Shape};
+use hoop::studies::modes::{
+    deployed_circle, displaced, final_current, modes, ModeKind, ModesReport,
+};
+use hoop::Vec3;
+use std::path::Path;
+
+fn problem(nodes: usize, edit: impl FnOnce(&mut CoilSpec)) -> hoop::scenario::build::ExpandProblem {
+    let mut spec = CoilSpec {
+        shape: Some(Shape::Circle),
+        nodes,
+        damping: 0.0,
+        shape_damping: 0.0,
+        ..CoilSpec::default()
+    };
+    edit(&mut spec);
+    let mut s = Scenario {
+        coil: vec![spec],
+        ..Scenario::default()
+    };
+    s.solver.t_end = Some(1.0);
+    hoop::scenario::build::build_expand(&s, Path::new("<test>")).expect("build")
+}
+
+/// `λ = EI/ρR⁴` (1/s²) of the coil, `R = P/2π`.
+fn lambda(p: &hoop::scenario::build::ExpandProblem) -> f64 {
+    let m = &p.model.mech;
+    let perimeter: f64 = m.rest.iter().sum();
+    let rho = m.mass.iter().sum::<f64>() / perimeter;
+    let r = perimeter / (2.0 * std::f64::consts::PI);
+    m.ei / (rho * r.powi(4))
+}
+
+/// The first mode of `kind` and wavenumber `n`.
+fn find(rep: &ModesReport, kind: ModeKind, n: usize) -> &hoop::studies::modes::Mode {
+    rep.modes
+        .iter()
+        .find(|m| m.kind == kind && m.wavenumber == n)
+        .unwrap_or_else(|| panic!("no {kind:?} mode n = {n} among {}", rep.modes.len()))
+}
+
+#[test]
+fn ring_modes_with_the_current_off_match_the_closed_forms() {
+    let p = problem(256, |_| {});
+    let x = deployed_circle(&p.model.mech).expect("circle");
+    let rep = modes(&p.model, &x, 0.0, 12).expect("modes");
+    let lam = lambda(&p);
+    assert!(
+        rep.residual_rel < 1e-9,
+        "circle not an equilibrium: {}",
+        rep.residual_rel
+    );
+    for n in 2..=4usize {
+        let nf = n as f64;
+        let inp = lam * nf * nf * (nf * nf - 1.0).powi(2) / (nf * nf + 1.0);
+        let oop = lam * nf * nf * (nf * nf - 1.0);
+        for (kind, want) in [(ModeKind::InPlane, inp), (ModeKind::OutOfPlane, oop)] {
+            let m = find(&rep, kind, n);
+            let err = (m.eigenvalue_rad2_s2 / want).sqrt() - 1.0;
+            eprintln!(
+                "{kind:?} n={n}: ω² {:.6e} closed form {want:.6e}, ω error {err:.2e}",
+                m.eigenvalue_rad2_s2
+            );
+            // discretisation O((n/N)²): 1e-3 at n = 4, N = 256; the issue asks 1%
+            assert!(err.abs() < 0.01, "{kind:?} n={n}: ω error {err:e}");
+            assert!(
+                m.wavenumber_share > 0.99,
+                "{kind:?} n={n}: not a pure harmonic"
+            );
+        }
+    }
+    // every mode comes in a degenerate pair (cos nφ, sin nφ)
+    for pair in rep.modes.chunks(2) {
+        let (a, b) = (pair[0].eigenvalue_rad2_s2, pair[1].eigenvalue_rad2_s2);
+        assert!((a - b).abs() < 1e-6 * a.abs(), "pair split: {a} {b}");
+    }
+}
+
+#[test]
+fn a_ring_wound_on_its_circle_has_no_out_of_plane_stiffness_without_current() {
+    // wound on exactly the deployed circle (R = P/2π), so that |κ| = 1/R_n there
+    let r = {
+        let p = problem(128, |_| {});
+        p.model.mech.rest.iter().sum::<f64>() / (2.0 * std::f64::consts::PI)
+    };
+    let p = problem(128, |c| c.natural_radius = Some(r));
+    let x = deployed_circle(&p.model.mech).expect("circle");
+    let rep = modes(&p.model, &x, 0.0, 3 * 128).expect("modes");
+    let lam = lambda(&p);
+    let in2 = find(&rep, ModeKind::InPlane, 2).eigenvalue_rad2_s2;
+    let want = lam * 36.0 / 5.0;
+    assert!(
+        (in2 / want).sqrt() - 1.0 < 0.01,
+        "in-plane n=2 {in2} against {want}"
+    );
+    let oop: Vec<f64> = rep
+        .modes
+        .iter()
+        .filter(|m| m.kind == ModeKind::OutOfPlane)
+        .map(|m| m.eigenvalue_rad2_s2)
+        .collect();
+    // all N − 3 out-of-plane modes (the rigid tilts and the normal translation removed)
+    assert_eq!(oop.len(), 128 - 3);
+    // what is left is the discrete turning angles' mismatch with ℓ̄_i/R_n, O((π/N)²)
+    let tol = 2.0 * (std::f64::consts::PI / 128.0).powi(2) * want;
+    for w2 in oop {
+        assert!(w2.abs() < tol, "out-of-plane ω² {w2} (in-plane n=2 {want})");
+    }
+}
+
+/// The angular frequency (rad/s) of the ring-down of the full nonlinear run started from the
+/// equilibrium displaced by a small multiple of `shape` (largest displacement `1e-4 R`), from
+/// the zero crossings of the modal coordinate `Σ m u·(x − x*)` over about `periods` periods.
+fn ring_down(
+    p: &hoop::scenario::build::ExpandProblem,
+    x: &[Vec3],
+    shape: &[Vec3],
+    omega: f64,
+    periods: f64,
+) -> f64 {
+    let mut model = p.model.clone();
+    let period = 2.0 * std::f64::consts::PI / omega;
+    model.dt_max = period / 400.0;
+    model.tolerance = 1e-8;
+    let x0 = displaced(&model.mech, x, shape, 1e-4 * model.radius).expect("displaced");
+    let mut st = model.initial_state(&x0, &p.rigid0).expect("state");
+    let mut ws = hoop::integrate::flexible::Workspace::default();
+    let m = model.mech.mass.clone();
+    let q = |st: &hoop::system::flexible::State| -> f64 {
+        (0..x.len())
+            .map(|i| m[i] * shape[i].dot(&(Vec3::from(st.x[i]) - x[i])))
+            .sum()
+    };
+    let (mut t_prev, mut q_prev) = (st.t, q(&st));
+    let mut crossings = Vec::new();
+    while st.t < periods * period {
+        model.step(&mut st, &mut ws).expect("step");
+        let qn = q(&st);
+        if q_prev.signum() != qn.signum() && qn != 0.0 {
+            crossings.push(t_prev + (st.t - t_prev) * q_prev / (q_prev - qn));
+        }
+        (t_prev, q_prev) = (st.t, qn);
+    }
+    assert!(crossings.len() >= 4, "{} zero crossings", crossings.len());
+    let half = (crossings[crossings.len() - 1] - crossings[0]) / (crossings.len() - 1) as f64;
+    std::f64::consts::PI / half
+}
+
+#[test]
+fn the_modes_agree_with_the_ring_down_of_a_perturbed_run() {
+    // the deployed default coil (the README job's: 128 nodes, its segments those of the half
+    // fold), undamped, at its current (9000 A effective) and with the current off
+    for current in [true, false] {
+        let mut s = hoop::scenario::presets::default_scenario();
+        s.coil[0].damping = 0.0;
+        s.coil[0].shape_damping = 0.0;
+        if !current {
+            s.coil[0].current = 0.0;
+        }
+        let p = hoop::scenario::build::build_expand(&s, Path::new("<test>")).expect("build");
+        let x = deployed_circle(&p.model.mech).expect("circle");
+        let i = final_current(&p.model);
+        let rep = modes(&p.model, &x, i, 8).expect("modes");
+        for kind in [ModeKind::InPlane, ModeKind::OutOfPlane] {
+            let m = find(&rep, kind, 2);
+            let w = m.eigenvalue_rad2_s2.sqrt();
+            let got = ring_down(&p, &x, &m.shape, w, 3.0);
+            let err = got / w - 1.0;
+            eprintln!(
+                "current {i} A {kind:?} n=2: modes {w:.6} rad/s, ring-down {got:.6} ({err:.2e})"
+            );
+            // the midpoint rule's period error (ωh)²/24 = 1e-5 at 400 steps a period; the
+            // amplitude's nonlinearity O(1e-8); the issue asks 2%
+            assert!(
+                err.abs() < 2e-3,
+                "current {current} {kind:?} n=2: modes {w} rad/s, ring-down {got} ({err:e})"
+            );
+        }
+    }
+}
+
+mod common;
+
+#[test]
+fn hoop_modes_writes_its_tables_and_refuses_bad_input() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let d = dir.path();
+    let (code, out, err) = common::hoop(
+        &["modes", "--count", "4", "--currents", "0,1", "--out", "m"],
+        d,
+    );
+    assert_eq!(code, 0, "{out}{err}");
+    assert!(
+        out.contains("in-plane") && out.contains("out-of-plane"),
+        "{out}"
+    );
+    let csv = std::fs::read_to_string(d.join("m/modes.csv")).expect("modes.csv");
+    let rows: Vec<&str> = csv.lines().collect();
+    assert_eq!(rows.len(), 1 + 2 * 4, "{csv}");
+    assert!(rows[0].starts_with("current_fraction,current_a,mode,frequency_hz"));
+    // the current stiffens the ring: each mode's frequency rises from 0 to the full current
+    let f = |r: &str| -> f64 { r.split(',').nth(3).expect("col").parse().expect("number") };
+    for k in 1..=4 {
+        assert!(
+            f(rows[4 + k]) > 5.0 * f(rows[k]),
+            "{} vs {}",
+            rows[4 + k],
+            rows[k]
+        );
+    }
+    for name in ["modes.json", "shapes.npy", "modes.pvd", "mode_2_4.vtp"] {
+        assert!(d.join("m").join(name).exists(), "{name}");
+    }
+    let npy = std::fs::metadata(d.join("m/shapes.npy"))
+        .expect("npy")
+        .len();
+    assert_eq!(
+        npy,
+        128 + 8 * 128 * 3 * 8,
+        "shapes.npy: 8 modes x 128 nodes x 3"
+    );
+    for (args, needle) in [
+        (vec!["modes", "--count", "0"], "--count"),
+        (vec!["modes", "--currents=-1"], "--currents"),
+        (vec!["modes", "--currents", "nan"], "--currents"),
+        (
+            vec!["modes", "--preset", "separate-baseline"],
+            "flexible coil",
+        ),
+        (vec!["modes", "--from", "nowhere"], "nowhere"),
+    ] {
+        let (code, _, err) = common::hoop(&args, d);
+        assert_eq!(code, 2, "{args:?}: {err}");
+        assert!(err.contains(needle), "{args:?}: {err}");
+    }
+}
