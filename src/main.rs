@@ -618,13 +618,15 @@ fn cmd_modes(
                 format!("{:.6e}", m.frequency_hz)
             };
             println!(
-                "  {:>4} {:>14} {:>14.6e}  {:<13} {:>3} {:>7.3}",
+                "  {:>4} {:>14} {:>14.6e}  {:<13} {:>3} {:>7.3} {:>10.4e} {:>8.4}",
                 k + 1,
                 f,
                 m.eigenvalue_rad2_s2,
                 kind,
                 m.wavenumber,
-                m.wavenumber_share
+                m.wavenumber_share,
+                m.decay_rate_1_s,
+                m.damping_ratio
             );
         }
     }

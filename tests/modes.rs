@@ -122,16 +122,18 @@ fn a_ring_wound_on_its_circle_has_no_out_of_plane_stiffness_without_current() {
     }
 }
 
-/// The angular frequency (rad/s) of the ring-down of the full nonlinear run started from the
-/// equilibrium displaced by a small multiple of `shape` (largest displacement `1e-4 R`), from
-/// the zero crossings of the modal coordinate `Σ m u·(x − x*)` over about `periods` periods.
+/// The angular frequency (rad/s) and the amplitude's decay rate (1/s) of the ring-down of the
+/// full nonlinear run started from the equilibrium displaced along `shape` (largest
+/// displacement `1e-4 R`): the zero crossings of the modal coordinate `Σ m u·(x − x*)` over
+/// about `periods` periods, and the least-squares slope of the log of its peak in each half
+/// period.
 fn ring_down(
     p: &hoop::scenario::build::ExpandProblem,
     x: &[Vec3],
     shape: &[Vec3],
     omega: f64,
     periods: f64,
-) -> f64 {
+) -> (f64, f64) {
     let mut model = p.model.clone();
     let period = 2.0 * std::f64::consts::PI / omega;
     model.dt_max = period / 400.0;
@@ -147,17 +149,36 @@ fn ring_down(
     };
     let (mut t_prev, mut q_prev) = (st.t, q(&st));
     let mut crossings = Vec::new();
+    let mut peaks: Vec<(f64, f64)> = Vec::new();
+    let mut peak = (0.0, 0.0);
     while st.t < periods * period {
         model.step(&mut st, &mut ws).expect("step");
         let qn = q(&st);
         if q_prev.signum() != qn.signum() && qn != 0.0 {
             crossings.push(t_prev + (st.t - t_prev) * q_prev / (q_prev - qn));
+            if crossings.len() > 1 {
+                peaks.push(peak);
+            }
+            peak = (0.0, 0.0);
+        }
+        if qn.abs() > peak.1 {
+            peak = (st.t, qn.abs());
         }
         (t_prev, q_prev) = (st.t, qn);
     }
     assert!(crossings.len() >= 4, "{} zero crossings", crossings.len());
     let half = (crossings[crossings.len() - 1] - crossings[0]) / (crossings.len() - 1) as f64;
-    std::f64::consts::PI / half
+    let k = peaks.len() as f64;
+    let (st_, sl) = (
+        peaks.iter().map(|p| p.0).sum::<f64>() / k,
+        peaks.iter().map(|p| p.1.ln()).sum::<f64>() / k,
+    );
+    let slope = peaks
+        .iter()
+        .map(|p| (p.0 - st_) * (p.1.ln() - sl))
+        .sum::<f64>()
+        / peaks.iter().map(|p| (p.0 - st_).powi(2)).sum::<f64>();
+    (std::f64::consts::PI / half, -slope)
 }
 
 #[test]
@@ -178,7 +199,7 @@ fn the_modes_agree_with_the_ring_down_of_a_perturbed_run() {
         for kind in [ModeKind::InPlane, ModeKind::OutOfPlane] {
             let m = find(&rep, kind, 2);
             let w = m.eigenvalue_rad2_s2.sqrt();
-            let got = ring_down(&p, &x, &m.shape, w, 3.0);
+            let (got, _) = ring_down(&p, &x, &m.shape, w, 3.0);
             let err = got / w - 1.0;
             eprintln!(
                 "current {i} A {kind:?} n=2: modes {w:.6} rad/s, ring-down {got:.6} ({err:.2e})"
@@ -190,6 +211,35 @@ fn the_modes_agree_with_the_ring_down_of_a_perturbed_run() {
                 "current {current} {kind:?} n=2: modes {w} rad/s, ring-down {got} ({err:e})"
             );
         }
+    }
+}
+
+#[test]
+fn the_modal_damping_is_the_decay_rate_of_a_damped_ring_down() {
+    // the deployed default coil with its default damping (bending viscosity 2e-4 N m² s, shape
+    // damping 4/s) at its current: the in-plane n = 2 mode decays at 2.036/s, the bending
+    // viscosity adding 0.036/s; out of plane it adds 5e-5/s (it sees |κ|, which such a mode
+    // changes only at second order)
+    let s = hoop::scenario::presets::default_scenario();
+    let p = hoop::scenario::build::build_expand(&s, Path::new("<test>")).expect("build");
+    let x = deployed_circle(&p.model.mech).expect("circle");
+    let rep = modes(&p.model, &x, final_current(&p.model), 4).expect("modes");
+    for kind in [ModeKind::InPlane, ModeKind::OutOfPlane] {
+        let m = find(&rep, kind, 2);
+        let w = m.eigenvalue_rad2_s2.sqrt();
+        let (wd, decay) = ring_down(&p, &x, &m.shape, w, 4.0);
+        let want_wd = w * (1.0 - m.damping_ratio.powi(2)).sqrt();
+        eprintln!(
+            "{kind:?} n=2: decay {decay:.5}/s against {:.5}/s, ω_d {wd:.6} against {want_wd:.6} rad/s",
+            m.decay_rate_1_s
+        );
+        // peaks sampled at 400 steps a period (1e-4); the midpoint rule's damping error
+        // O((ωh)²); the 2% for ring-down comparisons
+        assert!(
+            (decay / m.decay_rate_1_s - 1.0).abs() < 0.02,
+            "{kind:?}: decay {decay}"
+        );
+        assert!((wd / want_wd - 1.0).abs() < 2e-3, "{kind:?}: ω_d {wd}");
     }
 }
 

@@ -13,8 +13,10 @@
 //! The magnetic force is that of the run (seed §3.4.6, the consistent gradient of `L_h` or the
 //! spline cutoff force): at constant current `F = ½ I² ∇L`, at persistent current the flux is
 //! held, `I = Φ / L(x)`. `K` is its central difference (3N columns, each two O(N²)
-//! evaluations of the magnetic force and two O(N) of the rest), symmetrised. The damping (bending viscosity, shape damping, contact damping)
-//! is left out: these are the undamped modes.
+//! evaluations of the magnetic force and two O(N) of the rest), symmetrised. The damping
+//! (bending viscosity, shape damping, contact damping) is left out of the eigenproblem
+//! (undamped modes); each mode reports its modal damping `uᵀ D u + c_s`, from the bending
+//! viscosity's damping matrix `D` and the shape damping `c_s`.
 
 use crate::error::{HoopError, Result};
 use crate::magnetics::laws::CurrentMode;
@@ -43,6 +45,12 @@ pub struct Mode {
     pub frequency_hz: f64,
     /// Growth rate `√(−ω²)` (1/s) of an unstable mode; 0 for a stable one.
     pub growth_rate_1_s: f64,
+    /// Modal damping `c = uᵀ D u + c_s` over two (1/s): the rate at which a lightly damped
+    /// mode's amplitude decays, from the bending viscosity's damping matrix `D` and the shape
+    /// damping `c_s` (couplings between modes through `D` neglected).
+    pub decay_rate_1_s: f64,
+    /// `c / 2ω`; 0 for a mode without a frequency.
+    pub damping_ratio: f64,
     /// In or out of the coil's plane (the larger share of `Σ m |u|²`).
     pub kind: ModeKind,
     /// Share of `Σ m |u|²` normal to the coil's plane.
@@ -390,6 +398,9 @@ pub fn modes(model: &ExpandModel, x: &[Vec3], i_eff: f64, count: usize) -> Resul
         .collect();
     let radius_m = x.iter().map(|p| (p - xc).norm()).sum::<f64>() / n as f64;
 
+    // the damping matrix of the bending viscosity (the shape damping adds c_s to every mode,
+    // whose shape is M-orthogonal to the rigid motions)
+    let visc = mech.damping_blocks(&mech.quintuples(x));
     let take = count.min(free);
     let mut out = Vec::with_capacity(take);
     for col in 0..take {
@@ -399,10 +410,18 @@ pub fn modes(model: &ExpandModel, x: &[Vec3], i_eff: f64, count: usize) -> Resul
             .map(|i| Vec3::new(y[3 * i], y[3 * i + 1], y[3 * i + 2]) * inv_sqrt[i])
             .collect();
         let (kind, oop, wn, share) = label(&shape, m, &phi, normal, e1, e2);
+        let c = visc
+            .iter()
+            .map(|(i, j, b)| shape[*i].dot(&(b * shape[*j])))
+            .sum::<f64>()
+            + mech.shape_damping;
+        let omega = lam.max(0.0).sqrt();
         out.push(Mode {
             eigenvalue_rad2_s2: lam,
             frequency_hz: lam.max(0.0).sqrt() / (2.0 * std::f64::consts::PI),
             growth_rate_1_s: (-lam).max(0.0).sqrt(),
+            decay_rate_1_s: 0.5 * c,
+            damping_ratio: if omega > 0.0 { 0.5 * c / omega } else { 0.0 },
             kind,
             out_of_plane_fraction: oop,
             wavenumber: wn,
@@ -505,8 +524,8 @@ pub fn write_modes(
     use std::fmt::Write as _;
     std::fs::create_dir_all(dir).map_err(io(dir))?;
     let mut csv = String::from(
-        "current_fraction,current_a,mode,frequency_hz,eigenvalue_rad2_s2,growth_rate_1_s,kind,\
-         wavenumber,wavenumber_share,out_of_plane_fraction\n",
+        "current_fraction,current_a,mode,frequency_hz,eigenvalue_rad2_s2,growth_rate_1_s,\
+         decay_rate_1_s,damping_ratio,kind,wavenumber,wavenumber_share,out_of_plane_fraction\n",
     );
     let mut npy = NpyFrames::open(&dir.join("shapes.npy"), x.len(), 0)?;
     let mut frames = Vec::new();
@@ -519,12 +538,14 @@ pub fn write_modes(
             // infallible: writing to a String
             let _ = writeln!(
                 csv,
-                "{frac},{},{},{:.10e},{:.10e},{:.10e},{kind},{},{:.6},{:.6}",
+                "{frac},{},{},{:.10e},{:.10e},{:.10e},{:.6e},{:.6e},{kind},{},{:.6},{:.6}",
                 rep.current_a,
                 k + 1,
                 m.frequency_hz,
                 m.eigenvalue_rad2_s2,
                 m.growth_rate_1_s,
+                m.decay_rate_1_s,
+                m.damping_ratio,
                 m.wavenumber,
                 m.wavenumber_share,
                 m.out_of_plane_fraction
