@@ -91,6 +91,31 @@ fn ring_modes_with_the_current_off_match_the_closed_forms() {
 }
 
 #[test]
+fn the_ring_down_of_the_ring_with_the_current_off_matches_the_closed_forms() {
+    // the time history alone against the closed forms (no `hoop modes` number in the
+    // comparison: the mode only shapes the start), N = 256, undamped
+    let p = problem(256, |c| c.current = 0.0);
+    let x = deployed_circle(&p.model.mech).expect("circle");
+    let rep = modes(&p.model, &x, 0.0, 12).expect("modes");
+    let lam = lambda(&p);
+    for n in 2..=4usize {
+        let nf = n as f64;
+        let inp = lam * nf * nf * (nf * nf - 1.0).powi(2) / (nf * nf + 1.0);
+        let oop = lam * nf * nf * (nf * nf - 1.0);
+        for (kind, want) in [(ModeKind::InPlane, inp), (ModeKind::OutOfPlane, oop)] {
+            let w = want.sqrt();
+            let (got, _) = ring_down(&p, &x, &find(&rep, kind, n).shape, w, 2.0);
+            let err = got / w - 1.0;
+            eprintln!("ring-down {kind:?} n={n}: {got:.6} rad/s, closed form {w:.6} ({err:.2e})");
+            assert!(
+                err.abs() < 0.01,
+                "{kind:?} n={n}: ring-down {got}, closed form {w}"
+            );
+        }
+    }
+}
+
+#[test]
 fn a_ring_wound_on_its_circle_has_no_out_of_plane_stiffness_without_current() {
     // wound on exactly the deployed circle (R = P/2π), so that |κ| = 1/R_n there
     let r = {
