@@ -566,24 +566,25 @@ fn cmd_modes(
     }
     let prob = hoop::scenario::build::build_expand(&scen, &path)?;
     let model = &prob.model;
-    let x = match given {
-        Some(x) => x,
-        None => modes::deployed_circle(&model.mech)?,
-    };
     let nominal = modes::final_current(model);
-    if x.len() >= 512 && !json {
+    let nodes = model.mech.len();
+    if nodes >= 512 && !json {
         eprintln!(
-            "hoop modes: {} nodes: {} stiffness columns per current (two force sums each)...",
-            x.len(),
-            3 * x.len()
+            "hoop modes: {nodes} nodes: {} stiffness columns per current (two force sums each)...",
+            3 * nodes
         );
     }
     let mut runs = Vec::new();
     for &frac in currents {
-        runs.push((frac, modes::modes(model, &x, frac * nominal, count)?));
+        let i = frac * nominal;
+        let x = match &given {
+            Some(x) => x.clone(),
+            None => modes::equilibrium_circle(model, i)?,
+        };
+        runs.push((frac, modes::modes(model, &x, i, count)?));
     }
     if let Some(dir) = out {
-        modes::write_modes(dir, &x, &runs, &path.display().to_string())?;
+        modes::write_modes(dir, &runs, &path.display().to_string())?;
     }
     if json {
         let v: Vec<serde_json::Value> = runs

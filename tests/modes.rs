@@ -268,6 +268,47 @@ fn the_modal_damping_is_the_decay_rate_of_a_damped_ring_down() {
     }
 }
 
+#[test]
+fn an_elastic_coil_rings_as_the_inextensible_one_and_a_fold_is_refused() {
+    // the default tape (EA = 3.6e6 N) stretches by T/EA = 1.5e-5 at 9000 A: its modes are the
+    // inextensible coil's to O(1e-5); its axial stiffness is condensed, not in the eigenproblem
+    for current in [0.0, 1.0] {
+        let stiff = hoop::scenario::presets::default_scenario();
+        let mut soft = stiff.clone();
+        soft.coil[0].inextensible = false;
+        let build = |s: &Scenario| {
+            let p = hoop::scenario::build::build_expand(s, Path::new("<test>")).expect("build");
+            let i = current * final_current(&p.model);
+            let x = hoop::studies::modes::equilibrium_circle(&p.model, i).expect("circle");
+            modes(&p.model, &x, i, 8).expect("modes")
+        };
+        let (a, b) = (build(&stiff), build(&soft));
+        assert_eq!(a.dofs, b.dofs);
+        for (ma, mb) in a.modes.iter().zip(&b.modes) {
+            let err = (mb.eigenvalue_rad2_s2 / ma.eigenvalue_rad2_s2).sqrt() - 1.0;
+            assert!(
+                err.abs() < 1e-4,
+                "current {current}: {} vs {}",
+                ma.frequency_hz,
+                mb.frequency_hz
+            );
+            assert_eq!(ma.kind, mb.kind);
+        }
+        for pair in b.modes.chunks(2) {
+            let (x, y) = (pair[0].eigenvalue_rad2_s2, pair[1].eigenvalue_rad2_s2);
+            assert!((x - y).abs() < 1e-6 * x, "pair split: {x} {y}");
+        }
+    }
+    // the stowed half fold is no equilibrium
+    let p = hoop::scenario::build::build_expand(
+        &hoop::scenario::presets::default_scenario(),
+        Path::new("<test>"),
+    )
+    .expect("build");
+    let err = modes(&p.model, &p.x0, final_current(&p.model), 4).expect_err("a fold");
+    assert!(err.to_string().contains("not an equilibrium"), "{err}");
+}
+
 mod common;
 
 #[test]

@@ -671,7 +671,8 @@ fn force_report<'py>(py: Python<'py>, scenario: &Bound<'py, PyAny>) -> PyResult<
 /// current_mode, radius_m, mean_tension_n (N), residual_force_n (N), residual_rel, dofs and
 /// "modes", the lowest `count` by eigenvalue, each {eigenvalue_rad2_s2, frequency_hz,
 /// growth_rate_1_s, kind ("in_plane"/"out_of_plane"), out_of_plane_fraction, wavenumber,
-/// wavenumber_share}; with "x", the equilibrium's nodes in m, a (nodes, 3) array, and
+/// wavenumber_share}; with "x", the equilibrium's nodes in m, a (nodes, 3) array (the
+/// deployed circle, stretched to balance the tension of an elastic coil), and
 /// "shapes", the mode shapes, a (count, nodes, 3) array, mass-normalised (sum m |u|² = 1).
 /// scenario: a Scenario, or a path or TOML text; current_fraction: of the scenario's
 /// effective current. Raises ValueError for a rigid scenario or a bad argument.
@@ -693,8 +694,8 @@ fn modes<'py>(
         guard(|| -> hoop::Result<_> {
             let prob = hoop::scenario::build::build_expand(&s.scen, &s.path)?;
             let model = &prob.model;
-            let x = hoop::studies::modes::deployed_circle(&model.mech)?;
             let i = current_fraction * hoop::studies::modes::final_current(model);
+            let x = hoop::studies::modes::equilibrium_circle(model, i)?;
             let rep = hoop::studies::modes::modes(model, &x, i, count)?;
             let v =
                 serde_json::to_value(&rep).map_err(|e| HoopError::param("modes", e.to_string()))?;

@@ -26,6 +26,10 @@ use crate::Vec3;
 use faer::linalg::solvers::Solve;
 use faer::{Mat, Side};
 
+/// The largest unbalanced force, relative to the force, of a state [`modes`] accepts as an
+/// equilibrium (the deployed circle has 1e-13, a steady run's last state ~1e-6).
+pub const MAX_RESIDUAL: f64 = 1e-3;
+
 /// Which way a mode moves the coil.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "snake_case")]
@@ -76,7 +80,8 @@ pub struct ModesReport {
     pub current_mode: String,
     /// Mean radius of the equilibrium about its centroid (m).
     pub radius_m: f64,
-    /// Mean tension of the constrained segments at equilibrium (N).
+    /// Mean segment tension at equilibrium (N): the multipliers of the inextensible segments,
+    /// `EA` times the strain of the elastic ones.
     pub mean_tension_n: f64,
     /// RMS node force left unbalanced by the tensions at `x*` (N): how far `x*` is from an
     /// equilibrium.
@@ -86,10 +91,14 @@ pub struct ModesReport {
     pub residual_rel: f64,
     /// Segments held at their length (inextensible).
     pub constrained_segments: usize,
-    /// Degrees of freedom of the eigenproblem: `3N` less the constraints and 6 rigid motions.
+    /// Degrees of freedom of the eigenproblem: `3N` less the segments (held or, elastic,
+    /// condensed) and the 6 rigid motions.
     pub dofs: usize,
     /// Lowest modes, by eigenvalue.
     pub modes: Vec<Mode>,
+    /// The equilibrium's nodes (m).
+    #[serde(skip)]
+    pub x: Vec<Vec3>,
 }
 
 /// The deployed circle of a coil: the polygon with the coil's segment lengths inscribed in a
@@ -135,6 +144,58 @@ pub fn deployed_circle(mech: &Mechanics) -> Result<Vec<Vec3>> {
         .collect())
 }
 
+/// The deployed equilibrium at effective current `i_eff` (A): the [`deployed_circle`], and for
+/// elastic segments that circle scaled about its centre until their tension balances the
+/// magnetic and bending forces (secant iteration on the net radial force; the stretch is
+/// `T/EA`, `T` the hoop tension).
+pub fn equilibrium_circle(model: &ExpandModel, i_eff: f64) -> Result<Vec<Vec3>> {
+    let mech = &model.mech;
+    let x0 = deployed_circle(mech)?;
+    if mech.compliance.iter().all(|a| *a == 0.0) || i_eff == 0.0 {
+        return Ok(x0);
+    }
+    let flux = match model.mode {
+        CurrentMode::Persistent => model.inductance(&x0)? * i_eff,
+        CurrentMode::Constant => 0.0,
+    };
+    let n = x0.len() as f64;
+    let c: Vec3 = x0.iter().sum::<Vec3>() / n;
+    let at = |s: f64| -> Vec<Vec3> { x0.iter().map(|p| c + (p - c) * s).collect() };
+    // the mean outward force per node (N)
+    let radial = |s: f64| -> Result<f64> {
+        let x = at(s);
+        let mut f = magnetic(model, &x, i_eff, flux)?;
+        add_local(mech, &x, &mut f);
+        add_elastic(mech, &x, &mut f);
+        Ok(f.iter()
+            .zip(&x)
+            .map(|(f, p)| f.dot(&(p - c).normalize()))
+            .sum::<f64>()
+            / n)
+    };
+    let (mut s0, mut g0) = (1.0, radial(1.0)?);
+    let scale = g0.abs().max(f64::MIN_POSITIVE);
+    let (mut s1, mut g1) = (1.0 + 1e-6, radial(1.0 + 1e-6)?);
+    for _ in 0..50 {
+        if g1.abs() <= 1e-10 * scale {
+            return Ok(at(s1));
+        }
+        let s2 = s1 - g1 * (s1 - s0) / (g1 - g0);
+        if !(s2.is_finite() && s2 > 0.0) {
+            break;
+        }
+        (s0, g0) = (s1, g1);
+        (s1, g1) = (s2, radial(s2)?);
+    }
+    Err(HoopError::param(
+        "youngs_modulus",
+        format!(
+            "no equilibrium circle of the elastic coil at {i_eff} A: a net radial force of \
+             {g1:.3e} N per node remains (too soft for the magnetic force?)"
+        ),
+    ))
+}
+
 /// The current the coil vibrates at: its supply's after every prescribed profile has ended.
 pub fn final_current(model: &ExpandModel) -> f64 {
     let t = model.profiles_end().unwrap_or(0.0);
@@ -155,23 +216,28 @@ fn magnetic(model: &ExpandModel, x: &[Vec3], i_eff: f64, flux: f64) -> Result<Ve
     Ok(unit.into_iter().map(|g| g * (i * i)).collect())
 }
 
-/// Add the local conservative node forces at `x` (N) to `f`: bending, contact and the elastic
-/// segments' tension.
+/// Add the bending and contact forces at `x` (N) to `f`.
 fn add_local(mech: &Mechanics, x: &[Vec3], f: &mut [Vec3]) {
-    let n = x.len();
     mech.add_bending_force(x, f);
     mech.add_contact_force(x, f);
-    for j in 0..n {
-        let a = mech.compliance[j];
-        if a > 0.0 {
-            let k = (j + 1) % n;
-            let e = x[k] - x[j];
-            let len = e.norm();
-            let s = (len - mech.rest[j]) / a;
-            f[j] += e * (s / len);
-            f[k] -= e * (s / len);
-        }
-    }
+}
+
+/// The elastic segments' tensions at `x`, `σ_j = (|e_j| − L_j)/α_j` (N; 0 for the
+/// inextensible).
+fn elastic_tensions(mech: &Mechanics, x: &[Vec3]) -> Vec<f64> {
+    let n = x.len();
+    (0..n)
+        .map(|j| match mech.compliance[j] {
+            a if a > 0.0 => ((x[(j + 1) % n] - x[j]).norm() - mech.rest[j]) / a,
+            _ => 0.0,
+        })
+        .collect()
+}
+
+/// Add the elastic segments' tension forces at `x` (N) to `f`.
+fn add_elastic(mech: &Mechanics, x: &[Vec3], f: &mut [Vec3]) {
+    let all: Vec<usize> = (0..x.len()).collect();
+    add_tensions(x, &all, &elastic_tensions(mech, x), f);
 }
 
 /// Add `−Gᵀσ` of the constrained segments `cons` (tension `σ`, N) to `f`.
@@ -258,6 +324,7 @@ pub fn modes(model: &ExpandModel, x: &[Vec3], i_eff: f64, count: usize) -> Resul
     // tensions: least squares of G Gᵀ σ = G F
     let mut f0 = magnetic(model, x, i_eff, flux)?;
     add_local(mech, x, &mut f0);
+    add_elastic(mech, x, &mut f0);
     let (at_node, ggt) = constraint_rows(x, &cons, |_| 1.0);
     let mut gf = Mat::<f64>::zeros(nc, 1);
     for (node, entries) in at_node.iter().enumerate() {
@@ -268,8 +335,11 @@ pub fn modes(model: &ExpandModel, x: &[Vec3], i_eff: f64, count: usize) -> Resul
     let sigma: Vec<f64> = if nc == 0 {
         Vec::new()
     } else {
-        let llt = ggt.llt(Side::Lower).map_err(|_| HoopError::Solver {
-            reason: "modes: the segment directions are degenerate (G Gᵀ is singular)".into(),
+        let llt = ggt.llt(Side::Lower).map_err(|_| {
+            HoopError::param(
+                "x",
+                "the segment directions are degenerate (G Gᵀ is singular)",
+            )
         })?;
         let s = llt.solve(&gf);
         (0..nc).map(|r| s[(r, 0)]).collect()
@@ -283,6 +353,16 @@ pub fn modes(model: &ExpandModel, x: &[Vec3], i_eff: f64, count: usize) -> Resul
     let perimeter: f64 = mech.rest.iter().sum();
     let bend_scale = mech.ei * 2.0 * std::f64::consts::PI * n as f64 / (perimeter * perimeter);
     let residual_rel = residual_force_n / (f_rms + bend_scale).max(f64::MIN_POSITIVE);
+    if residual_rel.is_nan() || residual_rel > MAX_RESIDUAL {
+        return Err(HoopError::param(
+            "x",
+            format!(
+                "not an equilibrium: the tensions leave {residual_force_n:.3e} N rms unbalanced, \
+                 {residual_rel:.3e} of the force (at most {MAX_RESIDUAL:e}); modes about it would \
+                 be meaningless (a run not yet steady?)"
+            ),
+        ));
+    }
 
     // stiffness by central differences of F(x) − G(x)ᵀσ*. The local terms (bending, contact,
     // segments) at a step of 1e-6 of the shortest segment. The magnetic force, a sum of N
@@ -325,7 +405,27 @@ pub fn modes(model: &ExpandModel, x: &[Vec3], i_eff: f64, count: usize) -> Resul
         }
     }
 
-    // mass weighting, constraint rows and rigid motions
+    // the elastic segments' geometric stiffness `(σ/|e|)(I − ê êᵀ)` exactly; their axial
+    // stiffness `ê êᵀ/α` (EA/L, 1e8 N/m for the default tape) is condensed below instead: in
+    // the eigenproblem it would bury the bending modes under its round-off
+    let elas: Vec<usize> = (0..n).filter(|&j| mech.compliance[j] > 0.0).collect();
+    let sig_e = elastic_tensions(mech, x);
+    for &j in &elas {
+        let kk = (j + 1) % n;
+        let e = x[kk] - x[j];
+        let len = e.norm();
+        let t = e / len;
+        let h = (nalgebra::Matrix3::identity() - t * t.transpose()) * (sig_e[j] / len);
+        for (r, c, sg) in [(j, j, 1.0), (kk, kk, 1.0), (j, kk, -1.0), (kk, j, -1.0)] {
+            for p in 0..3 {
+                for q in 0..3 {
+                    k[(3 * r + p, 3 * c + q)] += sg * h[(p, q)];
+                }
+            }
+        }
+    }
+
+    // mass weighting, segment rows (inextensible, then elastic) and rigid motions
     let m = &mech.mass;
     let inv_sqrt: Vec<f64> = m.iter().map(|mi| 1.0 / mi.sqrt()).collect();
     for r in 0..dim {
@@ -338,8 +438,12 @@ pub fn modes(model: &ExpandModel, x: &[Vec3], i_eff: f64, count: usize) -> Resul
     drop(k);
     let mt: f64 = m.iter().sum();
     let xc: Vec3 = x.iter().zip(m).map(|(p, mi)| p * *mi).sum::<Vec3>() / mt;
-    let mut a = Mat::<f64>::zeros(dim, nc + 6);
-    for (node, entries) in at_node.iter().enumerate() {
+    let ne = elas.len();
+    let rows: Vec<usize> = cons.iter().chain(&elas).copied().collect();
+    let nr = rows.len();
+    let (rows_at, _) = constraint_rows(x, &rows, |_| 0.0);
+    let mut a = Mat::<f64>::zeros(dim, nr + 6);
+    for (node, entries) in rows_at.iter().enumerate() {
         for (r, g) in entries {
             for d in 0..3 {
                 a[(3 * node + d, *r)] = g[d] * inv_sqrt[node];
@@ -353,23 +457,53 @@ pub fn modes(model: &ExpandModel, x: &[Vec3], i_eff: f64, count: usize) -> Resul
             e[d] = 1.0;
             let rot = e.cross(&(p - xc));
             for q in 0..3 {
-                a[(3 * i + q, nc + d)] = if q == d { s } else { 0.0 };
-                a[(3 * i + q, nc + 3 + d)] = rot[q] * s;
+                a[(3 * i + q, nr + d)] = if q == d { s } else { 0.0 };
+                a[(3 * i + q, nr + 3 + d)] = rot[q] * s;
             }
         }
     }
     let q = a.qr().compute_Q();
-    let free = dim - nc - 6;
-    let z = q.subcols(nc + 6, free).to_owned();
-    drop(q);
+    let free = dim - nr - 6;
+    let z = q.subcols(nr + 6, free).to_owned();
     let kz = &kw * &z;
-    let kr = z.transpose() * &kz;
+    let mut kr = z.transpose() * &kz;
+    // elastic segments: their stretch `p` along `Y` (the span of their rows `W Gᵀ = Y R`) is
+    // condensed statically, `kr −= K_qp (K_pp + R α⁻¹ Rᵀ)⁻¹ K_pq`, `p = −(…)⁻¹ K_pq q`: the N
+    // axial modes (ω² ~ 4EA/(ρℓ²), 1e10-1e11 rad²/s² here) are left out, an error O(ω²/that)
+    let condensed = if ne > 0 {
+        let y = q.subcols(nc, ne).to_owned();
+        let wg = a.subcols(nc, ne);
+        let r = y.transpose() * wg;
+        let ky = &kw * &y;
+        let mut kpp = y.transpose() * &ky;
+        for i in 0..ne {
+            for j in 0..ne {
+                let mut sum = 0.0;
+                for (l, &seg) in elas.iter().enumerate() {
+                    sum += r[(i, l)] * r[(j, l)] / mech.compliance[seg];
+                }
+                kpp[(i, j)] += sum;
+            }
+        }
+        let kpp = Mat::<f64>::from_fn(ne, ne, |r, c| 0.5 * (kpp[(r, c)] + kpp[(c, r)]));
+        let kpq = y.transpose() * &kz;
+        let llt = kpp.llt(Side::Lower).map_err(|_| {
+            HoopError::param(
+                "youngs_modulus",
+                "the elastic segments' stiffness is not positive",
+            )
+        })?;
+        let sol = llt.solve(&kpq);
+        kr -= kpq.transpose() * &sol;
+        Some((y, sol))
+    } else {
+        None
+    };
+    drop(q);
     let kr = Mat::<f64>::from_fn(free, free, |r, c| 0.5 * (kr[(r, c)] + kr[(c, r)]));
     let evd = kr
         .self_adjoint_eigen(Side::Lower)
-        .map_err(|_| HoopError::Solver {
-            reason: "modes: the eigenvalue iteration did not converge".into(),
-        })?;
+        .map_err(|_| HoopError::param("modes", "the eigenvalue iteration did not converge"))?;
     let (s, u) = (evd.S().column_vector(), evd.U());
 
     // the coil's plane and node angles, for the labels
@@ -405,7 +539,11 @@ pub fn modes(model: &ExpandModel, x: &[Vec3], i_eff: f64, count: usize) -> Resul
     let mut out = Vec::with_capacity(take);
     for col in 0..take {
         let lam = s[col];
-        let y = &z * u.col(col);
+        let mut y = &z * u.col(col);
+        if let Some((ye, sol)) = &condensed {
+            y -= ye * (sol * u.col(col));
+            y /= y.norm_l2();
+        }
         let shape: Vec<Vec3> = (0..n)
             .map(|i| Vec3::new(y[3 * i], y[3 * i + 1], y[3 * i + 2]) * inv_sqrt[i])
             .collect();
@@ -429,11 +567,12 @@ pub fn modes(model: &ExpandModel, x: &[Vec3], i_eff: f64, count: usize) -> Resul
             shape,
         });
     }
-    let mean_tension_n = if nc > 0 {
-        sigma.iter().sum::<f64>() / nc as f64
-    } else {
-        0.0
-    };
+    // the multipliers of the constrained segments and the elastic ones' EA strain
+    let mut all_sigma = elastic_tensions(mech, x);
+    for (&j, s) in cons.iter().zip(&sigma) {
+        all_sigma[j] = *s;
+    }
+    let mean_tension_n = all_sigma.iter().sum::<f64>() / n as f64;
     Ok(ModesReport {
         nodes: n,
         current_a: i_eff,
@@ -449,6 +588,7 @@ pub fn modes(model: &ExpandModel, x: &[Vec3], i_eff: f64, count: usize) -> Resul
         constrained_segments: nc,
         dofs: free,
         modes: out,
+        x: x.to_vec(),
     })
 }
 
@@ -508,18 +648,13 @@ fn label(
     (kind, oop, wn, if all > 0.0 { best / all } else { 0.0 })
 }
 
-/// Write the modes of one equilibrium `x` (m) at several currents (`runs`: the fraction of the
-/// scenario's current and its report) to `dir`: `modes.csv` (one row per mode and current),
+/// Write the modes at several currents (`runs`: the fraction of the scenario's current and its
+/// report) to `dir`: `modes.csv` (one row per mode and current),
 /// `modes.json` (the reports, `source` naming the scenario), `shapes.npy` (modes × nodes × 3,
 /// the mass-normalised shapes in the csv's row order, m) and the ParaView series `modes.pvd` of
-/// `mode_<c>_<k>.vtp` frames: the equilibrium with point data `mode`, the shape scaled to a
+/// `mode_<c>_<k>.vtp` frames: the report's equilibrium with point data `mode`, the shape scaled to a
 /// largest node displacement of 1 m (ParaView's Warp By Vector shows it).
-pub fn write_modes(
-    dir: &std::path::Path,
-    x: &[Vec3],
-    runs: &[(f64, ModesReport)],
-    source: &str,
-) -> Result<()> {
+pub fn write_modes(dir: &std::path::Path, runs: &[(f64, ModesReport)], source: &str) -> Result<()> {
     use crate::run::output::{io, write_json, write_pvd, write_vtp, NpyFrames};
     use std::fmt::Write as _;
     std::fs::create_dir_all(dir).map_err(io(dir))?;
@@ -527,7 +662,8 @@ pub fn write_modes(
         "current_fraction,current_a,mode,frequency_hz,eigenvalue_rad2_s2,growth_rate_1_s,\
          decay_rate_1_s,damping_ratio,kind,wavenumber,wavenumber_share,out_of_plane_fraction\n",
     );
-    let mut npy = NpyFrames::open(&dir.join("shapes.npy"), x.len(), 0)?;
+    let nodes = runs.first().map_or(0, |(_, r)| r.nodes);
+    let mut npy = NpyFrames::open(&dir.join("shapes.npy"), nodes, 0)?;
     let mut frames = Vec::new();
     for (c, (frac, rep)) in runs.iter().enumerate() {
         for (k, m) in rep.modes.iter().enumerate() {
@@ -559,7 +695,7 @@ pub fn write_modes(
                 .map(|u| [u.x * scale, u.y * scale, u.z * scale])
                 .collect();
             let name = format!("mode_{}_{}.vtp", c + 1, k + 1);
-            write_vtp(&dir.join(&name), x, &[("mode", shape)])?;
+            write_vtp(&dir.join(&name), &rep.x, &[("mode", shape)])?;
             frames.push(((c * rep.modes.len() + k + 1) as f64, name));
         }
     }
@@ -617,9 +753,9 @@ pub fn displaced(
         let inv = |node: usize| 1.0 / mech.mass[node];
         let (at_node, a) = constraint_rows(&y, &cons, inv);
         let b = Mat::<f64>::from_fn(nc, 1, |r, _| -c[r]);
-        let llt = a.llt(Side::Lower).map_err(|_| HoopError::Solver {
-            reason: "modes: the displaced segments are degenerate".into(),
-        })?;
+        let llt = a
+            .llt(Side::Lower)
+            .map_err(|_| HoopError::param("shape", "the displaced segments are degenerate"))?;
         let mu = llt.solve(&b);
         for (node, entries) in at_node.iter().enumerate() {
             for (r, g) in entries {
