@@ -568,9 +568,11 @@ fn cmd_modes(
     let model = &prob.model;
     let nominal = modes::final_current(model);
     let nodes = model.mech.len();
-    if nodes >= 512 && !json {
+    let gib = modes::dense_memory_gib(nodes);
+    if nodes >= 512 && !json && gib <= modes::MAX_DENSE_GIB {
         eprintln!(
-            "hoop modes: {nodes} nodes: {} stiffness columns per current (two force sums each)...",
+            "hoop modes: {nodes} nodes: {} stiffness columns per current (two force sums each), \
+             {gib:.1} GiB...",
             3 * nodes
         );
     }

@@ -358,6 +358,7 @@ fn hoop_modes_writes_its_tables_and_refuses_bad_input() {
             "flexible coil",
         ),
         (vec!["modes", "--from", "nowhere"], "nowhere"),
+        (vec!["modes", "--set", "coil.nodes=8192"], "GiB"),
     ] {
         let (code, _, err) = common::hoop(&args, d);
         assert_eq!(code, 2, "{args:?}: {err}");

@@ -30,6 +30,16 @@ use faer::{Mat, Side};
 /// equilibrium (the deployed circle has 1e-13, a steady run's last state ~1e-6).
 pub const MAX_RESIDUAL: f64 = 1e-3;
 
+/// The largest memory [`modes`] takes for its dense matrices (GiB).
+pub const MAX_DENSE_GIB: f64 = 8.0;
+
+/// The memory of the dense matrices of `n` nodes (GiB): about five `3N × 3N` matrices of f64
+/// (the stiffness twice, the orthogonal factor, the reduced matrix and its eigenvectors).
+pub fn dense_memory_gib(n: usize) -> f64 {
+    let dim = 3.0 * n as f64;
+    5.0 * dim * dim * 8.0 / f64::from(1u32 << 30)
+}
+
 /// Which way a mode moves the coil.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "snake_case")]
@@ -302,6 +312,17 @@ pub fn modes(model: &ExpandModel, x: &[Vec3], i_eff: f64, count: usize) -> Resul
     }
     if count == 0 {
         return Err(HoopError::param("count", "ask for at least one mode"));
+    }
+    let gib = dense_memory_gib(n);
+    if gib > MAX_DENSE_GIB {
+        return Err(HoopError::param(
+            "nodes",
+            format!(
+                "{n} nodes: the dense eigenproblem would take about {gib:.1} GiB (at most \
+                 {MAX_DENSE_GIB} GiB, about 4900 nodes): use fewer nodes, \
+                 the low modes converge fast (docs/expand.md)"
+            ),
+        ));
     }
     if !i_eff.is_finite() {
         return Err(HoopError::param(
