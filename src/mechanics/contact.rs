@@ -89,6 +89,25 @@ impl Mechanics {
         (k * s * s * lg, k * (2.0 * s * lg - s * s / (d - d0)))
     }
 
+    /// A pair's closest-point weights on its four nodes (positive on the i side, sum zero) and
+    /// its unit normal from j to i, for segments `i`, `j` at distance `d` > 0 (m) with
+    /// closest-point parameters `u`, `v` ([`Mechanics::contact_pairs`]).
+    fn pair_frame(
+        x: &[Vec3],
+        (i, j, d, u, v): (usize, usize, f64, f64, f64),
+    ) -> ([(usize, f64); 4], Vec3) {
+        let n = x.len();
+        let pi = x[i] + (x[(i + 1) % n] - x[i]) * u;
+        let pj = x[j] + (x[(j + 1) % n] - x[j]) * v;
+        let w = [
+            (i, 1.0 - u),
+            ((i + 1) % n, u),
+            (j, -(1.0 - v)),
+            ((j + 1) % n, -v),
+        ];
+        (w, (pi - pj) / d)
+    }
+
     /// Contact barrier energy (J) and force added to `f`; returns the energy.
     pub fn add_contact_force(&self, x: &[Vec3], f: &mut [Vec3]) -> f64 {
         self.add_contact_force_among(x, None, f)
@@ -102,23 +121,20 @@ impl Mechanics {
         f: &mut [Vec3],
     ) -> f64 {
         let d0 = 2.0 * self.wire_radius;
-        let n = x.len();
         let mut energy = 0.0;
-        for (i, j, d, u, v) in self.contact_pairs(x, cands) {
+        for pair in self.contact_pairs(x, cands) {
+            let d = pair.2;
             if d <= d0 {
                 energy = f64::INFINITY;
                 continue;
             }
             let (u_pair, du) = self.barrier(d);
             energy += u_pair;
-            let pi = x[i] + (x[(i + 1) % n] - x[i]) * u;
-            let pj = x[j] + (x[(j + 1) % n] - x[j]) * v;
-            let dir = (pi - pj) / d;
+            let (w, dir) = Self::pair_frame(x, pair);
             let fi = -dir * du; // force on the i side, away from j when du < 0
-            f[i] += fi * (1.0 - u);
-            f[(i + 1) % n] += fi * u;
-            f[j] -= fi * (1.0 - v);
-            f[(j + 1) % n] -= fi * v;
+            for (k, a) in w {
+                f[k] += fi * a;
+            }
         }
         energy
     }
@@ -202,24 +218,17 @@ impl Mechanics {
         }
         let a = self.wire_radius;
         let (d0, dhat) = (2.0 * a, 3.0 * a);
-        let n = x.len();
         self.contact_pairs(x, cands)
             .into_iter()
             .filter(|&(_, _, d, _, _)| d > d0)
-            .map(|(i, j, d, u, w)| {
-                let pi = x[i] + (x[(i + 1) % n] - x[i]) * u;
-                let pj = x[j] + (x[(j + 1) % n] - x[j]) * w;
+            .map(|pair| {
+                let (i, j, d) = (pair.0, pair.1, pair.2);
                 let len = 0.5 * (self.rest[i] + self.rest[j]);
-                let w = [
-                    (i, 1.0 - u),
-                    ((i + 1) % n, u),
-                    (j, -(1.0 - w)),
-                    ((j + 1) % n, -w),
-                ];
+                let (w, n) = Self::pair_frame(x, pair);
                 ContactPair {
                     w,
                     inv_mass: w.iter().map(|&(k, a)| a * a / self.mass[k]).sum(),
-                    n: (pi - pj) / d,
+                    n,
                     c: self.contact_damping * len * (dhat - d) / (dhat - d0),
                     normal_force: -self.barrier(d).1,
                 }
