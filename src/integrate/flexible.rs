@@ -689,12 +689,12 @@ impl ExpandModel {
         self.exact_momentum(&x0, &vp, &mut vb, &mut x1, h);
         let v1: Vec<Vec3> = (0..n).map(|i| vb[i] * 2.0 - vp[i]).collect();
         let work_internal = self.stage_books(&x0, &x1, &vb, (&fint, &fd), h, &mut dissipated)?;
-        let uc1 = self.end_checks(st, &x1, &cands, &bodies.0, h)?;
+        let (uc1, pairs1) = self.end_checks(st, &x1, &cands, &bodies.0, h)?;
         // the stored energies of the implicit forces at both ends, (bending, contact) (their
         // work at x̄ is exact only to O(h³): a stiff contact's share of the step's energy error)
         let uc0 = self
             .mech
-            .add_contact_force_among(&x0, Some(&cands), &mut vec![Vec3::zeros(); n]);
+            .contact_energy_of(&self.mech.contact_pairs(&x0, Some(&cands)));
         let stored = (
             (self.mech.bending_energy(&x0), uc0),
             (self.mech.bending_energy(&x1), uc1),
@@ -705,7 +705,7 @@ impl ExpandModel {
             (&x0, &v0),
             (&x1, &vb, v1),
             (bodies, &fb0),
-            (h, &cands),
+            (h, &pairs1),
             &mut dissipated,
         )?;
         // the magnetic force's work by the trapezoidal rule
@@ -971,7 +971,9 @@ impl ExpandModel {
 
     /// The end position's checks, before any O(N²) work: non-adjacent wire within 2a rejects
     /// the step (retried shorter); another coil within 2a ends the run (contact between coils
-    /// is not modelled). Returns the contact energy at `x₁` (J).
+    /// is not modelled). Returns the contact energy at `x₁` (J) and the pairs within the barrier
+    /// range there ([`Mechanics::contact_pairs`] among the step's candidates `cands`).
+    #[allow(clippy::type_complexity)]
     fn end_checks(
         &self,
         st: &State,
@@ -979,10 +981,9 @@ impl ExpandModel {
         cands: &[(usize, usize)],
         bs: &crate::system::rigid::RigidState,
         h: f64,
-    ) -> std::result::Result<f64, StepFail> {
-        let uc1 =
-            self.mech
-                .add_contact_force_among(x1, Some(cands), &mut vec![Vec3::zeros(); x1.len()]);
+    ) -> std::result::Result<(f64, Vec<(usize, usize, f64, f64, f64)>), StepFail> {
+        let pairs = self.mech.contact_pairs(x1, Some(cands));
+        let uc1 = self.mech.contact_energy_of(&pairs);
         if !uc1.is_finite() {
             return Err(StepFail::Reject("contact at the end"));
         }
@@ -1001,7 +1002,7 @@ impl ExpandModel {
                 )));
             }
         }
-        Ok(uc1)
+        Ok((uc1, pairs))
     }
 
     /// Stage 4: the current law and the magnetic forces at `x₁` (the spline model's
@@ -1019,7 +1020,7 @@ impl ExpandModel {
         (x0, v0): (&[Vec3], &[Vec3]),
         (x1, vb, mut v1): (&[Vec3], &[Vec3], Vec<Vec3>),
         ((mut bs, body_diss, body_lu), fb0): (RigidStage, &[Wrench]),
-        (h, cands): (f64, &[(usize, usize)]),
+        (h, pairs1): (f64, &[(usize, usize, f64, f64, f64)]),
         dissipated: &mut f64,
     ) -> std::result::Result<SecondHalf, StepFail> {
         let n = x0.len();
@@ -1068,8 +1069,8 @@ impl ExpandModel {
         }
         let ke_visc = kinetic(&v1, m);
         *dissipated += booked_loss(before - ke_visc, before, "viscous end velocity")?;
-        // every pair within 3a at x₁ is among the step's candidates
-        let pairs = self.mech.dissipative_pairs(x1, Some(cands));
+        // every pair within 3a at x₁ is among the step's candidates (end_checks found them)
+        let pairs = self.mech.dissipative_pairs_of(x1, pairs1);
         self.mech.contact_damp_pairs(&pairs, &mut v1, 0.5 * h);
         // Coulomb friction over the whole step at its end: the limit `μ_f N h` is reached
         // only against the velocity the step built up (split in halves, a pair at rest at the

@@ -108,6 +108,21 @@ impl Mechanics {
         (w, (pi - pj) / d)
     }
 
+    /// The barrier energy (J) of the pairs `pairs` ([`Mechanics::contact_pairs`]): infinite
+    /// when one is at or within the solid-wire distance `2a`.
+    pub fn contact_energy_of(&self, pairs: &[(usize, usize, f64, f64, f64)]) -> f64 {
+        let d0 = 2.0 * self.wire_radius;
+        let mut energy = 0.0;
+        for &(_, _, d, _, _) in pairs {
+            if d <= d0 {
+                energy = f64::INFINITY;
+                continue;
+            }
+            energy += self.barrier(d).0;
+        }
+        energy
+    }
+
     /// Contact barrier energy (J) and force added to `f`; returns the energy.
     pub fn add_contact_force(&self, x: &[Vec3], f: &mut [Vec3]) -> f64 {
         self.add_contact_force_among(x, None, f)
@@ -216,10 +231,24 @@ impl Mechanics {
         if self.contact_damping <= 0.0 && self.friction <= 0.0 {
             return Vec::new();
         }
+        self.dissipative_pairs_of(x, &self.contact_pairs(x, cands))
+    }
+
+    /// [`Mechanics::dissipative_pairs`] of the pairs `pairs` at `x`
+    /// ([`Mechanics::contact_pairs`]).
+    pub fn dissipative_pairs_of(
+        &self,
+        x: &[Vec3],
+        pairs: &[(usize, usize, f64, f64, f64)],
+    ) -> Vec<ContactPair> {
+        if self.contact_damping <= 0.0 && self.friction <= 0.0 {
+            return Vec::new();
+        }
         let a = self.wire_radius;
         let (d0, dhat) = (2.0 * a, 3.0 * a);
-        self.contact_pairs(x, cands)
-            .into_iter()
+        pairs
+            .iter()
+            .copied()
             .filter(|&(_, _, d, _, _)| d > d0)
             .map(|pair| {
                 let (i, j, d) = (pair.0, pair.1, pair.2);
