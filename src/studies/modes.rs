@@ -262,15 +262,9 @@ fn add_tensions(x: &[Vec3], cons: &[usize], sigma: &[f64], f: &mut [Vec3]) {
 }
 
 /// The rows of the length constraints of segments `cons` at `x`, by node: for each node the
-/// (row, gradient block) pairs that touch it (row r: `−ê` at node `cons[r]`, `+ê` at the next),
-/// and `G W Gᵀ` with the node weights `w` (dense, `cons.len()` square).
-fn constraint_rows(
-    x: &[Vec3],
-    cons: &[usize],
-    w: impl Fn(usize) -> f64,
-) -> (Vec<Vec<(usize, Vec3)>>, Mat<f64>) {
+/// (row, gradient block) pairs that touch it (row r: `−ê` at node `cons[r]`, `+ê` at the next).
+fn constraint_rows(x: &[Vec3], cons: &[usize]) -> Vec<Vec<(usize, Vec3)>> {
     let n = x.len();
-    let nc = cons.len();
     let mut at_node: Vec<Vec<(usize, Vec3)>> = vec![Vec::new(); n];
     for (r, &j) in cons.iter().enumerate() {
         let k = (j + 1) % n;
@@ -278,7 +272,13 @@ fn constraint_rows(
         at_node[j].push((r, -e));
         at_node[k].push((r, e));
     }
-    let mut a = Mat::<f64>::zeros(nc, nc);
+    at_node
+}
+
+/// `G W Gᵀ` (dense, `rows` square) of the rows `at_node` ([`constraint_rows`]) with the node
+/// weights `w`.
+fn gram(at_node: &[Vec<(usize, Vec3)>], rows: usize, w: impl Fn(usize) -> f64) -> Mat<f64> {
+    let mut a = Mat::<f64>::zeros(rows, rows);
     for (node, entries) in at_node.iter().enumerate() {
         for (r, gr) in entries {
             for (c, gc) in entries {
@@ -286,7 +286,7 @@ fn constraint_rows(
             }
         }
     }
-    (at_node, a)
+    a
 }
 
 /// The modes of `model` about the equilibrium `x` (m) at effective current `i_eff` (A): the
@@ -346,7 +346,8 @@ pub fn modes(model: &ExpandModel, x: &[Vec3], i_eff: f64, count: usize) -> Resul
     let mut f0 = magnetic(model, x, i_eff, flux)?;
     add_local(mech, x, &mut f0);
     add_elastic(mech, x, &mut f0);
-    let (at_node, ggt) = constraint_rows(x, &cons, |_| 1.0);
+    let at_node = constraint_rows(x, &cons);
+    let ggt = gram(&at_node, nc, |_| 1.0);
     let mut gf = Mat::<f64>::zeros(nc, 1);
     for (node, entries) in at_node.iter().enumerate() {
         for (r, g) in entries {
@@ -462,7 +463,7 @@ pub fn modes(model: &ExpandModel, x: &[Vec3], i_eff: f64, count: usize) -> Resul
     let ne = elas.len();
     let rows: Vec<usize> = cons.iter().chain(&elas).copied().collect();
     let nr = rows.len();
-    let (rows_at, _) = constraint_rows(x, &rows, |_| 0.0);
+    let rows_at = constraint_rows(x, &rows);
     let mut a = Mat::<f64>::zeros(dim, nr + 6);
     for (node, entries) in rows_at.iter().enumerate() {
         for (r, g) in entries {
@@ -772,7 +773,8 @@ pub fn displaced(
         }
         // G M⁻¹ Gᵀ μ = −c
         let inv = |node: usize| 1.0 / mech.mass[node];
-        let (at_node, a) = constraint_rows(&y, &cons, inv);
+        let at_node = constraint_rows(&y, &cons);
+        let a = gram(&at_node, nc, inv);
         let b = Mat::<f64>::from_fn(nc, 1, |r, _| -c[r]);
         let llt = a
             .llt(Side::Lower)
