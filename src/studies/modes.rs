@@ -8,7 +8,9 @@
 //! geometric stiffness of the tensions. In mass-weighted coordinates `y = M^½ u` the modes are
 //! the eigenpairs `Zᵀ M^-½ K M^-½ Z q = ω² q`, `Z` an orthonormal basis of the vectors
 //! orthogonal to the constraint rows `M^-½ Gᵀ` and to the six rigid motions `M^½ r`; the mode
-//! shape is `u = M^-½ Z q` (so `uᵀ M u = 1 kg m²`).
+//! shape is `u = M^-½ Z q` (so `uᵀ M u = 1 kg m²`). Elastic segments count among the rows:
+//! their stretch is condensed statically onto `Z` (their axial modes, orders above the
+//! others, are left out), so that their stiffness `EA/L` stays out of the eigenproblem.
 //!
 //! The magnetic force is that of the run (seed §3.4.6, the consistent gradient of `L_h` or the
 //! spline cutoff force): at constant current `F = ½ I² ∇L`, at persistent current the flux is
