@@ -583,7 +583,21 @@ fn cmd_modes(
             Some(x) => x.clone(),
             None => modes::equilibrium_circle(model, i)?,
         };
-        runs.push((frac, modes::modes(model, &x, i, count)?));
+        // a bar on a terminal from 512 nodes (seconds to minutes of differences)
+        let (bar, _) = progress_bar(
+            0,
+            "current {msg}: [{bar:40}] {pos}/{len} stiffness columns ({eta})",
+        );
+        if nodes < 512 || json {
+            bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
+        }
+        bar.set_message(format!("{frac}"));
+        let rep = modes::modes_with(model, &x, i, count, &mut |done, total| {
+            bar.set_length(total as u64);
+            bar.set_position(done as u64);
+        });
+        bar.finish_and_clear();
+        runs.push((frac, rep?));
     }
     if let Some(dir) = out {
         modes::write_modes(dir, &runs, &path.display().to_string())?;

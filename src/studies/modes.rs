@@ -295,6 +295,18 @@ fn gram(at_node: &[Vec<(usize, Vec3)>], rows: usize, w: impl Fn(usize) -> f64) -
 /// lowest `count` (all when fewer remain). Errors when `x` is degenerate or the model has rigid
 /// coils beside the flexible one.
 pub fn modes(model: &ExpandModel, x: &[Vec3], i_eff: f64, count: usize) -> Result<ModesReport> {
+    modes_with(model, x, i_eff, count, &mut |_, _| {})
+}
+
+/// [`modes`], calling `progress(done, total)` after each column of the stiffness's
+/// differences (the long part: `3N` columns, of O(N²) each with the current on).
+pub fn modes_with(
+    model: &ExpandModel,
+    x: &[Vec3],
+    i_eff: f64,
+    count: usize,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Result<ModesReport> {
     let mech = &model.mech;
     let n = x.len();
     if n != mech.len() || n < 4 {
@@ -412,6 +424,8 @@ pub fn modes(model: &ExpandModel, x: &[Vec3], i_eff: f64, count: usize) -> Resul
         parts.push((&mag, 1e-4 * lmin));
     }
     let mut xp = x.to_vec();
+    let total = dim * parts.len();
+    let mut done = 0;
     for (part, delta) in parts {
         for col in 0..dim {
             let (node, c) = (col / 3, col % 3);
@@ -426,6 +440,8 @@ pub fn modes(model: &ExpandModel, x: &[Vec3], i_eff: f64, count: usize) -> Resul
                     k[(3 * i + d, col)] -= w * (fp[i][d] - fm[i][d]);
                 }
             }
+            done += 1;
+            progress(done, total);
         }
     }
 
