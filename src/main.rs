@@ -532,20 +532,8 @@ fn cmd_modes(
                 );
             }
             let (s, p) = hoop::run::checkpoint::saved_scenario(dir)?;
-            let ck = dir.join("checkpoint.json");
-            let text = std::fs::read_to_string(&ck)
-                .with_context(|| format!("{}: cannot read the run's checkpoint", ck.display()))?;
-            let v: serde_json::Value = serde_json::from_str(&text)
-                .with_context(|| format!("{}: not a checkpoint (JSON)", ck.display()))?;
-            let x: Vec<[f64; 3]> =
-                serde_json::from_value(v["state"]["x"].clone()).with_context(|| {
-                    format!(
-                        "{}: `state.x` is not a flexible coil's node list (an Expand run?)",
-                        ck.display()
-                    )
-                })?;
-            let x: Vec<hoop::Vec3> = x.into_iter().map(hoop::Vec3::from).collect();
-            (s, p, Some(x))
+            let x = Some(dir.join("checkpoint.json"));
+            (s, p, x)
         }
         None => {
             let (s, p) = load_scenario(
@@ -566,6 +554,21 @@ fn cmd_modes(
     }
     let prob = hoop::scenario::build::build_expand(&scen, &path)?;
     let model = &prob.model;
+    // the run's last state, read and checked as --resume reads it
+    let given = match given {
+        Some(ck) => {
+            let sim = hoop::run::expand::ExpandRun { prob: &prob };
+            let state = hoop::run::driver::read_checkpoint(&sim, &ck)?.state;
+            Some(
+                state
+                    .x
+                    .into_iter()
+                    .map(hoop::Vec3::from)
+                    .collect::<Vec<_>>(),
+            )
+        }
+        None => None,
+    };
     let nominal = modes::final_current(model);
     let nodes = model.mech.len();
     let gib = modes::dense_memory_gib(nodes);
@@ -603,11 +606,10 @@ fn cmd_modes(
         modes::write_modes(dir, &runs, &path.display().to_string())?;
     }
     if json {
-        let v: Vec<serde_json::Value> = runs
-            .iter()
-            .map(|(f, r)| serde_json::json!({ "current_fraction": f, "report": r }))
-            .collect();
-        println!("{}", serde_json::to_string_pretty(&v)?);
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&modes::reports_json(&runs))?
+        );
         return Ok(ExitCode::SUCCESS);
     }
     println!("source: {}", path.display());
@@ -621,8 +623,8 @@ fn cmd_modes(
             rep.residual_force_n, rep.residual_rel, rep.dofs
         );
         println!(
-            "  {:>4} {:>14} {:>14}  {:<13} {:>3} {:>7}",
-            "mode", "frequency_hz", "omega2_rad2_s2", "kind", "n", "share"
+            "  {:>4} {:>14} {:>14}  {:<13} {:>3} {:>7} {:>10} {:>8}",
+            "mode", "frequency_hz", "omega2_rad2_s2", "kind", "n", "share", "decay_1_s", "zeta"
         );
         for (k, m) in rep.modes.iter().enumerate() {
             let kind = match m.kind {

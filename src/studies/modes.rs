@@ -608,7 +608,7 @@ pub fn modes_with(
         });
     }
     // the multipliers of the constrained segments and the elastic ones' EA strain
-    let mut all_sigma = elastic_tensions(mech, x);
+    let mut all_sigma = sig_e;
     for (&j, s) in cons.iter().zip(&sigma) {
         all_sigma[j] = *s;
     }
@@ -688,6 +688,15 @@ fn label(
     (kind, oop, wn, if all > 0.0 { best / all } else { 0.0 })
 }
 
+/// The reports at several currents (`runs`: the fraction of the scenario's current and its
+/// report) as JSON, `[{"current_fraction": f, "report": {...}}, ...]` (`hoop modes --json`,
+/// and `currents` of modes.json).
+pub fn reports_json(runs: &[(f64, ModesReport)]) -> serde_json::Value {
+    runs.iter()
+        .map(|(frac, rep)| serde_json::json!({ "current_fraction": frac, "report": rep }))
+        .collect()
+}
+
 /// Write the modes at several currents (`runs`: the fraction of the scenario's current and its
 /// report) to `dir`: `modes.csv` (one row per mode and current),
 /// `modes.json` (the reports, `source` naming the scenario), `shapes.npy` (modes × nodes × 3,
@@ -742,13 +751,9 @@ pub fn write_modes(dir: &std::path::Path, runs: &[(f64, ModesReport)], source: &
     let path = dir.join("modes.csv");
     std::fs::write(&path, csv).map_err(io(&path))?;
     write_pvd(&dir.join("modes.pvd"), &frames)?;
-    let reports: Vec<serde_json::Value> = runs
-        .iter()
-        .map(|(frac, rep)| serde_json::json!({ "current_fraction": frac, "report": rep }))
-        .collect();
     write_json(
         &dir.join("modes.json"),
-        &serde_json::json!({ "source": source, "currents": reports }),
+        &serde_json::json!({ "source": source, "currents": reports_json(runs) }),
     )
 }
 
