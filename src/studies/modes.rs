@@ -237,12 +237,10 @@ fn add_local(mech: &Mechanics, x: &[Vec3], f: &mut [Vec3]) {
 /// The elastic segments' tensions at `x`, `σ_j = (|e_j| − L_j)/α_j` (N; 0 for the
 /// inextensible).
 fn elastic_tensions(mech: &Mechanics, x: &[Vec3]) -> Vec<f64> {
-    let n = x.len();
-    (0..n)
-        .map(|j| match mech.compliance[j] {
-            a if a > 0.0 => ((x[(j + 1) % n] - x[j]).norm() - mech.rest[j]) / a,
-            _ => 0.0,
-        })
+    mech.constraint(x)
+        .iter()
+        .zip(&mech.compliance)
+        .map(|(c, &a)| if a > 0.0 { c / a } else { 0.0 })
         .collect()
 }
 
