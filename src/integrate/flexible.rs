@@ -26,7 +26,7 @@ use crate::geometry::rigid_motion::{deformation_speed_of, remove_rigid};
 use crate::integrate::rigid::Lu;
 use crate::linalg::kkt::KktSolver;
 use crate::linalg::tridiagonal::solve_cyclic_tridiagonal;
-use crate::mechanics::{shape_damp, At, ContactPair, Jacobian, Mechanics};
+use crate::mechanics::{shape_damp, At, Candidates, ContactPair, Jacobian, Mechanics};
 use crate::system::flexible::{to_a, to_v, ExpandModel, State};
 use crate::system::rigid::Wrench;
 use crate::Vec3;
@@ -56,6 +56,9 @@ pub struct Workspace {
     /// The Newton matrix's triplets, kept between refreshes (about 270 per node: at N = 8192,
     /// 54 MB that a fresh allocation took from the kernel page by page at every refresh).
     triplets: Vec<Triplet<usize, usize, f64>>,
+    /// `M + h/2 D`'s triplets, kept likewise (about 230 per node; a fresh vector was 80% of a
+    /// run's page faults at N = 8192).
+    viscous_triplets: Vec<Triplet<usize, usize, f64>>,
     /// The contact's damped pairs at the last attempt's end, with its positions: the next
     /// step's start when that attempt is accepted.
     damped_end: Option<(Vec<Vec3>, Vec<ContactPair>)>,
@@ -412,7 +415,7 @@ impl ExpandModel {
         (len_tol, pos_tol): (f64, f64),
         kkt: &mut KktSolver,
         max_it: usize,
-        (cands, margin): (&[(usize, usize)], f64),
+        (cands, margin): (&Candidates, f64),
     ) -> std::result::Result<Option<Midpoint>, StepFail> {
         let n = x0.len();
         let m = &self.mech.mass;
@@ -636,19 +639,25 @@ impl ExpandModel {
         ws: &mut Workspace,
     ) -> std::result::Result<(), StepFail> {
         let size = 3 * self.mech.mass.len();
-        let mut t = Vec::with_capacity(9 * blocks.len() + size);
+        let mut t = std::mem::take(&mut ws.viscous_triplets);
+        t.clear();
+        t.reserve(9 * blocks.len() + size);
         push_mass(&mut t, &self.mech.mass);
         push_blocks(&mut t, &blocks, 0.5 * h);
         ws.viscous_blocks = blocks;
-        if !ws.viscous.as_ref().is_some_and(|c| c.fits(size, &t)) {
-            let fwd: Vec<usize> = (0..size).collect();
-            ws.viscous = Some(KktSolver::new(size, &fwd, &t).map_err(StepFail::Fatal)?);
-        }
-        ws.viscous
-            .as_mut()
-            .ok_or(StepFail::Reject("workspace"))?
-            .factorize(&t)
-            .map_err(StepFail::Fatal)
+        let done = (|| {
+            if !ws.viscous.as_ref().is_some_and(|c| c.fits(size, &t)) {
+                let fwd: Vec<usize> = (0..size).collect();
+                ws.viscous = Some(KktSolver::new(size, &fwd, &t).map_err(StepFail::Fatal)?);
+            }
+            ws.viscous
+                .as_mut()
+                .ok_or(StepFail::Reject("workspace"))?
+                .factorize(&t)
+                .map_err(StepFail::Fatal)
+        })();
+        ws.viscous_triplets = t;
+        done
     }
 
     /// One attempt of the step of length `h` from `st`, in the stages of the module doc:
@@ -841,7 +850,7 @@ impl ExpandModel {
         x0: &[Vec3],
         vp: &[Vec3],
         h: f64,
-    ) -> std::result::Result<(Midpoint, Vec<(usize, usize)>), StepFail> {
+    ) -> std::result::Result<(Midpoint, Candidates), StepFail> {
         let n = x0.len();
         let fatal = StepFail::Fatal;
         let lmin = self.mech.rest.iter().cloned().fold(f64::INFINITY, f64::min);
@@ -978,7 +987,7 @@ impl ExpandModel {
         &self,
         st: &State,
         x1: &[Vec3],
-        cands: &[(usize, usize)],
+        cands: &Candidates,
         bs: &crate::system::rigid::RigidState,
         h: f64,
     ) -> std::result::Result<(f64, Vec<(usize, usize, f64, f64, f64)>), StepFail> {

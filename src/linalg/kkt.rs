@@ -7,7 +7,9 @@
 //! complement of A, positive definite) and never zero. The caller gives that order; for a chain
 //! of nodes with constraints between neighbours it is the natural banded order, which keeps the
 //! fill of a cyclic band O(N). The pattern, its sort and the symbolic factorisation are computed
-//! once per run.
+//! once per run; each factorisation gathers the values into a kept buffer in the order faer's
+//! own assembly (`SparseColMat::new_from_argsort`) sums them, so the sums are bit for bit
+//! faer's, without the copy of the pattern and the fresh arrays per call.
 
 use crate::error::{HoopError, Result};
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
@@ -17,7 +19,7 @@ use faer::sparse::linalg::cholesky::{
     SymmetricOrdering,
 };
 use faer::sparse::linalg::SupernodalThreshold;
-use faer::sparse::{Argsort, Pair, SparseColMat, SymbolicSparseColMat, Triplet};
+use faer::sparse::{Pair, SparseColMatRef, SymbolicSparseColMat, Triplet};
 use faer::{Conj, MatMut, Par, Side, Spec};
 
 /// A saddle-point system of fixed sparsity, factorised afresh at each call.
@@ -28,14 +30,54 @@ pub struct KktSolver {
     fingerprint: u64,
     /// Original index → elimination position.
     pos: Vec<usize>,
-    /// Indices of the input triplets on or above the diagonal (in position space): faer reads the
-    /// upper triangle.
-    lower: Vec<usize>,
     pattern: SymbolicSparseColMat<usize>,
-    order: Argsort<usize>,
+    /// The pattern's entries in faer's summation order: each an input triplet's index, or
+    /// [`DIAGONAL`] for a structural diagonal entry; [`DUPLICATE`] set when it adds to the
+    /// entry before it.
+    gather: Vec<usize>,
+    /// The matrix's values on `pattern` (upper triangle, position space).
+    a_values: Vec<f64>,
     symbolic: SymbolicCholesky<usize>,
     l_values: Vec<f64>,
     buf: MemBuffer,
+}
+
+/// The flag of a [`KktSolver::gather`] entry summed into the previous one.
+const DUPLICATE: usize = 1 << (usize::BITS - 1);
+/// A [`KktSolver::gather`] entry of a structural zero on the diagonal.
+const DIAGONAL: usize = DUPLICATE - 1;
+
+/// The order in which faer sums the values of the entries `idx` into a compressed column matrix
+/// (`SymbolicSparseColMat::try_new_from_indices`, faer 0.24): counted into columns in input
+/// order, each column sorted by `(row, col)` with the standard unstable sort (deterministic:
+/// the same comparisons give the same permutation), and an entry equal to its predecessor
+/// flagged [`DUPLICATE`].
+fn summation_order(ncols: usize, idx: &[Pair<usize, usize>]) -> Vec<usize> {
+    let mut start = vec![0usize; ncols + 1];
+    for p in idx {
+        start[p.col + 1] += 1;
+    }
+    for c in 0..ncols {
+        start[c + 1] += start[c];
+    }
+    let mut next = start.clone();
+    let mut order = vec![0usize; idx.len()];
+    for (i, p) in idx.iter().enumerate() {
+        order[next[p.col]] = i;
+        next[p.col] += 1;
+    }
+    for w in start.windows(2) {
+        order[w[0]..w[1]].sort_unstable_by_key(|&i| (idx[i].row, idx[i].col));
+    }
+    let mut prev = (usize::MAX, usize::MAX);
+    for o in order.iter_mut() {
+        let rc = (idx[*o].row, idx[*o].col);
+        if rc == prev {
+            *o |= DUPLICATE;
+        }
+        prev = rc;
+    }
+    order
 }
 
 /// A multiply-rotate hash of the (row, col) sequence.
@@ -64,6 +106,8 @@ impl KktSolver {
             }
             pos[i] = k;
         }
+        // the input triplets on or above the diagonal in position space: faer reads the upper
+        // triangle
         let lower: Vec<usize> = (0..trip.len())
             .filter(|&k| pos[trip[k].row] <= pos[trip[k].col])
             .collect();
@@ -76,8 +120,20 @@ impl KktSolver {
             })
             .chain((0..dim).map(|i| Pair { row: i, col: i }))
             .collect();
-        let (pattern, order) = SymbolicSparseColMat::<usize>::try_new_from_indices(dim, dim, &idx)
+        let (pattern, _) = SymbolicSparseColMat::<usize>::try_new_from_indices(dim, dim, &idx)
             .map_err(|_| err("pattern"))?;
+        // each entry's input triplet (or a diagonal zero), in faer's summation order
+        let gather: Vec<usize> = summation_order(dim, &idx)
+            .into_iter()
+            .map(|o| {
+                let (i, flag) = (o & !DUPLICATE, o & DUPLICATE);
+                lower.get(i).map_or(DIAGONAL, |&k| k) | flag
+            })
+            .collect();
+        if gather.iter().filter(|&&g| g & DUPLICATE == 0).count() != pattern.row_idx().len() {
+            return Err(err("pattern"));
+        }
+        let a_values = vec![0.0; pattern.row_idx().len()];
         let symbolic = factorize_symbolic_cholesky(
             pattern.as_ref(),
             Side::Upper,
@@ -101,9 +157,9 @@ impl KktSolver {
             nnz_in: trip.len(),
             fingerprint: fingerprint(trip),
             pos,
-            lower,
             pattern,
-            order,
+            gather,
+            a_values,
             symbolic,
             l_values,
             buf,
@@ -117,21 +173,27 @@ impl KktSolver {
 
     /// Factorise the matrix with the values of `trip` (same assembly order as at construction).
     pub fn factorize(&mut self, trip: &[Triplet<usize, usize, f64>]) -> Result<()> {
-        let n = self.dim;
-        let vals: Vec<f64> = self
-            .lower
-            .iter()
-            .map(|&k| trip[k].val)
-            .chain(std::iter::repeat_n(0.0, n))
-            .collect();
-        let a =
-            SparseColMat::<usize, f64>::new_from_argsort(self.pattern.clone(), &self.order, &vals)
-                .map_err(|_| err("assembly"))?;
+        if trip.len() != self.nnz_in {
+            return Err(err("assembly"));
+        }
+        // faer's `new_from_argsort` sum, in its order: `a[s] = v₀`, then `a[s] += v₁, …`
+        let mut s = usize::MAX;
+        for &g in &self.gather {
+            let k = g & !DUPLICATE;
+            let v = if k == DIAGONAL { 0.0 } else { trip[k].val };
+            if g & DUPLICATE != 0 {
+                self.a_values[s] += v;
+            } else {
+                s = s.wrapping_add(1);
+                self.a_values[s] = v;
+            }
+        }
+        let a = SparseColMatRef::<'_, usize, f64>::new(self.pattern.as_ref(), &self.a_values);
         let stack = MemStack::new(&mut self.buf);
         self.symbolic
             .factorize_numeric_ldlt::<f64>(
                 &mut self.l_values,
-                a.as_ref(),
+                a,
                 Side::Upper,
                 LdltRegularization::default(),
                 Par::Seq,
@@ -216,5 +278,52 @@ mod tests {
         }
         assert!(r.iter().all(|v| v.abs() < 1e-13), "{r:?}");
         assert!((1..n).all(|i| (x[i] - x[0]).abs() < 1e-13));
+    }
+
+    /// The kept-buffer assembly sums duplicates bit for bit as faer's `new_from_argsort` does
+    /// (values whose sum depends on the order: a different order would show in the last bits).
+    #[test]
+    fn gathered_values_are_faers_sums_bit_for_bit() {
+        let dim = 40;
+        let mut t = Vec::new();
+        let mut h: u64 = 0x9e37_79b9_7f4a_7c15;
+        let mut next = || {
+            h ^= h << 13;
+            h ^= h >> 7;
+            h ^= h << 17;
+            h
+        };
+        for _ in 0..2000 {
+            let (r, c) = (
+                (next() % dim as u64) as usize,
+                (next() % dim as u64) as usize,
+            );
+            let v = (next() % 1_000_003) as f64 * 1e-3 + 1e-9 * (next() % 997) as f64;
+            t.push(Triplet::new(r, c, v));
+            t.push(Triplet::new(c, r, v));
+        }
+        let fwd: Vec<usize> = (0..dim).rev().collect();
+        let mut s = KktSolver::new(dim, &fwd, &t).unwrap();
+        s.factorize(&t).unwrap();
+        let idx: Vec<Pair<usize, usize>> = (0..t.len())
+            .filter(|&k| s.pos[t[k].row] <= s.pos[t[k].col])
+            .map(|k| Pair {
+                row: s.pos[t[k].row],
+                col: s.pos[t[k].col],
+            })
+            .chain((0..dim).map(|i| Pair { row: i, col: i }))
+            .collect();
+        let vals: Vec<f64> = (0..t.len())
+            .filter(|&k| s.pos[t[k].row] <= s.pos[t[k].col])
+            .map(|k| t[k].val)
+            .chain(std::iter::repeat_n(0.0, dim))
+            .collect();
+        let (pattern, order) =
+            SymbolicSparseColMat::<usize>::try_new_from_indices(dim, dim, &idx).unwrap();
+        let a = faer::sparse::SparseColMat::<usize, f64>::new_from_argsort(pattern, &order, &vals)
+            .unwrap();
+        assert_eq!(a.symbolic().row_idx(), s.pattern.row_idx());
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(a.val()), bits(&s.a_values));
     }
 }

@@ -2,9 +2,10 @@
 //! `U = κ_c (d − d̂)² ln((d̂ − 2a)/(d − 2a))` for `2a < d < d̂ = 3a`, infinite at the solid-wire
 //! distance `2a`, over candidate segment pairs found on a grid (O(N)).
 
-use super::Mechanics;
+use super::{Mechanics, PAR_CHUNK};
 use crate::geometry::{near_pairs, segment_segment_distance, Polyline};
 use crate::Vec3;
+use rayon::prelude::*;
 
 /// A contact pair within the barrier range, for its damping and friction: its four nodes with
 /// their closest-point weights (positive on the i side), the unit normal from j to i, the
@@ -23,6 +24,22 @@ pub struct ContactPair {
     pub inv_mass: f64,
 }
 
+/// The contact candidates of a step ([`Mechanics::contact_candidates`]): segment pairs within
+/// reach at the positions `x0`, with their distances `d0` there (m).
+#[derive(Debug, Clone, Default)]
+pub struct Candidates {
+    x0: Vec<Vec3>,
+    pairs: Vec<(usize, usize)>,
+    d0: Vec<f64>,
+}
+
+impl Candidates {
+    /// The candidate segment pairs `(i, j)`, `i < j`.
+    pub fn pairs(&self) -> &[(usize, usize)] {
+        &self.pairs
+    }
+}
+
 impl Mechanics {
     /// The arc-length gap beyond which two parts of the wire are non-adjacent (m):
     /// `max(πa, 1.5 h_max)` (a hairpin of radius a, or more than one segment between them).
@@ -33,29 +50,43 @@ impl Mechanics {
 
     /// Segment pairs that may come within the barrier range `3a` while no node moves more than
     /// `margin` (m): non-adjacent (arc gap above `max(πa, 1.5 h_max)`) and closer than
-    /// `3a + 2 margin` at `x`.
-    pub fn contact_candidates(&self, x: &[Vec3], margin: f64) -> Vec<(usize, usize)> {
+    /// `3a + 2 margin` at `x`, with their distances there.
+    pub fn contact_candidates(&self, x: &[Vec3], margin: f64) -> Candidates {
         let reach = 3.0 * self.wire_radius + 2.0 * margin;
-        let coil = match Polyline::new(x.to_vec()) {
-            Ok(c) => c,
-            Err(_) => return Vec::new(),
-        };
         let n = x.len();
-        near_pairs(&coil, self.contact_gap(), reach)
-            .into_iter()
-            .filter(|&(i, j)| {
-                segment_segment_distance(x[i], x[(i + 1) % n], x[j], x[(j + 1) % n]).0 < reach
+        let near = match Polyline::new(x.to_vec()) {
+            Ok(c) => near_pairs(&c, self.contact_gap(), reach),
+            Err(_) => Vec::new(),
+        };
+        let (pairs, d0) = near
+            .into_par_iter()
+            .with_min_len(PAR_CHUNK)
+            .filter_map(|(i, j)| {
+                let d = segment_segment_distance(x[i], x[(i + 1) % n], x[j], x[(j + 1) % n]).0;
+                (d < reach).then_some(((i, j), d))
             })
-            .collect()
+            .unzip();
+        Candidates {
+            x0: x.to_vec(),
+            pairs,
+            d0,
+        }
     }
 
     /// Contact pairs closer than the barrier range `3a`: (segment i, segment j, distance,
     /// closest-point parameters), among `cands` ([`Mechanics::contact_candidates`]) or, without
     /// them, all non-adjacent pairs.
+    ///
+    /// A segment distance moves by at most twice the largest node displacement `D` from the
+    /// candidates' positions (every point of a segment is a convex combination of its ends), so
+    /// a candidate with `d₀ − 2D` above `3a` (with a slack of 1e-6 of it, far above round-off)
+    /// is out of range without computing its distance: the same pairs, at N = 8192 about 10
+    /// candidates per segment (arc neighbours just beyond the contact gap) of which few are
+    /// near.
     pub fn contact_pairs(
         &self,
         x: &[Vec3],
-        cands: Option<&[(usize, usize)]>,
+        cands: Option<&Candidates>,
     ) -> Vec<(usize, usize, f64, f64, f64)> {
         let dhat = 3.0 * self.wire_radius;
         let n = x.len();
@@ -67,9 +98,23 @@ impl Mechanics {
                 &own
             }
         };
+        let far = if cands.x0.len() == n {
+            let d2 = (0..n)
+                .map(|i| (x[i] - cands.x0[i]).norm_squared())
+                .fold(0.0, f64::max);
+            dhat * (1.0 + 1e-6) + 2.0 * d2.sqrt()
+        } else {
+            f64::INFINITY
+        };
         cands
-            .iter()
-            .filter_map(|&(i, j)| {
+            .pairs
+            .par_iter()
+            .zip(&cands.d0)
+            .with_min_len(PAR_CHUNK)
+            .filter_map(|(&(i, j), &d0)| {
+                if d0 > far {
+                    return None;
+                }
                 let (d, u, v) =
                     segment_segment_distance(x[i], x[(i + 1) % n], x[j], x[(j + 1) % n]);
                 (d < dhat).then_some((i, j, d, u, v))
@@ -132,7 +177,7 @@ impl Mechanics {
     pub fn add_contact_force_among(
         &self,
         x: &[Vec3],
-        cands: Option<&[(usize, usize)]>,
+        cands: Option<&Candidates>,
         f: &mut [Vec3],
     ) -> f64 {
         let d0 = 2.0 * self.wire_radius;
@@ -223,11 +268,7 @@ impl Mechanics {
     /// The pairs within the barrier range at `x` ([`ContactPair`]), among `cands`
     /// ([`Mechanics::contact_candidates`]) or, without them, all non-adjacent pairs; none when
     /// neither the contact's damping nor its friction is on.
-    pub fn dissipative_pairs(
-        &self,
-        x: &[Vec3],
-        cands: Option<&[(usize, usize)]>,
-    ) -> Vec<ContactPair> {
+    pub fn dissipative_pairs(&self, x: &[Vec3], cands: Option<&Candidates>) -> Vec<ContactPair> {
         if self.contact_damping <= 0.0 && self.friction <= 0.0 {
             return Vec::new();
         }

@@ -2,9 +2,10 @@
 //! (`½ c_b ∫ (∂κ/∂t)² ds`, zero for every rigid motion) and the shape damping of the velocity
 //! relative to the coil's rigid motion (integrated exactly).
 
-use super::Mechanics;
+use super::{Mechanics, PAR_CHUNK};
 use crate::geometry::rigid_motion::{rigid_fit, rigid_projector, rigid_residual};
 use crate::Vec3;
+use rayon::prelude::*;
 
 impl Mechanics {
     /// Damping matrix blocks `D = Σ_i (c_b / 3.5 ℓ̄_i³)(I − P_i)` over node quintuples
@@ -47,13 +48,20 @@ impl Mechanics {
         if self.damping == 0.0 {
             return out;
         }
-        for i in 0..n {
-            let (idx, lbar) = self.quintuple(i);
-            out.lbar.push(lbar);
-            let pts = idx.map(|k| x[k]);
-            out.q
-                .push(nalgebra::SMatrix::<f64, 15, 15>::identity() - rigid_projector::<15>(&pts));
+        let q: Vec<_> = (0..n)
+            .into_par_iter()
+            .with_min_len(PAR_CHUNK)
+            .map(|i| {
+                let (idx, lbar) = self.quintuple(i);
+                let pts = idx.map(|k| x[k]);
+                let q = nalgebra::SMatrix::<f64, 15, 15>::identity() - rigid_projector::<15>(&pts);
+                (idx, lbar, q)
+            })
+            .collect();
+        for (idx, lbar, q) in q {
             out.idx.push(idx);
+            out.lbar.push(lbar);
+            out.q.push(q);
         }
         out
     }
@@ -66,13 +74,25 @@ impl Mechanics {
         if self.damping == 0.0 {
             return f;
         }
-        for i in 0..n {
-            let (idx, l) = self.quintuple(i);
-            let w = self.damping / (3.5 * l * l * l);
-            let pts = idx.map(|k| x[k]);
-            let u = idx.map(|k| v[k]);
-            for (q, r) in idx.iter().zip(rigid_residual(&pts, &u)) {
-                f[*q] += r * w;
+        // each quintuple's residuals in parallel, added up in order
+        let parts: Vec<([usize; 5], f64, [Vec3; 5])> = (0..n)
+            .into_par_iter()
+            .with_min_len(PAR_CHUNK)
+            .map(|i| {
+                let (idx, l) = self.quintuple(i);
+                let w = self.damping / (3.5 * l * l * l);
+                let pts = idx.map(|k| x[k]);
+                let u = idx.map(|k| v[k]);
+                let mut r = [Vec3::zeros(); 5];
+                for (ri, res) in r.iter_mut().zip(rigid_residual(&pts, &u)) {
+                    *ri = res;
+                }
+                (idx, w, r)
+            })
+            .collect();
+        for (idx, w, r) in parts {
+            for (q, ri) in idx.iter().zip(r) {
+                f[*q] += ri * w;
             }
         }
         f
@@ -90,17 +110,22 @@ pub struct Quintuples {
 
 impl Quintuples {
     /// Blocks of `Σ_i w(ℓ̄_i) (I − P_i)`: (row node, column node, 3x3 block).
-    pub fn blocks(&self, w: impl Fn(f64) -> f64) -> Vec<(usize, usize, nalgebra::Matrix3<f64>)> {
-        let mut out = Vec::with_capacity(25 * self.idx.len());
-        for ((idx, l), q) in self.idx.iter().zip(&self.lbar).zip(&self.q) {
-            let wi = w(*l);
-            for (ri, &r) in idx.iter().enumerate() {
-                for (ci, &c) in idx.iter().enumerate() {
-                    out.push((r, c, q.fixed_view::<3, 3>(3 * ri, 3 * ci) * wi));
-                }
-            }
-        }
-        out
+    pub fn blocks(
+        &self,
+        w: impl Fn(f64) -> f64 + Sync,
+    ) -> Vec<(usize, usize, nalgebra::Matrix3<f64>)> {
+        let per: Vec<[(usize, usize, nalgebra::Matrix3<f64>); 25]> = (0..self.idx.len())
+            .into_par_iter()
+            .with_min_len(PAR_CHUNK)
+            .map(|i| {
+                let (idx, q, wi) = (&self.idx[i], &self.q[i], w(self.lbar[i]));
+                std::array::from_fn(|k| {
+                    let (ri, ci) = (k / 5, k % 5);
+                    (idx[ri], idx[ci], q.fixed_view::<3, 3>(3 * ri, 3 * ci) * wi)
+                })
+            })
+            .collect();
+        per.into_iter().flatten().collect()
     }
 }
 /// Rayleigh mass-proportional damping of the velocity relative to the coil's rigid motion,

@@ -26,7 +26,7 @@ pub struct At<'a> {
     pub v: &'a [Vec3],
     /// The contact candidates of the step (segment pairs within reach while no node moves
     /// more than the step's margin); `None`: every non-adjacent pair within reach at `x`.
-    pub pairs: Option<&'a [(usize, usize)]>,
+    pub pairs: Option<&'a super::Candidates>,
 }
 
 /// How a term's Jacobian enters the Newton matrix `M + h/2 D + h²/4 K`.

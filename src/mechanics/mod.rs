@@ -21,9 +21,14 @@ mod damping;
 pub mod forces;
 mod segments;
 
-pub use contact::ContactPair;
+pub use contact::{Candidates, ContactPair};
 pub use damping::{shape_damp, Quintuples};
 pub use forces::{At, ForceTerm, Jacobian};
+
+/// The smallest share of a per-node or per-pair loop a thread takes: the mechanics' loops are
+/// mapped in parallel in chunks of at least this many items and reduced in order, so the
+/// results are the serial ones bit for bit; below two chunks they run on one thread.
+pub(crate) const PAR_CHUNK: usize = 1024;
 
 /// Constant parameters of the internal mechanics.
 #[derive(Debug, Clone)]
