@@ -24,13 +24,12 @@ use super::controller::{controlled_step, StepFail, StepStats};
 use crate::error::{HoopError, Result};
 use crate::geometry::rigid_motion::{deformation_speed_of, remove_rigid};
 use crate::integrate::rigid::Lu;
-use crate::linalg::kkt::KktSolver;
+use crate::linalg::kkt::{Entries, KktSolver, Values};
 use crate::linalg::tridiagonal::solve_cyclic_tridiagonal;
 use crate::mechanics::{shape_damp, At, Candidates, ContactPair, Jacobian, Mechanics};
 use crate::system::flexible::{to_a, to_v, ExpandModel, State};
 use crate::system::rigid::Wrench;
 use crate::Vec3;
-use faer::sparse::Triplet;
 use nalgebra::Matrix3;
 
 /// Reusable scratch: symbolic factorisations (the sparsity never changes during a run).
@@ -53,12 +52,12 @@ pub struct Workspace {
     jac_iters: usize,
     /// `(v̄ − v⁺)/h` of the last solved stage (m/s²): the next Newton iteration's first guess.
     internal_accel: Option<Vec<Vec3>>,
-    /// The Newton matrix's triplets, kept between refreshes (about 270 per node: at N = 8192,
-    /// 54 MB that a fresh allocation took from the kernel page by page at every refresh).
-    triplets: Vec<Triplet<usize, usize, f64>>,
-    /// `M + h/2 D`'s triplets, kept likewise (about 230 per node; a fresh vector was 80% of a
+    /// The Newton matrix's values, kept between refreshes (about 270 per node: at N = 8192,
+    /// 18 MB that a fresh allocation took from the kernel page by page at every refresh).
+    values: Values,
+    /// `M + h/2 D`'s values, kept likewise (about 230 per node; a fresh vector was 80% of a
     /// run's page faults at N = 8192).
-    viscous_triplets: Vec<Triplet<usize, usize, f64>>,
+    viscous_values: Values,
     /// The contact's damped pairs at the last attempt's end, with its positions: the next
     /// step's start when that attempt is accepted.
     damped_end: Option<(Vec<Vec3>, Vec<ContactPair>)>,
@@ -290,11 +289,10 @@ impl ExpandModel {
         (damping, stiffness): (&Blocks, &[crate::mechanics::forces::Blocks]),
         sigma: &[f64],
         h: f64,
-        t: &mut Vec<Triplet<usize, usize, f64>>,
+        t: &mut dyn Entries,
     ) {
         let n = x.len();
-        t.clear();
-        t.reserve(9 * 29 * n + 13 * n);
+        t.reset(9 * 29 * n + 13 * n);
         push_mass(t, &self.mech.mass);
         push_blocks(t, damping, 0.5 * h);
         for k in stiffness {
@@ -306,37 +304,26 @@ impl ExpandModel {
             let k = (j + 1) % n;
             for c in 0..3 {
                 for (node, sgn) in [(j, -1.0), (k, 1.0)] {
-                    t.push(Triplet::new(3 * n + j, 3 * node + c, sgn * e[c]));
-                    t.push(Triplet::new(3 * node + c, 3 * n + j, sgn * e[c]));
+                    t.push(3 * n + j, 3 * node + c, sgn * e[c]);
+                    t.push(3 * node + c, 3 * n + j, sgn * e[c]);
                 }
             }
-            t.push(Triplet::new(
+            t.push(
                 3 * n + j,
                 3 * n + j,
                 -4.0 * al / (h * h * (1.0 + 2.0 * self.mech.kv_time / h)),
-            ));
+            );
         }
     }
 
-    /// Factorise the Newton matrix, building the symbolic analysis on first use: each segment's
-    /// row right after its second node (a banded elimination order).
-    fn factorize(
-        ws_kkt: &mut Option<KktSolver>,
-        n: usize,
-        t: &[Triplet<usize, usize, f64>],
-    ) -> Result<()> {
-        let size = 4 * n;
-        if !ws_kkt.as_ref().is_some_and(|c| c.fits(size, t)) {
-            let mut fwd = Vec::with_capacity(size);
-            for i in 0..n {
-                fwd.extend([3 * i, 3 * i + 1, 3 * i + 2, 3 * n + (i + n - 1) % n]);
-            }
-            *ws_kkt = Some(KktSolver::new(size, &fwd, t)?);
+    /// The Newton matrix's elimination order for `n` nodes: each segment's row right after its
+    /// second node (a banded order).
+    fn kick_order(n: usize) -> Vec<usize> {
+        let mut fwd = Vec::with_capacity(4 * n);
+        for i in 0..n {
+            fwd.extend([3 * i, 3 * i + 1, 3 * i + 2, 3 * n + (i + n - 1) % n]);
         }
-        ws_kkt
-            .as_mut()
-            .ok_or_else(|| HoopError::solver("sparse workspace missing"))?
-            .factorize(t)
+        fwd
     }
 
     /// Remove the velocity along the inextensible segments, `G(x) v = 0`, by the M-orthogonal
@@ -639,25 +626,19 @@ impl ExpandModel {
         ws: &mut Workspace,
     ) -> std::result::Result<(), StepFail> {
         let size = 3 * self.mech.mass.len();
-        let mut t = std::mem::take(&mut ws.viscous_triplets);
-        t.clear();
-        t.reserve(9 * blocks.len() + size);
-        push_mass(&mut t, &self.mech.mass);
-        push_blocks(&mut t, &blocks, 0.5 * h);
+        let done = KktSolver::factorize_kept(
+            &mut ws.viscous,
+            &mut ws.viscous_values,
+            size,
+            || (0..size).collect(),
+            |t| {
+                t.reset(9 * blocks.len() + size);
+                push_mass(t, &self.mech.mass);
+                push_blocks(t, &blocks, 0.5 * h);
+            },
+        );
         ws.viscous_blocks = blocks;
-        let done = (|| {
-            if !ws.viscous.as_ref().is_some_and(|c| c.fits(size, &t)) {
-                let fwd: Vec<usize> = (0..size).collect();
-                ws.viscous = Some(KktSolver::new(size, &fwd, &t).map_err(StepFail::Fatal)?);
-            }
-            ws.viscous
-                .as_mut()
-                .ok_or(StepFail::Reject("workspace"))?
-                .factorize(&t)
-                .map_err(StepFail::Fatal)
-        })();
-        ws.viscous_triplets = t;
-        done
+        done.map_err(StepFail::Fatal)
     }
 
     /// One attempt of the step of length `h` from `st`, in the stages of the module doc:
@@ -869,7 +850,7 @@ impl ExpandModel {
         };
         // contact candidates for the whole step: no node moves more than `margin`
         let vmax = vp.iter().map(|v| v.norm()).fold(0.0, f64::max);
-        let margin = 2.0 * h * vmax + self.mech.wire_radius;
+        let margin = 2.0 * h * vmax + 0.25 * self.mech.wire_radius;
         let cands = self.mech.contact_candidates(x0, margin);
         for fresh in [false, true] {
             let stale = ws.kkt_kick.is_none()
@@ -890,11 +871,14 @@ impl ExpandModel {
                         Jacobian::None => {}
                     }
                 }
-                let mut jac = std::mem::take(&mut ws.triplets);
-                self.newton_matrix(x0, &xp, (&damping, &stiffness), &st.tension, h, &mut jac);
-                let done = Self::factorize(&mut ws.kkt_kick, n, &jac);
-                ws.triplets = jac;
-                done.map_err(fatal)?;
+                KktSolver::factorize_kept(
+                    &mut ws.kkt_kick,
+                    &mut ws.values,
+                    4 * n,
+                    || Self::kick_order(n),
+                    |t| self.newton_matrix(x0, &xp, (&damping, &stiffness), &st.tension, h, t),
+                )
+                .map_err(fatal)?;
                 if self.mech.damping > 0.0 {
                     self.factorize_viscous(damping, h, ws)?;
                     ws.viscous_dirs = Mechanics::directions(&xp);
@@ -1210,23 +1194,19 @@ impl ExpandModel {
     }
 }
 
-/// Push the lumped masses `m` (kg) as the diagonal of a 3N-row block of triplets.
-fn push_mass(t: &mut Vec<Triplet<usize, usize, f64>>, m: &[f64]) {
+/// Push the lumped masses `m` (kg) as the diagonal of a 3N-row block.
+fn push_mass(t: &mut dyn Entries, m: &[f64]) {
     for (i, mi) in m.iter().enumerate() {
         for c in 0..3 {
-            t.push(Triplet::new(3 * i + c, 3 * i + c, *mi));
+            t.push(3 * i + c, 3 * i + c, *mi);
         }
     }
 }
 
-/// Push `s` times the 3x3 node blocks `blocks` as triplets.
-fn push_blocks(t: &mut Vec<Triplet<usize, usize, f64>>, blocks: &Blocks, s: f64) {
+/// Push `s` times the 3x3 node blocks `blocks`.
+fn push_blocks(t: &mut dyn Entries, blocks: &Blocks, s: f64) {
     for (r, c, b) in blocks {
-        for a in 0..3 {
-            for bb in 0..3 {
-                t.push(Triplet::new(3 * r + a, 3 * c + bb, s * b[(a, bb)]));
-            }
-        }
+        t.push_block(*r, *c, b, s);
     }
 }
 

@@ -82,10 +82,65 @@ fn summation_order(ncols: usize, idx: &[Pair<usize, usize>]) -> Vec<usize> {
 
 /// A multiply-rotate hash of the (row, col) sequence.
 fn fingerprint(trip: &[Triplet<usize, usize, f64>]) -> u64 {
-    trip.iter().fold(0u64, |h, t| {
-        let w = ((t.row as u64) << 32) ^ t.col as u64;
-        (h.rotate_left(5) ^ w).wrapping_mul(0x517c_c1b7_2722_0a95)
-    })
+    trip.iter()
+        .fold(0u64, |h, t| fingerprint_step(h, t.row, t.col))
+}
+
+/// One entry's step of [`fingerprint`].
+#[inline]
+fn fingerprint_step(h: u64, row: usize, col: usize) -> u64 {
+    let w = ((row as u64) << 32) ^ col as u64;
+    (h.rotate_left(5) ^ w).wrapping_mul(0x517c_c1b7_2722_0a95)
+}
+
+/// A matrix assembled entry by entry, `(row, col, value)`, duplicates summed: as triplets (the
+/// first assembly, which [`KktSolver::new`] analyses) or as values alone ([`Values`], every
+/// later one: a third of the memory traffic).
+pub trait Entries {
+    /// Empty, with room for `capacity` entries.
+    fn reset(&mut self, capacity: usize);
+    /// Append one entry.
+    fn push(&mut self, row: usize, col: usize, val: f64);
+    /// Append `s` times the 3x3 block `b` at rows `3r..3r+3`, columns `3c..3c+3`, row-major.
+    fn push_block(&mut self, r: usize, c: usize, b: &nalgebra::Matrix3<f64>, s: f64) {
+        for a in 0..3 {
+            for bb in 0..3 {
+                self.push(3 * r + a, 3 * c + bb, s * b[(a, bb)]);
+            }
+        }
+    }
+}
+
+impl Entries for Vec<Triplet<usize, usize, f64>> {
+    fn reset(&mut self, capacity: usize) {
+        self.clear();
+        self.reserve(capacity);
+    }
+    #[inline]
+    fn push(&mut self, row: usize, col: usize, val: f64) {
+        Vec::push(self, Triplet::new(row, col, val));
+    }
+}
+
+/// The values of an assembly in order, with the fingerprint of its (row, col) sequence: enough
+/// for [`KktSolver::factorize_values`] once the pattern is known.
+#[derive(Debug, Clone, Default)]
+pub struct Values {
+    vals: Vec<f64>,
+    hash: u64,
+}
+
+impl Entries for Values {
+    fn reset(&mut self, capacity: usize) {
+        self.vals.clear();
+        self.vals.reserve(capacity);
+        self.hash = 0;
+    }
+    #[inline]
+    fn push(&mut self, row: usize, col: usize, val: f64) {
+        self.hash = fingerprint_step(self.hash, row, col);
+        self.vals.push(val);
+    }
 }
 
 fn err(what: &str) -> HoopError {
@@ -171,16 +226,58 @@ impl KktSolver {
         self.dim == dim && self.nnz_in == trip.len() && self.fingerprint == fingerprint(trip)
     }
 
+    /// True when `values` were assembled with the size and (row, col) sequence this solver was
+    /// built for.
+    pub fn fits_values(&self, dim: usize, values: &Values) -> bool {
+        self.dim == dim && self.nnz_in == values.vals.len() && self.fingerprint == values.hash
+    }
+
+    /// Factorise the matrix `assemble` writes (the same sequence of entries at every call) into
+    /// the kept `values`, with the solver `kkt` when it fits and otherwise a new one, analysed
+    /// from the assembly's triplets with the elimination order `order()` (a changed pattern,
+    /// or the first use).
+    pub fn factorize_kept(
+        kkt: &mut Option<KktSolver>,
+        values: &mut Values,
+        dim: usize,
+        order: impl Fn() -> Vec<usize>,
+        assemble: impl Fn(&mut dyn Entries),
+    ) -> Result<()> {
+        assemble(values);
+        if let Some(k) = kkt.as_mut().filter(|k| k.fits_values(dim, values)) {
+            return k.factorize_values(values);
+        }
+        let mut t = Vec::new();
+        assemble(&mut t);
+        let mut k = KktSolver::new(dim, &order(), &t)?;
+        k.factorize(&t)?;
+        *kkt = Some(k);
+        Ok(())
+    }
+
     /// Factorise the matrix with the values of `trip` (same assembly order as at construction).
     pub fn factorize(&mut self, trip: &[Triplet<usize, usize, f64>]) -> Result<()> {
         if trip.len() != self.nnz_in {
             return Err(err("assembly"));
         }
+        self.factorize_with(|k| trip[k].val)
+    }
+
+    /// Factorise the matrix with the assembly `values` ([`Self::fits_values`]).
+    pub fn factorize_values(&mut self, values: &Values) -> Result<()> {
+        if values.vals.len() != self.nnz_in {
+            return Err(err("assembly"));
+        }
+        self.factorize_with(|k| values.vals[k])
+    }
+
+    /// Factorise the matrix whose `k`-th input entry has the value `val(k)`.
+    fn factorize_with(&mut self, val: impl Fn(usize) -> f64) -> Result<()> {
         // faer's `new_from_argsort` sum, in its order: `a[s] = v₀`, then `a[s] += v₁, …`
         let mut s = usize::MAX;
         for &g in &self.gather {
             let k = g & !DUPLICATE;
-            let v = if k == DIAGONAL { 0.0 } else { trip[k].val };
+            let v = if k == DIAGONAL { 0.0 } else { val(k) };
             if g & DUPLICATE != 0 {
                 self.a_values[s] += v;
             } else {
