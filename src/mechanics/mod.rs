@@ -410,6 +410,62 @@ mod tests {
         }
     }
 
+    /// The candidates' shortcut (a pair skipped when `d₀ − 2D > 3a`) finds the pairs a full
+    /// search finds, at every displacement within the margin: here two runs 3.3a apart (out of
+    /// range, within the reach `3a + 2 · 0.25a`) moved towards each other by 0.2a each, which a
+    /// bound of `d₀ − D` would miss, and random displacements within the margin.
+    #[test]
+    fn contact_candidates_find_every_pair_within_the_margin() {
+        let (mut m, _) = mech(40, 0.3);
+        let a = m.wire_radius;
+        let mut x: Vec<Vec3> = (0..20)
+            .map(|k| Vec3::new(0.01 * k as f64, 0.0, 0.0))
+            .collect();
+        x.extend(
+            (0..20)
+                .rev()
+                .map(|k| Vec3::new(0.01 * k as f64, 3.3 * a, 0.0)),
+        );
+        let n = x.len();
+        m.rest = (0..n).map(|j| (x[(j + 1) % n] - x[j]).norm()).collect();
+        let margin = 0.25 * a;
+        let cands = m.contact_candidates(&x, margin);
+        assert!(m.contact_pairs(&x, Some(&cands)).is_empty());
+        let sorted = |mut p: Vec<(usize, usize, f64, f64, f64)>| {
+            p.sort_by_key(|u| (u.0, u.1));
+            p.iter()
+                .map(|q| (q.0, q.1, q.2.to_bits()))
+                .collect::<Vec<_>>()
+        };
+        let mut closer = x.clone();
+        for (k, p) in closer.iter_mut().enumerate() {
+            p.y += if k < 20 { 0.2 * a } else { -0.2 * a };
+        }
+        let found = sorted(m.contact_pairs(&closer, Some(&cands)));
+        assert!(!found.is_empty(), "the runs 2.9a apart are in range");
+        assert_eq!(found, sorted(m.contact_pairs(&closer, None)));
+        let mut h: u64 = 0x2545_f491_4f6c_dd1d;
+        let mut unit = || {
+            h ^= h << 13;
+            h ^= h >> 7;
+            h ^= h << 17;
+            (h >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        for _ in 0..50 {
+            let moved: Vec<Vec3> = x
+                .iter()
+                .map(|p| {
+                    let d = Vec3::new(unit(), unit(), unit());
+                    p + d * (margin / d.norm().max(0.5))
+                })
+                .collect();
+            assert_eq!(
+                sorted(m.contact_pairs(&moved, Some(&cands))),
+                sorted(m.contact_pairs(&moved, None))
+            );
+        }
+    }
+
     #[test]
     fn contact_force_is_minus_gradient() {
         // two parallel straight runs 2.5a apart, joined far away
