@@ -221,11 +221,6 @@ impl KktSolver {
         })
     }
 
-    /// True when `trip` has the size and the (row, col) sequence this solver was built for.
-    pub fn fits(&self, dim: usize, trip: &[Triplet<usize, usize, f64>]) -> bool {
-        self.dim == dim && self.nnz_in == trip.len() && self.fingerprint == fingerprint(trip)
-    }
-
     /// True when `values` were assembled with the size and (row, col) sequence this solver was
     /// built for.
     pub fn fits_values(&self, dim: usize, values: &Values) -> bool {

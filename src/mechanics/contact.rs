@@ -33,13 +33,6 @@ pub struct Candidates {
     d0: Vec<f64>,
 }
 
-impl Candidates {
-    /// The candidate segment pairs `(i, j)`, `i < j`.
-    pub fn pairs(&self) -> &[(usize, usize)] {
-        &self.pairs
-    }
-}
-
 impl Mechanics {
     /// The arc-length gap beyond which two parts of the wire are non-adjacent (m):
     /// `max(πa, 1.5 h_max)` (a hairpin of radius a, or more than one segment between them).

@@ -83,11 +83,7 @@ impl Mechanics {
                 let w = self.damping / (3.5 * l * l * l);
                 let pts = idx.map(|k| x[k]);
                 let u = idx.map(|k| v[k]);
-                let mut r = [Vec3::zeros(); 5];
-                for (ri, res) in r.iter_mut().zip(rigid_residual(&pts, &u)) {
-                    *ri = res;
-                }
-                (idx, w, r)
+                (idx, w, rigid_residual(&pts, &u))
             })
             .collect();
         for (idx, w, r) in parts {
@@ -114,18 +110,17 @@ impl Quintuples {
         &self,
         w: impl Fn(f64) -> f64 + Sync,
     ) -> Vec<(usize, usize, nalgebra::Matrix3<f64>)> {
-        let per: Vec<[(usize, usize, nalgebra::Matrix3<f64>); 25]> = (0..self.idx.len())
+        (0..self.idx.len())
             .into_par_iter()
             .with_min_len(PAR_CHUNK)
-            .map(|i| {
+            .flat_map_iter(|i| {
                 let (idx, q, wi) = (&self.idx[i], &self.q[i], w(self.lbar[i]));
-                std::array::from_fn(|k| {
+                (0..25).map(move |k| {
                     let (ri, ci) = (k / 5, k % 5);
                     (idx[ri], idx[ci], q.fixed_view::<3, 3>(3 * ri, 3 * ci) * wi)
                 })
             })
-            .collect();
-        per.into_iter().flatten().collect()
+            .collect()
     }
 }
 /// Rayleigh mass-proportional damping of the velocity relative to the coil's rigid motion,

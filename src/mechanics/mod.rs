@@ -119,6 +119,12 @@ mod tests {
 
     /// Two parallel runs 2.5a apart (the contact barrier acts) joined by two corners (bending).
     fn strands() -> (Mechanics, Vec<Vec3>) {
+        runs(2.5, 0.003, 0.0001)
+    }
+
+    /// Two runs of 20 nodes 1 cm apart along x, the second `gap` wire radii above the first,
+    /// shifted by `shift` (m) along x and rising by `rise` (m) per node, joined at their ends.
+    fn runs(gap: f64, shift: f64, rise: f64) -> (Mechanics, Vec<Vec3>) {
         let (mut m, _) = mech(40, 0.3);
         let a = m.wire_radius;
         let mut x: Vec<Vec3> = (0..20)
@@ -127,7 +133,7 @@ mod tests {
         x.extend(
             (0..20)
                 .rev()
-                .map(|k| Vec3::new(0.01 * k as f64 + 0.003, 2.5 * a, 0.0001 * k as f64)),
+                .map(|k| Vec3::new(0.01 * k as f64 + shift, gap * a, rise * k as f64)),
         );
         let n = x.len();
         m.rest = (0..n).map(|j| (x[(j + 1) % n] - x[j]).norm()).collect();
@@ -416,18 +422,8 @@ mod tests {
     /// bound of `d₀ − D` would miss, and random displacements within the margin.
     #[test]
     fn contact_candidates_find_every_pair_within_the_margin() {
-        let (mut m, _) = mech(40, 0.3);
+        let (m, x) = runs(3.3, 0.0, 0.0);
         let a = m.wire_radius;
-        let mut x: Vec<Vec3> = (0..20)
-            .map(|k| Vec3::new(0.01 * k as f64, 0.0, 0.0))
-            .collect();
-        x.extend(
-            (0..20)
-                .rev()
-                .map(|k| Vec3::new(0.01 * k as f64, 3.3 * a, 0.0)),
-        );
-        let n = x.len();
-        m.rest = (0..n).map(|j| (x[(j + 1) % n] - x[j]).norm()).collect();
         let margin = 0.25 * a;
         let cands = m.contact_candidates(&x, margin);
         assert!(m.contact_pairs(&x, Some(&cands)).is_empty());
