@@ -7,7 +7,8 @@
 //! 2. `M(v̄ − v⁺) = h/2 (F_b + F_c)(x̄) − h/2 D(x̄) v̄ − Gᵀλ`, `x̄ = x₀ + h v̄/2`, `x₁ = x₀ + h v̄`, with
 //!    discrete-gradient segment directions and `c(x₁) = 0` (inextensible) or `(c₀ + c₁)/2 = ασ`
 //!    (elastic), `λ = hσ/2`: chord Newton on the sparse saddle-point system
-//!    ([`crate::linalg::kkt`], O(N)), lengths restored after every update by an O(N) nonlinear
+//!    ([`crate::linalg::kkt`], O(N)), Anderson-accelerated while the matrix is kept
+//!    ([`crate::linalg::anderson`]), lengths restored after every update by an O(N) nonlinear
 //!    projection;
 //! 3. `v₁ = 2v̄ − v⁺ + h/2 M⁻¹F(x₁)`, the contact's normal damping over h/2, projected on
 //!    `G(x₁) v = 0`; shape damping over h/2.
@@ -24,6 +25,7 @@ use super::controller::{controlled_step, StepFail, StepStats};
 use crate::error::{HoopError, Result};
 use crate::geometry::rigid_motion::{deformation_speed_of, remove_rigid};
 use crate::integrate::rigid::Lu;
+use crate::linalg::anderson::Anderson;
 use crate::linalg::kkt::{Entries, KktSolver, Values};
 use crate::linalg::tridiagonal::solve_cyclic_tridiagonal;
 use crate::mechanics::{shape_damp, At, Candidates, ContactPair, Jacobian, Mechanics};
@@ -121,6 +123,12 @@ struct SecondHalf {
     body_diss: f64,
     impulse: f64,
 }
+
+/// The differences Anderson acceleration keeps in the midpoint stage's chord Newton with a kept
+/// matrix ([`crate::linalg::anderson`]). On the N = 1024 half fold's first 0.2 s it cut the kept
+/// matrix's failures from 513 to 212 of 737 steps, and the triangular solves plus refreshes by a
+/// third; 8 and 12 did no better (docs/performance.md).
+const ANDERSON_DEPTH: usize = 5;
 
 /// A loss `x` (J) of one sub-step, non-negative in exact arithmetic, for a loss counter: a
 /// round-off negative (within `1e-9 × scale`, `scale` the energy it was computed from, J)
@@ -391,7 +399,9 @@ impl ExpandModel {
     /// damping force's net torque about x̄ removed) with the
     /// discrete-gradient segment directions `(e₀ + e₁)/(|e₀| + |e₁|)`, `c(x₁) = 0` (inextensible)
     /// or `(c₀ + c₁)/2 = α σ` (elastic), `x̄ = x₀ + h v̄/2`, `x₁ = x₀ + h v̄`, `λ = h σ/2`; chord
-    /// Newton with the factorised `kkt`. `None` when it does not converge in `max_it`.
+    /// Newton with the factorised `kkt`, Anderson-accelerated with `depth` differences (0:
+    /// plain): a matrix a few steps old, whose damping blocks have turned with the quintuples,
+    /// still converges. `None` when it does not converge in `max_it`.
     #[allow(clippy::too_many_arguments)]
     fn midpoint_solve(
         &self,
@@ -401,11 +411,22 @@ impl ExpandModel {
         h: f64,
         (len_tol, pos_tol): (f64, f64),
         kkt: &mut KktSolver,
-        max_it: usize,
+        (max_it, depth): (usize, usize),
         (cands, margin): (&Candidates, f64),
     ) -> std::result::Result<Option<Midpoint>, StepFail> {
         let n = x0.len();
         let m = &self.mech.mass;
+        // the least-squares norm of the acceleration in position units: h v̄, and h λ/m
+        let weights = (0..4 * n)
+            .map(|i| {
+                if i < 3 * n {
+                    h * h
+                } else {
+                    (h / m[i - 3 * n]).powi(2)
+                }
+            })
+            .collect();
+        let mut accel = Anderson::new(depth, weights);
         let terms = self.mech.terms();
         let alpha = &self.mech.compliance;
         let c0 = self.mech.constraint(x0);
@@ -515,15 +536,19 @@ impl ExpandModel {
                 .solve(&neg)
                 .map_err(|_| StepFail::Reject("Newton solve"))?;
             let prev_dx = last_dx;
-            last_dx = 0.0;
+            last_dx = (0..n)
+                .map(|i| Vec3::new(d[3 * i], d[3 * i + 1], d[3 * i + 2]).norm() * h)
+                .fold(0.0, f64::max);
+            let z: Vec<f64> = vb
+                .iter()
+                .flat_map(|v| v.data.0[0])
+                .chain(lam.iter().copied())
+                .collect();
+            let z1 = accel.next(&z, &d);
             for i in 0..n {
-                let di = Vec3::new(d[3 * i], d[3 * i + 1], d[3 * i + 2]);
-                vb[i] += di;
-                last_dx = last_dx.max(di.norm() * h);
+                vb[i] = Vec3::new(z1[3 * i], z1[3 * i + 1], z1[3 * i + 2]);
             }
-            for j in 0..n {
-                lam[j] += d[3 * n + j];
-            }
+            lam.copy_from_slice(&z1[3 * n..]);
             // a growing correction or a failed length projection: the matrix is too far off
             // (the caller refreshes it) or the step too long
             if it == 0 {
@@ -888,7 +913,15 @@ impl ExpandModel {
                 ws.jac_age = 0;
             }
             let kkt = ws.kkt_kick.as_mut().ok_or(StepFail::Reject("workspace"))?;
-            let max_it = if fresh || stale { 25 } else { 16 };
+            // a fresh matrix contracts by about 0.07 per iteration, and plain chord Newton ends
+            // closer to the solution than Anderson's extrapolation does at the same stopping
+            // test: with friction's end impulses (which switch with the sliding direction) the
+            // accelerated fresh solves cost the 1 m pop-up tent 5x the rejected steps
+            let (max_it, depth) = if fresh || stale {
+                (25, 0)
+            } else {
+                (16, ANDERSON_DEPTH)
+            };
             if let Some(sol) = self.midpoint_solve(
                 x0,
                 vp,
@@ -896,7 +929,7 @@ impl ExpandModel {
                 h,
                 tols,
                 kkt,
-                max_it,
+                (max_it, depth),
                 (&cands, margin),
             )? {
                 ws.jac_iters = sol.iters;
