@@ -87,6 +87,11 @@ impl Polyline {
         &self.nodes
     }
 
+    /// The nodes (m), taking the coil apart.
+    pub fn into_nodes(self) -> Vec<Vec3> {
+        self.nodes
+    }
+
     /// Number of nodes (= number of segments).
     pub fn len(&self) -> usize {
         self.nodes.len()

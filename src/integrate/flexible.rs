@@ -417,15 +417,19 @@ impl ExpandModel {
         let n = x0.len();
         let m = &self.mech.mass;
         // the least-squares norm of the acceleration in position units: h v̄, and h λ/m
-        let weights = (0..4 * n)
-            .map(|i| {
-                if i < 3 * n {
-                    h * h
-                } else {
-                    (h / m[i - 3 * n]).powi(2)
-                }
-            })
-            .collect();
+        let weights = if depth == 0 {
+            Vec::new()
+        } else {
+            (0..4 * n)
+                .map(|i| {
+                    if i < 3 * n {
+                        h * h
+                    } else {
+                        (h / m[i - 3 * n]).powi(2)
+                    }
+                })
+                .collect()
+        };
         let mut accel = Anderson::new(depth, weights);
         let terms = self.mech.terms();
         let alpha = &self.mech.compliance;
@@ -460,9 +464,19 @@ impl ExpandModel {
         for it in 0..max_it {
             let x1: Vec<Vec3> = (0..n).map(|i| x0[i] + vb[i] * h).collect();
             let xm: Vec<Vec3> = (0..n).map(|i| x0[i] + vb[i] * (0.5 * h)).collect();
+            // an accelerated iterate that leaves the candidates' reach, closes a contact or is
+            // not finite is Anderson's extrapolation gone too far: the caller refreshes the
+            // matrix and retries plainly; otherwise the step is too long
+            let give_up = |why| {
+                if depth > 0 && it > 0 {
+                    Ok(None)
+                } else {
+                    Err(StepFail::Reject(why))
+                }
+            };
             if (0..n).any(|i| (vb[i] * h).norm() > margin) {
                 // moved beyond the reach of the contact candidates
-                return Err(StepFail::Reject("moved beyond the contact candidates"));
+                return give_up("moved beyond the contact candidates");
             }
             // every force term at the midpoint: the conservative ones (contact, bending) into
             // `fint`, the dissipative ones (the viscosity −D(x̄) v̄) into `fd`; the damping matrix
@@ -484,7 +498,7 @@ impl ExpandModel {
                     &mut fint
                 };
                 if !term.add_force(&at, f) {
-                    return Err(StepFail::Reject("contact at the midpoint"));
+                    return give_up("contact at the midpoint");
                 }
             }
             remove_rigid(&mut fd, &xm, m);
@@ -518,7 +532,7 @@ impl ExpandModel {
                 };
             }
             if !r.iter().all(|v| v.is_finite()) {
-                return Err(StepFail::Reject("non-finite residual"));
+                return give_up("non-finite residual");
             }
             if cmax <= len_tol && last_dx <= pos_tol {
                 converged = Some(Midpoint {

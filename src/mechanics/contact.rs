@@ -47,9 +47,10 @@ impl Mechanics {
     pub fn contact_candidates(&self, x: &[Vec3], margin: f64) -> Candidates {
         let reach = 3.0 * self.wire_radius + 2.0 * margin;
         let n = x.len();
-        let near = match Polyline::new(x.to_vec()) {
-            Ok(c) => near_pairs(&c, self.contact_gap(), reach),
-            Err(_) => Vec::new(),
+        // the positions copied once: the polyline's nodes become the candidates' `x0`
+        let (near, x0) = match Polyline::new(x.to_vec()) {
+            Ok(c) => (near_pairs(&c, self.contact_gap(), reach), c.into_nodes()),
+            Err(_) => (Vec::new(), x.to_vec()),
         };
         let (pairs, d0) = near
             .into_par_iter()
@@ -59,11 +60,7 @@ impl Mechanics {
                 (d < reach).then_some(((i, j), d))
             })
             .unzip();
-        Candidates {
-            x0: x.to_vec(),
-            pairs,
-            d0,
-        }
+        Candidates { x0, pairs, d0 }
     }
 
     /// Contact pairs closer than the barrier range `3a`: (segment i, segment j, distance,
