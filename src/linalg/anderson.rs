@@ -1,11 +1,12 @@
 //! Anderson acceleration of a fixed-point iteration (Anderson 1965; Walker & Ni, SIAM J. Numer.
-//! Anal. 49, 2011, "type II").
+//! Anal. 49, 2011; "type II" in Fang & Saad 2009).
 //!
 //! The chord Newton iteration `z ← z + f(z)`, `f = −K⁻¹ r(z)` with a kept matrix `K`, converges
 //! linearly at the rate of `I − K⁻¹J`. With the last `m` iterates and corrections, Anderson takes
 //! `γ = argmin ‖W^½ (f_k − ΔF γ)‖₂` over the differences `ΔF_i = f_{i+1} − f_i` and steps to
-//! `z_{k+1} = z_k + f_k − (ΔZ + ΔF) γ`. On a linear map this is GMRES on `K⁻¹J` (restarted every
-//! `m`), so a rate near one from a matrix a few steps old becomes a few iterations.
+//! `z_{k+1} = z_k + f_k − (ΔZ + ΔF) γ`. On a linear map with the whole history this is GMRES on
+//! `K⁻¹J` (Walker & Ni); a window of `m` keeps much of that, so a rate near one from a matrix
+//! a few steps old becomes a few iterations.
 
 use std::collections::VecDeque;
 
