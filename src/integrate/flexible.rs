@@ -417,10 +417,8 @@ impl ExpandModel {
         let n = x0.len();
         let m = &self.mech.mass;
         // the least-squares norm of the acceleration in position units: h v̄, and h λ/m
-        let weights = if depth == 0 {
-            Vec::new()
-        } else {
-            (0..4 * n)
+        let mut accel = (depth > 0).then(|| {
+            let weights = (0..4 * n)
                 .map(|i| {
                     if i < 3 * n {
                         h * h
@@ -428,9 +426,9 @@ impl ExpandModel {
                         (h / m[i - 3 * n]).powi(2)
                     }
                 })
-                .collect()
-        };
-        let mut accel = Anderson::new(depth, weights);
+                .collect();
+            Anderson::new(depth, weights)
+        });
         let terms = self.mech.terms();
         let alpha = &self.mech.compliance;
         let c0 = self.mech.constraint(x0);
@@ -553,16 +551,25 @@ impl ExpandModel {
             last_dx = (0..n)
                 .map(|i| Vec3::new(d[3 * i], d[3 * i + 1], d[3 * i + 2]).norm() * h)
                 .fold(0.0, f64::max);
-            let z: Vec<f64> = vb
-                .iter()
-                .flat_map(|v| v.data.0[0])
-                .chain(lam.iter().copied())
-                .collect();
-            let z1 = accel.next(&z, &d);
-            for i in 0..n {
-                vb[i] = Vec3::new(z1[3 * i], z1[3 * i + 1], z1[3 * i + 2]);
+            if let Some(acc) = accel.as_mut() {
+                let z: Vec<f64> = vb
+                    .iter()
+                    .flat_map(|v| v.data.0[0])
+                    .chain(lam.iter().copied())
+                    .collect();
+                let z1 = acc.next(&z, &d);
+                for i in 0..n {
+                    vb[i] = Vec3::new(z1[3 * i], z1[3 * i + 1], z1[3 * i + 2]);
+                }
+                lam.copy_from_slice(&z1[3 * n..]);
+            } else {
+                for i in 0..n {
+                    vb[i] += Vec3::new(d[3 * i], d[3 * i + 1], d[3 * i + 2]);
+                }
+                for j in 0..n {
+                    lam[j] += d[3 * n + j];
+                }
             }
-            lam.copy_from_slice(&z1[3 * n..]);
             // a growing correction or a failed length projection: the matrix is too far off
             // (the caller refreshes it) or the step too long
             if it == 0 {

@@ -117,9 +117,10 @@ mod tests {
     use super::*;
 
     /// `A z = b` with a symmetric positive definite `A` (eigenvalues 1..100) and the chord
-    /// matrix `K = 120 I`: the plain iteration contracts at `1 − 1/120` per step; Anderson of
-    /// depth 5 is GMRES(5) on `K⁻¹A`, and must reach 1e-10 in well under a tenth of the plain
-    /// iteration's count (about 2700 steps).
+    /// matrix `K = 120 I`: the plain iteration contracts at `1 − 1/120` per step (2000-4000
+    /// steps to 1e-10). Anderson of depth 5 is close to GMRES on `K⁻¹A`, whose rate for this
+    /// spectrum is about `(√κ − 1)/(√κ + 1) = 9/11` (some 120 steps): it must take at most a
+    /// fifth of the plain count.
     #[test]
     fn anderson_accelerates_a_slow_linear_iteration() {
         let n = 40;
