@@ -114,7 +114,7 @@ def modes(
     """Small vibrations about the deployed circle, as `hoop modes --json` for one current:
     {nodes, current_a (A), current_mode, radius_m, mean_tension_n (N), residual_force_n,
     residual_rel, dofs, modes: [{eigenvalue_rad2_s2, frequency_hz, growth_rate_1_s, kind,
-    out_of_plane_fraction, wavenumber, wavenumber_share}, ...], x: (nodes, 3) array (m),
+    out_of_plane_fraction, wavenumber, wavenumber_share, twist_rad_per_m}, ...], x: (nodes, 3) array (m),
     shapes: (count, nodes, 3) array, mass-normalised}."""
 
 class Result:

@@ -622,9 +622,18 @@ fn cmd_modes(
             "  equilibrium residual {:.3e} N rms ({:.3e} of the force), {} dofs",
             rep.residual_force_n, rep.residual_rel, rep.dofs
         );
+        let rod = rep.modes.iter().any(|m| m.twist_rad_per_m.is_some());
         println!(
-            "  {:>4} {:>14} {:>14}  {:<13} {:>3} {:>7} {:>10} {:>8}",
-            "mode", "frequency_hz", "omega2_rad2_s2", "kind", "n", "share", "decay_1_s", "zeta"
+            "  {:>4} {:>14} {:>14}  {:<13} {:>3} {:>7} {:>10} {:>8}{}",
+            "mode",
+            "frequency_hz",
+            "omega2_rad2_s2",
+            "kind",
+            "n",
+            "share",
+            "decay_1_s",
+            "zeta",
+            if rod { "  twist_rad_m" } else { "" }
         );
         for (k, m) in rep.modes.iter().enumerate() {
             let kind = match m.kind {
@@ -637,7 +646,7 @@ fn cmd_modes(
                 format!("{:.6e}", m.frequency_hz)
             };
             println!(
-                "  {:>4} {:>14} {:>14.6e}  {:<13} {:>3} {:>7.3} {:>10.4e} {:>8.4}",
+                "  {:>4} {:>14} {:>14.6e}  {:<13} {:>3} {:>7.3} {:>10.4e} {:>8.4}{}",
                 k + 1,
                 f,
                 m.eigenvalue_rad2_s2,
@@ -645,7 +654,9 @@ fn cmd_modes(
                 m.wavenumber,
                 m.wavenumber_share,
                 m.decay_rate_1_s,
-                m.damping_ratio
+                m.damping_ratio,
+                m.twist_rad_per_m
+                    .map_or(String::new(), |t| format!(" {t:>12.4e}"))
             );
         }
     }

@@ -671,7 +671,7 @@ fn force_report<'py>(py: Python<'py>, scenario: &Bound<'py, PyAny>) -> PyResult<
 /// current_mode, radius_m, mean_tension_n (N), residual_force_n (N), residual_rel, dofs and
 /// "modes", the lowest `count` by eigenvalue, each {eigenvalue_rad2_s2, frequency_hz,
 /// growth_rate_1_s, kind ("in_plane"/"out_of_plane"), out_of_plane_fraction, wavenumber,
-/// wavenumber_share}; with "x", the equilibrium's nodes in m, a (nodes, 3) array (the
+/// wavenumber_share, twist_rad_per_m (the rod's twist per displacement, None without it)}; with "x", the equilibrium's nodes in m, a (nodes, 3) array (the
 /// deployed circle, stretched to balance the tension of an elastic coil), and
 /// "shapes", the mode shapes, a (count, nodes, 3) array, mass-normalised (sum m |u|² = 1).
 /// scenario: a Scenario, or a path or TOML text; current_fraction: of the scenario's

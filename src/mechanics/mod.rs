@@ -19,6 +19,7 @@ mod bending;
 mod contact;
 mod damping;
 pub mod forces;
+pub mod rod;
 mod segments;
 
 pub use contact::{Candidates, ContactPair};
@@ -61,6 +62,9 @@ pub struct Mechanics {
     /// Coulomb friction coefficient of the wire on itself `μ_f` (dimensionless), against the
     /// barrier's normal force; 0 for none ([`Mechanics::contact_friction_pairs`]).
     pub friction: f64,
+    /// The discrete elastic rod's twist and out-of-plane constants ([`rod`]); `None` for the
+    /// isotropic centre-line. With it, `ei` is the in-plane stiffness `EI₁`.
+    pub rod: Option<rod::Rod>,
 }
 
 impl Mechanics {
@@ -112,6 +116,7 @@ mod tests {
                 contact_scale: 1.0,
                 contact_damping: 0.5,
                 friction: 0.0,
+                rod: None,
             },
             x,
         )
@@ -493,6 +498,7 @@ mod tests {
             contact_scale: 1.0,
             contact_damping: 0.0,
             friction: 0.0,
+            rod: None,
         };
         let mut f = vec![Vec3::zeros(); x.len()];
         let e0 = m.add_contact_force(&x, &mut f);

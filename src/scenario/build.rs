@@ -10,6 +10,7 @@ use crate::error::{HoopError, Result};
 use crate::geometry::{folds, mesh, min_clearance, Polyline};
 use crate::limits;
 use crate::magnetics::self_force::{Exclusion, SelfForceParams};
+use crate::mechanics::rod::Rod;
 use crate::mechanics::Mechanics;
 use crate::system::drive::{ControlLaw, Controller, CurrentProfile, Drive, Measure};
 use crate::system::flexible::ExpandModel;
@@ -80,6 +81,26 @@ impl CoilSpec {
         k.non_negative("bending_stiffness", self.bending_stiffness)?;
         if let Some(r) = self.natural_radius {
             k.positive("natural_radius", r)?;
+        }
+        for (key, v) in [
+            ("bending_stiffness_out", self.bending_stiffness_out),
+            ("torsional_stiffness", self.torsional_stiffness),
+        ] {
+            if let Some(v) = v {
+                k.non_negative(key, v)?;
+                if !self.rod {
+                    return Err(bad(
+                        key,
+                        "is a key of the rod model: set `rod = true`".into(),
+                    ));
+                }
+            }
+        }
+        if self.twist_turns != 0 && !self.rod {
+            return Err(bad(
+                "twist_turns",
+                "is a key of the rod model: set `rod = true`".into(),
+            ));
         }
         if let Some(g) = self.fold_gap {
             k.positive("fold_gap", g)?;
@@ -539,7 +560,19 @@ pub fn build_expand(scen: &Scenario, path: &Path) -> Result<ExpandProblem> {
         .map(|l| if s.inextensible { 0.0 } else { l / ea })
         .collect();
     // natural turning angle at node i: ℓ̄_i / R_n (sums to 2π for R_n = L/2π)
-    let rest_turn = match s.natural_radius {
+    // the rod carries its natural curvature in the material frame
+    let rod = s.rod.then(|| Rod {
+        ei_out: s.bending_stiffness_out.unwrap_or(s.bending_stiffness),
+        gj: s
+            .torsional_stiffness
+            .unwrap_or(2.0 * s.bending_stiffness / (1.0 + ROD_POISSON)),
+        natural: s
+            .natural_radius
+            .map(|rn| Rod::natural_curvature(&rest, rn))
+            .unwrap_or_default(),
+        total_twist: 2.0 * std::f64::consts::PI * f64::from(s.twist_turns),
+    });
+    let rest_turn = match s.natural_radius.filter(|_| !s.rod) {
         Some(rn) => (0..n)
             .map(|i| 0.5 * (rest[(i + n - 1) % n] + rest[i]) / rn)
             .collect(),
@@ -579,6 +612,7 @@ pub fn build_expand(scen: &Scenario, path: &Path) -> Result<ExpandProblem> {
                 .contact_damping
                 .unwrap_or_else(|| default_contact_damping(rho, i, radius, c.wire_radius_m)),
             friction: s.friction,
+            rod,
         },
         magnetic,
         self_force: scen.self_force,
@@ -681,6 +715,9 @@ pub fn current_profile(c: &CoilSpec, i: usize, path: &Path) -> Result<Option<Cur
 /// The most controller samples a run may take (a typo in `sample_rate_hz` would otherwise
 /// plan billions of steps).
 const MAX_SAMPLES: f64 = 1e7;
+
+/// Poisson's ratio of the default torsional stiffness of the rod (`GJ = 2 EI/(1 + ν)`).
+const ROD_POISSON: f64 = 0.3;
 
 /// The currents of a rigid problem in time: each coil's profile and the `[controller]`,
 /// checked (errors name the key).

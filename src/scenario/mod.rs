@@ -281,6 +281,23 @@ pub struct CoilSpec {
     /// carries the magnitude of the natural curvature, not its direction). Default: none (the
     /// winding is naturally straight).
     pub natural_radius: Option<f64>,
+    /// The discrete elastic rod (issue 18): a material frame with twist per segment, bending
+    /// stiffness `bending_stiffness` in the coil's plane (toward the tape's normal, the easy
+    /// way) and `bending_stiffness_out` out of it, torsion `torsional_stiffness`, and the
+    /// natural curvature `natural_radius` as a vector in the material frame
+    /// ([`crate::mechanics::rod`]). So far for `hoop modes` only: `hoop run` refuses it.
+    /// Default false (the isotropic centre-line).
+    pub rod: bool,
+    /// The rod's bending stiffness out of the coil's plane, `EI₂` (N m²). Default:
+    /// `bending_stiffness` (isotropic). A winding of flat tapes wound the easy way is
+    /// `(w/t)²` stiffer out of plane (1600 for 4 mm × 0.1 mm tape).
+    pub bending_stiffness_out: Option<f64>,
+    /// The rod's torsional stiffness `GJ` (N m²). Default: `2 bending_stiffness/(1 + ν)`,
+    /// ν = 0.3, the thin strip's `GJ/EI₁ = 4G/E` (`G w t³/3` over `E w t³/12`).
+    pub torsional_stiffness: Option<f64>,
+    /// The rod's material frame turns this many times about the centre-line over the loop
+    /// (total twist `2π × twist_turns`). Default 0.
+    pub twist_turns: i32,
     /// Bending viscosity `c_b` (N m² s): dissipation `½ c_b ∫ (∂κ/∂t)² ds`, acting on
     /// deformation only. Default 2e-4: it damps the grid-scale modes at once (rate
     /// `c_b k⁴/ρ` ≈ 2e5 /s at 128 nodes) and relaxes a bend over `c_b/EI` ≈ 0.04 s. The former
@@ -430,6 +447,10 @@ impl Default for CoilSpec {
             cross_section: 90.0 * 4e-7,
             bending_stiffness: 90.0 * 5e-5,
             natural_radius: None,
+            rod: false,
+            bending_stiffness_out: None,
+            torsional_stiffness: None,
+            twist_turns: 0,
             damping: 2e-4,
             shape_damping: 4.0,
             contact_damping: None,

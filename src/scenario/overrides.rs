@@ -9,7 +9,8 @@
 //!   Shells strip quotes, so a VALUE that is not TOML but looks like a word (letters, digits,
 //!   `-`, `_`, `.`, `/`) is taken as a string: `force_law=dipole`.
 //! - Integers become floats, because the scenario reads its real numbers from TOML floats
-//!   only. An integer stays an integer when the key is `nodes`, `quadrature` or `count`, or
+//!   only. An integer stays an integer when the key is `nodes`, `quadrature`, `count` or
+//!   `twist_turns`, or
 //!   when the value it replaces is an integer. Integers inside arrays and inline tables follow
 //!   the same rule (an array element by its array's key).
 //! - Missing intermediate tables are created. A plain segment followed by more keys applies to
@@ -19,9 +20,9 @@
 use crate::error::{HoopError, Result};
 use toml::{Table, Value};
 
-/// Keys whose integer values stay integers (the scenario's `usize` fields; `coil` as the last
+/// Keys whose integer values stay integers (the scenario's integer fields; `coil` as the last
 /// segment is `controller.coil`).
-const INTEGER_KEYS: [&str; 4] = ["nodes", "quadrature", "count", "coil"];
+const INTEGER_KEYS: [&str; 5] = ["nodes", "quadrature", "count", "coil", "twist_turns"];
 
 /// Names that are always arrays of tables in a scenario: `NAME.KEY` parses as
 /// [`Segment::Every`].

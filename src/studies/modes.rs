@@ -22,6 +22,7 @@
 
 use crate::error::{HoopError, Result};
 use crate::magnetics::laws::CurrentMode;
+use crate::mechanics::rod::{Frames, Rod};
 use crate::mechanics::Mechanics;
 use crate::system::flexible::ExpandModel;
 use crate::Vec3;
@@ -76,6 +77,9 @@ pub struct Mode {
     pub wavenumber: usize,
     /// Share of the mode's `Σ m |u|²` in that harmonic.
     pub wavenumber_share: f64,
+    /// The rod's twist in the mode: the RMS angle of the segments' material frames over the RMS
+    /// node displacement (rad/m); `None` for the centre-line without twist.
+    pub twist_rad_per_m: Option<f64>,
     /// Mode shape per node (m per unit modal amplitude), mass-normalised: `Σ m_i |u_i|² = 1`.
     #[serde(skip)]
     pub shape: Vec<Vec3>,
@@ -228,10 +232,69 @@ fn magnetic(model: &ExpandModel, x: &[Vec3], i_eff: f64, flux: f64) -> Result<Ve
     Ok(unit.into_iter().map(|g| g * (i * i)).collect())
 }
 
-/// Add the bending and contact forces at `x` (N) to `f`.
+/// Add the bending and contact forces at `x` (N) to `f`; the rod's with its frames at `x`
+/// ([`rod_start`]).
 fn add_local(mech: &Mechanics, x: &[Vec3], f: &mut [Vec3]) {
-    mech.add_bending_force(x, f);
+    match &mech.rod {
+        Some(rod) => {
+            let (frames, theta) = rod_start(rod, x);
+            let mut tau = vec![0.0; x.len()];
+            rod.add_forces(mech.ei, &mech.rest, &frames, x, &theta, f, &mut tau);
+        }
+        None => mech.add_bending_force(x, f),
+    }
     mech.add_contact_force(x, f);
+}
+
+/// The rod's reference frames at `x` ([`Frames::in_plane`]) and angles spreading its total
+/// twist evenly, `θ_j = jΘ/N`: the twist equilibrium of a circle.
+fn rod_start(rod: &Rod, x: &[Vec3]) -> (Frames, Vec<f64>) {
+    let n = x.len();
+    let theta = (0..n)
+        .map(|j| rod.total_twist * j as f64 / n as f64)
+        .collect();
+    (Frames::in_plane(x), theta)
+}
+
+/// The rod's node forces (N) and segment torques (N m) at `x`, `theta` with the frames
+/// `frames`, with the contact forces and the constrained segments' `−Gᵀσ`.
+#[allow(clippy::too_many_arguments)]
+fn rod_local(
+    mech: &Mechanics,
+    rod: &Rod,
+    frames: &Frames,
+    cons: &[usize],
+    sigma: &[f64],
+    x: &[Vec3],
+    theta: &[f64],
+) -> (Vec<Vec3>, Vec<f64>) {
+    let n = x.len();
+    let mut f = vec![Vec3::zeros(); n];
+    let mut tau = vec![0.0; n];
+    rod.add_forces(mech.ei, &mech.rest, frames, x, theta, &mut f, &mut tau);
+    mech.add_contact_force(x, &mut f);
+    add_tensions(x, cons, sigma, &mut f);
+    (f, tau)
+}
+
+/// The pseudo-inverse of the symmetric `a`: eigenvalues below `1e-10` of the largest dropped
+/// (a naturally straight isotropic rod spins its frames freely).
+fn pseudo_inverse(a: &Mat<f64>) -> Result<Mat<f64>> {
+    let n = a.nrows();
+    let sym = Mat::<f64>::from_fn(n, n, |r, c| 0.5 * (a[(r, c)] + a[(c, r)]));
+    let evd = sym
+        .self_adjoint_eigen(Side::Lower)
+        .map_err(|_| HoopError::param("modes", "the twist block's eigenvalues did not converge"))?;
+    let (s, u) = (evd.S().column_vector(), evd.U());
+    let top = (0..n).map(|k| s[k].abs()).fold(0.0, f64::max);
+    let inv = Mat::<f64>::from_fn(n, n, |k, c| {
+        if k == c && s[k].abs() > 1e-10 * top {
+            1.0 / s[k]
+        } else {
+            0.0
+        }
+    });
+    Ok(u * inv * u.transpose())
 }
 
 /// The elastic segments' tensions at `x`, `σ_j = (|e_j| − L_j)/α_j` (N; 0 for the
@@ -356,7 +419,22 @@ pub fn modes_with(
     let nc = cons.len();
     // tensions: least squares of G Gᵀ σ = G F
     let mut f0 = magnetic(model, x, i_eff, flux)?;
-    add_local(mech, x, &mut f0);
+    // the rod's angles at their equilibrium on `x` (Newton on the torques, the nodes held)
+    let lmin = mech.rest.iter().cloned().fold(f64::INFINITY, f64::min);
+    let rod = match &mech.rod {
+        Some(r) => {
+            let (frames, theta) = relax_twist(mech, r, x, lmin)?;
+            let (f, _) = rod_local(mech, r, &frames, &[], &[], x, &theta);
+            for (a, b) in f0.iter_mut().zip(f) {
+                *a += b;
+            }
+            Some((r, frames, theta))
+        }
+        None => {
+            add_local(mech, x, &mut f0);
+            None
+        }
+    };
     add_elastic(mech, x, &mut f0);
     let at_node = constraint_rows(x, &cons);
     let ggt = gram(&at_node, nc, |_| 1.0);
@@ -405,7 +483,6 @@ pub fn modes_with(
     // crosses the blend's ends (on a regular N-gon the pairs four segments apart sit 10π²/N²
     // mean segment lengths inside its start, 9.4e-5 ℓ at N = 1024); the step trades that
     // against round-off (docs/expand.md: the degenerate pairs split by 8e-5 of ω at N = 1024).
-    let lmin = mech.rest.iter().cloned().fold(f64::INFINITY, f64::min);
     let dim = 3 * n;
     let mut k = Mat::<f64>::zeros(dim, dim);
     let local = |xp: &[Vec3]| -> Result<Vec<Vec3>> {
@@ -417,13 +494,29 @@ pub fn modes_with(
     let mag = |xp: &[Vec3]| magnetic(model, xp, i_eff, flux);
     // (force, step δ (m)): K −= (F(x + δ) − F(x − δ)) / 2δ
     type Part<'a> = (&'a dyn Fn(&[Vec3]) -> Result<Vec<Vec3>>, f64);
-    let mut parts: Vec<Part> = vec![(&local, 1e-6 * lmin)];
+    let mut parts: Vec<Part> = Vec::new();
+    if rod.is_none() {
+        parts.push((&local, 1e-6 * lmin));
+    }
     if i_eff != 0.0 {
         parts.push((&mag, 1e-4 * lmin));
     }
     let mut xp = x.to_vec();
-    let total = dim * parts.len();
+    let total = dim * parts.len() + rod.as_ref().map_or(0, |_| 4 * n);
     let mut done = 0;
+    // the rod: its angles condensed statically (rotary inertia neglected), `θ = C u`
+    let twist_map = match &rod {
+        Some((r, frames, theta)) => {
+            let (kc, c) =
+                rod_stiffness(mech, r, frames, &cons, &sigma, x, theta, lmin, &mut |_| {
+                    done += 1;
+                    progress(done, total);
+                })?;
+            k += &kc;
+            Some(c)
+        }
+        None => None,
+    };
     for (part, delta) in parts {
         for col in 0..dim {
             let (node, c) = (col / 3, col % 3);
@@ -592,7 +685,20 @@ pub fn modes_with(
             .sum::<f64>()
             + mech.shape_damping;
         let omega = lam.max(0.0).sqrt();
+        let twist_rad_per_m = twist_map.as_ref().map(|c| {
+            let th2: f64 = (0..n)
+                .map(|r| {
+                    let t: f64 = (0..n)
+                        .map(|i| (0..3).map(|d| c[(r, 3 * i + d)] * shape[i][d]).sum::<f64>())
+                        .sum();
+                    t * t
+                })
+                .sum();
+            let u2: f64 = shape.iter().map(|v| v.norm_squared()).sum();
+            (th2 / u2.max(f64::MIN_POSITIVE)).sqrt()
+        });
         out.push(Mode {
+            twist_rad_per_m,
             eigenvalue_rad2_s2: lam,
             frequency_hz: lam.max(0.0).sqrt() / (2.0 * std::f64::consts::PI),
             growth_rate_1_s: (-lam).max(0.0).sqrt(),
@@ -628,6 +734,101 @@ pub fn modes_with(
         modes: out,
         x: x.to_vec(),
     })
+}
+
+/// The rod's frames at `x` and its angles relaxed to their equilibrium there: Newton on the
+/// torques `τ(θ) = 0` with the nodes held, from [`rod_start`] (exact for a circle), the twist
+/// stiffness by central differences at 1e-6 rad.
+fn relax_twist(mech: &Mechanics, rod: &Rod, x: &[Vec3], lmin: f64) -> Result<(Frames, Vec<f64>)> {
+    let n = x.len();
+    let (frames, mut theta) = rod_start(rod, x);
+    let torques = |th: &[f64]| rod_local(mech, rod, &frames, &[], &[], x, th).1;
+    // the torque scale of a bend of one radian over a segment
+    let scale = (mech.ei + rod.ei_out + rod.gj) / lmin;
+    let rms = |t: &[f64]| (t.iter().map(|v| v * v).sum::<f64>() / n as f64).sqrt();
+    let mut tau = torques(&theta);
+    for _ in 0..20 {
+        if rms(&tau) <= 1e-12 * scale {
+            return Ok((frames, theta));
+        }
+        let h = 1e-6;
+        let mut kt = Mat::<f64>::zeros(n, n);
+        let mut tp = theta.clone();
+        for col in 0..n {
+            tp[col] = theta[col] + h;
+            let a = torques(&tp);
+            tp[col] = theta[col] - h;
+            let b = torques(&tp);
+            tp[col] = theta[col];
+            for r in 0..n {
+                kt[(r, col)] = -(a[r] - b[r]) / (2.0 * h);
+            }
+        }
+        let p = pseudo_inverse(&kt)?;
+        for r in 0..n {
+            theta[r] += (0..n).map(|c| p[(r, c)] * tau[c]).sum::<f64>();
+        }
+        tau = torques(&theta);
+    }
+    Err(HoopError::param(
+        "x",
+        format!(
+            "the rod's twist found no equilibrium on this state: {:.3e} N m rms of torque remain",
+            rms(&tau)
+        ),
+    ))
+}
+
+/// The rod's stiffness on the nodes with its angles condensed, `K_xx − K_xθ K_θθ⁺ K_θx` (N/m,
+/// `3N` square), and the angles' response `C = −K_θθ⁺ K_θx` (rad/m): central differences of
+/// [`rod_local`] at 1e-6 of the shortest segment `lmin` (nodes) and 1e-6 rad (angles),
+/// `step()` after each of the `4N` columns.
+#[allow(clippy::too_many_arguments)]
+fn rod_stiffness(
+    mech: &Mechanics,
+    rod: &Rod,
+    frames: &Frames,
+    cons: &[usize],
+    sigma: &[f64],
+    x: &[Vec3],
+    theta: &[f64],
+    lmin: f64,
+    step: &mut dyn FnMut(usize),
+) -> Result<(Mat<f64>, Mat<f64>)> {
+    let n = x.len();
+    let dim = 4 * n;
+    let mut kf = Mat::<f64>::zeros(dim, dim);
+    let (mut xp, mut tp) = (x.to_vec(), theta.to_vec());
+    for col in 0..dim {
+        let delta = if col < 3 * n { 1e-6 * lmin } else { 1e-6 };
+        let at = |s: f64, xp: &mut Vec<Vec3>, tp: &mut Vec<f64>| {
+            if col < 3 * n {
+                xp[col / 3][col % 3] = x[col / 3][col % 3] + s;
+            } else {
+                tp[col - 3 * n] = theta[col - 3 * n] + s;
+            }
+            let r = rod_local(mech, rod, frames, cons, sigma, xp, tp);
+            xp.copy_from_slice(x);
+            tp.copy_from_slice(theta);
+            r
+        };
+        let (fp, tap) = at(delta, &mut xp, &mut tp);
+        let (fm, tam) = at(-delta, &mut xp, &mut tp);
+        let w = 1.0 / (2.0 * delta);
+        for i in 0..n {
+            for d in 0..3 {
+                kf[(3 * i + d, col)] = -w * (fp[i][d] - fm[i][d]);
+            }
+            kf[(3 * n + i, col)] = -w * (tap[i] - tam[i]);
+        }
+        step(col);
+    }
+    let kf = Mat::<f64>::from_fn(dim, dim, |r, c| 0.5 * (kf[(r, c)] + kf[(c, r)]));
+    let ktt = kf.submatrix(3 * n, 3 * n, n, n).to_owned();
+    let ktx = kf.submatrix(3 * n, 0, n, 3 * n).to_owned();
+    let c = -(pseudo_inverse(&ktt)? * &ktx);
+    let kc = kf.submatrix(0, 0, 3 * n, 3 * n).to_owned() + ktx.transpose() * &c;
+    Ok((kc, c))
 }
 
 /// Kind, out-of-plane share, wavenumber and its share of a mode shape `u` (masses `m`, node
@@ -696,7 +897,8 @@ pub fn reports_json(runs: &[(f64, ModesReport)]) -> serde_json::Value {
 }
 
 /// Write the modes at several currents (`runs`: the fraction of the scenario's current and its
-/// report) to `dir`: `modes.csv` (one row per mode and current),
+/// report) to `dir`: `modes.csv` (one row per mode and current; `twist_rad_per_m` empty
+/// without the rod),
 /// `modes.json` (the reports, `source` naming the scenario), `shapes.npy` (modes × nodes × 3,
 /// the mass-normalised shapes in the csv's row order, m) and the ParaView series `modes.pvd` of
 /// `mode_<c>_<k>.vtp` frames: the report's equilibrium with point data `mode`, the shape scaled to a
@@ -707,7 +909,8 @@ pub fn write_modes(dir: &std::path::Path, runs: &[(f64, ModesReport)], source: &
     std::fs::create_dir_all(dir).map_err(io(dir))?;
     let mut csv = String::from(
         "current_fraction,current_a,mode,frequency_hz,eigenvalue_rad2_s2,growth_rate_1_s,\
-         decay_rate_1_s,damping_ratio,kind,wavenumber,wavenumber_share,out_of_plane_fraction\n",
+         decay_rate_1_s,damping_ratio,kind,wavenumber,wavenumber_share,out_of_plane_fraction,\
+         twist_rad_per_m\n",
     );
     let nodes = runs.first().map_or(0, |(_, r)| r.nodes);
     let mut npy = NpyFrames::open(&dir.join("shapes.npy"), nodes, 0)?;
@@ -721,7 +924,7 @@ pub fn write_modes(dir: &std::path::Path, runs: &[(f64, ModesReport)], source: &
             // infallible: writing to a String
             let _ = writeln!(
                 csv,
-                "{frac},{},{},{:.10e},{:.10e},{:.10e},{:.6e},{:.6e},{kind},{},{:.6},{:.6}",
+                "{frac},{},{},{:.10e},{:.10e},{:.10e},{:.6e},{:.6e},{kind},{},{:.6},{:.6},{}",
                 rep.current_a,
                 k + 1,
                 m.frequency_hz,
@@ -731,7 +934,10 @@ pub fn write_modes(dir: &std::path::Path, runs: &[(f64, ModesReport)], source: &
                 m.damping_ratio,
                 m.wavenumber,
                 m.wavenumber_share,
-                m.out_of_plane_fraction
+                m.out_of_plane_fraction,
+                // empty without the rod
+                m.twist_rad_per_m
+                    .map_or(String::new(), |t| format!("{t:.6e}"))
             );
             npy.push(&m.shape)?;
             let umax = m.shape.iter().map(|u| u.norm()).fold(0.0, f64::max);

@@ -374,6 +374,7 @@ pub fn run_all(quick: bool) -> Vec<Row> {
         if quick { 256 } else { 512 },
     ));
     rows.extend(ring_modes(if quick { 128 } else { 256 }));
+    rows.extend(rod_modes(if quick { 64 } else { 128 }));
     let _ = MU0;
     rows
 }
@@ -434,6 +435,99 @@ pub fn ring_modes(n: usize) -> Vec<Row> {
         vec![Row {
             group: "ring_modes".into(),
             case: format!("ring N={n}, current off"),
+            computed: f64::NAN,
+            reference: f64::NAN,
+            rel_error: f64::INFINITY,
+            tolerance: 0.01,
+            pass: false,
+            note: format!("failed: {e}"),
+        }]
+    })
+}
+
+/// The discrete elastic rod in `hoop modes` ([`crate::mechanics::rod`]), current off, an
+/// `n`-node circle of the default coil:
+/// - wound on its circle, `EI₂ = 4 EI₁`, default `GJ`: the out-of-plane n = 2 and 3 against
+///   Love's `ω² = (EI₂/ρR⁴) n²(n²−1)²/(n² + EI₂/GJ)` (1%);
+/// - naturally straight, isotropic, one turn of twist: Michell's critical `GJ = √3 EI`, where the
+///   lowest `ω²` changes sign, interpolated between 0.98 and 1.02 of it (2%).
+pub fn rod_modes(n: usize) -> Vec<Row> {
+    use crate::scenario::{CoilSpec, Scenario, Shape};
+    use crate::studies::modes::{deployed_circle, modes, ModeKind};
+    let build = |edit: &dyn Fn(&mut CoilSpec)| -> crate::error::Result<_> {
+        let mut c = CoilSpec {
+            shape: Some(Shape::Circle),
+            nodes: n,
+            current: 0.0,
+            rod: true,
+            ..CoilSpec::default()
+        };
+        edit(&mut c);
+        let scen = Scenario {
+            coil: vec![c],
+            ..Scenario::default()
+        };
+        crate::scenario::build::build_expand(&scen, std::path::Path::new("<validate>"))
+    };
+    let rows = || -> crate::error::Result<Vec<Row>> {
+        let ei = CoilSpec::default().bending_stiffness;
+        let prob = build(&|c| {
+            c.natural_radius = Some(c.radius);
+            c.bending_stiffness_out = Some(4.0 * ei);
+        })?;
+        let mech = &prob.model.mech;
+        let rod = mech
+            .rod
+            .as_ref()
+            .map_or((f64::NAN, f64::NAN), |r| (r.ei_out, r.gj));
+        let rep = modes(&prob.model, &deployed_circle(mech)?, 0.0, 8)?;
+        let p: f64 = mech.rest.iter().sum();
+        let r = p / (2.0 * std::f64::consts::PI);
+        let per_ei = 1.0 / (mech.mass.iter().sum::<f64>() / p * r.powi(4));
+        let mut out = Vec::new();
+        for h in [2usize, 3] {
+            let hf = h as f64;
+            let want =
+                per_ei * rod.0 * hf * hf * (hf * hf - 1.0).powi(2) / (hf * hf + rod.0 / rod.1);
+            let got = rep
+                .modes
+                .iter()
+                .find(|m| m.kind == ModeKind::OutOfPlane && m.wavenumber == h)
+                .map_or(f64::NAN, |m| m.eigenvalue_rad2_s2);
+            out.push(row(
+                "rod_modes",
+                format!("wound rod N={n}, EI2=4EI1, out of plane n={h}"),
+                got.max(0.0).sqrt(),
+                want.sqrt(),
+                0.01,
+                "angular frequency (rad/s) of `hoop modes` vs Love's ring",
+            ));
+        }
+        let gj_c = 3f64.sqrt() * ei;
+        let lowest = |f: f64| -> crate::error::Result<f64> {
+            let prob = build(&|c| {
+                c.twist_turns = 1;
+                c.torsional_stiffness = Some(f * gj_c);
+            })?;
+            let rep = modes(&prob.model, &deployed_circle(&prob.model.mech)?, 0.0, 1)?;
+            Ok(rep.modes.first().map_or(f64::NAN, |m| m.eigenvalue_rad2_s2))
+        };
+        let (a, b) = (lowest(0.98)?, lowest(1.02)?);
+        let crossing = 0.98 + 0.04 * a / (a - b);
+        out.push(row(
+            "rod_modes",
+            format!("Michell ring N={n}, critical GJ/(sqrt3 EI)"),
+            crossing,
+            1.0,
+            0.02,
+            "where the lowest ω² changes sign (one turn of twist, naturally straight)",
+        ));
+        Ok(out)
+    };
+    rows().unwrap_or_else(|e| {
+        vec![Row {
+            group: "rod_modes".into(),
+            case: format!("rod ring N={n}, current off"),
             computed: f64::NAN,
             reference: f64::NAN,
             rel_error: f64::INFINITY,

@@ -371,6 +371,13 @@ impl ExpandModel {
         x: &[Vec3],
         rigid0: &crate::system::rigid::RigidState,
     ) -> Result<State> {
+        if self.mech.rod.is_some() {
+            return Err(HoopError::param(
+                "coil.rod",
+                "the rod model (twist, anisotropic bending) is so far in `hoop modes` only: the \
+                 time integration is not written yet (issue 18); set `rod = false` to run",
+            ));
+        }
         let n = x.len();
         let l = self.inductance(x)?;
         // the controller's first sample, at rest at the start

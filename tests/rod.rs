@@ -1,0 +1,187 @@
+//! The discrete elastic rod (issue 18, item 1) in `hoop modes`: the ring's vibrations against
+//! the classical closed forms and Michell's instability, with the current off.
+//!
+//! For an inextensible ring of radius R and mass per length ρ, naturally curved (wound on the
+//! circle, so stress-free there), in-plane stiffness `EI₁`, out-of-plane `EI₂`, torsion `GJ`,
+//! rotary inertia neglected (Love, *Treatise*, §§ 293-294; the rod's angles are condensed
+//! statically in `hoop modes`):
+//! - in plane, `ω_n² = (EI₁/ρR⁴) n²(n²−1)²/(n²+1)`;
+//! - out of plane, `ω_n² = (EI₂/ρR⁴) n²(n²−1)²/(n² + EI₂/GJ)`.
+//!
+//! Michell (1889; Goriely 2006): a naturally straight isotropic ring twisted by a total angle
+//! `Θ` is stable while `Θ < 2π√3 EI/GJ`; past it the lowest `ω²` changes sign.
+use hoop::scenario::{CoilSpec, Scenario, Shape};
+use hoop::studies::modes::{deployed_circle, modes, ModeKind, ModesReport};
+use std::path::Path;
+
+fn problem(nodes: usize, edit: impl FnOnce(&mut CoilSpec)) -> hoop::scenario::build::ExpandProblem {
+    let mut spec = CoilSpec {
+        shape: Some(Shape::Circle),
+        nodes,
+        damping: 0.0,
+        shape_damping: 0.0,
+        current: 0.0,
+        rod: true,
+        ..CoilSpec::default()
+    };
+    edit(&mut spec);
+    let mut s = Scenario {
+        coil: vec![spec],
+        ..Scenario::default()
+    };
+    s.solver.t_end = Some(1.0);
+    hoop::scenario::build::build_expand(&s, Path::new("<test>")).expect("build")
+}
+
+/// `(ρR⁴)⁻¹` (1/(N m² s²)) of the coil, `R = P/2π`.
+fn per_ei(p: &hoop::scenario::build::ExpandProblem) -> f64 {
+    let m = &p.model.mech;
+    let perimeter: f64 = m.rest.iter().sum();
+    let rho = m.mass.iter().sum::<f64>() / perimeter;
+    let r = perimeter / (2.0 * std::f64::consts::PI);
+    1.0 / (rho * r.powi(4))
+}
+
+fn report(p: &hoop::scenario::build::ExpandProblem, count: usize) -> ModesReport {
+    let x = deployed_circle(&p.model.mech).expect("circle");
+    modes(&p.model, &x, 0.0, count).expect("modes")
+}
+
+fn find(rep: &ModesReport, kind: ModeKind, n: usize) -> &hoop::studies::modes::Mode {
+    rep.modes
+        .iter()
+        .find(|m| m.kind == kind && m.wavenumber == n)
+        .unwrap_or_else(|| panic!("no {kind:?} mode n = {n} among {}", rep.modes.len()))
+}
+
+#[test]
+fn a_naturally_curved_anisotropic_ring_rings_as_love_s_ring() {
+    let ei = 4.5e-3;
+    let (ei2, gj) = (3.0 * ei, 0.8 * ei);
+    let p = problem(256, |c| {
+        c.bending_stiffness = ei;
+        c.bending_stiffness_out = Some(ei2);
+        c.torsional_stiffness = Some(gj);
+        c.natural_radius = Some(c.radius);
+    });
+    let rep = report(&p, 12);
+    assert!(rep.residual_rel < 1e-9, "residual {}", rep.residual_rel);
+    let s = per_ei(&p);
+    for n in 2..=4usize {
+        let nf = n as f64;
+        let base = nf * nf * (nf * nf - 1.0).powi(2);
+        let inp = s * ei * base / (nf * nf + 1.0);
+        let oop = s * ei2 * base / (nf * nf + ei2 / gj);
+        for (kind, want) in [(ModeKind::InPlane, inp), (ModeKind::OutOfPlane, oop)] {
+            let m = find(&rep, kind, n);
+            let err = (m.eigenvalue_rad2_s2 / want).sqrt() - 1.0;
+            eprintln!(
+                "{kind:?} n={n}: ω² {:.6e} closed form {want:.6e}, ω error {err:.2e}, twist {:?} rad/m",
+                m.eigenvalue_rad2_s2, m.twist_rad_per_m
+            );
+            // discretisation O((n/N)²), about 1e-3 at n = 4; the issue asks 1%
+            assert!(err.abs() < 0.01, "{kind:?} n={n}: ω error {err:e}");
+            let twist = m.twist_rad_per_m.expect("the rod reports its twist");
+            // out of plane the section turns with the slope, `β ~ (n²/R) w`; in plane by
+            // symmetry not at all
+            match kind {
+                ModeKind::OutOfPlane => assert!(twist > 0.5, "twist {twist}"),
+                ModeKind::InPlane => assert!(twist < 1e-6, "twist {twist}"),
+            }
+        }
+    }
+}
+
+#[test]
+fn the_isotropic_straight_rod_without_torsion_rings_as_the_string() {
+    // `EI₂ = EI₁`, no natural curvature, `GJ = 0`: the angles carry no energy, and the rod's
+    // `2EI tan²(φ/2)/ℓ̄` is the string's `EI(1 − cos φ)/ℓ̄` to O(φ⁴). Both against the string's
+    // closed forms (tests/modes.rs): in plane as above, out of plane `(EI/ρR⁴) n²(n²−1)`; and
+    // the two discretisations approach each other as N⁻²
+    let gap = |nodes: usize| -> f64 {
+        let p = problem(nodes, |c| c.torsional_stiffness = Some(0.0));
+        let rod = report(&p, 12);
+        let string = report(&problem(nodes, |c| c.rod = false), 12);
+        let lam = p.model.mech.ei * per_ei(&p);
+        let mut worst: f64 = 0.0;
+        for n in 2..=4usize {
+            let nf = n as f64;
+            let inp = lam * nf * nf * (nf * nf - 1.0).powi(2) / (nf * nf + 1.0);
+            let oop = lam * nf * nf * (nf * nf - 1.0);
+            for (kind, want) in [(ModeKind::InPlane, inp), (ModeKind::OutOfPlane, oop)] {
+                let (a, b) = (find(&rod, kind, n), find(&string, kind, n));
+                let err = (a.eigenvalue_rad2_s2 / want).sqrt() - 1.0;
+                assert!(
+                    err.abs() < 0.01,
+                    "{kind:?} n={n} at N={nodes}: ω error {err:e}"
+                );
+                worst = worst.max((a.eigenvalue_rad2_s2 / b.eigenvalue_rad2_s2 - 1.0).abs());
+            }
+        }
+        assert!(string.modes[0].twist_rad_per_m.is_none());
+        worst
+    };
+    let (g128, g256) = (gap(128), gap(256));
+    eprintln!("largest ω² gap rod/string: {g128:.3e} at N = 128, {g256:.3e} at 256");
+    assert!(
+        (3.0..5.0).contains(&(g128 / g256)),
+        "gap {g128:e} -> {g256:e}: not O(N⁻²)"
+    );
+}
+
+#[test]
+fn michell_s_twisted_ring_buckles_at_its_critical_twist() {
+    // one turn of twist, Θ = 2π: critical at GJ = √3 EI
+    let ei = 4.5e-3;
+    let gj_c = 3f64.sqrt() * ei;
+    let lowest = |f: f64| {
+        let p = problem(128, |c| {
+            c.bending_stiffness = ei;
+            c.twist_turns = 1;
+            c.torsional_stiffness = Some(f * gj_c);
+        });
+        report(&p, 2).modes[0].eigenvalue_rad2_s2
+    };
+    let (below, above) = (lowest(0.98), lowest(1.02));
+    eprintln!("lowest ω² at 0.98 and 1.02 of the critical GJ: {below:e}, {above:e}");
+    assert!(below > 0.0 && above < 0.0, "{below} {above}");
+    // untwisted, the same ring is stable at any GJ
+    let p = problem(128, |c| c.torsional_stiffness = Some(10.0 * gj_c));
+    assert!(report(&p, 2).modes[0].eigenvalue_rad2_s2 > 0.0);
+}
+
+#[test]
+fn the_rod_keys_are_checked_and_hoop_run_refuses_the_rod() {
+    let mut spec = CoilSpec {
+        bending_stiffness_out: Some(1.0),
+        ..CoilSpec::default()
+    };
+    let mut s = Scenario {
+        coil: vec![spec.clone()],
+        ..Scenario::default()
+    };
+    let e = hoop::scenario::build::build_expand(&s, Path::new("f.toml"))
+        .err()
+        .expect("refused")
+        .to_string();
+    assert!(
+        e.contains("bending_stiffness_out") && e.contains("rod = true"),
+        "{e}"
+    );
+    spec.rod = true;
+    spec.bending_stiffness_out = Some(-1.0);
+    s.coil = vec![spec.clone()];
+    let e = hoop::scenario::build::build_expand(&s, Path::new("f.toml"))
+        .err()
+        .expect("refused")
+        .to_string();
+    assert!(e.contains("bending_stiffness_out"), "{e}");
+    spec.bending_stiffness_out = None;
+    s.coil = vec![spec];
+    let p = hoop::scenario::build::build_expand(&s, Path::new("f.toml")).expect("build");
+    let Err(e) = p.initial_state() else {
+        panic!("hoop run took the rod")
+    };
+    let e = e.to_string();
+    assert!(e.contains("rod") && e.contains("hoop modes"), "{e}");
+}
