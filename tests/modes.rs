@@ -12,11 +12,9 @@
 //!   kinetic energy `½πρRε̇²`;
 //! - out of plane, wound on the circle (`U = ½EI∫(|κ| − 1/R)²`): `|κ|` changes only at second
 //!   order, so `ω_n = 0` (the string has no stiffness out of plane; the rod of item 1 brings it).
+use common::ring_down;
 use hoop::scenario::{CoilSpec, Scenario, Shape};
-use hoop::studies::modes::{
-    deployed_circle, displaced, final_current, modes, ModeKind, ModesReport,
-};
-use hoop::Vec3;
+use hoop::studies::modes::{deployed_circle, final_current, modes, ModeKind, ModesReport};
 use std::path::Path;
 
 fn problem(nodes: usize, edit: impl FnOnce(&mut CoilSpec)) -> hoop::scenario::build::ExpandProblem {
@@ -145,65 +143,6 @@ fn a_ring_wound_on_its_circle_has_no_out_of_plane_stiffness_without_current() {
     for w2 in oop {
         assert!(w2.abs() < tol, "out-of-plane ω² {w2} (in-plane n=2 {want})");
     }
-}
-
-/// The angular frequency (rad/s) and the amplitude's decay rate (1/s) of the ring-down of the
-/// full nonlinear run started from the equilibrium displaced along `shape` (largest
-/// displacement `1e-4 R`): the zero crossings of the modal coordinate `Σ m u·(x − x*)` over
-/// about `periods` periods, and the least-squares slope of the log of its peak in each half
-/// period.
-fn ring_down(
-    p: &hoop::scenario::build::ExpandProblem,
-    x: &[Vec3],
-    shape: &[Vec3],
-    omega: f64,
-    periods: f64,
-) -> (f64, f64) {
-    let mut model = p.model.clone();
-    let period = 2.0 * std::f64::consts::PI / omega;
-    model.dt_max = period / 400.0;
-    model.tolerance = 1e-8;
-    let x0 = displaced(&model.mech, x, shape, 1e-4 * model.radius).expect("displaced");
-    let mut st = model.initial_state(&x0, &p.rigid0).expect("state");
-    let mut ws = hoop::integrate::flexible::Workspace::default();
-    let m = model.mech.mass.clone();
-    let q = |st: &hoop::system::flexible::State| -> f64 {
-        (0..x.len())
-            .map(|i| m[i] * shape[i].dot(&(Vec3::from(st.x[i]) - x[i])))
-            .sum()
-    };
-    let (mut t_prev, mut q_prev) = (st.t, q(&st));
-    let mut crossings = Vec::new();
-    let mut peaks: Vec<(f64, f64)> = Vec::new();
-    let mut peak = (0.0, 0.0);
-    while st.t < periods * period {
-        model.step(&mut st, &mut ws).expect("step");
-        let qn = q(&st);
-        if q_prev.signum() != qn.signum() && qn != 0.0 {
-            crossings.push(t_prev + (st.t - t_prev) * q_prev / (q_prev - qn));
-            if crossings.len() > 1 {
-                peaks.push(peak);
-            }
-            peak = (0.0, 0.0);
-        }
-        if qn.abs() > peak.1 {
-            peak = (st.t, qn.abs());
-        }
-        (t_prev, q_prev) = (st.t, qn);
-    }
-    assert!(crossings.len() >= 4, "{} zero crossings", crossings.len());
-    let half = (crossings[crossings.len() - 1] - crossings[0]) / (crossings.len() - 1) as f64;
-    let k = peaks.len() as f64;
-    let (st_, sl) = (
-        peaks.iter().map(|p| p.0).sum::<f64>() / k,
-        peaks.iter().map(|p| p.1.ln()).sum::<f64>() / k,
-    );
-    let slope = peaks
-        .iter()
-        .map(|p| (p.0 - st_) * (p.1.ln() - sl))
-        .sum::<f64>()
-        / peaks.iter().map(|p| (p.0 - st_).powi(2)).sum::<f64>();
-    (std::f64::consts::PI / half, -slope)
 }
 
 #[test]

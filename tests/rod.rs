@@ -14,6 +14,8 @@ use hoop::scenario::{CoilSpec, Scenario, Shape};
 use hoop::studies::modes::{deployed_circle, modes, ModeKind, ModesReport};
 use std::path::Path;
 
+mod common;
+
 fn problem(nodes: usize, edit: impl FnOnce(&mut CoilSpec)) -> hoop::scenario::build::ExpandProblem {
     let mut spec = CoilSpec {
         shape: Some(Shape::Circle),
@@ -151,7 +153,7 @@ fn michell_s_twisted_ring_buckles_at_its_critical_twist() {
 }
 
 #[test]
-fn the_rod_keys_are_checked_and_hoop_run_refuses_the_rod() {
+fn the_rod_keys_are_checked() {
     let mut spec = CoilSpec {
         bending_stiffness_out: Some(1.0),
         ..CoilSpec::default()
@@ -176,12 +178,107 @@ fn the_rod_keys_are_checked_and_hoop_run_refuses_the_rod() {
         .expect("refused")
         .to_string();
     assert!(e.contains("bending_stiffness_out"), "{e}");
-    spec.bending_stiffness_out = None;
-    s.coil = vec![spec];
-    let p = hoop::scenario::build::build_expand(&s, Path::new("f.toml")).expect("build");
-    let Err(e) = p.initial_state() else {
-        panic!("hoop run took the rod")
+}
+
+#[test]
+fn the_ring_down_of_the_rod_ring_matches_love_and_hoop_modes() {
+    // the time integration of the rod (twist quasi-static) against the closed form, with the
+    // mode of `hoop modes` only shaping the start: the naturally curved ring, undamped,
+    // current off, out of plane n = 2 and in plane n = 2
+    let ei = 4.5e-3;
+    let (ei2, gj) = (3.0 * ei, 0.8 * ei);
+    let p = problem(128, |c| {
+        c.bending_stiffness = ei;
+        c.bending_stiffness_out = Some(ei2);
+        c.torsional_stiffness = Some(gj);
+        c.natural_radius = Some(c.radius);
+    });
+    let x = deployed_circle(&p.model.mech).expect("circle");
+    let rep = modes(&p.model, &x, 0.0, 8).expect("modes");
+    let s = per_ei(&p);
+    for (kind, want) in [
+        (ModeKind::OutOfPlane, s * ei2 * 36.0 / (4.0 + ei2 / gj)),
+        (ModeKind::InPlane, s * ei * 36.0 / 5.0),
+    ] {
+        let m = find(&rep, kind, 2);
+        let w = want.sqrt();
+        let (got, _) = common::ring_down(&p, &x, &m.shape, w, 2.0);
+        let (err, vs_modes) = (got / w - 1.0, got / m.eigenvalue_rad2_s2.sqrt() - 1.0);
+        eprintln!("ring-down {kind:?} n=2: {got:.6} rad/s, Love {w:.6} ({err:.2e}), modes ({vs_modes:.2e})");
+        // the time step (400 a period) and the amplitude (1e-4 R) give O(1e-5); N = 128 O(1e-3)
+        assert!(err.abs() < 0.01, "{kind:?}: ring-down {got}, Love {w}");
+        assert!(
+            vs_modes.abs() < 1e-3,
+            "{kind:?}: ring-down {got} vs hoop modes"
+        );
+    }
+}
+
+#[test]
+fn a_tape_wound_the_easy_way_opens_from_the_half_fold_with_its_books_balanced() {
+    // EI₂ = 1600 EI₁ (4 mm × 0.1 mm tape), wound on the deployed circle, the README job's half
+    // fold at 256 nodes (the tips' 12.7 mm bends resolved): the first 0.2 s, the fastest part
+    // of the opening
+    let mut s = hoop::scenario::presets::default_scenario();
+    let c = &mut s.coil[0];
+    c.nodes = 256;
+    c.rod = true;
+    c.bending_stiffness_out = Some(1600.0 * c.bending_stiffness);
+    c.natural_radius = Some(c.radius);
+    s.solver.t_end = Some(0.2);
+    let (dir, out) = common::run_full(&s);
+    let sum: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.path().join("summary.json")).expect("summary"),
+    )
+    .expect("json");
+    let bal = sum["energy_balance_error_rel"].as_f64().expect("balance");
+    eprintln!("{:?}: energy balance {bal:e}", out.status);
+    // the solver's target: a step's energy error within 5e-4 of what it exchanges
+    assert!(bal < 1e-3, "energy balance {bal}");
+    let ts = std::fs::read_to_string(dir.path().join("timeseries.csv")).expect("ts");
+    let head: Vec<&str> = ts.lines().next().expect("header").split(',').collect();
+    let last: Vec<f64> = ts
+        .lines()
+        .last()
+        .expect("row")
+        .split(',')
+        .map(|v| v.parse().expect("number"))
+        .collect();
+    let col = |name: &str| last[head.iter().position(|h| *h == name).expect(name)];
+    // opening fast (the string's circularity at 0.2 s is 0.73), momentum kept to round-off
+    assert!(
+        col("circularity") > 0.6,
+        "circularity {}",
+        col("circularity")
+    );
+    for k in ["momentum_x_kg_m_s", "angular_momentum_z_kg_m2_s"] {
+        assert!(col(k).abs() < 1e-12, "{k} {}", col(k));
+    }
+    // the material frames stay unit and normal to their segments
+    let ck: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.path().join("checkpoint.json")).expect("checkpoint"),
+    )
+    .expect("json");
+    let st = &ck["state"];
+    let (x, f) = (
+        st["x"].as_array().expect("x"),
+        st["frame"].as_array().expect("frame"),
+    );
+    let v = |a: &serde_json::Value| -> hoop::Vec3 {
+        let a = a.as_array().expect("3");
+        hoop::Vec3::new(
+            a[0].as_f64().unwrap_or(f64::NAN),
+            a[1].as_f64().unwrap_or(f64::NAN),
+            a[2].as_f64().unwrap_or(f64::NAN),
+        )
     };
-    let e = e.to_string();
-    assert!(e.contains("rod") && e.contains("hoop modes"), "{e}");
+    assert_eq!(f.len(), x.len());
+    for j in 0..x.len() {
+        let t = (v(&x[(j + 1) % x.len()]) - v(&x[j])).normalize();
+        let m1 = v(&f[j]);
+        assert!(
+            (m1.norm() - 1.0).abs() < 1e-12 && m1.dot(&t).abs() < 1e-9,
+            "frame {j}"
+        );
+    }
 }

@@ -28,6 +28,7 @@ use crate::integrate::rigid::Lu;
 use crate::linalg::anderson::Anderson;
 use crate::linalg::kkt::{Entries, KktSolver, Values};
 use crate::linalg::tridiagonal::solve_cyclic_tridiagonal;
+use crate::mechanics::rod::Frames;
 use crate::mechanics::{shape_damp, At, Candidates, ContactPair, Jacobian, Mechanics};
 use crate::system::flexible::{to_a, to_v, ExpandModel, State};
 use crate::system::rigid::Wrench;
@@ -413,6 +414,7 @@ impl ExpandModel {
         kkt: &mut KktSolver,
         (max_it, depth): (usize, usize),
         (cands, margin): (&Candidates, f64),
+        rod: Option<&Frames>,
     ) -> std::result::Result<Option<Midpoint>, StepFail> {
         let n = x0.len();
         let m = &self.mech.mass;
@@ -487,6 +489,7 @@ impl ExpandModel {
                 x: &xm,
                 v: &vb,
                 pairs: Some(cands),
+                rod,
             };
             let (mut fint, mut fd) = (vec![Vec3::zeros(); n], vec![Vec3::zeros(); n]);
             for term in terms.all() {
@@ -496,7 +499,7 @@ impl ExpandModel {
                     &mut fint
                 };
                 if !term.add_force(&at, f) {
-                    return give_up("contact at the midpoint");
+                    return give_up("contact at the midpoint, or the rod's twist unbalanced");
                 }
             }
             remove_rigid(&mut fd, &xm, m);
@@ -704,6 +707,7 @@ impl ExpandModel {
         let n = st.x.len();
         let x0 = to_v(&st.x);
         let v0 = to_v(&st.v);
+        let rod = self.rod_frames(st).map_err(StepFail::Fatal)?;
         let FirstHalf {
             f0,
             fb0,
@@ -721,7 +725,7 @@ impl ExpandModel {
                 ..
             },
             cands,
-        ) = self.implicit_stage(st, ws, &x0, &vp, h)?;
+        ) = self.implicit_stage(st, ws, (&x0, &vp), h, rod.as_ref())?;
         self.exact_momentum(&x0, &vp, &mut vb, &mut x1, h);
         let v1: Vec<Vec3> = (0..n).map(|i| vb[i] * 2.0 - vp[i]).collect();
         let work_internal = self.stage_books(&x0, &x1, &vb, (&fint, &fd), h, &mut dissipated)?;
@@ -731,10 +735,8 @@ impl ExpandModel {
         let uc0 = self
             .mech
             .contact_energy_of(&self.mech.contact_pairs(&x0, Some(&cands)));
-        let stored = (
-            (self.mech.bending_energy(&x0), uc0),
-            (self.mech.bending_energy(&x1), uc1),
-        );
+        let (ub0, ub1, frame1) = self.bending_ends(rod.as_ref(), &x0, &x1)?;
+        let stored = ((ub0, uc0), (ub1, uc1));
         let second = self.second_half(
             st,
             ws,
@@ -777,6 +779,9 @@ impl ExpandModel {
         }
         new.accel = accel;
         new.h_last = h;
+        if let Some(f) = frame1 {
+            new.frame = to_a(&f.u0);
+        }
         new.rigid = second.bodies;
         let work = second.body_work + work_internal + w_mag;
         let trial = Trial {
@@ -870,13 +875,34 @@ impl ExpandModel {
     /// refreshed (and the solve retried) when it does not; its first guess is the last step's
     /// internal acceleration. With the solution, the contact candidates of the step (segment
     /// pairs within reach while no node moves more than the step's margin).
+    /// The bending energies (J) at the step's ends `x0`, `x1`, and for the rod its material
+    /// frames at `x1` (the angles at their equilibrium there, the next step's reference).
+    #[allow(clippy::type_complexity)]
+    fn bending_ends(
+        &self,
+        rod: Option<&Frames>,
+        x0: &[Vec3],
+        x1: &[Vec3],
+    ) -> std::result::Result<(f64, f64, Option<Frames>), StepFail> {
+        let m = &self.mech;
+        match (&m.rod, rod) {
+            (Some(r), Some(fr)) => {
+                let fail = |_| StepFail::Reject("the rod's twist found no equilibrium");
+                let (e0, ..) = r.condensed(m.ei, &m.rest, Some(fr), x0).map_err(fail)?;
+                let (e1, th1, _) = r.condensed(m.ei, &m.rest, Some(fr), x1).map_err(fail)?;
+                Ok((e0, e1, Some(fr.advance(x1, &th1))))
+            }
+            _ => Ok((m.bending_energy(x0), m.bending_energy(x1), None)),
+        }
+    }
+
     fn implicit_stage(
         &self,
         st: &State,
         ws: &mut Workspace,
-        x0: &[Vec3],
-        vp: &[Vec3],
+        (x0, vp): (&[Vec3], &[Vec3]),
         h: f64,
+        rod: Option<&Frames>,
     ) -> std::result::Result<(Midpoint, Candidates), StepFail> {
         let n = x0.len();
         let fatal = StepFail::Fatal;
@@ -911,7 +937,13 @@ impl ExpandModel {
                 let xp: Vec<Vec3> = (0..n).map(|i| x0[i] + vp[i] * (0.5 * h)).collect();
                 let (mut damping, mut stiffness) = (Vec::new(), Vec::new());
                 for term in self.mech.terms().all() {
-                    match term.jacobian(if term.dissipative() { &xp } else { x0 }) {
+                    let at = At {
+                        x: if term.dissipative() { &xp } else { x0 },
+                        v: &[],
+                        pairs: None,
+                        rod,
+                    };
+                    match term.jacobian(&at) {
                         Jacobian::Damping(b) => damping.extend(b),
                         Jacobian::Stiffness(b) => stiffness.push(b),
                         Jacobian::None => {}
@@ -952,6 +984,7 @@ impl ExpandModel {
                 kkt,
                 (max_it, depth),
                 (&cands, margin),
+                rod,
             )? {
                 ws.jac_iters = sol.iters;
                 ws.internal_accel = Some((0..n).map(|i| (sol.vb[i] - vp[i]) / h).collect());

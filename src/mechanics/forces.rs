@@ -27,6 +27,10 @@ pub struct At<'a> {
     /// The contact candidates of the step (segment pairs within reach while no node moves
     /// more than the step's margin); `None`: every non-adjacent pair within reach at `x`.
     pub pairs: Option<&'a super::Candidates>,
+    /// The rod's material frames at the step's start ([`super::rod`]), from which its angles
+    /// at `x` are found; `None`: the string, or a rod's frames from `x` alone
+    /// ([`super::rod::Rod::start_frames`]).
+    pub rod: Option<&'a super::rod::Frames>,
 }
 
 /// How a term's Jacobian enters the Newton matrix `M + h/2 D + h²/4 K`.
@@ -52,12 +56,15 @@ pub trait ForceTerm {
     fn add_force(&self, at: &At<'_>, f: &mut [Vec3]) -> bool;
     /// The potential energy at `at` (J): 0 for a dissipative term, +∞ where inadmissible.
     fn energy(&self, at: &At<'_>) -> f64;
-    /// The Jacobian at positions `x` (m).
-    fn jacobian(&self, x: &[Vec3]) -> Jacobian;
+    /// The Jacobian at `at.x` (m).
+    fn jacobian(&self, at: &At<'_>) -> Jacobian;
 }
 
 /// Bending ([`Mechanics::add_bending_force`]): `U_b = Σ (EI/ℓ̄_i)(1 − t̂_{i−1}·t̂_i)`, its
-/// Gauss-Newton Hessian the stiffness.
+/// Gauss-Newton Hessian the stiffness; or the rod's bending and twist with its angles at their
+/// equilibrium on `x` (twist quasi-static, [`super::rod::Rod::condensed`]), whose force is the
+/// gradient at those angles (their torques vanish) and whose stiffness is
+/// [`super::rod::Rod::gauss_newton`].
 pub struct Bending<'a>(pub &'a Mechanics);
 
 /// Contact between non-adjacent wire ([`Mechanics::add_contact_force_among`]): the barrier
@@ -75,15 +82,43 @@ impl ForceTerm for Bending<'_> {
     fn dissipative(&self) -> bool {
         false
     }
+    /// False where the rod's angles find no equilibrium.
     fn add_force(&self, at: &At<'_>, f: &mut [Vec3]) -> bool {
-        self.0.add_bending_force(at.x, f);
-        true
+        let m = self.0;
+        match &m.rod {
+            None => {
+                m.add_bending_force(at.x, f);
+                true
+            }
+            Some(rod) => match rod.condensed(m.ei, &m.rest, at.rod, at.x) {
+                Ok((_, theta, fr)) => {
+                    let mut tau = vec![0.0; at.x.len()];
+                    rod.add_forces(m.ei, &m.rest, &fr, at.x, &theta, f, &mut tau);
+                    true
+                }
+                Err(_) => false,
+            },
+        }
     }
+    /// +∞ where the rod's angles find no equilibrium.
     fn energy(&self, at: &At<'_>) -> f64 {
-        self.0.bending_energy(at.x)
+        let m = self.0;
+        match &m.rod {
+            None => m.bending_energy(at.x),
+            Some(rod) => rod
+                .condensed(m.ei, &m.rest, at.rod, at.x)
+                .map_or(f64::INFINITY, |(e, ..)| e),
+        }
     }
-    fn jacobian(&self, x: &[Vec3]) -> Jacobian {
-        Jacobian::Stiffness(self.0.bending_hessian(x))
+    fn jacobian(&self, at: &At<'_>) -> Jacobian {
+        let m = self.0;
+        Jacobian::Stiffness(match &m.rod {
+            None => m.bending_hessian(at.x),
+            Some(rod) => match at.rod {
+                Some(fr) => rod.gauss_newton(m.ei, &m.rest, fr, at.x),
+                None => rod.gauss_newton(m.ei, &m.rest, &rod.start_frames(at.x).0, at.x),
+            },
+        })
     }
 }
 
@@ -103,7 +138,7 @@ impl ForceTerm for Contact<'_> {
         self.0
             .add_contact_force_among(at.x, at.pairs, &mut vec![Vec3::zeros(); at.x.len()])
     }
-    fn jacobian(&self, _x: &[Vec3]) -> Jacobian {
+    fn jacobian(&self, _at: &At<'_>) -> Jacobian {
         Jacobian::None
     }
 }
@@ -125,8 +160,8 @@ impl ForceTerm for Viscosity<'_> {
     fn energy(&self, _at: &At<'_>) -> f64 {
         0.0
     }
-    fn jacobian(&self, x: &[Vec3]) -> Jacobian {
-        Jacobian::Damping(self.0.damping_blocks(&self.0.quintuples(x)))
+    fn jacobian(&self, at: &At<'_>) -> Jacobian {
+        Jacobian::Damping(self.0.damping_blocks(&self.0.quintuples(at.x)))
     }
 }
 

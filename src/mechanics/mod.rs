@@ -541,12 +541,13 @@ mod tests {
                 x: &x,
                 v: &v,
                 pairs: None,
+                rod: None,
             };
             let mut f = vec![Vec3::zeros(); n];
             assert!(term.add_force(&here, &mut f), "{}", term.name());
             if term.dissipative() {
                 assert_eq!(term.energy(&here), 0.0);
-                let Jacobian::Damping(d) = term.jacobian(&x) else {
+                let Jacobian::Damping(d) = term.jacobian(&here) else {
                     panic!("{}: a dissipative term has damping blocks", term.name())
                 };
                 let mut dv = vec![Vec3::zeros(); n];

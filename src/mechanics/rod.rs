@@ -50,6 +50,10 @@ pub struct Frames {
     pub t0: Vec<Vec3>,
     /// Reference directors (`m1` at `θ = 0`).
     pub u0: Vec<Vec3>,
+    /// Twist added at node 0 (rad): `Θ` for frames without the twist in them
+    /// ([`Frames::in_plane`] and angles `θ_j = jΘ/N`); 0 for material frames carried from
+    /// step to step, whose reference twist holds it (each node's twist within ±π).
+    pub closure: f64,
 }
 
 impl Frames {
@@ -87,9 +91,59 @@ impl Frames {
                 }
             })
             .collect();
-        Self { t0, u0 }
+        Self {
+            t0,
+            u0,
+            closure: 0.0,
+        }
+    }
+
+    /// Twist-free (Bishop) frames along the loop `x`: `u⁰_0` the in-plane normal of
+    /// [`Frames::in_plane`], each next director its predecessor parallel-transported to the next
+    /// tangent, `u⁰_j = P(t_{j−1} → t_j) u⁰_{j−1}`; the loop's holonomy is left as the reference
+    /// twist at node 0. For a plane curve these are the in-plane normals, continuous through
+    /// inflections; a half fold's two layers, traversed in opposite senses, keep the same side
+    /// of the tape toward the centre (the in-plane normal turns over on the second).
+    pub fn bishop(x: &[Vec3]) -> Self {
+        let n = x.len();
+        let start = Self::in_plane(x);
+        let mut u0 = Vec::with_capacity(n);
+        u0.push(start.u0[0]);
+        for j in 1..n {
+            let u = transport_f(&start.t0[j - 1], &start.t0[j], &u0[j - 1]);
+            // re-orthogonalised against round-off
+            let t = start.t0[j];
+            u0.push((u - t * t.dot(&u)).normalize());
+        }
+        Self {
+            t0: start.t0,
+            u0,
+            closure: 0.0,
+        }
+    }
+
+    /// The material frames of the state `x` at angles `theta` as the reference of the next
+    /// step: `m1_j = cos θ_j u_j + sin θ_j v_j` with the directors transported to `x`, closure 0.
+    pub fn advance(&self, x: &[Vec3], theta: &[f64]) -> Self {
+        let (t, u) = transported(self, x);
+        let u0 = (0..x.len())
+            .map(|j| {
+                let v = t[j].cross(&u[j]);
+                (u[j] * theta[j].cos() + v * theta[j].sin()).normalize()
+            })
+            .collect();
+        Self {
+            t0: t,
+            u0,
+            closure: 0.0,
+        }
     }
 }
+
+/// Iterations of [`Rod::relax`] from a step's reference (the last equilibrium).
+pub const RELAX_STEP_ITERATIONS: usize = 100;
+/// Iterations of [`Rod::relax`] from frames of the shape alone ([`Rod::start_frames`]).
+pub const RELAX_START_ITERATIONS: usize = 20_000;
 
 /// Number of unknowns of one node's energy: three nodes and two angles.
 const K: usize = 11;
@@ -282,7 +336,7 @@ impl Rod {
             let mref = w.cross(&ui).dot(&ti).atan2(w.dot(&ui));
             let mut m = thi - tha + mref;
             if i == 0 {
-                m = m + D::c(self.total_twist);
+                m = m + D::c(frames.closure);
             }
             e = e + m * m * (0.5 * s.gj / lbar);
         }
@@ -348,6 +402,286 @@ impl Rod {
     }
 }
 
+/// One node's geometry for the angles alone: at the state `x` with the frames transported
+/// there, `p_j = κb·u_j`, `q_j = κb·v_j` of both segments (`j = a, i`), the reference twist
+/// and the closure, so that `ω₁ = q cos θ − p sin θ`, `ω₂ = −p cos θ − q sin θ`.
+struct Twisted {
+    p: [f64; 2],
+    q: [f64; 2],
+    mref: f64,
+    lbar: f64,
+    w1: f64,
+}
+
+/// The frames of `frames` transported to the tangents of `x` (time-parallel transport):
+/// `(t_j, u_j)` per segment.
+fn transported(frames: &Frames, x: &[Vec3]) -> (Vec<Vec3>, Vec<Vec3>) {
+    let n = x.len();
+    let t: Vec<Vec3> = (0..n)
+        .map(|j| (x[(j + 1) % n] - x[j]).normalize())
+        .collect();
+    let u = (0..n)
+        .map(|j| transport_f(&frames.t0[j], &t[j], &frames.u0[j]))
+        .collect();
+    (t, u)
+}
+
+/// [`transport`] in plain numbers.
+fn transport_f(a: &Vec3, b: &Vec3, w: &Vec3) -> Vec3 {
+    let c = a.dot(b);
+    let k = a.cross(b);
+    w * c + k.cross(w) + k * (k.dot(w) / (1.0 + c))
+}
+
+impl Rod {
+    /// Each node's [`Twisted`] geometry at `x`.
+    fn twisted(&self, rest: &[f64], frames: &Frames, x: &[Vec3]) -> Vec<Twisted> {
+        let n = x.len();
+        let (t, u) = transported(frames, x);
+        (0..n)
+            .map(|i| {
+                let a = (i + n - 1) % n;
+                let kb = t[a].cross(&t[i]) * (2.0 / (1.0 + t[a].dot(&t[i])));
+                let (va, vi) = (t[a].cross(&u[a]), t[i].cross(&u[i]));
+                let w = transport_f(&t[a], &t[i], &u[a]);
+                let mref = w.cross(&u[i]).dot(&t[i]).atan2(w.dot(&u[i]))
+                    + if i == 0 { frames.closure } else { 0.0 };
+                Twisted {
+                    p: [kb.dot(&u[a]), kb.dot(&u[i])],
+                    q: [kb.dot(&va), kb.dot(&vi)],
+                    mref,
+                    lbar: 0.5 * (rest[a] + rest[i]),
+                    w1: self.natural.get(i).copied().unwrap_or(0.0),
+                }
+            })
+            .collect()
+    }
+
+    /// The energy (J) of the angles `theta` on the geometry `geo`, with its gradient and the
+    /// cyclic tridiagonal Hessian (lower, diagonal, upper) in the angles.
+    #[allow(clippy::type_complexity)]
+    fn twist_energy(
+        &self,
+        ei: f64,
+        geo: &[Twisted],
+        theta: &[f64],
+    ) -> (f64, Vec<f64>, [Vec<f64>; 3]) {
+        let n = geo.len();
+        let (ei1, ei2, gj) = (ei, self.ei_out, self.gj);
+        let mut e = 0.0;
+        let mut g = vec![0.0; n];
+        let (mut lo, mut di, mut up) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        for (i, s) in geo.iter().enumerate() {
+            let a = (i + n - 1) % n;
+            let c = 0.5 / s.lbar;
+            for (k, j) in [(0, a), (1, i)] {
+                let (cs, sn) = (theta[j].cos(), theta[j].sin());
+                let o1 = s.q[k] * cs - s.p[k] * sn;
+                let o2 = -s.p[k] * cs - s.q[k] * sn;
+                // dω₁/dθ = ω₂, dω₂/dθ = −ω₁
+                e += 0.5 * c * (ei1 * (o1 - s.w1).powi(2) + ei2 * o2 * o2);
+                g[j] += c * o2 * ((ei1 - ei2) * o1 - ei1 * s.w1);
+                di[j] += c * (ei1 * (o2 * o2 - o1 * (o1 - s.w1)) + ei2 * (o1 * o1 - o2 * o2));
+            }
+            if gj != 0.0 {
+                let m = theta[i] - theta[a] + s.mref;
+                e += gj * m * m * c;
+                let k = 2.0 * gj * c;
+                g[i] += k * m;
+                g[a] -= k * m;
+                di[i] += k;
+                di[a] += k;
+                // entry (a, i) = (i−1, i): upper of row a, lower of row i
+                up[a] -= k;
+                lo[i] -= k;
+            }
+        }
+        (e, g, [lo, di, up])
+    }
+
+    /// The angles at their equilibrium on `x` from `theta` (rad, updated), and the energy there
+    /// (J): Levenberg-Marquardt on the exact energy of the angles, `(H + μ S) Δθ = −g` with the
+    /// cyclic tridiagonal Hessian `H` and `S` its diagonal's scale, μ = 0 (Newton) while that
+    /// lowers the energy and raised until it does (a start where the angles sit on a
+    /// maximum: a fold's tip bent the hard way turns the tape), until the torques are at
+    /// round-off or a step turns no frame by 1e-10 rad. Errs with the RMS torque left (N m)
+    /// when `max_it` iterations do not get there (a step's few from the last equilibrium; a
+    /// start shape's twist may wander far along a long run, [`RELAX_START_ITERATIONS`]).
+    pub fn relax(
+        &self,
+        ei: f64,
+        rest: &[f64],
+        frames: &Frames,
+        x: &[Vec3],
+        theta: &mut [f64],
+        max_it: usize,
+    ) -> std::result::Result<f64, f64> {
+        use crate::linalg::tridiagonal::solve_cyclic_tridiagonal as solve;
+        let n = x.len();
+        let geo = self.twisted(rest, frames, x);
+        let lmin = rest.iter().cloned().fold(f64::INFINITY, f64::min);
+        // round-off of a torque: ε × the stiffness over a segment
+        let tiny = 1e3 * f64::EPSILON * (ei + self.ei_out + self.gj) / lmin;
+        let (mut e, mut g, mut hess) = self.twist_energy(ei, &geo, theta);
+        let mut mu = 0.0;
+        let mut kicks = 0;
+        let amax = |v: &[f64]| v.iter().fold(0.0f64, |m, a| m.max(a.abs()));
+        // set when not even a vanishing step down the torques lowers the energy: stationary to
+        // within the energy's round-off
+        let mut stalled = false;
+        for _ in 0..max_it {
+            let [lo, di, up] = &hess;
+            let neg: Vec<f64> = g.iter().map(|v| -v).collect();
+            // stationary: the torques at round-off, a Newton step that turns no frame by 1e-10
+            // rad, or stalled. Where some angle sits there on a maximum (a fold's tip bent the
+            // hard way, a start by symmetry), it is no equilibrium: turn those angles by 0.1 rad
+            let newton = solve(lo, di, up, &neg);
+            let still = stalled
+                || amax(&g) <= tiny
+                || (newton.iter().all(|s| s.is_finite()) && amax(&newton) < 1e-10);
+            if still {
+                let up_hill: Vec<usize> = (0..n).filter(|&j| di[j] < -tiny).collect();
+                if up_hill.is_empty() || kicks >= 10 {
+                    return Ok(e);
+                }
+                kicks += 1;
+                for j in up_hill {
+                    theta[j] += 0.1;
+                }
+                (e, g, hess) = self.twist_energy(ei, &geo, theta);
+                (mu, stalled) = (0.0, false);
+                continue;
+            }
+            let scale: Vec<f64> = (0..n)
+                .map(|i| di[i].abs().max(lo[i].abs() + up[i].abs()).max(tiny))
+                .collect();
+            let next = loop {
+                let step = if mu == 0.0 {
+                    newton.clone()
+                } else {
+                    let d: Vec<f64> = (0..n).map(|i| di[i] + mu * scale[i]).collect();
+                    solve(lo, &d, up, &neg)
+                };
+                if step.iter().all(|s| s.is_finite()) {
+                    let trial: Vec<f64> = (0..n).map(|j| theta[j] + step[j]).collect();
+                    let next = self.twist_energy(ei, &geo, &trial);
+                    if next.0 < e {
+                        break Some((trial, next));
+                    }
+                }
+                mu = if mu == 0.0 { 1e-3 } else { 4.0 * mu };
+                if mu > 1e12 {
+                    break None;
+                }
+            };
+            match next {
+                Some((trial, next)) => {
+                    theta.copy_from_slice(&trial);
+                    (e, g, hess) = next;
+                    mu = if mu < 1e-6 { 0.0 } else { mu / 3.0 };
+                }
+                None => stalled = true,
+            }
+        }
+        Err((g.iter().map(|v| v * v).sum::<f64>() / n as f64).sqrt())
+    }
+
+    /// Reference frames for the state `x` alone: twist-free directors ([`Frames::bishop`]) with
+    /// the closure `Θ`, and angles spreading it evenly, `θ_j = jΘ/N` (the twist equilibrium of
+    /// a circle).
+    pub fn start_frames(&self, x: &[Vec3]) -> (Frames, Vec<f64>) {
+        let n = x.len();
+        let mut f = Frames::bishop(x);
+        f.closure = self.total_twist;
+        let theta = (0..n)
+            .map(|j| self.total_twist * j as f64 / n as f64)
+            .collect();
+        (f, theta)
+    }
+
+    /// The energy (J) at `x` with the angles at their equilibrium there ([`Rod::relax`] from
+    /// 0 on `frames`, or from [`Rod::start_frames`] without), those angles and the frames they
+    /// turn.
+    pub fn condensed(
+        &self,
+        ei: f64,
+        rest: &[f64],
+        frames: Option<&Frames>,
+        x: &[Vec3],
+    ) -> std::result::Result<(f64, Vec<f64>, Frames), f64> {
+        if let Some(f) = frames {
+            let mut theta = vec![0.0; x.len()];
+            let e = self.relax(ei, rest, f, x, &mut theta, RELAX_STEP_ITERATIONS)?;
+            return Ok((e, theta, f.clone()));
+        }
+        // from the shape alone the angles' energy has many minima once EI₂ ≫ EI₁ (a fold's tip
+        // bent the hard way may turn either way, and the turn spreads along the runs): relax
+        // the isotropic rod first and raise EI₂ to its value in eight geometric stages
+        let (fr, mut theta) = self.start_frames(x);
+        let stages = if self.ei_out == ei || ei <= 0.0 || self.ei_out <= 0.0 {
+            0
+        } else {
+            8
+        };
+        let mut e = 0.0;
+        for k in 0..=stages {
+            let w = if stages == 0 {
+                1.0
+            } else {
+                k as f64 / stages as f64
+            };
+            let stage = Rod {
+                ei_out: ei * (self.ei_out / ei).powf(w),
+                ..self.clone()
+            };
+            e = stage.relax(ei, rest, &fr, x, &mut theta, RELAX_START_ITERATIONS)?;
+        }
+        Ok((e, theta, fr))
+    }
+
+    /// The Gauss-Newton Hessian of the bending at `x` with the directors of `frames`
+    /// transported there (angles 0): `Σ_i J_iᵀ (EI₁ n₁n₁ᵀ + EI₂ n₂n₂ᵀ) J_i / ℓ̄_i`, `J_i` the
+    /// Jacobian of `t̂_i − t̂_{i−1}` ([`super::Mechanics::bending_hessian`]) and `n₁`, `n₂` the
+    /// two segments' mean material directors normal to their mean tangent: the stiffness of the
+    /// turn toward each director, without the twist's coupling (the Newton matrix only).
+    pub fn gauss_newton(
+        &self,
+        ei: f64,
+        rest: &[f64],
+        frames: &Frames,
+        x: &[Vec3],
+    ) -> Vec<(usize, usize, nalgebra::Matrix3<f64>)> {
+        let n = x.len();
+        let (t, u) = transported(frames, x);
+        let mut out = Vec::with_capacity(9 * n);
+        let id = nalgebra::Matrix3::<f64>::identity();
+        for i in 0..n {
+            let (a, b) = ((i + n - 1) % n, (i + 1) % n);
+            let (la, li) = ((x[i] - x[a]).norm(), (x[b] - x[i]).norm());
+            let pa = (id - t[a] * t[a].transpose()) / la;
+            let pi = (id - t[i] * t[i].transpose()) / li;
+            let tb = (t[a] + t[i]).normalize();
+            let m = u[a] + u[i];
+            let m = m - tb * tb.dot(&m);
+            let n1 = if m.norm() > 1e-9 {
+                m.normalize()
+            } else {
+                (u[i] - tb * tb.dot(&u[i])).normalize()
+            };
+            let n2 = tb.cross(&n1);
+            let lbar = 0.5 * (rest[a] + rest[i]);
+            let s = (n1 * n1.transpose() * ei + n2 * n2.transpose() * self.ei_out) / lbar;
+            let jac = [(a, pa), (i, -pi - pa), (b, pi)];
+            for (r, jr) in &jac {
+                for (c, jc) in &jac {
+                    out.push((*r, *c, jr.transpose() * s * jc));
+                }
+            }
+        }
+        out
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -378,7 +712,10 @@ mod tests {
         let n = 24;
         let x0 = curve(n);
         let rest = rest_of(&x0);
-        let frames = Frames::in_plane(&x0);
+        let frames = Frames {
+            closure: 2.0 * std::f64::consts::PI,
+            ..Frames::in_plane(&x0)
+        };
         let rod = Rod {
             ei_out: 3.0,
             gj: 0.7,
@@ -490,5 +827,35 @@ mod tests {
             ..rod
         };
         assert!(bent.energy(1.0, &rest, &frames, &x, &theta) > 1.0);
+    }
+
+    /// [`Rod::relax`]'s own derivatives in the angles agree with the dual numbers': at the
+    /// angles it returns, the torques of [`Rod::add_forces`] vanish, on a non-planar curve
+    /// with anisotropy, natural curvature and a closure, from a start far from equilibrium.
+    #[test]
+    fn relaxed_angles_carry_no_torque() {
+        let n = 36;
+        let x = curve(n);
+        let rest = rest_of(&x);
+        let rod = Rod {
+            ei_out: 20.0,
+            gj: 0.7,
+            natural: Rod::natural_curvature(&rest, 0.6),
+            total_twist: 2.0 * std::f64::consts::PI,
+        };
+        let ei = 1.0;
+        let (e, theta, fr) = rod.condensed(ei, &rest, None, &x).expect("relaxed");
+        let mut f = vec![Vec3::zeros(); n];
+        let mut tau = vec![0.0; n];
+        rod.add_forces(ei, &rest, &fr, &x, &theta, &mut f, &mut tau);
+        let tmax = tau.iter().fold(0.0f64, |m, t| m.max(t.abs()));
+        let fmax = f.iter().map(|p| p.norm()).fold(0.0, f64::max);
+        assert!(tmax < 1e-9 * fmax, "torque {tmax:e} against force {fmax:e}");
+        assert!((rod.energy(ei, &rest, &fr, &x, &theta) - e).abs() < 1e-12 * e);
+        // the frames advanced to the relaxed angles are the next reference: angles 0 there
+        let next = fr.advance(&x, &theta);
+        let (e2, th2, _) = rod.condensed(ei, &rest, Some(&next), &x).expect("again");
+        assert!((e2 - e).abs() < 1e-10 * e, "{e2} vs {e}");
+        assert!(th2.iter().all(|t| t.abs() < 1e-8), "{th2:?}");
     }
 }

@@ -285,8 +285,8 @@ pub struct CoilSpec {
     /// stiffness `bending_stiffness` in the coil's plane (toward the tape's normal, the easy
     /// way) and `bending_stiffness_out` out of it, torsion `torsional_stiffness`, and the
     /// natural curvature `natural_radius` as a vector in the material frame
-    /// ([`crate::mechanics::rod`]). So far for `hoop modes` only: `hoop run` refuses it.
-    /// Default false (the isotropic centre-line).
+    /// ([`crate::mechanics::rod`]); the twist quasi-static (at its equilibrium on the nodes at
+    /// every force evaluation). Default false (the isotropic centre-line).
     pub rod: bool,
     /// The rod's bending stiffness out of the coil's plane, `EI₂` (N m²). Default:
     /// `bending_stiffness` (isotropic). A winding of flat tapes wound the easy way is

@@ -233,27 +233,17 @@ fn magnetic(model: &ExpandModel, x: &[Vec3], i_eff: f64, flux: f64) -> Result<Ve
 }
 
 /// Add the bending and contact forces at `x` (N) to `f`; the rod's with its frames at `x`
-/// ([`rod_start`]).
+/// ([`Rod::start_frames`]).
 fn add_local(mech: &Mechanics, x: &[Vec3], f: &mut [Vec3]) {
     match &mech.rod {
         Some(rod) => {
-            let (frames, theta) = rod_start(rod, x);
+            let (frames, theta) = rod.start_frames(x);
             let mut tau = vec![0.0; x.len()];
             rod.add_forces(mech.ei, &mech.rest, &frames, x, &theta, f, &mut tau);
         }
         None => mech.add_bending_force(x, f),
     }
     mech.add_contact_force(x, f);
-}
-
-/// The rod's reference frames at `x` ([`Frames::in_plane`]) and angles spreading its total
-/// twist evenly, `θ_j = jΘ/N`: the twist equilibrium of a circle.
-fn rod_start(rod: &Rod, x: &[Vec3]) -> (Frames, Vec<f64>) {
-    let n = x.len();
-    let theta = (0..n)
-        .map(|j| rod.total_twist * j as f64 / n as f64)
-        .collect();
-    (Frames::in_plane(x), theta)
 }
 
 /// The rod's node forces (N) and segment torques (N m) at `x`, `theta` with the frames
@@ -423,7 +413,7 @@ pub fn modes_with(
     let lmin = mech.rest.iter().cloned().fold(f64::INFINITY, f64::min);
     let rod = match &mech.rod {
         Some(r) => {
-            let (frames, theta) = relax_twist(mech, r, x, lmin)?;
+            let (frames, theta) = relax_twist(mech, r, x)?;
             let (f, _) = rod_local(mech, r, &frames, &[], &[], x, &theta);
             for (a, b) in f0.iter_mut().zip(f) {
                 *a += b;
@@ -736,47 +726,28 @@ pub fn modes_with(
     })
 }
 
-/// The rod's frames at `x` and its angles relaxed to their equilibrium there: Newton on the
-/// torques `τ(θ) = 0` with the nodes held, from [`rod_start`] (exact for a circle), the twist
-/// stiffness by central differences at 1e-6 rad.
-fn relax_twist(mech: &Mechanics, rod: &Rod, x: &[Vec3], lmin: f64) -> Result<(Frames, Vec<f64>)> {
-    let n = x.len();
-    let (frames, mut theta) = rod_start(rod, x);
-    let torques = |th: &[f64]| rod_local(mech, rod, &frames, &[], &[], x, th).1;
-    // the torque scale of a bend of one radian over a segment
-    let scale = (mech.ei + rod.ei_out + rod.gj) / lmin;
-    let rms = |t: &[f64]| (t.iter().map(|v| v * v).sum::<f64>() / n as f64).sqrt();
-    let mut tau = torques(&theta);
-    for _ in 0..20 {
-        if rms(&tau) <= 1e-12 * scale {
-            return Ok((frames, theta));
-        }
-        let h = 1e-6;
-        let mut kt = Mat::<f64>::zeros(n, n);
-        let mut tp = theta.clone();
-        for col in 0..n {
-            tp[col] = theta[col] + h;
-            let a = torques(&tp);
-            tp[col] = theta[col] - h;
-            let b = torques(&tp);
-            tp[col] = theta[col];
-            for r in 0..n {
-                kt[(r, col)] = -(a[r] - b[r]) / (2.0 * h);
-            }
-        }
-        let p = pseudo_inverse(&kt)?;
-        for r in 0..n {
-            theta[r] += (0..n).map(|c| p[(r, c)] * tau[c]).sum::<f64>();
-        }
-        tau = torques(&theta);
-    }
-    Err(HoopError::param(
-        "x",
-        format!(
-            "the rod's twist found no equilibrium on this state: {:.3e} N m rms of torque remain",
-            rms(&tau)
-        ),
-    ))
+/// The rod's frames at `x` ([`Rod::start_frames`]) and its angles relaxed to their
+/// equilibrium there ([`Rod::relax`]).
+fn relax_twist(mech: &Mechanics, rod: &Rod, x: &[Vec3]) -> Result<(Frames, Vec<f64>)> {
+    let (frames, mut theta) = rod.start_frames(x);
+    rod.relax(
+        mech.ei,
+        &mech.rest,
+        &frames,
+        x,
+        &mut theta,
+        crate::mechanics::rod::RELAX_START_ITERATIONS,
+    )
+    .map_err(|rms| {
+        HoopError::param(
+            "x",
+            format!(
+                "the rod's twist found no equilibrium on this state: {rms:.3e} N m rms of \
+                     torque remain"
+            ),
+        )
+    })?;
+    Ok((frames, theta))
 }
 
 /// The rod's stiffness on the nodes with its angles condensed, `K_xx − K_xθ K_θθ⁺ K_θx` (N/m,

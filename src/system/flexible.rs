@@ -93,6 +93,10 @@ pub struct State {
     /// The controller's hold since its last sample (none without a controller).
     #[serde(default)]
     pub hold: Option<crate::system::drive::Hold>,
+    /// The rod's material directors `m1` per segment (unit, normal to the segment; the twist
+    /// at equilibrium on `x`), the next step's reference frames; empty without the rod.
+    #[serde(default)]
+    pub frame: Vec<[f64; 3]>,
 }
 
 impl State {
@@ -371,13 +375,6 @@ impl ExpandModel {
         x: &[Vec3],
         rigid0: &crate::system::rigid::RigidState,
     ) -> Result<State> {
-        if self.mech.rod.is_some() {
-            return Err(HoopError::param(
-                "coil.rod",
-                "the rod model (twist, anisotropic bending) is so far in `hoop modes` only: the \
-                 time integration is not written yet (issue 18); set `rod = false` to run",
-            ));
-        }
         let n = x.len();
         let l = self.inductance(x)?;
         // the controller's first sample, at rest at the start
@@ -410,7 +407,56 @@ impl ExpandModel {
             rigid: b0,
             mutual,
             hold,
+            frame: self.initial_frame(x)?,
         })
+    }
+
+    /// The rod's material directors at the start: in-plane, the total twist spread evenly and
+    /// the angles relaxed to their equilibrium on `x` ([`crate::mechanics::rod::Rod::condensed`]);
+    /// empty without the rod.
+    fn initial_frame(&self, x: &[Vec3]) -> Result<Vec<[f64; 3]>> {
+        let m = &self.mech;
+        let Some(rod) = &m.rod else {
+            return Ok(Vec::new());
+        };
+        let (_, theta, fr) = rod.condensed(m.ei, &m.rest, None, x).map_err(|rms| {
+            HoopError::param(
+                "coil.rod",
+                format!(
+                    "the rod's twist found no equilibrium on the start shape ({rms:.3e} N m rms \
+                     of torque left)"
+                ),
+            )
+        })?;
+        Ok(to_a(&fr.advance(x, &theta).u0))
+    }
+
+    /// The rod's frames at the start of a step from `st`: its tangents and material directors
+    /// (`None` without the rod). Errs when the state carries no directors for every segment (a
+    /// checkpoint of another model).
+    pub fn rod_frames(&self, st: &State) -> Result<Option<crate::mechanics::rod::Frames>> {
+        if self.mech.rod.is_none() {
+            return Ok(None);
+        }
+        let n = st.x.len();
+        if st.frame.len() != n {
+            return Err(HoopError::param(
+                "frame",
+                format!(
+                    "the state has {} rod directors for {n} segments (a checkpoint of the \
+                     string model?)",
+                    st.frame.len()
+                ),
+            ));
+        }
+        let x = to_v(&st.x);
+        Ok(Some(crate::mechanics::rod::Frames {
+            t0: (0..n)
+                .map(|j| (x[(j + 1) % n] - x[j]).normalize())
+                .collect(),
+            u0: to_v(&st.frame),
+            closure: 0.0,
+        }))
     }
 
     /// Bring the inductance and the mutual energy of a state up to date (at constant current
@@ -439,10 +485,12 @@ impl ExpandModel {
                 + rigid.kinetic_j;
         // the rigid coils' tethers and torsion springs count as elastic
         let elastic = self.mech.elastic_energy(&x) + rigid.tether_j + rigid.spring_j;
+        let frames = self.rod_frames(st).ok().flatten();
         let at = At {
             x: &x,
             v: &[],
             pairs: None,
+            rod: frames.as_ref(),
         };
         let bending = Bending(&self.mech).energy(&at);
         let magnetic = match self.mode {

@@ -91,3 +91,63 @@ mass = 0.5
 {extra}"#
     )
 }
+
+/// The angular frequency (rad/s) and the amplitude's decay rate (1/s) of the ring-down of the
+/// full nonlinear run started from the equilibrium displaced along `shape` (largest
+/// displacement `1e-4 R`): the zero crossings of the modal coordinate `Σ m u·(x − x*)` over
+/// about `periods` periods, and the least-squares slope of the log of its peak in each half
+/// period.
+pub fn ring_down(
+    p: &hoop::scenario::build::ExpandProblem,
+    x: &[hoop::Vec3],
+    shape: &[hoop::Vec3],
+    omega: f64,
+    periods: f64,
+) -> (f64, f64) {
+    let mut model = p.model.clone();
+    let period = 2.0 * std::f64::consts::PI / omega;
+    model.dt_max = period / 400.0;
+    model.tolerance = 1e-8;
+    let x0 = hoop::studies::modes::displaced(&model.mech, x, shape, 1e-4 * model.radius)
+        .expect("displaced");
+    let mut st = model.initial_state(&x0, &p.rigid0).expect("state");
+    let mut ws = hoop::integrate::flexible::Workspace::default();
+    let m = model.mech.mass.clone();
+    let q = |st: &hoop::system::flexible::State| -> f64 {
+        (0..x.len())
+            .map(|i| m[i] * shape[i].dot(&(hoop::Vec3::from(st.x[i]) - x[i])))
+            .sum()
+    };
+    let (mut t_prev, mut q_prev) = (st.t, q(&st));
+    let mut crossings = Vec::new();
+    let mut peaks: Vec<(f64, f64)> = Vec::new();
+    let mut peak = (0.0, 0.0);
+    while st.t < periods * period {
+        model.step(&mut st, &mut ws).expect("step");
+        let qn = q(&st);
+        if q_prev.signum() != qn.signum() && qn != 0.0 {
+            crossings.push(t_prev + (st.t - t_prev) * q_prev / (q_prev - qn));
+            if crossings.len() > 1 {
+                peaks.push(peak);
+            }
+            peak = (0.0, 0.0);
+        }
+        if qn.abs() > peak.1 {
+            peak = (st.t, qn.abs());
+        }
+        (t_prev, q_prev) = (st.t, qn);
+    }
+    assert!(crossings.len() >= 4, "{} zero crossings", crossings.len());
+    let half = (crossings[crossings.len() - 1] - crossings[0]) / (crossings.len() - 1) as f64;
+    let k = peaks.len() as f64;
+    let (st_, sl) = (
+        peaks.iter().map(|p| p.0).sum::<f64>() / k,
+        peaks.iter().map(|p| p.1.ln()).sum::<f64>() / k,
+    );
+    let slope = peaks
+        .iter()
+        .map(|p| (p.0 - st_) * (p.1.ln() - sl))
+        .sum::<f64>()
+        / peaks.iter().map(|p| (p.0 - st_).powi(2)).sum::<f64>();
+    (std::f64::consts::PI / half, -slope)
+}
