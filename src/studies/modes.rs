@@ -727,23 +727,14 @@ pub fn modes_with(
 }
 
 /// The rod's frames at `x` ([`Rod::start_frames`]) and its angles relaxed to their
-/// equilibrium there ([`Rod::relax`]).
+/// equilibrium there ([`Rod::condensed`]).
 fn relax_twist(mech: &Mechanics, rod: &Rod, x: &[Vec3]) -> Result<(Frames, Vec<f64>)> {
-    let (frames, mut theta) = rod.start_frames(x);
-    rod.relax(
-        mech.ei,
-        &mech.rest,
-        &frames,
-        x,
-        &mut theta,
-        crate::mechanics::rod::RELAX_START_ITERATIONS,
-    )
-    .map_err(|rms| {
+    let (_, theta, frames) = rod.condensed(mech.ei, &mech.rest, None, x).map_err(|rms| {
         HoopError::param(
             "x",
             format!(
-                "the rod's twist found no equilibrium on this state: {rms:.3e} N m rms of \
-                     torque remain"
+                "the rod's twist found no equilibrium on this state: {rms:.3e} N m rms of torque \
+                 remain"
             ),
         )
     })?;
