@@ -282,3 +282,63 @@ fn a_tape_wound_the_easy_way_opens_from_the_half_fold_with_its_books_balanced() 
         );
     }
 }
+
+#[test]
+fn the_twist_viscosity_damps_the_out_of_plane_ring_down_as_hoop_modes_predicts() {
+    // no other damping: the in-plane modes carry no twist and ring on; the out-of-plane n = 2
+    // decays at the rate `hoop modes` gives from `Σ (c_t/ℓ̄)(dm/dε)²` along the mode. The twist
+    // relaxes at GJ/c_t = 72/s, 40 times the mode's ω, so the quasi-static twist of the modes
+    // holds to O((ω c_t/GJ)²) = 6e-4
+    let ei = 4.5e-3;
+    let p = problem(128, |c| {
+        c.bending_stiffness = ei;
+        c.bending_stiffness_out = Some(3.0 * ei);
+        c.torsional_stiffness = Some(0.8 * ei);
+        c.natural_radius = Some(c.radius);
+        c.twist_viscosity = 5e-5;
+    });
+    let x = deployed_circle(&p.model.mech).expect("circle");
+    let rep = modes(&p.model, &x, 0.0, 8).expect("modes");
+    let inp = find(&rep, ModeKind::InPlane, 2);
+    assert!(
+        inp.decay_rate_1_s < 1e-12,
+        "in plane decays at {}",
+        inp.decay_rate_1_s
+    );
+    let m = find(&rep, ModeKind::OutOfPlane, 2);
+    let w = m.eigenvalue_rad2_s2.sqrt();
+    let (got_w, got_decay) = common::ring_down(&p, &x, &m.shape, w, 4.0);
+    eprintln!(
+        "out of plane n=2: ω {got_w:.6} (modes {w:.6}), decay {got_decay:.5e} /s (modes {:.5e})",
+        m.decay_rate_1_s
+    );
+    assert!((got_w / w - 1.0).abs() < 1e-3);
+    assert!(
+        (got_decay / m.decay_rate_1_s - 1.0).abs() < 0.05,
+        "decay {got_decay} against {}",
+        m.decay_rate_1_s
+    );
+}
+
+#[test]
+fn the_twist_viscosity_carries_the_tape_through_its_twist_snap() {
+    // EI₂ = 10 EI₁ on the half fold: quasi-static, the twist equilibrium the angles follow
+    // vanishes at t = 0.037 s and the step size collapses; a twist viscosity turns the jump
+    // into a dissipative flow, booked as a loss
+    let mut s = hoop::scenario::presets::default_scenario();
+    let c = &mut s.coil[0];
+    c.nodes = 256;
+    c.rod = true;
+    c.bending_stiffness_out = Some(10.0 * c.bending_stiffness);
+    c.natural_radius = Some(c.radius);
+    c.twist_viscosity = 1e-5;
+    s.solver.t_end = Some(0.06);
+    let (dir, _) = common::run_full(&s);
+    let sum: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.path().join("summary.json")).expect("summary"),
+    )
+    .expect("json");
+    let bal = sum["energy_balance_error_rel"].as_f64().expect("balance");
+    eprintln!("energy balance {bal:e}");
+    assert!(bal < 1e-3, "energy balance {bal}");
+}

@@ -707,7 +707,13 @@ impl ExpandModel {
         let n = st.x.len();
         let x0 = to_v(&st.x);
         let v0 = to_v(&st.v);
-        let rod = self.rod_frames(st).map_err(StepFail::Fatal)?;
+        let rod = match (
+            self.rod_frames(st).map_err(StepFail::Fatal)?,
+            &self.mech.rod,
+        ) {
+            (Some(f), Some(r)) => Some(r.with_drag(&self.mech.rest, f, &x0, h)),
+            _ => None,
+        };
         let FirstHalf {
             f0,
             fb0,
@@ -728,14 +734,19 @@ impl ExpandModel {
         ) = self.implicit_stage(st, ws, (&x0, &vp), h, rod.as_ref())?;
         self.exact_momentum(&x0, &vp, &mut vb, &mut x1, h);
         let v1: Vec<Vec3> = (0..n).map(|i| vb[i] * 2.0 - vp[i]).collect();
-        let work_internal = self.stage_books(&x0, &x1, &vb, (&fint, &fd), h, &mut dissipated)?;
+        let mut work_internal =
+            self.stage_books(&x0, &x1, &vb, (&fint, &fd), h, &mut dissipated)?;
         let (uc1, pairs1) = self.end_checks(st, &x1, &cands, &bodies.0, h)?;
         // the stored energies of the implicit forces at both ends, (bending, contact) (their
         // work at x̄ is exact only to O(h³): a stiff contact's share of the step's energy error)
         let uc0 = self
             .mech
             .contact_energy_of(&self.mech.contact_pairs(&x0, Some(&cands)));
-        let (ub0, ub1, frame1) = self.bending_ends(rod.as_ref(), &x0, &x1)?;
+        let (ub0, ub1, frame1, twist_loss) = self.bending_ends(rod.as_ref(), &x0, &x1)?;
+        // the twist viscosity's loss: the rod's force in `fint` is `−∂(U + P)/∂x`, whose work
+        // and the loss together are the energy `U` released
+        dissipated += twist_loss;
+        work_internal += twist_loss;
         let stored = ((ub0, uc0), (ub1, uc1));
         let second = self.second_half(
             st,
@@ -875,24 +886,37 @@ impl ExpandModel {
     /// refreshed (and the solve retried) when it does not; its first guess is the last step's
     /// internal acceleration. With the solution, the contact candidates of the step (segment
     /// pairs within reach while no node moves more than the step's margin).
-    /// The bending energies (J) at the step's ends `x0`, `x1`, and for the rod its material
-    /// frames at `x1` (the angles at their equilibrium there, the next step's reference).
+    /// The bending energies (J) at the step's ends `x0`, `x1`; for the rod its material frames
+    /// at `x1`, the next step's reference, and the twist viscosity's loss (J). Quasi-static, the
+    /// angles at their equilibrium at each end. With the viscosity, the angles `θ̄` of the
+    /// midpoint `x̄` (minimising `U + P` there, as the stage's force did) advance by the
+    /// midpoint rule to `θ₁ = 2θ̄`, and the loss is `4P(x̄, θ̄)`.
     #[allow(clippy::type_complexity)]
     fn bending_ends(
         &self,
         rod: Option<&Frames>,
         x0: &[Vec3],
         x1: &[Vec3],
-    ) -> std::result::Result<(f64, f64, Option<Frames>), StepFail> {
+    ) -> std::result::Result<(f64, f64, Option<Frames>, f64), StepFail> {
         let m = &self.mech;
+        let fail = |_| StepFail::Reject("the rod's twist found no equilibrium");
         match (&m.rod, rod) {
+            (Some(r), Some(fr)) if fr.drag > 0.0 => {
+                let n = x0.len();
+                let (e0, _) = r.energy_parts(m.ei, &m.rest, fr, x0, &vec![0.0; n]);
+                let xm: Vec<Vec3> = (0..n).map(|i| (x0[i] + x1[i]) * 0.5).collect();
+                let (_, thm, _) = r.condensed(m.ei, &m.rest, Some(fr), &xm).map_err(fail)?;
+                let (_, p) = r.energy_parts(m.ei, &m.rest, fr, &xm, &thm);
+                let th1: Vec<f64> = thm.iter().map(|t| 2.0 * t).collect();
+                let (e1, _) = r.energy_parts(m.ei, &m.rest, fr, x1, &th1);
+                Ok((e0, e1, Some(fr.advance(x1, &th1)), 4.0 * p))
+            }
             (Some(r), Some(fr)) => {
-                let fail = |_| StepFail::Reject("the rod's twist found no equilibrium");
                 let (e0, ..) = r.condensed(m.ei, &m.rest, Some(fr), x0).map_err(fail)?;
                 let (e1, th1, _) = r.condensed(m.ei, &m.rest, Some(fr), x1).map_err(fail)?;
-                Ok((e0, e1, Some(fr.advance(x1, &th1))))
+                Ok((e0, e1, Some(fr.advance(x1, &th1)), 0.0))
             }
-            _ => Ok((m.bending_energy(x0), m.bending_energy(x1), None)),
+            _ => Ok((m.bending_energy(x0), m.bending_energy(x1), None, 0.0)),
         }
     }
 

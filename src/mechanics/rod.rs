@@ -40,6 +40,9 @@ pub struct Rod {
     pub natural: Vec<f64>,
     /// Total twist `Θ` of the material frame over the loop (rad), `2π × twist_turns`.
     pub total_twist: f64,
+    /// Twist viscosity `c_t` (N m² s): the dissipation `R = Σ_i (c_t/2ℓ̄_i) ṁ_i²`, `½ c_t ∫ τ̇² ds`
+    /// in the twist density `τ`; 0: the twist is quasi-static (at its equilibrium on the nodes).
+    pub twist_viscosity: f64,
 }
 
 /// The reference state of the frames: each segment's unit tangent `t⁰_j` and director `u⁰_j`
@@ -54,6 +57,11 @@ pub struct Frames {
     /// ([`Frames::in_plane`] and angles `θ_j = jΘ/N`); 0 for material frames carried from
     /// step to step, whose reference twist holds it (each node's twist within ±π).
     pub closure: f64,
+    /// The twist at each node at the step's start (rad), the reference of the twist rate;
+    /// empty when quasi-static.
+    pub twist0: Vec<f64>,
+    /// `c_t / h` (N m²) of a step of length `h` with twist viscosity; 0 when quasi-static.
+    pub drag: f64,
 }
 
 impl Frames {
@@ -95,6 +103,8 @@ impl Frames {
             t0,
             u0,
             closure: 0.0,
+            twist0: Vec::new(),
+            drag: 0.0,
         }
     }
 
@@ -119,6 +129,8 @@ impl Frames {
             t0: start.t0,
             u0,
             closure: 0.0,
+            twist0: Vec::new(),
+            drag: 0.0,
         }
     }
 
@@ -136,6 +148,8 @@ impl Frames {
             t0: t,
             u0,
             closure: 0.0,
+            twist0: Vec::new(),
+            drag: 0.0,
         }
     }
 }
@@ -310,7 +324,7 @@ impl Rod {
         frames: &Frames,
         x: &[Vec3],
         theta: &[f64],
-    ) -> D {
+    ) -> (D, D) {
         let n = x.len();
         let (a, b) = ((i + n - 1) % n, (i + 1) % n);
         let (xa, xi, xb) = (V::var(&x[a], 0), V::var(&x[i], 3), V::var(&x[b], 6));
@@ -331,7 +345,8 @@ impl Rod {
             let o2 = D::c(0.0) - kb.dot(&m1);
             e = e + (o1 * o1 * s.ei1 + o2 * o2 * s.ei2) * (0.25 / lbar);
         }
-        if s.gj != 0.0 {
+        let mut p = D::c(0.0);
+        if s.gj != 0.0 || frames.drag > 0.0 {
             let w = transport(&ta, &ti, &ua);
             let mref = w.cross(&ui).dot(&ti).atan2(w.dot(&ui));
             let mut m = thi - tha + mref;
@@ -339,8 +354,13 @@ impl Rod {
                 m = m + D::c(frames.closure);
             }
             e = e + m * m * (0.5 * s.gj / lbar);
+            if frames.drag > 0.0 {
+                // the twist viscosity's proximal term (c_t/hℓ̄)(m − m⁰)², [`Rod::relax`]
+                let dm = m - D::c(frames.twist0[i]);
+                p = dm * dm * (frames.drag / lbar);
+            }
         }
-        e
+        (e, p)
     }
 
     /// The rod's elastic energy (J) at nodes `x` (m) and angles `theta` (rad), with in-plane
@@ -351,12 +371,14 @@ impl Rod {
         (0..n)
             .map(|i| {
                 let lbar = 0.5 * (rest[(i + n - 1) % n] + rest[i]);
-                self.node(&s, lbar, i, frames, x, theta).v
+                self.node(&s, lbar, i, frames, x, theta).0.v
             })
             .sum()
     }
 
-    /// Add the forces `−∂U/∂x` (N) to `f` and the torques `−∂U/∂θ` (N m) to `tau`.
+    /// Add the forces `−∂U/∂x` (N) to `f` and the torques `−∂U/∂θ` (N m) to `tau`; with the
+    /// frames' twist viscosity (`drag > 0`) those of `U + P`, `P` its proximal term
+    /// ([`Rod::relax`]): the viscous torque's share of the force.
     #[allow(clippy::too_many_arguments)]
     pub fn add_forces(
         &self,
@@ -373,7 +395,8 @@ impl Rod {
         for i in 0..n {
             let (a, b) = ((i + n - 1) % n, (i + 1) % n);
             let lbar = 0.5 * (rest[a] + rest[i]);
-            let g = self.node(&s, lbar, i, frames, x, theta).g;
+            let (e, p) = self.node(&s, lbar, i, frames, x, theta);
+            let g = if frames.drag > 0.0 { (e + p).g } else { e.g };
             for d in 0..3 {
                 f[a][d] -= g[d];
                 f[i][d] -= g[3 + d];
@@ -411,6 +434,9 @@ struct Twisted {
     mref: f64,
     lbar: f64,
     w1: f64,
+    /// The twist at the step's start (rad) and the proximal weight `c_t/hℓ̄` (N m).
+    m0: f64,
+    wd: f64,
 }
 
 /// The frames of `frames` transported to the tangents of `x` (time-parallel transport):
@@ -446,12 +472,15 @@ impl Rod {
                 let w = transport_f(&t[a], &t[i], &u[a]);
                 let mref = w.cross(&u[i]).dot(&t[i]).atan2(w.dot(&u[i]))
                     + if i == 0 { frames.closure } else { 0.0 };
+                let lbar = 0.5 * (rest[a] + rest[i]);
                 Twisted {
                     p: [kb.dot(&u[a]), kb.dot(&u[i])],
                     q: [kb.dot(&va), kb.dot(&vi)],
                     mref,
-                    lbar: 0.5 * (rest[a] + rest[i]),
+                    lbar,
                     w1: self.natural.get(i).copied().unwrap_or(0.0),
+                    m0: frames.twist0.get(i).copied().unwrap_or(0.0),
+                    wd: frames.drag / lbar,
                 }
             })
             .collect()
@@ -483,12 +512,14 @@ impl Rod {
                 g[j] += c * o2 * ((ei1 - ei2) * o1 - ei1 * s.w1);
                 di[j] += c * (ei1 * (o2 * o2 - o1 * (o1 - s.w1)) + ei2 * (o1 * o1 - o2 * o2));
             }
-            if gj != 0.0 {
+            // twist GJ m²/2ℓ̄ and the twist viscosity's proximal (c_t/hℓ̄)(m − m⁰)²
+            if gj != 0.0 || s.wd > 0.0 {
                 let m = theta[i] - theta[a] + s.mref;
-                e += gj * m * m * c;
-                let k = 2.0 * gj * c;
-                g[i] += k * m;
-                g[a] -= k * m;
+                e += gj * m * m * c + s.wd * (m - s.m0).powi(2);
+                let gm = 2.0 * gj * c * m + 2.0 * s.wd * (m - s.m0);
+                let k = 2.0 * gj * c + 2.0 * s.wd;
+                g[i] += gm;
+                g[a] -= gm;
                 di[i] += k;
                 di[a] += k;
                 // entry (a, i) = (i−1, i): upper of row a, lower of row i
@@ -586,6 +617,56 @@ impl Rod {
         Err((g.iter().map(|v| v * v).sum::<f64>() / n as f64).sqrt())
     }
 
+    /// The energy `U` (J) at `x` and angles `theta`, and the twist viscosity's proximal term
+    /// `P = Σ_i (c_t/hℓ̄_i)(m_i − m⁰_i)²` (J) of the frames (0 when quasi-static). At the midpoint
+    /// of a step, `4P` is the step's viscous loss `h Σ (c_t/ℓ̄) ṁ²`, `ṁ = 2(m̄ − m⁰)/h`.
+    pub fn energy_parts(
+        &self,
+        ei: f64,
+        rest: &[f64],
+        frames: &Frames,
+        x: &[Vec3],
+        theta: &[f64],
+    ) -> (f64, f64) {
+        let n = x.len();
+        let geo = self.twisted(rest, frames, x);
+        let p: f64 = geo
+            .iter()
+            .enumerate()
+            .map(|(i, s)| s.wd * (theta[i] - theta[(i + n - 1) % n] + s.mref - s.m0).powi(2))
+            .sum();
+        let (e, ..) = self.twist_energy(ei, &geo, theta);
+        (e - p, p)
+    }
+
+    /// The twist `m_i` (rad) at each node at `x`, angles `theta`, with the frames `frames`.
+    pub fn twists(&self, rest: &[f64], frames: &Frames, x: &[Vec3], theta: &[f64]) -> Vec<f64> {
+        let n = x.len();
+        self.twisted(rest, frames, x)
+            .iter()
+            .enumerate()
+            .map(|(i, s)| theta[i] - theta[(i + n - 1) % n] + s.mref)
+            .collect()
+    }
+
+    /// The step's frames with the twist viscosity: the twist at the start `x0` (angles 0) as
+    /// the rate's reference and `c_t/h` for a step of `h` (s); unchanged when quasi-static.
+    pub fn with_drag(&self, rest: &[f64], frames: Frames, x0: &[Vec3], h: f64) -> Frames {
+        if self.twist_viscosity <= 0.0 {
+            return frames;
+        }
+        let twist0 = self
+            .twisted(rest, &frames, x0)
+            .iter()
+            .map(|g| g.mref)
+            .collect();
+        Frames {
+            twist0,
+            drag: self.twist_viscosity / h,
+            ..frames
+        }
+    }
+
     /// Reference frames for the state `x` alone: twist-free directors ([`Frames::bishop`]) with
     /// the closure `Θ`, and angles spreading it evenly, `θ_j = jΘ/N` (the twist equilibrium of
     /// a circle).
@@ -601,7 +682,8 @@ impl Rod {
 
     /// The energy (J) at `x` with the angles at their equilibrium there ([`Rod::relax`] from
     /// 0 on `frames`, or from [`Rod::start_frames`] without), those angles and the frames they
-    /// turn.
+    /// turn; with the frames' twist viscosity the angles minimise `U + P` and the energy is
+    /// that sum ([`Rod::energy_parts`] splits it).
     pub fn condensed(
         &self,
         ei: f64,
@@ -721,6 +803,7 @@ mod tests {
             gj: 0.7,
             natural: Rod::natural_curvature(&rest, 0.6),
             total_twist: 2.0 * std::f64::consts::PI,
+            twist_viscosity: 0.0,
         };
         let x: Vec<Vec3> = x0
             .iter()
@@ -773,6 +856,7 @@ mod tests {
             gj: 0.0,
             natural: Vec::new(),
             total_twist: 0.0,
+            twist_viscosity: 0.0,
         };
         let theta: Vec<f64> = (0..n).map(|j| j as f64).collect();
         let u = rod.energy(ei, &rest, &frames, &x, &theta);
@@ -809,6 +893,7 @@ mod tests {
             gj: 1.0,
             natural: Rod::natural_curvature(&rest, rn),
             total_twist: 0.0,
+            twist_viscosity: 0.0,
         };
         let theta = vec![0.0; n];
         let u = rod.energy(1.0, &rest, &frames, &x, &theta);
@@ -842,6 +927,7 @@ mod tests {
             gj: 0.7,
             natural: Rod::natural_curvature(&rest, 0.6),
             total_twist: 2.0 * std::f64::consts::PI,
+            twist_viscosity: 0.0,
         };
         let ei = 1.0;
         let (e, theta, fr) = rod.condensed(ei, &rest, None, &x).expect("relaxed");

@@ -509,6 +509,25 @@ impl Simulation for ExpandRun<'_> {
                 m.rigid.tether_count()
             ));
         }
+        // the rod's material directors: one per segment, unit and normal to it
+        let want = if m.mech.rod.is_some() { n } else { 0 };
+        if st.frame.len() != want {
+            return Err(format!(
+                "the checkpoint holds {} rod directors, the scenario {want} (a checkpoint of \
+                 another model): start the run again without --resume",
+                st.frame.len()
+            ));
+        }
+        for (j, d) in st.frame.iter().enumerate() {
+            let d = crate::Vec3::from(*d);
+            let e = crate::Vec3::from(st.x[(j + 1) % n]) - crate::Vec3::from(st.x[j]);
+            if !((d.norm() - 1.0).abs() < 1e-6 && d.dot(&e).abs() < 1e-6 * e.norm()) {
+                return Err(format!(
+                    "the checkpoint's rod director {j} is not a unit vector normal to its \
+                     segment: start the run again without --resume"
+                ));
+            }
+        }
         Ok(())
     }
 

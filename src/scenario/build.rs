@@ -96,6 +96,13 @@ impl CoilSpec {
                 }
             }
         }
+        k.non_negative("twist_viscosity", self.twist_viscosity)?;
+        if self.twist_viscosity != 0.0 && !self.rod {
+            return Err(bad(
+                "twist_viscosity",
+                "is a key of the rod model: set `rod = true`".into(),
+            ));
+        }
         if self.twist_turns != 0 && !self.rod {
             return Err(bad(
                 "twist_turns",
@@ -571,6 +578,7 @@ pub fn build_expand(scen: &Scenario, path: &Path) -> Result<ExpandProblem> {
             .map(|rn| Rod::natural_curvature(&rest, rn))
             .unwrap_or_default(),
         total_twist: 2.0 * std::f64::consts::PI * f64::from(s.twist_turns),
+        twist_viscosity: s.twist_viscosity,
     });
     let rest_turn = match s.natural_radius.filter(|_| !s.rod) {
         Some(rn) => (0..n)

@@ -298,6 +298,10 @@ pub struct CoilSpec {
     /// The rod's material frame turns this many times about the centre-line over the loop
     /// (total twist `2π × twist_turns`). Default 0.
     pub twist_turns: i32,
+    /// The rod's twist viscosity `c_t` (N m² s): dissipation `½ c_t ∫ τ̇² ds` in the rate of
+    /// the twist density `τ`, zero for rigid motion. Default 0: the twist quasi-static (at its
+    /// equilibrium on the nodes at every instant).
+    pub twist_viscosity: f64,
     /// Bending viscosity `c_b` (N m² s): dissipation `½ c_b ∫ (∂κ/∂t)² ds`, acting on
     /// deformation only. Default 2e-4: it damps the grid-scale modes at once (rate
     /// `c_b k⁴/ρ` ≈ 2e5 /s at 128 nodes) and relaxes a bend over `c_b/EI` ≈ 0.04 s. The former
@@ -451,6 +455,7 @@ impl Default for CoilSpec {
             bending_stiffness_out: None,
             torsional_stiffness: None,
             twist_turns: 0,
+            twist_viscosity: 0.0,
             damping: 2e-4,
             shape_damping: 4.0,
             contact_damping: None,

@@ -63,8 +63,9 @@ pub struct Mode {
     /// Growth rate `√(−ω²)` (1/s) of an unstable mode; 0 for a stable one.
     pub growth_rate_1_s: f64,
     /// Modal damping `c = uᵀ D u + c_s` over two (1/s): the rate at which a lightly damped
-    /// mode's amplitude decays, from the bending viscosity's damping matrix `D` and the shape
-    /// damping `c_s` (couplings between modes through `D` neglected).
+    /// mode's amplitude decays, from the bending viscosity's damping matrix `D`, the rod's twist
+    /// viscosity (along the mode's condensed twist) and the shape damping `c_s` (couplings
+    /// between modes through `D` neglected).
     pub decay_rate_1_s: f64,
     /// `c / 2ω`; 0 for a mode without a frequency.
     pub damping_ratio: f64,
@@ -673,7 +674,13 @@ pub fn modes_with(
             .iter()
             .map(|(i, j, b)| shape[*i].dot(&(b * shape[*j])))
             .sum::<f64>()
-            + mech.shape_damping;
+            + mech.shape_damping
+            + match (&rod, &twist_map) {
+                (Some((r, frames, theta)), Some(cm)) if r.twist_viscosity > 0.0 => {
+                    twist_damping(mech, r, frames, (x, theta), (&shape, cm))
+                }
+                _ => 0.0,
+            };
         let omega = lam.max(0.0).sqrt();
         let twist_rad_per_m = twist_map.as_ref().map(|c| {
             let th2: f64 = (0..n)
@@ -739,6 +746,47 @@ fn relax_twist(mech: &Mechanics, rod: &Rod, x: &[Vec3]) -> Result<(Frames, Vec<f
         )
     })?;
     Ok((frames, theta))
+}
+
+/// The twist viscosity's share of a mode's `uᵀDu` (1/s): `Σ_i (c_t/ℓ̄_i) (dm_i/dε)²` along the
+/// mode, the nodes moving by `ε u` and the angles by `ε C u` (the condensed twist), the twist's
+/// rate by central differences at `ε` = 1e-6 of the largest displacement.
+fn twist_damping(
+    mech: &Mechanics,
+    rod: &Rod,
+    frames: &Frames,
+    (x, theta): (&[Vec3], &[f64]),
+    (shape, cm): (&[Vec3], &Mat<f64>),
+) -> f64 {
+    let n = x.len();
+    let umax = shape.iter().map(|u| u.norm()).fold(0.0, f64::max);
+    if umax <= 0.0 {
+        return 0.0;
+    }
+    let eps = 1e-6 / umax;
+    let th: Vec<f64> = (0..n)
+        .map(|r| {
+            (0..n)
+                .map(|i| {
+                    (0..3)
+                        .map(|d| cm[(r, 3 * i + d)] * shape[i][d])
+                        .sum::<f64>()
+                })
+                .sum()
+        })
+        .collect();
+    let at = |s: f64| {
+        let xs: Vec<Vec3> = (0..n).map(|i| x[i] + shape[i] * s).collect();
+        let ts: Vec<f64> = (0..n).map(|j| theta[j] + th[j] * s).collect();
+        rod.twists(&mech.rest, frames, &xs, &ts)
+    };
+    let (p, m) = (at(eps), at(-eps));
+    (0..n)
+        .map(|i| {
+            let rate = (p[i] - m[i]) / (2.0 * eps);
+            rod.twist_viscosity / mech.node_length(i) * rate * rate
+        })
+        .sum()
 }
 
 /// The rod's stiffness on the nodes with its angles condensed, `K_xx − K_xθ K_θθ⁺ K_θx` (N/m,

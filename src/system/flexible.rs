@@ -456,6 +456,8 @@ impl ExpandModel {
                 .collect(),
             u0: to_v(&st.frame),
             closure: 0.0,
+            twist0: Vec::new(),
+            drag: 0.0,
         }))
     }
 
