@@ -113,6 +113,9 @@ pub struct Output<R> {
     pub loops: Vec<Vec<Vec3>>,
     /// Node velocities over all loops in order (m/s).
     pub velocities: Vec<[f64; 3]>,
+    /// The rod's material director `m1` at each node of the flexible coil (the normalised mean
+    /// of its two segments', the tape's normal); empty without the rod.
+    pub directors: Vec<[f64; 3]>,
     /// What the summary takes from the last output.
     pub report: R,
     /// Set when the output shows the run has diverged (an energy blow-up).
@@ -190,12 +193,13 @@ pub trait Sink {
     fn row(&mut self, row: &[f64]) -> Result<()>;
     /// Rows of further table `k`.
     fn table(&mut self, k: usize, rows: &[Vec<f64>]) -> Result<()>;
-    /// A frame named `name` (the frames so far, this one included, in `frames`).
+    /// A frame named `name` (the frames so far, this one included, in `frames`): the loops
+    /// with the node velocities and the rod's directors ([`Output::directors`]).
     fn frame(
         &mut self,
         frames: &[(f64, String)],
         loops: &[Vec<Vec3>],
-        velocities: Vec<[f64; 3]>,
+        point_data: (Vec<[f64; 3]>, Vec<[f64; 3]>),
     ) -> Result<()>;
     /// The checkpoint after an output.
     fn checkpoint(&mut self, ck: &serde_json::Value) -> Result<()>;
@@ -294,7 +298,7 @@ impl Sink for Folder {
         &mut self,
         frames: &[(f64, String)],
         loops: &[Vec<Vec3>],
-        velocities: Vec<[f64; 3]>,
+        (velocities, directors): (Vec<[f64; 3]>, Vec<[f64; 3]>),
     ) -> Result<()> {
         let all: Vec<Vec3> = loops.iter().flatten().copied().collect();
         match self.npy.as_mut() {
@@ -303,11 +307,11 @@ impl Sink for Folder {
         }
         let name = frames.last().map(|f| f.1.clone()).unwrap_or_default();
         let refs: Vec<&[Vec3]> = loops.iter().map(|l| l.as_slice()).collect();
-        write_vtp_loops(
-            &self.dir.join(&name),
-            &refs,
-            &[("velocity_m_s", velocities)],
-        )?;
+        let mut data = vec![("velocity_m_s", velocities)];
+        if !directors.is_empty() {
+            data.push(("rod_m1", directors));
+        }
+        write_vtp_loops(&self.dir.join(&name), &refs, &data)?;
         write_pvd(&self.dir.join(&self.series), frames)
     }
 
@@ -364,7 +368,7 @@ impl Sink for Memory {
         &mut self,
         _frames: &[(f64, String)],
         loops: &[Vec<Vec3>],
-        _velocities: Vec<[f64; 3]>,
+        _point_data: (Vec<[f64; 3]>, Vec<[f64; 3]>),
     ) -> Result<()> {
         if self.keep_frames {
             self.frames
@@ -532,7 +536,7 @@ pub fn drive<S: Simulation>(
             }
             let name = format!("frame_{:05}.vtp", ck.frames.len());
             ck.frames.push((S::time(&ck.state), name));
-            sink.frame(&ck.frames, &out.loops, out.velocities)?;
+            sink.frame(&ck.frames, &out.loops, (out.velocities, out.directors))?;
             ck.next_output += sv.output_every;
             ck.wall_s = wall0 + started.elapsed().as_secs_f64();
             ck.files = sink.lengths();

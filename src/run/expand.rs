@@ -653,6 +653,7 @@ impl Simulation for ExpandRun<'_> {
             tables,
             loops: vec![st.x.iter().map(|r| Vec3::from(*r)).collect()],
             velocities: st.v.clone(),
+            directors: node_directors(&st.frame),
             report: d,
             diverged,
         })
@@ -962,4 +963,17 @@ pub fn simulate(
     };
     let ck = super::driver::start(&sim)?;
     Ok(super::driver::drive(&sim, ck, false, memory, d)?.summary)
+}
+
+/// The rod's directors at the nodes: the normalised mean of each node's two segments' `m1`
+/// (segment `j` joins nodes `j` and `j+1`); empty without the rod.
+fn node_directors(frame: &[[f64; 3]]) -> Vec<[f64; 3]> {
+    let n = frame.len();
+    (0..n)
+        .map(|i| {
+            let m = Vec3::from(frame[(i + n - 1) % n]) + Vec3::from(frame[i]);
+            let m = if m.norm() > 0.0 { m.normalize() } else { m };
+            [m.x, m.y, m.z]
+        })
+        .collect()
 }

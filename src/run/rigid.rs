@@ -505,6 +505,7 @@ impl Simulation for RigidRun<'_> {
             tables: Vec::new(),
             loops,
             velocities,
+            directors: Vec::new(),
             report: row,
             diverged,
         })
