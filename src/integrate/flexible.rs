@@ -880,12 +880,6 @@ impl ExpandModel {
         })
     }
 
-    /// Stage 2: the implicit midpoint of the internal mechanics, chord Newton in
-    /// `(v̄, λ = h σ/2)` ([`Self::midpoint_solve`]). The factorised Newton matrix is kept while
-    /// the step size stays within 50% (for 50 steps at most) and Newton converges quickly, and
-    /// refreshed (and the solve retried) when it does not; its first guess is the last step's
-    /// internal acceleration. With the solution, the contact candidates of the step (segment
-    /// pairs within reach while no node moves more than the step's margin).
     /// The bending energies (J) at the step's ends `x0`, `x1`; for the rod its material frames
     /// at `x1`, the next step's reference, and the twist viscosity's loss (J). Quasi-static, the
     /// angles at their equilibrium at each end. With the viscosity, the angles `θ̄` of the
@@ -920,6 +914,12 @@ impl ExpandModel {
         }
     }
 
+    /// Stage 2: the implicit midpoint of the internal mechanics, chord Newton in
+    /// `(v̄, λ = h σ/2)` ([`Self::midpoint_solve`]). The factorised Newton matrix is kept while
+    /// the step size stays within 50% (for 50 steps at most) and Newton converges quickly, and
+    /// refreshed (and the solve retried) when it does not; its first guess is the last step's
+    /// internal acceleration. With the solution, the contact candidates of the step (segment
+    /// pairs within reach while no node moves more than the step's margin).
     fn implicit_stage(
         &self,
         st: &State,

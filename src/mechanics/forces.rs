@@ -62,8 +62,9 @@ pub trait ForceTerm {
 
 /// Bending ([`Mechanics::add_bending_force`]): `U_b = Σ (EI/ℓ̄_i)(1 − t̂_{i−1}·t̂_i)`, its
 /// Gauss-Newton Hessian the stiffness; or the rod's bending and twist with its angles at their
-/// equilibrium on `x` (twist quasi-static, [`super::rod::Rod::condensed`]), whose force is the
-/// gradient at those angles (their torques vanish) and whose stiffness is
+/// equilibrium on `x` ([`super::rod::Rod::condensed`]: quasi-static, or minimising `U + P` with
+/// the twist viscosity's proximal term `P` of the step's frames), whose force is the gradient
+/// of that at those angles (their torques vanish) and whose stiffness is
 /// [`super::rod::Rod::gauss_newton`].
 pub struct Bending<'a>(pub &'a Mechanics);
 

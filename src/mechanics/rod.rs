@@ -25,6 +25,11 @@
 //!
 //! The gradient is exact: each node's energy is evaluated in forward-mode dual numbers over its
 //! 11 unknowns (three nodes, two angles).
+//!
+//! The angles carry no inertia: at every force evaluation they are relaxed to their equilibrium
+//! on the nodes ([`Rod::relax`], quasi-static twist as in Bergou et al. 2010), or with a twist
+//! viscosity `c_t` they minimise `U + Σ_i (c_t/hℓ̄_i)(m_i − m⁰_i)²` over a step of `h` (the
+//! implicit midpoint rule for `½ Σ (c_t/ℓ̄_i) ṁ_i²`).
 
 use crate::Vec3;
 
@@ -54,7 +59,7 @@ pub struct Frames {
     /// Reference directors (`m1` at `θ = 0`).
     pub u0: Vec<Vec3>,
     /// Twist added at node 0 (rad): `Θ` for frames without the twist in them
-    /// ([`Frames::in_plane`] and angles `θ_j = jΘ/N`); 0 for material frames carried from
+    /// ([`Rod::start_frames`]: angles `θ_j = jΘ/N`); 0 for material frames carried from
     /// step to step, whose reference twist holds it (each node's twist within ±π).
     pub closure: f64,
     /// The twist at each node at the step's start (rad), the reference of the twist rate;

@@ -93,8 +93,9 @@ pub struct State {
     /// The controller's hold since its last sample (none without a controller).
     #[serde(default)]
     pub hold: Option<crate::system::drive::Hold>,
-    /// The rod's material directors `m1` per segment (unit, normal to the segment; the twist
-    /// at equilibrium on `x`), the next step's reference frames; empty without the rod.
+    /// The rod's material directors `m1` per segment (unit, normal to the segment; quasi-static,
+    /// the twist at its equilibrium on `x`), the next step's reference frames; empty without the
+    /// rod.
     #[serde(default)]
     pub frame: Vec<[f64; 3]>,
 }
@@ -411,9 +412,9 @@ impl ExpandModel {
         })
     }
 
-    /// The rod's material directors at the start: in-plane, the total twist spread evenly and
-    /// the angles relaxed to their equilibrium on `x` ([`crate::mechanics::rod::Rod::condensed`]);
-    /// empty without the rod.
+    /// The rod's material directors at the start: twist-free frames along `x`, the total twist
+    /// spread evenly and the angles relaxed to their equilibrium there
+    /// ([`crate::mechanics::rod::Rod::condensed`]); empty without the rod.
     fn initial_frame(&self, x: &[Vec3]) -> Result<Vec<[f64; 3]>> {
         let m = &self.mech;
         let Some(rod) = &m.rod else {
