@@ -342,3 +342,33 @@ fn the_twist_viscosity_carries_the_tape_through_its_twist_snap() {
     eprintln!("energy balance {bal:e}");
     assert!(bal < 1e-3, "energy balance {bal}");
 }
+
+#[test]
+fn the_rod_coil_s_modes_at_its_current_agree_with_a_ring_down() {
+    // the deployed default coil as a tape wound the easy way (EI₂ = 10 EI₁, wound on its
+    // circle), undamped, at its current (9000 A effective): the magnetic stiffness, the rod's
+    // and the tensions' together, against the nonlinear run's ring-down (the issue asks 2%)
+    let mut s = hoop::scenario::presets::default_scenario();
+    let c = &mut s.coil[0];
+    c.damping = 0.0;
+    c.shape_damping = 0.0;
+    c.rod = true;
+    c.bending_stiffness_out = Some(10.0 * c.bending_stiffness);
+    c.natural_radius = Some(c.radius);
+    let p = hoop::scenario::build::build_expand(&s, Path::new("<test>")).expect("build");
+    let x = deployed_circle(&p.model.mech).expect("circle");
+    let i = hoop::studies::modes::final_current(&p.model);
+    let rep = modes(&p.model, &x, i, 8).expect("modes");
+    for kind in [ModeKind::InPlane, ModeKind::OutOfPlane] {
+        let m = find(&rep, kind, 2);
+        let w = m.eigenvalue_rad2_s2.sqrt();
+        let (got, _) = common::ring_down(&p, &x, &m.shape, w, 3.0);
+        let err = got / w - 1.0;
+        eprintln!("{i} A {kind:?} n=2: modes {w:.6} rad/s, ring-down {got:.6} ({err:.2e})");
+        // the midpoint rule's period error (ωh)²/24 = 1e-5 at 400 steps a period
+        assert!(
+            err.abs() < 2e-3,
+            "{kind:?}: modes {w}, ring-down {got} ({err:e})"
+        );
+    }
+}
