@@ -372,3 +372,66 @@ fn the_rod_coil_s_modes_at_its_current_agree_with_a_ring_down() {
         );
     }
 }
+
+#[test]
+fn a_ring_bent_the_hard_way_deflects_by_the_stiffness_ratio_less() {
+    // two opposite radial point loads P pulling a ring apart along a diameter: its diameter
+    // grows by (π/4 − 2/π) P R³/EI (thin-ring beam theory, Roark Table 9.2 case 1). The static
+    // response is the complete modal sum `u = Σ_k (φ_k·f / ω_k²) φ_k` of `hoop modes`
+    // (mass-normalised shapes on the constrained, rigid-free motions; the load is
+    // self-equilibrated). The tape wound the easy way (in-plane EI₁ = 4.5e-3 N m²) against the
+    // same tape with its width in the coil's plane (in-plane stiffness EI₂ = 1600 EI₁)
+    let ei_easy = 4.5e-3;
+    let ei_hard = 1600.0 * ei_easy;
+    let growth = |in_plane: f64, out_of_plane: f64| -> (f64, f64) {
+        let p = problem(128, |c| {
+            c.bending_stiffness = in_plane;
+            c.bending_stiffness_out = Some(out_of_plane);
+            c.natural_radius = Some(c.radius);
+        });
+        let x = deployed_circle(&p.model.mech).expect("circle");
+        let n = x.len();
+        let all = modes(&p.model, &x, 0.0, 3 * n).expect("modes");
+        let c: hoop::Vec3 = x.iter().sum::<hoop::Vec3>() / n as f64;
+        let (a, b) = (0, n / 2);
+        let load = 1e-3; // N
+        let mut f = vec![hoop::Vec3::zeros(); n];
+        f[a] = (x[a] - c).normalize() * load;
+        f[b] = (x[b] - c).normalize() * load;
+        let mut u = vec![hoop::Vec3::zeros(); n];
+        for m in &all.modes {
+            let q: f64 = (0..n).map(|i| m.shape[i].dot(&f[i])).sum::<f64>() / m.eigenvalue_rad2_s2;
+            for (ui, si) in u.iter_mut().zip(&m.shape) {
+                *ui += si * q;
+            }
+        }
+        let grow = (u[b] - u[a]).dot(&(x[b] - x[a]).normalize());
+        let r = all.radius_m;
+        (
+            grow,
+            (std::f64::consts::FRAC_PI_4 - 2.0 / std::f64::consts::PI) * load * r.powi(3),
+        )
+    };
+    let (easy, per_ei) = growth(ei_easy, ei_hard);
+    let (hard, _) = growth(ei_hard, ei_easy);
+    let (want_easy, want_hard) = (per_ei / ei_easy, per_ei / ei_hard);
+    eprintln!(
+        "diameter growth: easy way {easy:.6e} m (beam theory {want_easy:.6e}), hard way \
+         {hard:.6e} m ({want_hard:.6e}); ratio {:.2}",
+        easy / hard
+    );
+    // a point load on a 128-gon: O((2π/N)²) = 2.4e-3
+    assert!(
+        (easy / want_easy - 1.0).abs() < 0.01,
+        "easy way {easy} vs {want_easy}"
+    );
+    assert!(
+        (hard / want_hard - 1.0).abs() < 0.01,
+        "hard way {hard} vs {want_hard}"
+    );
+    assert!(
+        (easy / hard / 1600.0 - 1.0).abs() < 1e-3,
+        "ratio {}",
+        easy / hard
+    );
+}
