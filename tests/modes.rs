@@ -13,42 +13,15 @@
 //! - out of plane, wound on the circle (`U = ½EI∫(|κ| − 1/R)²`): `|κ|` changes only at second
 //!   order, so `ω_n = 0` (the string has no stiffness out of plane; the rod of item 1 brings it).
 use common::ring_down;
-use hoop::scenario::{CoilSpec, Scenario, Shape};
-use hoop::studies::modes::{deployed_circle, final_current, modes, ModeKind, ModesReport};
+use hoop::scenario::Scenario;
+use hoop::studies::modes::{deployed_circle, final_current, modes, ModeKind};
 use std::path::Path;
 
-fn problem(nodes: usize, edit: impl FnOnce(&mut CoilSpec)) -> hoop::scenario::build::ExpandProblem {
-    let mut spec = CoilSpec {
-        shape: Some(Shape::Circle),
-        nodes,
-        damping: 0.0,
-        shape_damping: 0.0,
-        ..CoilSpec::default()
-    };
-    edit(&mut spec);
-    let mut s = Scenario {
-        coil: vec![spec],
-        ..Scenario::default()
-    };
-    s.solver.t_end = Some(1.0);
-    hoop::scenario::build::build_expand(&s, Path::new("<test>")).expect("build")
-}
+use common::{find, ring_problem as problem};
 
 /// `λ = EI/ρR⁴` (1/s²) of the coil, `R = P/2π`.
 fn lambda(p: &hoop::scenario::build::ExpandProblem) -> f64 {
-    let m = &p.model.mech;
-    let perimeter: f64 = m.rest.iter().sum();
-    let rho = m.mass.iter().sum::<f64>() / perimeter;
-    let r = perimeter / (2.0 * std::f64::consts::PI);
-    m.ei / (rho * r.powi(4))
-}
-
-/// The first mode of `kind` and wavenumber `n`.
-fn find(rep: &ModesReport, kind: ModeKind, n: usize) -> &hoop::studies::modes::Mode {
-    rep.modes
-        .iter()
-        .find(|m| m.kind == kind && m.wavenumber == n)
-        .unwrap_or_else(|| panic!("no {kind:?} mode n = {n} among {}", rep.modes.len()))
+    p.model.mech.ei * common::per_ei(p)
 }
 
 #[test]

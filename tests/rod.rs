@@ -10,50 +10,26 @@
 //!
 //! Michell (1889; Goriely 2006): a naturally straight isotropic ring twisted by a total angle
 //! `Θ` is stable while `Θ < 2π√3 EI/GJ`; past it the lowest `ω²` changes sign.
-use hoop::scenario::{CoilSpec, Scenario, Shape};
+use hoop::scenario::{CoilSpec, Scenario};
 use hoop::studies::modes::{deployed_circle, modes, ModeKind, ModesReport};
 use std::path::Path;
 
 mod common;
 
-fn problem(nodes: usize, edit: impl FnOnce(&mut CoilSpec)) -> hoop::scenario::build::ExpandProblem {
-    let mut spec = CoilSpec {
-        shape: Some(Shape::Circle),
-        nodes,
-        damping: 0.0,
-        shape_damping: 0.0,
-        current: 0.0,
-        rod: true,
-        ..CoilSpec::default()
-    };
-    edit(&mut spec);
-    let mut s = Scenario {
-        coil: vec![spec],
-        ..Scenario::default()
-    };
-    s.solver.t_end = Some(1.0);
-    hoop::scenario::build::build_expand(&s, Path::new("<test>")).expect("build")
-}
+use common::{find, per_ei};
 
-/// `(ρR⁴)⁻¹` (1/(N m² s²)) of the coil, `R = P/2π`.
-fn per_ei(p: &hoop::scenario::build::ExpandProblem) -> f64 {
-    let m = &p.model.mech;
-    let perimeter: f64 = m.rest.iter().sum();
-    let rho = m.mass.iter().sum::<f64>() / perimeter;
-    let r = perimeter / (2.0 * std::f64::consts::PI);
-    1.0 / (rho * r.powi(4))
+/// [`common::ring_problem`] with the rod and the current off.
+fn problem(nodes: usize, edit: impl FnOnce(&mut CoilSpec)) -> hoop::scenario::build::ExpandProblem {
+    common::ring_problem(nodes, |c| {
+        c.current = 0.0;
+        c.rod = true;
+        edit(c)
+    })
 }
 
 fn report(p: &hoop::scenario::build::ExpandProblem, count: usize) -> ModesReport {
     let x = deployed_circle(&p.model.mech).expect("circle");
     modes(&p.model, &x, 0.0, count).expect("modes")
-}
-
-fn find(rep: &ModesReport, kind: ModeKind, n: usize) -> &hoop::studies::modes::Mode {
-    rep.modes
-        .iter()
-        .find(|m| m.kind == kind && m.wavenumber == n)
-        .unwrap_or_else(|| panic!("no {kind:?} mode n = {n} among {}", rep.modes.len()))
 }
 
 #[test]

@@ -438,6 +438,20 @@ pub fn turning_angle(a: &Vec3, b: &Vec3) -> f64 {
     a.cross(b).norm().atan2(a.dot(b))
 }
 
+/// The unit normal of a closed loop of nodes `x` (m), the direction of its vector area
+/// `Σ (x_i − c) × (x_{i+1} − c)` about the point `c`; `ẑ` for a loop that encloses no area.
+pub fn area_normal(x: &[Vec3], c: Vec3) -> Vec3 {
+    let n = x.len();
+    let area: Vec3 = (0..n)
+        .map(|i| (x[i] - c).cross(&(x[(i + 1) % n] - c)))
+        .sum();
+    if area.norm() > 0.0 {
+        area.normalize()
+    } else {
+        Vec3::z()
+    }
+}
+
 /// Radius of the best-fit circle of points in the plane normal to `n` (algebraic fit), m.
 pub fn best_fit_radius(x: &[Vec3], n: Vec3) -> f64 {
     let c: Vec3 = x.iter().sum::<Vec3>() / x.len() as f64;

@@ -74,43 +74,10 @@ impl Frames {
     /// in-plane normal toward the inside of a planar loop (its easy-way winding). A segment
     /// along `n̂` takes any director normal to it.
     pub fn in_plane(x: &[Vec3]) -> Self {
-        let n = x.len();
-        let c: Vec3 = x.iter().sum::<Vec3>() / n as f64;
-        let mut area = Vec3::zeros();
-        for i in 0..n {
-            area += (x[i] - c).cross(&(x[(i + 1) % n] - c));
-        }
-        let nrm = if area.norm() > 0.0 {
-            area.normalize()
-        } else {
-            Vec3::z()
-        };
-        let t0: Vec<Vec3> = (0..n)
-            .map(|j| (x[(j + 1) % n] - x[j]).normalize())
-            .collect();
-        let u0 = t0
-            .iter()
-            .map(|t| {
-                let u = nrm.cross(t);
-                if u.norm() > 1e-6 {
-                    u.normalize()
-                } else {
-                    let e = if t.x.abs() < 0.9 {
-                        Vec3::x()
-                    } else {
-                        Vec3::y()
-                    };
-                    (e - t * t.dot(&e)).normalize()
-                }
-            })
-            .collect();
-        Self {
-            t0,
-            u0,
-            closure: 0.0,
-            twist0: Vec::new(),
-            drag: 0.0,
-        }
+        let nrm = loop_normal(x);
+        let t0 = tangents(x);
+        let u0 = t0.iter().map(|t| in_plane_director(&nrm, t)).collect();
+        Self::reference(t0, u0)
     }
 
     /// Twist-free (Bishop) frames along the loop `x`: `u⁰_0` the in-plane normal of
@@ -120,18 +87,28 @@ impl Frames {
     /// inflections; a half fold's two layers, traversed in opposite senses, keep the same side
     /// of the tape toward the centre (the in-plane normal turns over on the second).
     pub fn bishop(x: &[Vec3]) -> Self {
-        let n = x.len();
-        let start = Self::in_plane(x);
-        let mut u0 = Vec::with_capacity(n);
-        u0.push(start.u0[0]);
-        for j in 1..n {
-            let u = transport_f(&start.t0[j - 1], &start.t0[j], &u0[j - 1]);
+        let t0 = tangents(x);
+        let mut u0 = Vec::with_capacity(x.len());
+        u0.push(in_plane_director(&loop_normal(x), &t0[0]));
+        for j in 1..x.len() {
+            let u = transport_f(&t0[j - 1], &t0[j], &u0[j - 1]);
             // re-orthogonalised against round-off
-            let t = start.t0[j];
+            let t = t0[j];
             u0.push((u - t * t.dot(&u)).normalize());
         }
+        Self::reference(t0, u0)
+    }
+
+    /// The material directors `u0` (one per segment, carried from the last step) as the
+    /// reference frames of the loop `x`.
+    pub fn carried(x: &[Vec3], u0: Vec<Vec3>) -> Self {
+        Self::reference(tangents(x), u0)
+    }
+
+    /// Frames of tangents `t0` and directors `u0` without closure or twist viscosity.
+    fn reference(t0: Vec<Vec3>, u0: Vec<Vec3>) -> Self {
         Self {
-            t0: start.t0,
+            t0,
             u0,
             closure: 0.0,
             twist0: Vec::new(),
@@ -149,13 +126,37 @@ impl Frames {
                 (u[j] * theta[j].cos() + v * theta[j].sin()).normalize()
             })
             .collect();
-        Self {
-            t0: t,
-            u0,
-            closure: 0.0,
-            twist0: Vec::new(),
-            drag: 0.0,
-        }
+        Self::reference(t, u0)
+    }
+}
+
+/// The unit tangents of the segments of the loop `x`.
+fn tangents(x: &[Vec3]) -> Vec<Vec3> {
+    let n = x.len();
+    (0..n)
+        .map(|j| (x[(j + 1) % n] - x[j]).normalize())
+        .collect()
+}
+
+/// The area normal of the loop `x` about its mean node ([`crate::geometry::area_normal`]).
+fn loop_normal(x: &[Vec3]) -> Vec3 {
+    let c: Vec3 = x.iter().sum::<Vec3>() / x.len() as f64;
+    crate::geometry::area_normal(x, c)
+}
+
+/// The in-plane director `n̂ × t` of a segment along `t` in a loop of normal `n̂`; any unit
+/// normal to `t` when it lies along `n̂`.
+fn in_plane_director(nrm: &Vec3, t: &Vec3) -> Vec3 {
+    let u = nrm.cross(t);
+    if u.norm() > 1e-6 {
+        u.normalize()
+    } else {
+        let e = if t.x.abs() < 0.9 {
+            Vec3::x()
+        } else {
+            Vec3::y()
+        };
+        (e - t * t.dot(&e)).normalize()
     }
 }
 
@@ -448,9 +449,7 @@ struct Twisted {
 /// `(t_j, u_j)` per segment.
 fn transported(frames: &Frames, x: &[Vec3]) -> (Vec<Vec3>, Vec<Vec3>) {
     let n = x.len();
-    let t: Vec<Vec3> = (0..n)
-        .map(|j| (x[(j + 1) % n] - x[j]).normalize())
-        .collect();
+    let t = tangents(x);
     let u = (0..n)
         .map(|j| transport_f(&frames.t0[j], &t[j], &frames.u0[j]))
         .collect();

@@ -629,15 +629,7 @@ pub fn modes_with(
     let (s, u) = (evd.S().column_vector(), evd.U());
 
     // the coil's plane and node angles, for the labels
-    let mut area = Vec3::zeros();
-    for i in 0..n {
-        area += (x[i] - xc).cross(&(x[(i + 1) % n] - xc));
-    }
-    let normal = if area.norm() > 0.0 {
-        area.normalize()
-    } else {
-        Vec3::z()
-    };
+    let normal = crate::geometry::area_normal(x, xc);
     let e1 = {
         let r0 = x[0] - xc;
         let t = r0 - normal * normal.dot(&r0);
@@ -670,27 +662,34 @@ pub fn modes_with(
             .map(|i| Vec3::new(y[3 * i], y[3 * i + 1], y[3 * i + 2]) * inv_sqrt[i])
             .collect();
         let (kind, oop, wn, share) = label(&shape, m, &phi, normal, e1, e2);
+        // the rod's condensed twist in the mode, `θ = C u` (rad per unit modal amplitude)
+        let twist: Option<Vec<f64>> = twist_map.as_ref().map(|cm| {
+            (0..n)
+                .map(|r| {
+                    (0..n)
+                        .map(|i| {
+                            (0..3)
+                                .map(|d| cm[(r, 3 * i + d)] * shape[i][d])
+                                .sum::<f64>()
+                        })
+                        .sum()
+                })
+                .collect()
+        });
         let c = visc
             .iter()
             .map(|(i, j, b)| shape[*i].dot(&(b * shape[*j])))
             .sum::<f64>()
             + mech.shape_damping
-            + match (&rod, &twist_map) {
-                (Some((r, frames, theta)), Some(cm)) if r.twist_viscosity > 0.0 => {
-                    twist_damping(mech, r, frames, (x, theta), (&shape, cm))
+            + match (&rod, &twist) {
+                (Some((r, frames, theta)), Some(th)) if r.twist_viscosity > 0.0 => {
+                    twist_damping(mech, r, frames, (x, theta), (&shape, th))
                 }
                 _ => 0.0,
             };
         let omega = lam.max(0.0).sqrt();
-        let twist_rad_per_m = twist_map.as_ref().map(|c| {
-            let th2: f64 = (0..n)
-                .map(|r| {
-                    let t: f64 = (0..n)
-                        .map(|i| (0..3).map(|d| c[(r, 3 * i + d)] * shape[i][d]).sum::<f64>())
-                        .sum();
-                    t * t
-                })
-                .sum();
+        let twist_rad_per_m = twist.as_ref().map(|th| {
+            let th2: f64 = th.iter().map(|t| t * t).sum();
             let u2: f64 = shape.iter().map(|v| v.norm_squared()).sum();
             (th2 / u2.max(f64::MIN_POSITIVE)).sqrt()
         });
@@ -749,14 +748,14 @@ fn relax_twist(mech: &Mechanics, rod: &Rod, x: &[Vec3]) -> Result<(Frames, Vec<f
 }
 
 /// The twist viscosity's share of a mode's `uᵀDu` (1/s): `Σ_i (c_t/ℓ̄_i) (dm_i/dε)²` along the
-/// mode, the nodes moving by `ε u` and the angles by `ε C u` (the condensed twist), the twist's
-/// rate by central differences at `ε` = 1e-6 of the largest displacement.
+/// mode, the nodes moving by `ε u` and the angles by `ε θ` (its condensed twist `θ = C u`), the
+/// twist's rate by central differences at `ε` = 1e-6 of the largest displacement.
 fn twist_damping(
     mech: &Mechanics,
     rod: &Rod,
     frames: &Frames,
     (x, theta): (&[Vec3], &[f64]),
-    (shape, cm): (&[Vec3], &Mat<f64>),
+    (shape, th): (&[Vec3], &[f64]),
 ) -> f64 {
     let n = x.len();
     let umax = shape.iter().map(|u| u.norm()).fold(0.0, f64::max);
@@ -764,17 +763,6 @@ fn twist_damping(
         return 0.0;
     }
     let eps = 1e-6 / umax;
-    let th: Vec<f64> = (0..n)
-        .map(|r| {
-            (0..n)
-                .map(|i| {
-                    (0..3)
-                        .map(|d| cm[(r, 3 * i + d)] * shape[i][d])
-                        .sum::<f64>()
-                })
-                .sum()
-        })
-        .collect();
     let at = |s: f64| {
         let xs: Vec<Vec3> = (0..n).map(|i| x[i] + shape[i] * s).collect();
         let ts: Vec<f64> = (0..n).map(|j| theta[j] + th[j] * s).collect();

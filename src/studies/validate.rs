@@ -34,6 +34,20 @@ pub struct Row {
     pub note: String,
 }
 
+/// The row of a case that could not be computed: failed, its reason in the note.
+fn failed(group: &str, case: String, tol: f64, e: &crate::error::HoopError) -> Row {
+    Row {
+        group: group.into(),
+        case,
+        computed: f64::NAN,
+        reference: f64::NAN,
+        rel_error: f64::INFINITY,
+        tolerance: tol,
+        pass: false,
+        note: format!("failed: {e}"),
+    }
+}
+
 fn row(group: &str, case: String, computed: f64, reference: f64, tol: f64, note: &str) -> Row {
     let rel = ((computed - reference) / reference).abs();
     Row {
@@ -432,16 +446,12 @@ pub fn ring_modes(n: usize) -> Vec<Row> {
         Ok(out)
     };
     rows().unwrap_or_else(|e| {
-        vec![Row {
-            group: "ring_modes".into(),
-            case: format!("ring N={n}, current off"),
-            computed: f64::NAN,
-            reference: f64::NAN,
-            rel_error: f64::INFINITY,
-            tolerance: 0.01,
-            pass: false,
-            note: format!("failed: {e}"),
-        }]
+        vec![failed(
+            "ring_modes",
+            format!("ring N={n}, current off"),
+            0.01,
+            &e,
+        )]
     })
 }
 
@@ -525,15 +535,11 @@ pub fn rod_modes(n: usize) -> Vec<Row> {
         Ok(out)
     };
     rows().unwrap_or_else(|e| {
-        vec![Row {
-            group: "rod_modes".into(),
-            case: format!("rod ring N={n}, current off"),
-            computed: f64::NAN,
-            reference: f64::NAN,
-            rel_error: f64::INFINITY,
-            tolerance: 0.01,
-            pass: false,
-            note: format!("failed: {e}"),
-        }]
+        vec![failed(
+            "rod_modes",
+            format!("rod ring N={n}, current off"),
+            0.01,
+            &e,
+        )]
     })
 }

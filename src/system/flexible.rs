@@ -450,16 +450,10 @@ impl ExpandModel {
                 ),
             ));
         }
-        let x = to_v(&st.x);
-        Ok(Some(crate::mechanics::rod::Frames {
-            t0: (0..n)
-                .map(|j| (x[(j + 1) % n] - x[j]).normalize())
-                .collect(),
-            u0: to_v(&st.frame),
-            closure: 0.0,
-            twist0: Vec::new(),
-            drag: 0.0,
-        }))
+        Ok(Some(crate::mechanics::rod::Frames::carried(
+            &to_v(&st.x),
+            to_v(&st.frame),
+        )))
     }
 
     /// Bring the inductance and the mutual energy of a state up to date (at constant current

@@ -151,3 +151,47 @@ pub fn ring_down(
         / peaks.iter().map(|p| (p.0 - st_).powi(2)).sum::<f64>();
     (std::f64::consts::PI / half, -slope)
 }
+
+/// The default coil as an undamped `nodes`-node circle (bending viscosity and shape damping 0),
+/// edited by `edit`, for the modes tests.
+pub fn ring_problem(
+    nodes: usize,
+    edit: impl FnOnce(&mut hoop::scenario::CoilSpec),
+) -> hoop::scenario::build::ExpandProblem {
+    let mut spec = hoop::scenario::CoilSpec {
+        shape: Some(hoop::scenario::Shape::Circle),
+        nodes,
+        damping: 0.0,
+        shape_damping: 0.0,
+        ..hoop::scenario::CoilSpec::default()
+    };
+    edit(&mut spec);
+    let mut s = hoop::scenario::Scenario {
+        coil: vec![spec],
+        ..hoop::scenario::Scenario::default()
+    };
+    s.solver.t_end = Some(1.0);
+    hoop::scenario::build::build_expand(&s, Path::new("<test>")).expect("build")
+}
+
+/// `(ρR⁴)⁻¹` (1/(N m² s²)) of the coil, `R = P/2π`: a bending stiffness times it is the ring's
+/// `λ = EI/ρR⁴` (1/s²).
+pub fn per_ei(p: &hoop::scenario::build::ExpandProblem) -> f64 {
+    let m = &p.model.mech;
+    let perimeter: f64 = m.rest.iter().sum();
+    let rho = m.mass.iter().sum::<f64>() / perimeter;
+    let r = perimeter / (2.0 * std::f64::consts::PI);
+    1.0 / (rho * r.powi(4))
+}
+
+/// The first mode of `kind` and wavenumber `n`.
+pub fn find(
+    rep: &hoop::studies::modes::ModesReport,
+    kind: hoop::studies::modes::ModeKind,
+    n: usize,
+) -> &hoop::studies::modes::Mode {
+    rep.modes
+        .iter()
+        .find(|m| m.kind == kind && m.wavenumber == n)
+        .unwrap_or_else(|| panic!("no {kind:?} mode n = {n} among {}", rep.modes.len()))
+}
