@@ -387,7 +387,7 @@ fn load_scenario(
             if sets.is_empty() {
                 return Ok((scen, label));
             }
-            let text = toml::to_string(&scen)?;
+            let text = scen.to_toml_given()?;
             Ok((Scenario::from_toml_with(&text, &label, sets)?, label))
         }
     }

@@ -20,6 +20,7 @@ mod contact;
 mod damping;
 pub mod forces;
 pub mod rod;
+pub mod section;
 mod segments;
 
 pub use contact::{Candidates, ContactPair};

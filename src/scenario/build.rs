@@ -4,13 +4,14 @@
 
 use super::{
     scen, CoilSpec, ControlLawName, HingeDampingModel, HingeSpec, HingeStart, Keys, Mode, Motion,
-    Scenario, Shape, Solver, TetherSpec,
+    Scenario, Shape, Solver, TapeSpec, TetherSpec,
 };
 use crate::error::{HoopError, Result};
 use crate::geometry::{folds, mesh, min_clearance, Polyline};
 use crate::limits;
 use crate::magnetics::self_force::{Exclusion, SelfForceParams};
 use crate::mechanics::rod::Rod;
+use crate::mechanics::section::{Section, Tape};
 use crate::mechanics::Mechanics;
 use crate::system::drive::{ControlLaw, Controller, CurrentProfile, Drive, Measure};
 use crate::system::flexible::ExpandModel;
@@ -96,6 +97,10 @@ impl CoilSpec {
                 }
             }
         }
+        let section = match &self.tape {
+            Some(tape) => Some(tape_section(path, i, tape, self.turns)?),
+            None => None,
+        };
         k.non_negative("twist_viscosity", self.twist_viscosity)?;
         if self.twist_viscosity != 0.0 && !self.rod {
             return Err(bad(
@@ -237,6 +242,18 @@ impl CoilSpec {
             center: c,
             spec: {
                 let mut spec = self.clone();
+                if let (Some(sec), Some(tape)) = (section, &self.tape) {
+                    spec.bending_stiffness = sec.ei_in;
+                    if self.rod {
+                        spec.bending_stiffness_out = Some(sec.ei_out);
+                        spec.torsional_stiffness = Some(sec.gj);
+                    }
+                    spec.cross_section = sec.area;
+                    spec.youngs_modulus = tape.modulus;
+                    if let Some(rho) = tape.density {
+                        spec.linear_density = rho * sec.area;
+                    }
+                }
                 if self.mesh.is_some() {
                     // a mesh's deployed radius is its perimeter / 2π (`radius` is refused with it)
                     spec.radius = perimeter / (2.0 * std::f64::consts::PI);
@@ -245,6 +262,47 @@ impl CoilSpec {
             },
         })
     }
+}
+
+/// The winding pack's section from coil `i`'s tape of `turns` tapes, its values checked.
+fn tape_section(path: &Path, i: usize, tape: &TapeSpec, turns: f64) -> Result<Section> {
+    let k = Keys::new(path, format!("coil[{i}].tape"));
+    for (key, v) in [
+        ("width", tape.width),
+        ("thickness", tape.thickness),
+        ("modulus", tape.modulus),
+    ] {
+        k.positive(key, v)?;
+    }
+    if let Some(rho) = tape.density {
+        k.positive("density", rho)?;
+    }
+    if !(tape.poisson.is_finite() && tape.poisson > -1.0 && tape.poisson <= 0.5) {
+        return Err(k.err(
+            "poisson",
+            format!(
+                "must lie in (-1, 0.5] for a stable isotropic solid, got {}",
+                tape.poisson
+            ),
+        ));
+    }
+    if tape.thickness > tape.width {
+        return Err(k.err(
+            "thickness",
+            format!(
+                "{} m is more than the width {} m: a tape is wound on its flat side (swap them)",
+                tape.thickness, tape.width
+            ),
+        ));
+    }
+    Ok(Tape {
+        width: tape.width,
+        thickness: tape.thickness,
+        modulus: tape.modulus,
+        poisson: tape.poisson,
+        bonded: tape.bonded,
+    }
+    .section(turns))
 }
 
 /// The reason of a limit's refusal ([`limits::check_memory`]), to be named by its key.
@@ -490,7 +548,7 @@ pub fn build_expand(scen: &Scenario, path: &Path) -> Result<ExpandProblem> {
     let (mut bodies, mut velocity, mut omega) = (Vec::new(), Vec::new(), Vec::new());
     for (i, ci) in coils.iter().enumerate().skip(1) {
         let joint = joint_of(ci.spec.motion, ci.spec.normal);
-        let (b, v0, w0) = rigid_body(scen, i, ci, joint, path)?;
+        let (b, v0, w0) = rigid_body(i, ci, joint, path)?;
         velocity.push(v0);
         omega.push(w0);
         bodies.push(b);
@@ -946,17 +1004,11 @@ fn joint_of(motion: Motion, normal: [f64; 3]) -> Joint {
 
 /// Coil `i` of a scenario as a rigid body with `joint`: its mass ([`coil_mass`]), a checked
 /// initial velocity (m/s) and angular velocity (rad/s), no extra hinge inertia.
-pub fn rigid_body(
-    scen: &Scenario,
-    i: usize,
-    c: &Coil,
-    joint: Joint,
-    path: &Path,
-) -> Result<(Body, Vec3, Vec3)> {
+pub fn rigid_body(i: usize, c: &Coil, joint: Joint, path: &Path) -> Result<(Body, Vec3, Vec3)> {
     let k = Keys::new(path, format!("coil[{i}]"));
     k.finite("initial_velocity", &c.spec.initial_velocity)?;
     k.finite("initial_angular_velocity", &c.spec.initial_angular_velocity)?;
-    let m = coil_mass(scen, i, c.geometry.perimeter(), path)?;
+    let m = coil_mass(c, i, path)?;
     let b = Body::new(
         &c.name,
         c.geometry.nodes(),
@@ -975,11 +1027,11 @@ pub fn rigid_body(
 }
 
 /// Mass of a rigid coil (kg): `mass`, or `(linear_density + payload_density) × perimeter`.
-fn coil_mass(scen: &Scenario, i: usize, perimeter: f64, path: &Path) -> Result<f64> {
-    let s = &scen.coil[i];
+fn coil_mass(c: &Coil, i: usize, path: &Path) -> Result<f64> {
+    let s = &c.spec;
     let m = s
         .mass
-        .unwrap_or((s.linear_density + s.payload_density) * perimeter);
+        .unwrap_or((s.linear_density + s.payload_density) * c.geometry.perimeter());
     Keys::new(path, format!("coil[{i}]")).positive("mass", m)?;
     Ok(m)
 }
@@ -1094,7 +1146,7 @@ fn hinged_panels(
                 ),
             ));
         }
-        let m = coil_mass(scen, i, c.geometry.perimeter(), path)?;
+        let m = coil_mass(c, i, path)?;
         // reference pose (angle 0): panel along +x in the xy plane, coil centre at arm
         let nodes: Vec<Vec3> = c
             .geometry
@@ -1198,7 +1250,7 @@ pub fn build_rigid(scen: &Scenario, path: &Path) -> Result<RigidProblem> {
         Mode::Separate | Mode::Free => {
             for (i, c) in coils.iter().enumerate() {
                 let joint = joint_of(c.spec.motion, c.spec.normal);
-                let (b, v, w) = rigid_body(scen, i, c, joint, path)?;
+                let (b, v, w) = rigid_body(i, c, joint, path)?;
                 velocity[i] = v;
                 omega[i] = w;
                 bodies.push(b);
@@ -1410,5 +1462,93 @@ mod tests {
         );
         // shapes without layers ignore it
         assert!(fold(Shape::Peanut, 64, Some(0.3)).is_ok());
+    }
+
+    #[test]
+    fn a_tape_derives_the_section_and_refuses_the_keys_it_derives() {
+        let p = Path::new("<test>");
+        let tape = "[coil.tape]\nwidth = 4e-3\nthickness = 1e-4\nmodulus = 1.5e11\n";
+        let coil = |extra: &str, tape_extra: &str| {
+            format!("[[coil]]\nshape = \"circle\"\nnodes = 32\n{extra}{tape}{tape_extra}")
+        };
+        // 90 tapes of 4 mm × 0.1 mm at 150 GPa (8900 kg/m³): EI₁ = 90 E w t³/12, EI₂ 1600
+        // times that, GJ = 90 G w t³/3 (1 − 0.630 t/w), A = 90 w t
+        let s = Scenario::from_toml(&coil("rod = true\n", "density = 8900.0\n"), p).unwrap();
+        let c = &s.build_coils(p).unwrap()[0].spec;
+        let rel = |a: f64, b: f64| (a / b - 1.0).abs();
+        assert!(rel(c.bending_stiffness, 90.0 * 5e-5) < 1e-12);
+        assert!(rel(c.bending_stiffness_out.unwrap(), 7.2) < 1e-12);
+        let gj = 90.0 * 1.5e11 / 2.6 * 4e-3 * 1e-12 / 3.0 * (1.0 - 0.630_25 * 0.025);
+        assert!(rel(c.torsional_stiffness.unwrap(), gj) < 1e-6);
+        assert!(rel(c.cross_section, 3.6e-5) < 1e-12);
+        assert_eq!(c.youngs_modulus, 1.5e11);
+        assert!(rel(c.linear_density, 3.6e-5 * 8900.0) < 1e-12);
+        // the string takes EI₁ and leaves the rod's keys unset
+        let s = Scenario::from_toml(&coil("", ""), p).unwrap();
+        let c = &s.build_coils(p).unwrap()[0].spec;
+        assert!(rel(c.bending_stiffness, 90.0 * 5e-5) < 1e-12);
+        assert_eq!(c.bending_stiffness_out, None);
+        // a key it derives, written beside it, is refused with its line
+        for key in crate::scenario::TAPE_DERIVES {
+            let e = Scenario::from_toml(&coil(&format!("{key} = 1.0\n"), ""), p)
+                .unwrap_err()
+                .to_string();
+            assert!(
+                e.contains(&format!("line 4: `coil[0].{key}`")) && e.contains("tape"),
+                "{e}"
+            );
+        }
+        let e = Scenario::from_toml(&coil("linear_density = 3.0\n", "density = 8900.0\n"), p)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("coil[0].linear_density") && e.contains("density"),
+            "{e}"
+        );
+        // ... and through --set
+        let e = Scenario::from_toml_with(&coil("", ""), p, &["coil.cross_section=1e-5".into()])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("coil[0].cross_section"), "{e}");
+        // bad tapes
+        for (extra, needle) in [
+            ("poisson = 0.7\n", "coil[0].tape.poisson"),
+            ("bonded = 1\n", "bonded"),
+            ("pitch = 2.0\n", "pitch"),
+            ("density = -1.0\n", "coil[0].tape.density"),
+        ] {
+            let e = Scenario::from_toml(&coil("", extra), p)
+                .and_then(|s| s.build_coils(p).map(|_| ()))
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains(needle), "{extra}: {e}");
+        }
+        let swapped = coil("", "").replace("width = 4e-3", "width = 1e-5");
+        let e = Scenario::from_toml(&swapped, p)
+            .unwrap()
+            .build_coils(p)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("coil[0].tape.thickness") && e.contains("swap"),
+            "{e}"
+        );
+        // written out and read back: the derived keys are not written beside the tape
+        let s = Scenario::from_toml(&coil("rod = true\n", "density = 8900.0\n"), p).unwrap();
+        let back = Scenario::from_toml(&s.to_toml().unwrap(), p).unwrap();
+        assert_eq!(back.coil[0].tape, s.coil[0].tape);
+        // a scenario built in code takes a tape by --set
+        let text = Scenario::default().to_toml_given().unwrap();
+        let s = Scenario::from_toml_with(
+            &text,
+            p,
+            &[
+                "coil.tape.width=4e-3".into(),
+                "coil.tape.thickness=1e-4".into(),
+                "coil.tape.modulus=1.5e11".into(),
+            ],
+        )
+        .unwrap();
+        assert!(s.coil[0].tape.is_some());
     }
 }

@@ -175,23 +175,55 @@ pub enum HingeStart {
 /// The keys of a built-in shape that a coil given by a `mesh` would ignore.
 const MESH_IGNORES: [&str; 3] = ["nodes", "radius", "fold_gap"];
 
-/// A coil given by `mesh` takes its nodes and length from the file: `nodes`, `radius` and
-/// `fold_gap` beside it would be ignored, so they are refused (naming the key, and its line in
-/// `text` where it is there).
-fn ignored_with_mesh(doc: &toml::Table, text: &str, path: &Path) -> Result<()> {
+/// Keys refused beside others: a coil given by `mesh` takes its nodes and length from the
+/// file, so `nodes`, `radius` and `fold_gap` beside it would be ignored; a coil's `tape`
+/// derives its section ([`TAPE_DERIVES`]), and with the tape's `density` its
+/// `linear_density`. Each is refused naming the key, and its line in `text` where it is
+/// written once there.
+fn refused_beside(doc: &toml::Table, text: &str, path: &Path) -> Result<()> {
     let Some(toml::Value::Array(coils)) = doc.get("coil") else {
         return Ok(());
     };
     for (i, c) in coils.iter().enumerate() {
         let Some(t) = c.as_table() else { continue };
-        if !t.contains_key("mesh") {
-            continue;
-        }
-        if let Some(key) = MESH_IGNORES.iter().find(|k| t.contains_key(**k)) {
+        let tape = t.get("tape").and_then(|v| v.as_table());
+        let found = if t.contains_key("mesh") {
+            MESH_IGNORES
+                .iter()
+                .find(|k| t.contains_key(**k))
+                .map(|key| {
+                    (
+                        *key,
+                        "a coil given by `mesh` takes its nodes and length from the file, so \
+                     `KEY` would be ignored: remove it",
+                    )
+                })
+        } else {
+            None
+        };
+        let found = found.or_else(|| {
+            tape.and_then(|_| TAPE_DERIVES.iter().find(|k| t.contains_key(**k)))
+                .map(|key| {
+                    (
+                        *key,
+                        "the coil's `tape` derives `KEY` (mechanics::section): give one or the \
+                         other",
+                    )
+                })
+        });
+        let found = found.or_else(|| {
+            (tape.is_some_and(|tp| tp.contains_key("density")) && t.contains_key("linear_density"))
+                .then_some((
+                    "linear_density",
+                    "the tape's `density` derives `KEY` (turns × width × thickness × density): \
+                     give one or the other",
+                ))
+        });
+        if let Some((key, why)) = found {
             // its line, where the key is written once in the file
             let is_key = |l: &&str| {
                 let l = l.trim_start();
-                l.strip_prefix(*key)
+                l.strip_prefix(key)
                     .is_some_and(|r| r.trim_start().starts_with('='))
             };
             let lines: Vec<usize> = (1..)
@@ -205,15 +237,50 @@ fn ignored_with_mesh(doc: &toml::Table, text: &str, path: &Path) -> Result<()> {
             };
             return Err(scen(
                 path,
-                format!(
-                    "{line}`coil[{i}].{key}`: a coil given by `mesh` takes its nodes and length \
-                     from the file, so `{key}` would be ignored: remove it"
-                ),
+                format!("{line}`coil[{i}].{key}`: {}", why.replace("KEY", key)),
             ));
         }
     }
     Ok(())
 }
+
+/// The HTS tape a winding is made of (`[coil.tape]`), one tape per turn stacked through its
+/// thickness and wound the easy way ([`crate::mechanics::section`]).
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct TapeSpec {
+    /// Width `w` (m), along the coil's axis once wound (4e-3 to 12e-3).
+    pub width: f64,
+    /// Thickness `t` (m), about 1e-4.
+    pub thickness: f64,
+    /// Young's modulus `E` of the tape (Pa), about 1.5e11 (mostly its Hastelloy substrate).
+    pub modulus: f64,
+    /// Poisson's ratio `ν` (`G = E/2(1 + ν)`). Default 0.3.
+    #[serde(default = "default_poisson")]
+    pub poisson: f64,
+    /// The pack is impregnated (bonded: it bends and twists as one solid `w × n t` beam)
+    /// rather than dry-wound (the tapes slide, each bending about its own mid-surface).
+    /// Default false.
+    #[serde(default)]
+    pub bonded: bool,
+    /// Mass density of the tape (kg/m³): the winding's `linear_density` is then `n w t ρ`
+    /// (refused beside it). Default: none (`linear_density` as given or its default).
+    #[serde(default)]
+    pub density: Option<f64>,
+}
+
+fn default_poisson() -> f64 {
+    0.3
+}
+
+/// The keys of a coil that its `[coil.tape]` derives, refused beside it.
+pub(crate) const TAPE_DERIVES: [&str; 5] = [
+    "bending_stiffness",
+    "bending_stiffness_out",
+    "torsional_stiffness",
+    "cross_section",
+    "youngs_modulus",
+];
 
 /// The winding bundle's radius `a` where neither the scenario nor a mesh header gives one (m).
 pub const DEFAULT_WIRE_RADIUS_M: f64 = 0.002;
@@ -268,6 +335,13 @@ pub struct CoilSpec {
     pub linear_density: f64,
     /// Distributed payload carried by the wire, a membrane or cryostat (kg/m).
     pub payload_density: f64,
+    /// The tape the winding is made of, one per turn (`[coil.tape]`): the pack's bending
+    /// stiffnesses, torsion, cross-section and Young's modulus (and its linear density, with
+    /// the tape's `density`) are derived from it
+    /// ([`crate::mechanics::section`]), so `bending_stiffness`, `bending_stiffness_out`,
+    /// `torsional_stiffness`, `cross_section` and `youngs_modulus` are refused beside it.
+    /// Default: none (those keys given directly).
+    pub tape: Option<TapeSpec>,
     /// Inextensible segments (tension a Lagrange multiplier) or elastic (`youngs_modulus`).
     pub inextensible: bool,
     /// Young's modulus of the winding (Pa), for elastic segments.
@@ -451,6 +525,7 @@ impl Default for CoilSpec {
             cross_section: 90.0 * 4e-7,
             bending_stiffness: 90.0 * 5e-5,
             natural_radius: None,
+            tape: None,
             rod: false,
             bending_stiffness_out: None,
             torsional_stiffness: None,
@@ -703,7 +778,7 @@ impl Scenario {
             reason: toml_message(text, &e),
         })?;
         if let Ok(doc) = toml::from_str::<toml::Table>(text) {
-            ignored_with_mesh(&doc, text, path)?;
+            refused_beside(&doc, text, path)?;
         }
         Ok(s)
     }
@@ -724,7 +799,35 @@ impl Scenario {
                             t.remove(key);
                         }
                     }
+                    // the keys a tape derives are not written beside it (their defaults)
+                    if let Some(tape) = t.get("tape").and_then(|v| v.as_table()) {
+                        let density = tape.contains_key("density");
+                        for key in TAPE_DERIVES {
+                            t.remove(key);
+                        }
+                        if density {
+                            t.remove("linear_density");
+                        }
+                    }
                 }
+            }
+        }
+        toml::to_string(&doc).map_err(|e| err(e.to_string()))
+    }
+
+    /// The scenario as TOML text without the coil keys at their defaults: the keys a scenario
+    /// built in code gives, so that `--set` on it can add a key (a coil's `tape`) that is
+    /// refused beside one written out ([`TAPE_DERIVES`]).
+    pub fn to_toml_given(&self) -> Result<String> {
+        let err = |e: String| HoopError::Parameter {
+            key: "scenario".into(),
+            reason: format!("cannot serialise the scenario: {e}"),
+        };
+        let mut doc = toml::Table::try_from(self).map_err(|e| err(e.to_string()))?;
+        let default = toml::Table::try_from(CoilSpec::default()).map_err(|e| err(e.to_string()))?;
+        if let Some(toml::Value::Array(coils)) = doc.get_mut("coil") {
+            for t in coils.iter_mut().filter_map(|c| c.as_table_mut()) {
+                t.retain(|k, v| default.get(k) != Some(v));
             }
         }
         toml::to_string(&doc).map_err(|e| err(e.to_string()))
@@ -761,7 +864,7 @@ impl Scenario {
                 None => scen(path, format!("(after --set) {msg}")),
             }
         })?;
-        ignored_with_mesh(&edited_doc, text, path)?;
+        refused_beside(&edited_doc, text, path)?;
         Ok(scen)
     }
 

@@ -399,7 +399,7 @@ fn separation_time(m: &RigidSummary, _r: f64) -> Option<f64> {
 
 /// Scenario text of a scenario (to apply further overrides).
 fn text_of(s: &Scenario) -> Result<String> {
-    toml::to_string(s).map_err(|e| HoopError::param("scenario", e.to_string()))
+    s.to_toml_given()
 }
 
 /// One run of a trade: the preset with `fixed` overrides, then each `(group, value)` realised
