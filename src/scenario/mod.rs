@@ -383,10 +383,13 @@ pub struct CoilSpec {
     /// under refinement (docs/expand.md, Convergence).
     pub damping: f64,
     /// Rate (1/s) of a Rayleigh mass-proportional damping of the velocity relative to the
-    /// coil's rigid motion: the structural damping of the low modes, chiefly the out-of-plane
-    /// wobble of a ring, that a centre-line without twist cannot damp through bending rates.
+    /// coil's rigid motion: the damping of the low modes from losses the model does not carry
+    /// (the structure the coil opens, eddy currents, a non-ideal supply). The material's
+    /// viscosities cannot stand in for it: the deployed ring's stiffness is the hoop
+    /// tension's, which they do not touch (a loss factor of 0.05 damps the n = 2 modes over
+    /// minutes; docs/expand.md, "Can the material's damping replace `shape_damping`?").
     /// Conserves momentum and angular momentum. Default 4 (a mode's amplitude decays as
-    /// `e^{−2t}`, so the built-in folds settle within about 5 s).
+    /// `e^{−2t}`, so the built-in folds settle within about 5 s; without it the half fold jams).
     pub shape_damping: f64,
     /// Normal damping of contact per unit length of wire, `c_n` (N s/m²): two parts of the
     /// wire within the barrier range 3a resist their closing speed `v_n` with `c v_n` per unit
