@@ -741,7 +741,7 @@ impl ExpandModel {
         // work at x̄ is exact only to O(h³): a stiff contact's share of the step's energy error)
         let uc0 = self
             .mech
-            .contact_energy_of(&self.mech.contact_pairs(&x0, Some(&cands)));
+            .contact_energy_of(&x0, &self.mech.contact_pairs(&x0, Some(&cands)));
         let (ub0, ub1, frame1, twist_loss) = self.bending_ends(rod.as_ref(), &x0, &x1)?;
         // the twist viscosity's loss: the rod's force in `fint` is `−∂(U + P)/∂x`, whose work
         // and the loss together are the energy `U` released
@@ -1087,7 +1087,7 @@ impl ExpandModel {
         h: f64,
     ) -> std::result::Result<(f64, Vec<(usize, usize, f64, f64, f64)>), StepFail> {
         let pairs = self.mech.contact_pairs(x1, Some(cands));
-        let uc1 = self.mech.contact_energy_of(&pairs);
+        let uc1 = self.mech.contact_energy_of(x1, &pairs);
         if !uc1.is_finite() {
             return Err(StepFail::Reject("contact at the end"));
         }

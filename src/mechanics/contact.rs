@@ -143,19 +143,14 @@ impl Mechanics {
         (w, (pi - pj) / d)
     }
 
-    /// The barrier energy (J) of the pairs `pairs` ([`Mechanics::contact_pairs`]): infinite
-    /// when one is at or within the solid-wire distance `2a`.
-    pub fn contact_energy_of(&self, pairs: &[(usize, usize, f64, f64, f64)]) -> f64 {
-        let d0 = 2.0 * self.wire_radius;
-        let mut energy = 0.0;
-        for &(_, _, d, _, _) in pairs {
-            if d <= d0 {
-                energy = f64::INFINITY;
-                continue;
-            }
-            energy += self.barrier(d).0;
-        }
-        energy
+    /// The barrier energy (J) of the pairs `pairs` at `x` ([`Mechanics::contact_pairs`],
+    /// [`Mechanics::pair_barrier`]): infinite when one is at or within the solid-wire distance
+    /// `2a`.
+    pub fn contact_energy_of(&self, x: &[Vec3], pairs: &[(usize, usize, f64, f64, f64)]) -> f64 {
+        pairs
+            .iter()
+            .map(|&pair| self.pair_barrier(x, pair, |_, _| {}))
+            .sum()
     }
 
     /// Contact barrier energy (J) and force added to `f`; returns the energy.
@@ -170,21 +165,92 @@ impl Mechanics {
         cands: Option<&Candidates>,
         f: &mut [Vec3],
     ) -> f64 {
-        let d0 = 2.0 * self.wire_radius;
         let mut energy = 0.0;
         for pair in self.contact_pairs(x, cands) {
-            let d = pair.2;
-            if d <= d0 {
-                energy = f64::INFINITY;
-                continue;
-            }
-            let (u_pair, du) = self.barrier(d);
-            energy += u_pair;
+            energy += self.pair_barrier(x, pair, |k, fk| f[k] += fk);
+        }
+        energy
+    }
+
+    /// One pair's barrier energy (J), its node forces (N) passed to `add(node, force)`.
+    ///
+    /// Segments at an angle: the barrier `U(d)` of their distance `d` (closest points). Nearly
+    /// parallel segments (stacked layers) have no single closest pair of points: as their tilt
+    /// changes sign, `d`'s closest points jump from one end of their overlap to the other, so
+    /// the force jumps a segment's length, and the implicit stage's Newton iteration flips
+    /// between the two for ever (the 1 m pop-up tent's layers: the closest-point parameters of
+    /// a pair at `sin θ` = 3e-5 alternating between 0 and 1 at every iteration). Where the
+    /// tilt's offset over a segment, `δ = ℓ sin θ` (`ℓ² = ½(ℓ₁² + ℓ₂²)`), is small against the
+    /// barrier's range `a`, the contact is a line contact, and the barrier is spread over the
+    /// four nodes: `U_∥ = ¼ Σ_k U(d_k)`, `d_k` the distance of each segment end from the other
+    /// segment (a two-point quadrature of the contact along the overlap, `U(d)` for two
+    /// aligned parallel segments; smooth in the nodes). Between `δ = a/4` and `a/2` the two
+    /// are blended, `U = β U(d) + (1 − β) U_∥`, `β` the smoothstep in `δ²/a²`, and the force
+    /// is the exact gradient, `β′ (U(d) − U_∥) ∂(δ²/a²)/∂x` included (zero net force and
+    /// torque: each part is central or rotation invariant). Infinite (inadmissible) when
+    /// `d ≤ 2a`.
+    pub fn pair_barrier(
+        &self,
+        x: &[Vec3],
+        pair: (usize, usize, f64, f64, f64),
+        mut add: impl FnMut(usize, Vec3),
+    ) -> f64 {
+        let n = x.len();
+        let a = self.wire_radius;
+        let (d0, dhat) = (2.0 * a, 3.0 * a);
+        let (i, j, d) = (pair.0, pair.1, pair.2);
+        if d <= d0 {
+            return f64::INFINITY;
+        }
+        let (i1, j1) = ((i + 1) % n, (j + 1) % n);
+        let (e1, e2) = (x[i1] - x[i], x[j1] - x[j]);
+        let (l1, l2) = (e1.norm(), e2.norm());
+        let (u1, u2) = (e1 / l1, e2 / l2);
+        let cs = u1.dot(&u2);
+        // the tilt's offset over a segment, δ² = ½(ℓ₁² + ℓ₂²) sin²θ, in a²
+        let sin2 = (1.0 - cs * cs).max(0.0);
+        let half = 0.5 * (l1 * l1 + l2 * l2);
+        let (beta, dbeta) = parallel_blend(half * sin2 / (a * a));
+        let mut energy = 0.0;
+        let mut u_min = 0.0;
+        if beta > 0.0 {
+            let (u, du) = self.barrier(d);
+            u_min = u;
+            energy += beta * u;
             let (w, dir) = Self::pair_frame(x, pair);
-            let fi = -dir * du; // force on the i side, away from j when du < 0
-            for (k, a) in w {
-                f[k] += fi * a;
+            let fi = -dir * (du * beta); // on the i side, away from j (du < 0)
+            for (k, wk) in w {
+                add(k, fi * wk);
             }
+        }
+        let mut u_par = 0.0;
+        if beta < 1.0 {
+            for (node, (s0, s1)) in [(i, (j, j1)), (i1, (j, j1)), (j, (i, i1)), (j1, (i, i1))] {
+                let (dk, t, nk) = point_segment(x[node], x[s0], x[s1]);
+                if dk >= dhat {
+                    continue;
+                }
+                if dk <= d0 {
+                    return f64::INFINITY;
+                }
+                let (u, du) = self.barrier(dk);
+                u_par += 0.25 * u;
+                let g = nk * (-0.25 * du * (1.0 - beta));
+                add(node, g);
+                add(s0, -g * (1.0 - t));
+                add(s1, -g * t);
+            }
+            energy += (1.0 - beta) * u_par;
+        }
+        if dbeta != 0.0 {
+            // −∂U/∂x through β: −β′ (U(d) − U_∥) ∂q/∂x, q = ½(ℓ₁² + ℓ₂²)(1 − cos²θ)/a²
+            let k = -dbeta * (u_min - u_par) / (a * a);
+            let g1 = e1 * sin2 + (u2 - u1 * cs) * (-2.0 * cs * half / l1);
+            let g2 = e2 * sin2 + (u1 - u2 * cs) * (-2.0 * cs * half / l2);
+            add(i1, g1 * k);
+            add(i, -g1 * k);
+            add(j1, g2 * k);
+            add(j, -g2 * k);
         }
         energy
     }
@@ -295,4 +361,33 @@ impl Mechanics {
             })
             .collect()
     }
+}
+
+/// The tilt offset `δ/a` below which a pair is a line contact and above which a point contact
+/// ([`Mechanics::pair_barrier`]): the four ends then lie within `a/4` of the closest distance,
+/// far inside the barrier's range `a`, so the line contact's quadrature keeps the barrier.
+const PARALLEL_OFFSET: (f64, f64) = (0.25, 0.5);
+
+/// The point contact's share `β` of a pair at `q = δ²/a²` and `dβ/dq`: the smoothstep from 0
+/// at [`PARALLEL_OFFSET`]`.0²` to 1 at `.1²`.
+fn parallel_blend(q: f64) -> (f64, f64) {
+    let (lo, hi) = (PARALLEL_OFFSET.0.powi(2), PARALLEL_OFFSET.1.powi(2));
+    if q >= hi {
+        return (1.0, 0.0);
+    }
+    if q <= lo {
+        return (0.0, 0.0);
+    }
+    let t = (q - lo) / (hi - lo);
+    (t * t * (3.0 - 2.0 * t), 6.0 * t * (1.0 - t) / (hi - lo))
+}
+
+/// The distance (m) of `p` from the segment `a`-`b`, the parameter `t` ∈ [0, 1] of its closest
+/// point, and the unit vector from that point to `p`.
+fn point_segment(p: Vec3, a: Vec3, b: Vec3) -> (f64, f64, Vec3) {
+    let e = b - a;
+    let t = ((p - a).dot(&e) / e.norm_squared()).clamp(0.0, 1.0);
+    let r = p - (a + e * t);
+    let d = r.norm();
+    (d, t, r / d)
 }

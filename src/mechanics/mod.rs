@@ -469,6 +469,66 @@ mod tests {
     }
 
     #[test]
+    fn contact_is_smooth_and_conservative_across_the_parallel_blend() {
+        // two runs 2.5a apart, the second's segments tilted toward the first by ±`rise` per
+        // 1 cm (in the plane of their separation) and slightly out of it: a line contact below
+        // a tilt offset of a/4 over a segment (2.9° here), blended to a/2 (5.7°), a point
+        // contact above. At each tilt the force is minus the energy's
+        // gradient (central differences, every node and component) with no net force or
+        // torque; and it is continuous as the tilt changes sign, where the closest points of
+        // nearly parallel segments jump from one end of the overlap to the other
+        let force = |rise: f64| {
+            let (mut m, mut x) = runs(2.5, 0.003, 1e-6);
+            let n = x.len();
+            // a zig-zag: every segment of the second run tilted by ±rise/1 cm
+            for (k, p) in x[20..].iter_mut().enumerate() {
+                p.y += rise * (k % 2) as f64;
+            }
+            m.rest = (0..n).map(|j| (x[(j + 1) % n] - x[j]).norm()).collect();
+            let mut f = vec![Vec3::zeros(); x.len()];
+            let e = m.add_contact_force(&x, &mut f);
+            (m, x, f, e)
+        };
+        for deg in [1.0_f64, 3.5, 4.3, 5.2, 8.0] {
+            let rise = 0.01 * deg.to_radians().tan();
+            let (m, x, f, e) = force(rise);
+            assert!(e > 0.0 && e.is_finite(), "{deg}°: {e}");
+            let fmax = f.iter().map(|v| v.norm()).fold(0.0, f64::max);
+            let h = 1e-9;
+            let mut tmp = vec![Vec3::zeros(); x.len()];
+            for i in 0..x.len() {
+                for c in 0..3 {
+                    let (mut xp, mut xm) = (x.clone(), x.clone());
+                    xp[i][c] += h;
+                    xm[i][c] -= h;
+                    let g = (m.add_contact_force(&xp, &mut tmp)
+                        - m.add_contact_force(&xm, &mut tmp))
+                        / (2.0 * h);
+                    assert!(
+                        (f[i][c] + g).abs() < 1e-5 * fmax,
+                        "{deg}°: node {i}, component {c}: {} against {}",
+                        f[i][c],
+                        -g
+                    );
+                }
+            }
+            let net: Vec3 = f.iter().sum();
+            let torque: Vec3 = x.iter().zip(&f).map(|(p, fi)| p.cross(fi)).sum();
+            assert!(net.norm() < 1e-12 * fmax, "{deg}°: net force {net}");
+            assert!(torque.norm() < 1e-12 * fmax, "{deg}°: torque {torque}");
+        }
+        let (_, _, fp, _) = force(1e-9);
+        let (_, _, fm, _) = force(-1e-9);
+        let fmax = fp.iter().map(|v| v.norm()).fold(0.0, f64::max);
+        let jump = fp
+            .iter()
+            .zip(&fm)
+            .map(|(a, b)| (a - b).norm())
+            .fold(0.0, f64::max);
+        assert!(jump < 1e-4 * fmax, "the force jumps by {jump} of {fmax}");
+    }
+
+    #[test]
     fn contact_force_is_minus_gradient() {
         // two parallel straight runs 2.5a apart, joined far away
         let a = 0.002;
