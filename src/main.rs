@@ -993,14 +993,20 @@ fn cmd_figures(out: &Path, only: Option<&str>) -> Result<ExitCode> {
 
 /// A stop flag set by Ctrl-C (SIGINT) and by SIGTERM and SIGHUP (what `timeout`, Slurm and a
 /// closing terminal send): the run stops at its next step as interrupted, keeping its frames. A
-/// second signal while stopping ends the process at once.
+/// second signal while stopping, a second or more after the first, ends the process at once;
+/// one within that second is the same stop delivered twice (GNU `timeout` signals the command
+/// and then its process group, which holds the command too) and is ignored.
 fn stop_on_signals() -> std::sync::Arc<std::sync::atomic::AtomicBool> {
     use std::sync::atomic::{AtomicBool, Ordering};
     let stop = std::sync::Arc::new(AtomicBool::new(false));
     let flag = stop.clone();
+    let mut first: Option<std::time::Instant> = None;
     let _ = ctrlc::set_handler(move || {
-        if flag.swap(true, Ordering::Relaxed) {
-            std::process::exit(130);
+        flag.store(true, Ordering::Relaxed);
+        match first {
+            None => first = Some(std::time::Instant::now()),
+            Some(t) if t.elapsed() >= std::time::Duration::from_secs(1) => std::process::exit(130),
+            Some(_) => {}
         }
     });
     stop

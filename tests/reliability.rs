@@ -176,28 +176,36 @@ fn a_folder_holding_another_run_is_refused_and_replaced_with_force() {
     assert!(err.contains("sweep"), "{err}");
 }
 
+/// `hoop run s.toml --out o` in `p`, in the background, once its timeseries.csv has `rows`
+/// lines.
 #[cfg(unix)]
-#[test]
-fn sigterm_stops_a_run_as_ctrl_c_does_and_a_busy_folder_is_refused() {
+fn run_until_rows(p: &std::path::Path, rows: usize) -> std::process::Child {
     use std::process::{Command, Stdio};
-    let d = setup(
-        "[[coil]]\nshape = \"peanut\"\nnodes = 64\n[solver]\nt_end = 50.0\noutput_every = 0.05\n",
-    );
-    let p = d.path();
-    let mut child = Command::new(env!("CARGO_BIN_EXE_hoop"))
+    let child = Command::new(env!("CARGO_BIN_EXE_hoop"))
         .args(["run", "s.toml", "--out", "o"])
         .current_dir(p)
         .stdout(Stdio::null())
         .stderr(Stdio::null())
         .spawn()
         .expect("spawn hoop");
-    // wait for its first outputs
     let ts = p.join("o/timeseries.csv");
     let t0 = std::time::Instant::now();
-    while std::fs::read_to_string(&ts).map_or(0, |t| t.lines().count()) < 4 {
-        assert!(t0.elapsed().as_secs() < 60, "no output");
+    while std::fs::read_to_string(&ts).map_or(0, |t| t.lines().count()) < rows {
+        assert!(t0.elapsed().as_secs() < 120, "no output");
         std::thread::sleep(std::time::Duration::from_millis(50));
     }
+    child
+}
+
+#[cfg(unix)]
+#[test]
+fn sigterm_stops_a_run_as_ctrl_c_does_and_a_busy_folder_is_refused() {
+    use std::process::Command;
+    let d = setup(
+        "[[coil]]\nshape = \"peanut\"\nnodes = 64\n[solver]\nt_end = 50.0\noutput_every = 0.05\n",
+    );
+    let p = d.path();
+    let mut child = run_until_rows(p, 4);
     // a second run into the busy folder is refused
     let (code, _, err) = hoop(&["run", "s.toml", "--out", "o"], p);
     assert_eq!(code, 2, "{err}");
@@ -213,6 +221,37 @@ fn sigterm_stops_a_run_as_ctrl_c_does_and_a_busy_folder_is_refused() {
     let s = summary(&p.join("o"));
     assert_eq!(s["status"], "interrupted", "{s}");
     assert!(s["frames"].as_u64().expect("frames") >= 2, "{s}");
+    assert!(!p.join("o/.hoop.lock").exists());
+}
+
+#[cfg(unix)]
+#[test]
+fn a_stop_signal_delivered_twice_at_once_still_stops_cleanly() {
+    // GNU `timeout` (without --foreground) signals the command and then its own process group,
+    // which holds the command: the run can see the same stop twice. A second signal 20 ms after
+    // the first, while a step of a 4096-node run is still going (about 0.1 s each), must not
+    // be taken for "exit at once": the run stops as interrupted with its summary (before this
+    // test it exited 130 with none)
+    use std::process::Command;
+    let d = setup(
+        "[[coil]]\nshape = \"half_fold\"\nnodes = 4096\n[solver]\nt_end = 50.0\noutput_every = 0.05\n",
+    );
+    let p = d.path();
+    let mut child = run_until_rows(p, 2);
+    std::thread::sleep(std::time::Duration::from_millis(500));
+    let pid = child.id().to_string();
+    let k = Command::new("sh")
+        .args([
+            "-c",
+            &format!("kill -INT {pid}; sleep 0.02; kill -INT {pid}"),
+        ])
+        .status()
+        .expect("kill");
+    assert!(k.success());
+    let status = child.wait().expect("wait");
+    assert_eq!(status.code(), Some(130));
+    let s = summary(&p.join("o"));
+    assert_eq!(s["status"], "interrupted", "{s}");
     assert!(!p.join("o/.hoop.lock").exists());
 }
 
