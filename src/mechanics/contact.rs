@@ -7,9 +7,14 @@ use crate::geometry::{near_pairs, segment_segment_distance, Polyline};
 use crate::Vec3;
 use rayon::prelude::*;
 
-/// A contact pair within the barrier range, for its damping and friction: its four nodes with
-/// their closest-point weights (positive on the i side), the unit normal from j to i, the
-/// damping coefficient `c(d)` (N s/m) and the barrier's normal force `−dU/dd` (N).
+/// Four nodes and their weights in a contact (the weights sum to zero).
+type Weights = [(usize, f64); 4];
+
+/// A contact within the barrier range, for its damping and friction: a pair's closest points
+/// or one of its line contact's parts ([`Mechanics::dissipative_pairs_of`]), its nodes with
+/// their weights (positive on the i side, or on the segment end of a part), the unit normal
+/// from j to i, the damping coefficient `c(d)` (N s/m) and the barrier's normal force
+/// `−dU/dd` (N), each times the contact's share.
 #[derive(Clone, Copy, Debug)]
 pub struct ContactPair {
     /// The segments' end nodes and their weights `w_k` (sum zero).
@@ -124,6 +129,34 @@ impl Mechanics {
         (k * s * s * lg, k * (2.0 * s * lg - s * s / (d - d0)))
     }
 
+    /// The point contact's share `β` of the segment pair `e1`, `e2` (m) and `dβ/dq`, with
+    /// `sin²θ` and `½(ℓ₁² + ℓ₂²)`: `q = δ²/a²`, the tilt's offset over a segment
+    /// `δ² = ½(ℓ₁² + ℓ₂²) sin²θ` ([`Mechanics::pair_barrier`]).
+    fn point_share(&self, e1: Vec3, e2: Vec3) -> (f64, f64, f64, f64) {
+        let (l1, l2) = (e1.norm(), e2.norm());
+        let cs = e1.dot(&e2) / (l1 * l2);
+        let sin2 = (1.0 - cs * cs).max(0.0);
+        let half = 0.5 * (l1 * l1 + l2 * l2);
+        let (beta, dbeta) = parallel_blend(half * sin2 / (self.wire_radius * self.wire_radius));
+        (beta, dbeta, sin2, half)
+    }
+
+    /// The line contact's four parts of segments `i`, `j` at `x`: each segment end `k` against
+    /// the other segment, with its closest-point weights (1 on the end, `−(1 − t)` and `−t` on
+    /// the other segment's nodes, a fourth slot of weight 0), its unit normal and distance.
+    fn line_parts(x: &[Vec3], i: usize, j: usize) -> [(Weights, Vec3, f64); 4] {
+        let n = x.len();
+        let (i1, j1) = ((i + 1) % n, (j + 1) % n);
+        [(i, (j, j1)), (i1, (j, j1)), (j, (i, i1)), (j1, (i, i1))].map(|(node, (s0, s1))| {
+            let (d, t, nk) = point_segment(x[node], x[s0], x[s1]);
+            (
+                [(node, 1.0), (s0, -(1.0 - t)), (s1, -t), (node, 0.0)],
+                nk,
+                d,
+            )
+        })
+    }
+
     /// A pair's closest-point weights on its four nodes (positive on the i side, sum zero) and
     /// its unit normal from j to i, for segments `i`, `j` at distance `d` > 0 (m) with
     /// closest-point parameters `u`, `v` ([`Mechanics::contact_pairs`]).
@@ -207,10 +240,7 @@ impl Mechanics {
         let (l1, l2) = (e1.norm(), e2.norm());
         let (u1, u2) = (e1 / l1, e2 / l2);
         let cs = u1.dot(&u2);
-        // the tilt's offset over a segment, δ² = ½(ℓ₁² + ℓ₂²) sin²θ, in a²
-        let sin2 = (1.0 - cs * cs).max(0.0);
-        let half = 0.5 * (l1 * l1 + l2 * l2);
-        let (beta, dbeta) = parallel_blend(half * sin2 / (a * a));
+        let (beta, dbeta, sin2, half) = self.point_share(e1, e2);
         let mut energy = 0.0;
         let mut u_min = 0.0;
         if beta > 0.0 {
@@ -225,8 +255,7 @@ impl Mechanics {
         }
         let mut u_par = 0.0;
         if beta < 1.0 {
-            for (node, (s0, s1)) in [(i, (j, j1)), (i1, (j, j1)), (j, (i, i1)), (j1, (i, i1))] {
-                let (dk, t, nk) = point_segment(x[node], x[s0], x[s1]);
+            for (w, nk, dk) in Self::line_parts(x, i, j) {
                 if dk >= dhat {
                     continue;
                 }
@@ -236,9 +265,9 @@ impl Mechanics {
                 let (u, du) = self.barrier(dk);
                 u_par += 0.25 * u;
                 let g = nk * (-0.25 * du * (1.0 - beta));
-                add(node, g);
-                add(s0, -g * (1.0 - t));
-                add(s1, -g * t);
+                for (k, wk) in w {
+                    add(k, g * wk);
+                }
             }
             energy += (1.0 - beta) * u_par;
         }
@@ -332,7 +361,9 @@ impl Mechanics {
     }
 
     /// [`Mechanics::dissipative_pairs`] of the pairs `pairs` at `x`
-    /// ([`Mechanics::contact_pairs`]).
+    /// ([`Mechanics::contact_pairs`]), shared as the barrier is ([`Mechanics::pair_barrier`]):
+    /// the closest points with the point contact's share `β`, each of the line contact's four
+    /// parts in range with `(1 − β)/4`.
     pub fn dissipative_pairs_of(
         &self,
         x: &[Vec3],
@@ -343,23 +374,33 @@ impl Mechanics {
         }
         let a = self.wire_radius;
         let (d0, dhat) = (2.0 * a, 3.0 * a);
-        pairs
-            .iter()
-            .copied()
-            .filter(|&(_, _, d, _, _)| d > d0)
-            .map(|pair| {
-                let (i, j, d) = (pair.0, pair.1, pair.2);
-                let len = 0.5 * (self.rest[i] + self.rest[j]);
+        let nn = x.len();
+        let part = |w: [(usize, f64); 4], n: Vec3, d: f64, len: f64, share: f64| ContactPair {
+            w,
+            inv_mass: w.iter().map(|&(k, a)| a * a / self.mass[k]).sum(),
+            n,
+            c: share * self.contact_damping * len * (dhat - d) / (dhat - d0),
+            normal_force: -share * self.barrier(d).1,
+        };
+        let mut out = Vec::with_capacity(pairs.len());
+        for &pair in pairs.iter().filter(|&&(_, _, d, _, _)| d > d0) {
+            let (i, j, d) = (pair.0, pair.1, pair.2);
+            let len = 0.5 * (self.rest[i] + self.rest[j]);
+            // as the barrier: at the closest points, or over the line contact's four parts
+            let (beta, ..) = self.point_share(x[(i + 1) % nn] - x[i], x[(j + 1) % nn] - x[j]);
+            if beta > 0.0 {
                 let (w, n) = Self::pair_frame(x, pair);
-                ContactPair {
-                    w,
-                    inv_mass: w.iter().map(|&(k, a)| a * a / self.mass[k]).sum(),
-                    n,
-                    c: self.contact_damping * len * (dhat - d) / (dhat - d0),
-                    normal_force: -self.barrier(d).1,
+                out.push(part(w, n, d, len, beta));
+            }
+            if beta < 1.0 {
+                for (w, n, dk) in Self::line_parts(x, i, j) {
+                    if dk > d0 && dk < dhat {
+                        out.push(part(w, n, dk, len, 0.25 * (1.0 - beta)));
+                    }
                 }
-            })
-            .collect()
+            }
+        }
+        out
     }
 }
 

@@ -168,19 +168,28 @@ mod tests {
                 .map(|(v, m)| 0.5 * m * v.norm_squared())
                 .sum()
         };
-        let a = m.wire_radius;
-        let power: f64 = m
-            .contact_pairs(&x, None)
+        // the force law's power over the contact's parts (the strands are nearly parallel: a
+        // line contact, each segment end against the other segment); the closing speed
+        // `v_n = n·Σ w_k v_k` of each part, 2 n_y here
+        let parts = m.dissipative_pairs(&x, None);
+        assert!(parts
             .iter()
-            .map(|&(i, j, d, u, w)| {
-                let c = m.contact_damping * 0.5 * (m.rest[i] + m.rest[j]) * (3.0 * a - d) / a;
-                let pi = x[i] + (x[(i + 1) % n] - x[i]) * u;
-                let pj = x[j] + (x[(j + 1) % n] - x[j]) * w;
-                let vn = 2.0 * ((pi - pj) / d).y.abs();
-                c * vn * vn
+            .all(|p| p.w.iter().map(|w| w.1).sum::<f64>().abs() < 1e-15));
+        let power: f64 = parts
+            .iter()
+            .map(|p| {
+                let vn: f64 = p.w.iter().map(|&(k, a)| a * p.n.dot(&closing[k])).sum();
+                assert!((vn.abs() - 2.0 * p.n.y.abs()).abs() < 1e-12);
+                p.c * vn * vn
             })
             .sum();
-        assert!(power > 0.0);
+        // per unit length of overlap the parts carry c_n (3a − d)/a, d = 2.5a: c_n/2 over the
+        // strands' 0.19 m of overlap, at v_n ≈ 2 m/s
+        let expect = m.contact_damping * 0.5 * 0.19 * 4.0;
+        assert!(
+            power > 0.0 && (power / expect - 1.0).abs() < 0.2,
+            "{power} against {expect}"
+        );
         let h = 1e-9;
         let mut v = closing.clone();
         m.contact_damp(&x, &mut v, h);
