@@ -200,7 +200,6 @@ fn run_until_rows(p: &std::path::Path, rows: usize) -> std::process::Child {
 #[cfg(unix)]
 #[test]
 fn sigterm_stops_a_run_as_ctrl_c_does_and_a_busy_folder_is_refused() {
-    use std::process::Command;
     let d = setup(
         "[[coil]]\nshape = \"peanut\"\nnodes = 64\n[solver]\nt_end = 50.0\noutput_every = 0.05\n",
     );
@@ -210,18 +209,8 @@ fn sigterm_stops_a_run_as_ctrl_c_does_and_a_busy_folder_is_refused() {
     let (code, _, err) = hoop(&["run", "s.toml", "--out", "o"], p);
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("in use"), "{err}");
-    let pid = child.id().to_string();
-    let k = Command::new("kill")
-        .args(["-TERM", &pid])
-        .status()
-        .expect("kill");
-    assert!(k.success());
-    let status = child.wait().expect("wait");
-    assert_eq!(status.code(), Some(130));
-    let s = summary(&p.join("o"));
-    assert_eq!(s["status"], "interrupted", "{s}");
+    let s = signal_and_stop(p, &mut child, "kill -TERM {pid}");
     assert!(s["frames"].as_u64().expect("frames") >= 2, "{s}");
-    assert!(!p.join("o/.hoop.lock").exists());
 }
 
 #[cfg(unix)]
@@ -232,19 +221,30 @@ fn a_stop_signal_delivered_twice_at_once_still_stops_cleanly() {
     // the first, while a step of a 4096-node run is still going (about 0.1 s each), must not
     // be taken for "exit at once": the run stops as interrupted with its summary (before this
     // test it exited 130 with none)
-    use std::process::Command;
     let d = setup(
         "[[coil]]\nshape = \"half_fold\"\nnodes = 4096\n[solver]\nt_end = 50.0\noutput_every = 0.05\n",
     );
     let p = d.path();
     let mut child = run_until_rows(p, 2);
     std::thread::sleep(std::time::Duration::from_millis(500));
-    let pid = child.id().to_string();
-    let k = Command::new("sh")
-        .args([
-            "-c",
-            &format!("kill -INT {pid}; sleep 0.02; kill -INT {pid}"),
-        ])
+    signal_and_stop(
+        p,
+        &mut child,
+        "kill -INT {pid}; sleep 0.02; kill -INT {pid}",
+    );
+}
+
+/// Signal the run `child` in `p` by the shell command `script` (`{pid}` its process id): it
+/// must exit 130 as interrupted, its lock gone; its summary.
+#[cfg(unix)]
+fn signal_and_stop(
+    p: &std::path::Path,
+    child: &mut std::process::Child,
+    script: &str,
+) -> serde_json::Value {
+    let script = script.replace("{pid}", &child.id().to_string());
+    let k = std::process::Command::new("sh")
+        .args(["-c", &script])
         .status()
         .expect("kill");
     assert!(k.success());
@@ -253,6 +253,7 @@ fn a_stop_signal_delivered_twice_at_once_still_stops_cleanly() {
     let s = summary(&p.join("o"));
     assert_eq!(s["status"], "interrupted", "{s}");
     assert!(!p.join("o/.hoop.lock").exists());
+    s
 }
 
 /// The nodes of a circle of radius 0.5 m in the z = 0 plane, one per line, after `header`.
