@@ -320,32 +320,72 @@ impl Mechanics {
     }
 
     /// Coulomb friction between the wire's parts in contact over a time `tau` (s), as impulses
-    /// at the closest points: a pair's relative tangential velocity
-    /// `v_t = (I − n nᵀ) Σ w_k v_k` is stopped by the impulse `|v_t|/μ` (`μ = Σ w_k²/m_k`)
-    /// when that is within the Coulomb limit `μ_f N tau` (stick), and otherwise reduced by the
-    /// limit (slip), `N` the barrier's normal force at the positions and `μ_f` the coefficient
-    /// [`Mechanics::friction`]. Pairs in sequence. Each impulse only lowers the kinetic
-    /// energy, never reverses `v_t`, and sums to zero over the four nodes (momentum unchanged);
-    /// its moment `d n × p` about the pair, the couple that would spin the two wires about
-    /// their axes (not modelled), changes the angular momentum by `2a` to `3a` times the
-    /// impulse. The caller books the kinetic energy removed as dissipation.
+    /// at the contacts ([`ContactPair`]): the tangential impulses `λ_p`, each within its
+    /// Coulomb disk `|λ_p| ≤ μ_f N_p tau` (`N_p` the barrier's normal force at the positions,
+    /// `μ_f` the coefficient [`Mechanics::friction`]), that leave the least kinetic energy
+    /// (maximal dissipation). Each contact sticks (`v_t = (I − n nᵀ) Σ w_k v_k` stopped) when
+    /// that needs no more than its limit and otherwise slips with the limit against `v_t`.
+    /// Solved by projected Gauss-Seidel on the accumulated impulses: contact by contact,
+    /// `λ_p ← proj(λ_p + v_t/μ_p)` (`μ_p = Σ w_k²/m_k`), the change applied as `−Δλ w_k/m_k`
+    /// on node k, the sweeps repeated until no contact's update would change its impulse by
+    /// more than [`FRICTION_TOLERANCE`] of the largest limit (at most [`FRICTION_SWEEPS`]).
+    /// Each update minimises the kinetic energy over its disk, so the energy never rises. A
+    /// single sweep is not enough where contacts share nodes (stacked layers: a contact that
+    /// stops its point drives on a node another has stopped, and a layer pushed at half the
+    /// limit moves backwards at 8-12% of a step's push). Each impulse sums to zero over its
+    /// four nodes (momentum unchanged); its moment `d n × p` about the pair, the couple that
+    /// would spin the two wires about their axes (not modelled), changes the angular momentum
+    /// by `2a` to `3a` times the impulse. The caller books the kinetic energy removed as
+    /// dissipation.
     pub fn contact_friction_pairs(&self, pairs: &[ContactPair], v: &mut [Vec3], tau: f64) {
         if self.friction <= 0.0 || tau <= 0.0 {
             return;
         }
         let m = &self.mass;
-        for p in pairs {
+        let active: Vec<&ContactPair> = pairs
+            .iter()
+            .filter(|p| p.inv_mass > 0.0 && p.inv_mass.is_finite() && p.normal_force > 0.0)
+            .collect();
+        if active.is_empty() {
+            return;
+        }
+        let limit: Vec<f64> = active
+            .iter()
+            .map(|p| self.friction * p.normal_force * tau)
+            .collect();
+        let tol = FRICTION_TOLERANCE * limit.iter().cloned().fold(0.0, f64::max);
+        let mut lambda = vec![Vec3::zeros(); active.len()];
+        // a contact's update `proj(λ + v_t/μ)`, at the velocities `v`
+        let update = |p: &ContactPair, lim: f64, lam: Vec3, v: &[Vec3]| -> Vec3 {
             let vr: Vec3 = p.w.iter().map(|&(k, a)| v[k] * a).sum();
-            let vt = vr - p.n * p.n.dot(&vr);
-            let speed = vt.norm();
-            let mu = p.inv_mass;
-            if speed <= 0.0 || mu <= 0.0 || !mu.is_finite() {
-                continue;
+            let next = lam + (vr - p.n * p.n.dot(&vr)) / p.inv_mass;
+            let size = next.norm();
+            if size > lim {
+                next * (lim / size)
+            } else {
+                next
             }
-            let imp = (speed / mu).min(self.friction * p.normal_force * tau);
-            let t = vt / speed;
-            for &(k, a) in &p.w {
-                v[k] -= t * (imp * a / m[k]);
+        };
+        for _ in 0..FRICTION_SWEEPS {
+            for ((p, &lim), lam) in active.iter().zip(&limit).zip(lambda.iter_mut()) {
+                let next = update(p, lim, *lam, v);
+                let d = next - *lam;
+                for &(k, a) in &p.w {
+                    v[k] -= d * (a / m[k]);
+                }
+                *lam = next;
+            }
+            // converged when every contact is its own update's fixed point at the sweep's
+            // velocities (within a sweep the impulses may drift along combinations that leave
+            // the velocities unchanged: contacts that share nodes are redundant)
+            let residual = active
+                .iter()
+                .zip(&limit)
+                .zip(&lambda)
+                .map(|((p, &lim), &lam)| (update(p, lim, lam, v) - lam).norm())
+                .fold(0.0, f64::max);
+            if residual <= tol {
+                break;
             }
         }
     }
@@ -403,6 +443,14 @@ impl Mechanics {
         out
     }
 }
+
+/// The projected Gauss-Seidel sweeps of [`Mechanics::contact_friction_pairs`] stop when no
+/// contact's update would change its impulse by more than this fraction of the largest Coulomb
+/// limit.
+pub const FRICTION_TOLERANCE: f64 = 1e-9;
+/// The most sweeps of [`Mechanics::contact_friction_pairs`]: on the 1 m pop-up tent with friction
+/// (about 330 parts in range) 20 sweeps give the 100 sweeps' run (docs/expand.md, Friction).
+pub const FRICTION_SWEEPS: usize = 20;
 
 /// The tilt offset `δ/a` below which a pair is a line contact and above which a point contact
 /// ([`Mechanics::pair_barrier`]): the four ends then lie within `a/4` of the closest distance,

@@ -304,6 +304,109 @@ mod tests {
         }
     }
 
+    /// Two stacked layers, the line contact's case: strand A along x (20 segments of 1 cm, its
+    /// 19 interior nodes of 0.01 kg free) under a parallel layer B `2.5a` above it, whose
+    /// nodes sit half a segment off A's (each of B's ends presses on the middle of one of A's
+    /// segments, shared by two of A's nodes); B, A's two end nodes and the legs that close the
+    /// loop weigh 1e9 kg (a fixed layer). Returns the indices of A's free nodes.
+    fn layers() -> (Mechanics, Vec<Vec3>, Vec<usize>) {
+        let (mut m, _) = mech(8, 0.0);
+        let z = 2.5 * m.wire_radius;
+        let leg = |a: Vec3, b: Vec3, k: usize| -> Vec<Vec3> {
+            (0..k)
+                .map(|s| a + (b - a) * (s as f64 / k as f64))
+                .collect()
+        };
+        let p = |x: f64, y: f64, h: f64| Vec3::new(x, y, h);
+        let mut x = leg(p(-0.1, 0.0, 0.0), p(0.1, 0.0, 0.0), 20);
+        x.extend(leg(p(0.1, 0.0, 0.0), p(0.1, 0.1, 0.0), 10));
+        x.extend(leg(p(0.1, 0.1, 0.0), p(0.125, 0.1, z), 3));
+        x.extend(leg(p(0.125, 0.1, z), p(0.125, 0.0, z), 10));
+        x.extend(leg(p(0.125, 0.0, z), p(-0.125, 0.0, z), 25));
+        x.extend(leg(p(-0.125, 0.0, z), p(-0.125, -0.1, z), 10));
+        x.extend(leg(p(-0.125, -0.1, z), p(-0.1, -0.1, 0.0), 3));
+        x.extend(leg(p(-0.1, -0.1, 0.0), p(-0.1, 0.0, 0.0), 10));
+        let n = x.len();
+        m.rest = (0..n).map(|j| (x[(j + 1) % n] - x[j]).norm()).collect();
+        let free: Vec<usize> = (1..20).collect();
+        m.mass = (0..n)
+            .map(|i| if free.contains(&i) { 0.01 } else { 1e9 })
+            .collect();
+        m.contact_damping = 0.0;
+        m.friction = 0.4;
+        (m, x, free)
+    }
+
+    #[test]
+    fn friction_between_stacked_layers_sticks_below_the_coulomb_limit_and_slips_above_it() {
+        // a layer pushed along the layer it rests on: each free node k of A is pushed along x by
+        // r μ N_k, N_k its normal load, the barrier's force on it (add_contact_force, apart from
+        // the friction), each step of τ its impulse then the friction over τ. Coulomb: for r < 1
+        // the layer sticks; for r > 1 every node slides at (r − 1) μ N_k τ/m_k per step. The
+        // contact is the line contact (β = 0), whose parts at B's ends share two of A's nodes
+        let (m, x, free) = layers();
+        let pairs = m.dissipative_pairs(&x, None);
+        let a_pairs = pairs
+            .iter()
+            .filter(|p| p.w.iter().any(|&(k, w)| w != 0.0 && free.contains(&k)))
+            .count();
+        assert!(
+            a_pairs >= 4 * free.len(),
+            "{a_pairs} parts on A: not the line contact"
+        );
+        let mut f = vec![Vec3::zeros(); x.len()];
+        m.add_contact_force(&x, &mut f);
+        let load: Vec<f64> = free.iter().map(|&k| -f[k].z).collect();
+        for (&k, &nk) in free.iter().zip(&load) {
+            assert!(
+                nk > 0.0 && f[k].x.abs() < 1e-12 * nk,
+                "node {k}: {:?}",
+                f[k]
+            );
+        }
+        let tau = 1e-4;
+        let steps = 50;
+        let slide = |r: f64| -> Vec<f64> {
+            let mut v = vec![Vec3::zeros(); x.len()];
+            for _ in 0..steps {
+                for (&k, &nk) in free.iter().zip(&load) {
+                    v[k].x += r * m.friction * nk * tau / m.mass[k];
+                }
+                let before: Vec3 = (0..x.len()).map(|i| v[i] * m.mass[i]).sum();
+                let ke0: f64 = free.iter().map(|&k| v[k].norm_squared()).sum();
+                m.contact_friction_pairs(&pairs, &mut v, tau);
+                let after: Vec3 = (0..x.len()).map(|i| v[i] * m.mass[i]).sum();
+                let ke1: f64 = free.iter().map(|&k| v[k].norm_squared()).sum();
+                assert!((after - before).norm() <= 1e-9 * before.norm().max(1e-300));
+                assert!(ke1 <= ke0 * (1.0 + 1e-12), "friction raised the energy");
+            }
+            free.iter().map(|&k| v[k].x).collect()
+        };
+        let kick: f64 = free
+            .iter()
+            .zip(&load)
+            .map(|(&k, &nk)| m.friction * nk * tau / m.mass[k])
+            .fold(0.0, f64::max);
+        for r in [0.0, 0.5, 0.99] {
+            let v = slide(r);
+            let worst = v.iter().map(|s| s.abs()).fold(0.0, f64::max);
+            assert!(
+                worst < 1e-7 * kick,
+                "r = {r}: the layer creeps at {worst} m/s (kick {kick} m/s a step): {v:?}"
+            );
+        }
+        for r in [1.01, 1.5, 3.0] {
+            let v = slide(r);
+            for ((&k, &nk), s) in free.iter().zip(&load).zip(&v) {
+                let expect = steps as f64 * (r - 1.0) * m.friction * nk * tau / m.mass[k];
+                assert!(
+                    (s - expect).abs() < 1e-6 * expect,
+                    "r = {r}, node {k}: {s} m/s against the Coulomb {expect} m/s"
+                );
+            }
+        }
+    }
+
     #[test]
     fn bending_force_is_minus_gradient() {
         let (m, x) = mech(24, 0.3);
