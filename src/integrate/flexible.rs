@@ -29,7 +29,9 @@ use crate::linalg::anderson::Anderson;
 use crate::linalg::kkt::{Entries, KktSolver, Values};
 use crate::linalg::tridiagonal::solve_cyclic_tridiagonal;
 use crate::mechanics::rod::Frames;
-use crate::mechanics::{shape_damp, At, Candidates, ContactPair, Jacobian, Mechanics};
+use crate::mechanics::{
+    shape_damp, At, Candidates, ContactPair, Jacobian, Mechanics, FRICTION_SWEEPS,
+};
 use crate::system::flexible::{to_a, to_v, ExpandModel, State};
 use crate::system::rigid::Wrench;
 use crate::Vec3;
@@ -177,6 +179,15 @@ struct Midpoint {
     /// Newton iterations.
     iters: usize,
 }
+
+/// The most alternations of friction and the velocity projection at a step's end (the first
+/// without friction, or with no pair in range, is the only one).
+const FRICTION_PASSES: usize = 8;
+/// The alternation stops once friction's update at the start of a pass, after a projection,
+/// would change its impulses by at most this fraction of the largest Coulomb limit.
+const FRICTION_PASS_TOLERANCE: f64 = 1e-6;
+/// The friction's sweeps in each alternation after the first ([`FRICTION_SWEEPS`] in that).
+const FRICTION_PASS_SWEEPS: usize = 4;
 
 /// Sparse 3x3 blocks `(row node, column node, block)`.
 pub type Blocks = [(usize, usize, Matrix3<f64>)];
@@ -1181,13 +1192,35 @@ impl ExpandModel {
         // start would stick only below `μ_f N/2`)
         let ke_damp = kinetic(&v1, m);
         *dissipated += booked_loss(ke_visc - ke_damp, ke_visc, "contact damping")?;
-        self.mech.contact_friction_pairs(&pairs, &mut v1, h);
-        let ke_visc = kinetic(&v1, m);
-        *dissipated += booked_loss(ke_damp - ke_visc, ke_damp, "friction")?;
+        // friction and the lengths' velocity projection, alternated (block Gauss-Seidel on
+        // the least kinetic energy over both impulses): the projection removes what the
+        // friction impulses put across the segments, and the friction then acts again on what
+        // is left, within the Coulomb disks of its total impulses
+        let frictional = self.mech.friction > 0.0 && !pairs.is_empty();
+        let mut lambda = Vec::new();
+        let mut ke = ke_damp;
+        let mut impulse = 0.0;
+        for pass in 0..FRICTION_PASSES {
+            // the later passes start from the last impulses: a few sweeps each
+            let sweeps = if pass == 0 {
+                FRICTION_SWEEPS
+            } else {
+                FRICTION_PASS_SWEEPS
+            };
+            let start = self
+                .mech
+                .contact_friction_from(&pairs, &mut v1, h, &mut lambda, sweeps);
+            let ke_fric = kinetic(&v1, m);
+            *dissipated += booked_loss(ke - ke_fric, ke, "friction")?;
+            self.project_velocity(x1, &mut v1)?;
+            ke = kinetic(&v1, m);
+            impulse += booked_loss(ke_fric - ke, ke_fric, "velocity projection")?;
+            if !frictional || (pass > 0 && start <= FRICTION_PASS_TOLERANCE) {
+                break;
+            }
+        }
         ws.damped_end = Some((x1.to_vec(), pairs));
-        self.project_velocity(x1, &mut v1)?;
-        let ke_proj = kinetic(&v1, m);
-        let impulse = booked_loss(ke_visc - ke_proj, ke_visc, "velocity projection")?;
+        let ke_proj = ke;
         shape_damp(x1, &mut v1, m, self.mech.shape_damping * 0.5 * h);
         *dissipated += booked_loss(ke_proj - kinetic(&v1, m), ke_proj, "shape damping")?;
         if v1.iter().any(|v| !v.norm().is_finite()) {

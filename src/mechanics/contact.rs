@@ -338,23 +338,48 @@ impl Mechanics {
     /// by `2a` to `3a` times the impulse. The caller books the kinetic energy removed as
     /// dissipation.
     pub fn contact_friction_pairs(&self, pairs: &[ContactPair], v: &mut [Vec3], tau: f64) {
+        self.contact_friction_from(pairs, v, tau, &mut Vec::new(), FRICTION_SWEEPS);
+    }
+
+    /// [`Mechanics::contact_friction_pairs`] from the impulses `lambda` (N s, one per contact
+    /// of `pairs`, already applied to `v`; empty for none), left there at the end, in at most
+    /// `sweeps` sweeps; returns
+    /// the largest change an update would have made to them at the start, over the largest
+    /// limit (0 for none). Between two calls another block of the step's impulses may change
+    /// `v` (the inextensible lengths' velocity projection), and the sweeps then minimise the
+    /// kinetic energy over the friction impulses given that block: alternated, the two
+    /// converge to the least kinetic energy over both, with the Coulomb disks on the total
+    /// friction impulses.
+    pub fn contact_friction_from(
+        &self,
+        pairs: &[ContactPair],
+        v: &mut [Vec3],
+        tau: f64,
+        lambda: &mut Vec<Vec3>,
+        sweeps: usize,
+    ) -> f64 {
         if self.friction <= 0.0 || tau <= 0.0 {
-            return;
+            return 0.0;
         }
         let m = &self.mass;
-        let active: Vec<&ContactPair> = pairs
+        // contacts that can take an impulse, and their indices in `pairs`
+        let active: Vec<(usize, &ContactPair)> = pairs
             .iter()
-            .filter(|p| p.inv_mass > 0.0 && p.inv_mass.is_finite() && p.normal_force > 0.0)
+            .enumerate()
+            .filter(|(_, p)| p.inv_mass > 0.0 && p.inv_mass.is_finite() && p.normal_force > 0.0)
             .collect();
+        if lambda.len() != pairs.len() {
+            *lambda = vec![Vec3::zeros(); pairs.len()];
+        }
         if active.is_empty() {
-            return;
+            return 0.0;
         }
         let limit: Vec<f64> = active
             .iter()
-            .map(|p| self.friction * p.normal_force * tau)
+            .map(|(_, p)| self.friction * p.normal_force * tau)
             .collect();
-        let tol = FRICTION_TOLERANCE * limit.iter().cloned().fold(0.0, f64::max);
-        let mut lambda = vec![Vec3::zeros(); active.len()];
+        let largest = limit.iter().cloned().fold(0.0, f64::max);
+        let tol = FRICTION_TOLERANCE * largest;
         // a contact's update `proj(λ + v_t/μ)`, at the velocities `v`
         let update = |p: &ContactPair, lim: f64, lam: Vec3, v: &[Vec3]| -> Vec3 {
             let vr: Vec3 = p.w.iter().map(|&(k, a)| v[k] * a).sum();
@@ -366,28 +391,34 @@ impl Mechanics {
                 next
             }
         };
-        for _ in 0..FRICTION_SWEEPS {
-            for ((p, &lim), lam) in active.iter().zip(&limit).zip(lambda.iter_mut()) {
-                let next = update(p, lim, *lam, v);
-                let d = next - *lam;
+        // converged when every contact is its own update's fixed point at the velocities
+        // (within a sweep the impulses may drift along combinations that leave the velocities
+        // unchanged: contacts that share nodes are redundant)
+        let residual = |lambda: &[Vec3], v: &[Vec3]| {
+            active
+                .iter()
+                .zip(&limit)
+                .map(|(&(i, p), &lim)| (update(p, lim, lambda[i], v) - lambda[i]).norm())
+                .fold(0.0, f64::max)
+        };
+        let start = residual(lambda, v);
+        if start <= tol {
+            return start / largest;
+        }
+        for _ in 0..sweeps {
+            for (&(i, p), &lim) in active.iter().zip(&limit) {
+                let next = update(p, lim, lambda[i], v);
+                let d = next - lambda[i];
                 for &(k, a) in &p.w {
                     v[k] -= d * (a / m[k]);
                 }
-                *lam = next;
+                lambda[i] = next;
             }
-            // converged when every contact is its own update's fixed point at the sweep's
-            // velocities (within a sweep the impulses may drift along combinations that leave
-            // the velocities unchanged: contacts that share nodes are redundant)
-            let residual = active
-                .iter()
-                .zip(&limit)
-                .zip(&lambda)
-                .map(|((p, &lim), &lam)| (update(p, lim, lam, v) - lam).norm())
-                .fold(0.0, f64::max);
-            if residual <= tol {
+            if residual(lambda, v) <= tol {
                 break;
             }
         }
+        start / largest
     }
 
     /// The pairs within the barrier range at `x` ([`ContactPair`]), among `cands`

@@ -23,7 +23,7 @@ pub mod rod;
 pub mod section;
 mod segments;
 
-pub use contact::{Candidates, ContactPair};
+pub use contact::{Candidates, ContactPair, FRICTION_SWEEPS};
 pub use damping::{shape_damp, Quintuples};
 pub use forces::{At, ForceTerm, Jacobian};
 
@@ -405,6 +405,65 @@ mod tests {
                 );
             }
         }
+    }
+
+    #[test]
+    fn friction_alternated_with_a_projection_holds_the_whole_layer_to_the_coulomb_limit() {
+        // the stacked layers with A moving as one body (the projection onto equal velocities
+        // of its free nodes, M-orthogonal: the lengths' projection in the step is another such
+        // block), pushed at its first node by F = r μ N, N the layer's whole load. A body: it
+        // sticks below μN and slides at (r − 1) μ N τ/M above, although the pushed node,
+        // under a nineteenth of the load, would slip alone. Friction alternated with the
+        // projection (contact_friction_from keeps its impulses) reaches that; one pass of
+        // each lets the pushed node slip and the layer creep
+        let (m, x, free) = layers();
+        let pairs = m.dissipative_pairs(&x, None);
+        let mut f = vec![Vec3::zeros(); x.len()];
+        m.add_contact_force(&x, &mut f);
+        let total: f64 = free.iter().map(|&k| -f[k].z).sum();
+        let mass: f64 = free.iter().map(|&k| m.mass[k]).sum();
+        let project = |v: &mut [Vec3]| {
+            let mean: Vec3 = free.iter().map(|&k| v[k] * m.mass[k]).sum::<Vec3>() / mass;
+            for &k in &free {
+                v[k] = mean;
+            }
+        };
+        let tau = 1e-4;
+        let steps = 50;
+        let slide = |r: f64, passes: usize| -> f64 {
+            let mut v = vec![Vec3::zeros(); x.len()];
+            for _ in 0..steps {
+                v[free[0]].x += r * m.friction * total * tau / m.mass[free[0]];
+                let mut lambda = Vec::new();
+                for pass in 0..passes {
+                    let start =
+                        m.contact_friction_from(&pairs, &mut v, tau, &mut lambda, FRICTION_SWEEPS);
+                    project(&mut v);
+                    if pass > 0 && start <= 1e-9 {
+                        break;
+                    }
+                }
+            }
+            v[free[0]].x
+        };
+        let kick = m.friction * total * tau / mass;
+        for r in [0.0, 0.5, 0.99] {
+            let s = slide(r, 100);
+            assert!(
+                s.abs() < 1e-6 * kick,
+                "r = {r}: the layer creeps at {s} m/s"
+            );
+        }
+        for r in [1.01, 1.5, 3.0] {
+            let (s, expect) = (slide(r, 100), steps as f64 * (r - 1.0) * kick);
+            assert!(
+                (s - expect).abs() < 1e-6 * expect,
+                "r = {r}: {s} m/s against the Coulomb {expect} m/s"
+            );
+        }
+        // one pass: the end nodes slip alone, and the layer creeps
+        let s = slide(0.99, 1);
+        assert!(s > 1e-3 * kick, "r = 0.99, one pass: {s} m/s");
     }
 
     #[test]
