@@ -343,9 +343,8 @@ impl Mechanics {
 
     /// [`Mechanics::contact_friction_pairs`] from the impulses `lambda` (N s, one per contact
     /// of `pairs`, already applied to `v`; empty for none), left there at the end, in at most
-    /// `sweeps` sweeps; returns
-    /// the largest change an update would have made to them at the start, over the largest
-    /// limit (0 for none). Between two calls another block of the step's impulses may change
+    /// `sweeps` sweeps. Returns the largest change an update would have made to them at the
+    /// start, over the largest limit (0 for none). Between two calls another block of the step's impulses may change
     /// `v` (the inextensible lengths' velocity projection), and the sweeps then minimise the
     /// kinetic energy over the friction impulses given that block: alternated, the two
     /// converge to the least kinetic energy over both, with the Coulomb disks on the total
