@@ -559,13 +559,14 @@ fn cmd_modes(
         Some(ck) => {
             let sim = hoop::run::expand::ExpandRun { prob: &prob };
             let state = hoop::run::driver::read_checkpoint(&sim, &ck)?.state;
-            Some(
-                state
-                    .x
-                    .into_iter()
-                    .map(hoop::Vec3::from)
-                    .collect::<Vec<_>>(),
-            )
+            // the rod's twist as the run left it (several equilibria may share a shape)
+            let frames = model.rod_frames(&state)?;
+            let x = state
+                .x
+                .into_iter()
+                .map(hoop::Vec3::from)
+                .collect::<Vec<_>>();
+            Some((x, frames))
         }
         None => None,
     };
@@ -582,9 +583,9 @@ fn cmd_modes(
     let mut runs = Vec::new();
     for &frac in currents {
         let i = frac * nominal;
-        let x = match &given {
-            Some(x) => x.clone(),
-            None => modes::equilibrium_circle(model, i)?,
+        let (x, frames) = match &given {
+            Some((x, frames)) => (x.clone(), frames.as_ref()),
+            None => (modes::equilibrium_circle(model, i)?, None),
         };
         // a bar on a terminal from 512 nodes (seconds to minutes of differences)
         let (bar, _) = progress_bar(
@@ -595,7 +596,7 @@ fn cmd_modes(
             bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
         }
         bar.set_message(format!("{frac}"));
-        let rep = modes::modes_with(model, &x, i, count, &mut |done, total| {
+        let rep = modes::modes_from(model, &x, frames, i, count, &mut |done, total| {
             bar.set_length(total as u64);
             bar.set_position(done as u64);
         });

@@ -11,7 +11,7 @@
 //! Michell (1889; Goriely 2006): a naturally straight isotropic ring twisted by a total angle
 //! `Θ` is stable while `Θ < 2π√3 EI/GJ`; past it the lowest `ω²` changes sign.
 use hoop::scenario::{CoilSpec, Scenario};
-use hoop::studies::modes::{deployed_circle, modes, ModeKind, ModesReport};
+use hoop::studies::modes::{deployed_circle, modes, modes_from, ModeKind, ModesReport};
 use std::path::Path;
 
 mod common;
@@ -410,4 +410,36 @@ fn a_ring_bent_the_hard_way_deflects_by_the_stiffness_ratio_less() {
         "ratio {}",
         easy / hard
     );
+}
+
+#[test]
+fn modes_from_a_state_s_frames_keep_its_twist() {
+    // a naturally straight tape (EI₂ = 3 EI₁) bent into the circle has two twist equilibria:
+    // wound the easy way (the frames relaxed from the shape, m₁ in the plane) and the hard way
+    // (m₁ along the axis, a state a run can leave: `hoop modes --from`). In plane the ring
+    // sees EI₁ or EI₂, so its in-plane ω² differ by EI₂/EI₁ = 3 (the in-plane modes do not
+    // twist, and a straight ring's bending prestress does not change them: ∫δκ ds = 0)
+    let ei = 4.5e-3;
+    let p = problem(64, |c| {
+        c.bending_stiffness = ei;
+        c.bending_stiffness_out = Some(3.0 * ei);
+        c.torsional_stiffness = Some(0.8 * ei);
+    });
+    let x = deployed_circle(&p.model.mech).expect("circle");
+    let easy = modes(&p.model, &x, 0.0, 16).expect("modes");
+    let hard_frames = hoop::mechanics::rod::Frames::carried(&x, vec![hoop::Vec3::z(); x.len()]);
+    let hard = modes_from(&p.model, &x, Some(&hard_frames), 0.0, 16, &mut |_, _| {})
+        .expect("modes from the frames");
+    for n in 2..=3usize {
+        let (a, b) = (
+            find(&easy, ModeKind::InPlane, n),
+            find(&hard, ModeKind::InPlane, n),
+        );
+        let ratio = b.eigenvalue_rad2_s2 / a.eigenvalue_rad2_s2;
+        eprintln!(
+            "in plane n = {n}: ω² {:.6e} easy, {:.6e} hard, ratio {ratio:.9}",
+            a.eigenvalue_rad2_s2, b.eigenvalue_rad2_s2
+        );
+        assert!((ratio / 3.0 - 1.0).abs() < 1e-6, "n = {n}: ratio {ratio}");
+    }
 }

@@ -359,6 +359,22 @@ pub fn modes_with(
     count: usize,
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<ModesReport> {
+    modes_from(model, x, None, i_eff, count, progress)
+}
+
+/// [`modes_with`] about `x` with the rod's material frames `frames` (a run's state,
+/// [`ExpandModel::rod_frames`]), its angles relaxed from them: the state's own twist, where the
+/// twist has several equilibria on `x` (a tape with `EI₂ ≫ EI₁` may be turned either way at a
+/// fold, or wound the hard way). Without them the twist is relaxed from the shape alone
+/// ([`Rod::condensed`]). Ignored without the rod.
+pub fn modes_from(
+    model: &ExpandModel,
+    x: &[Vec3],
+    frames: Option<&Frames>,
+    i_eff: f64,
+    count: usize,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Result<ModesReport> {
     let mech = &model.mech;
     let n = x.len();
     if n != mech.len() || n < 4 {
@@ -414,7 +430,7 @@ pub fn modes_with(
     let lmin = mech.rest.iter().cloned().fold(f64::INFINITY, f64::min);
     let rod = match &mech.rod {
         Some(r) => {
-            let (frames, theta) = relax_twist(mech, r, x)?;
+            let (frames, theta) = relax_twist(mech, r, x, frames)?;
             let (f, _) = rod_local(mech, r, &frames, &[], &[], x, &theta);
             for (a, b) in f0.iter_mut().zip(f) {
                 *a += b;
@@ -732,18 +748,25 @@ pub fn modes_with(
     })
 }
 
-/// The rod's frames at `x` ([`Rod::start_frames`]) and its angles relaxed to their
-/// equilibrium there ([`Rod::condensed`]).
-fn relax_twist(mech: &Mechanics, rod: &Rod, x: &[Vec3]) -> Result<(Frames, Vec<f64>)> {
-    let (_, theta, frames) = rod.condensed(mech.ei, &mech.rest, None, x).map_err(|rms| {
-        HoopError::param(
-            "x",
-            format!(
+/// The rod's frames at `x` (`given`, or [`Rod::start_frames`]) and its angles relaxed to
+/// their equilibrium there ([`Rod::condensed`]).
+fn relax_twist(
+    mech: &Mechanics,
+    rod: &Rod,
+    x: &[Vec3],
+    given: Option<&Frames>,
+) -> Result<(Frames, Vec<f64>)> {
+    let (_, theta, frames) = rod
+        .condensed(mech.ei, &mech.rest, given, x)
+        .map_err(|rms| {
+            HoopError::param(
+                "x",
+                format!(
                 "the rod's twist found no equilibrium on this state: {rms:.3e} N m rms of torque \
                  remain"
             ),
-        )
-    })?;
+            )
+        })?;
     Ok((frames, theta))
 }
 
