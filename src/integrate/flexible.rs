@@ -1220,9 +1220,8 @@ impl ExpandModel {
             }
         }
         ws.damped_end = Some((x1.to_vec(), pairs));
-        let ke_proj = ke;
         shape_damp(x1, &mut v1, m, self.mech.shape_damping * 0.5 * h);
-        *dissipated += booked_loss(ke_proj - kinetic(&v1, m), ke_proj, "shape damping")?;
+        *dissipated += booked_loss(ke - kinetic(&v1, m), ke, "shape damping")?;
         if v1.iter().any(|v| !v.norm().is_finite()) {
             return Err(StepFail::Reject("non-finite velocity"));
         }

@@ -344,11 +344,11 @@ impl Mechanics {
     /// [`Mechanics::contact_friction_pairs`] from the impulses `lambda` (N s, one per contact
     /// of `pairs`, already applied to `v`; empty for none), left there at the end, in at most
     /// `sweeps` sweeps. Returns the largest change an update would have made to them at the
-    /// start, over the largest limit (0 for none). Between two calls another block of the step's impulses may change
-    /// `v` (the inextensible lengths' velocity projection), and the sweeps then minimise the
-    /// kinetic energy over the friction impulses given that block: alternated, the two
-    /// converge to the least kinetic energy over both, with the Coulomb disks on the total
-    /// friction impulses.
+    /// start, over the largest limit (0 for none). Between two calls another block of the
+    /// step's impulses may change `v` (the inextensible lengths' velocity projection), and the
+    /// sweeps then minimise the kinetic energy over the friction impulses given that block:
+    /// alternated, the two converge to the least kinetic energy over both, with the Coulomb
+    /// disks on the total friction impulses.
     pub fn contact_friction_from(
         &self,
         pairs: &[ContactPair],
@@ -445,7 +445,7 @@ impl Mechanics {
         let a = self.wire_radius;
         let (d0, dhat) = (2.0 * a, 3.0 * a);
         let nn = x.len();
-        let part = |w: [(usize, f64); 4], n: Vec3, d: f64, len: f64, share: f64| ContactPair {
+        let part = |w: Weights, n: Vec3, d: f64, len: f64, share: f64| ContactPair {
             w,
             inv_mass: w.iter().map(|&(k, a)| a * a / self.mass[k]).sum(),
             n,

@@ -225,6 +225,13 @@ mod tests {
         assert_eq!(v, closing);
     }
 
+    /// `k` nodes from `a` towards `b` (m), `b` left for the next leg.
+    fn leg(a: Vec3, b: Vec3, k: usize) -> Vec<Vec3> {
+        (0..k)
+            .map(|s| a + (b - a) * (s as f64 / k as f64))
+            .collect()
+    }
+
     /// A loop whose strand A (along x, z = 0) passes under its strand B (along y, z = 2.5a) at
     /// the origin, both segments centred there: the only pair within the barrier range 3a.
     /// Strand A's nodes weigh 0.01 kg, the rest 1e9 kg (a fixed layer). Returns the indices of
@@ -234,18 +241,14 @@ mod tests {
         let z = 2.5 * m.wire_radius;
         let l = 0.105;
         let steps = 21;
-        let leg = |a: Vec3, b: Vec3| -> Vec<Vec3> {
-            (0..steps)
-                .map(|k| a + (b - a) * (k as f64 / steps as f64))
-                .collect()
-        };
-        let mut x = leg(Vec3::new(-l, 0.0, 0.0), Vec3::new(l, 0.0, 0.0));
+        let side = |a: Vec3, b: Vec3| leg(a, b, steps);
+        let mut x = side(Vec3::new(-l, 0.0, 0.0), Vec3::new(l, 0.0, 0.0));
         let a_end = x.len();
-        x.extend(leg(Vec3::new(l, 0.0, 0.0), Vec3::new(l, -l, z)));
-        x.extend(leg(Vec3::new(l, -l, z), Vec3::new(0.0, -l, z)));
-        x.extend(leg(Vec3::new(0.0, -l, z), Vec3::new(0.0, l, z)));
-        x.extend(leg(Vec3::new(0.0, l, z), Vec3::new(-l, l, z)));
-        x.extend(leg(Vec3::new(-l, l, z), Vec3::new(-l, 0.0, 0.0)));
+        x.extend(side(Vec3::new(l, 0.0, 0.0), Vec3::new(l, -l, z)));
+        x.extend(side(Vec3::new(l, -l, z), Vec3::new(0.0, -l, z)));
+        x.extend(side(Vec3::new(0.0, -l, z), Vec3::new(0.0, l, z)));
+        x.extend(side(Vec3::new(0.0, l, z), Vec3::new(-l, l, z)));
+        x.extend(side(Vec3::new(-l, l, z), Vec3::new(-l, 0.0, 0.0)));
         let n = x.len();
         m.rest = (0..n).map(|j| (x[(j + 1) % n] - x[j]).norm()).collect();
         m.mass = (0..n).map(|i| if i < a_end { 0.01 } else { 1e9 }).collect();
@@ -312,11 +315,6 @@ mod tests {
     fn layers() -> (Mechanics, Vec<Vec3>, Vec<usize>) {
         let (mut m, _) = mech(8, 0.0);
         let z = 2.5 * m.wire_radius;
-        let leg = |a: Vec3, b: Vec3, k: usize| -> Vec<Vec3> {
-            (0..k)
-                .map(|s| a + (b - a) * (s as f64 / k as f64))
-                .collect()
-        };
         let p = |x: f64, y: f64, h: f64| Vec3::new(x, y, h);
         let mut x = leg(p(-0.1, 0.0, 0.0), p(0.1, 0.0, 0.0), 20);
         x.extend(leg(p(0.1, 0.0, 0.0), p(0.1, 0.1, 0.0), 10));
