@@ -35,6 +35,29 @@ pub mod system;
 
 pub use error::{HoopError, Result};
 
+/// Run `f` on a worker of rayon's global pool, or right here if this thread is one: a long
+/// computation called from outside the pool (the binary's main thread) then runs its parallel
+/// loops of a single chunk in place, instead of handing each to a worker and waiting for it
+/// (the Expand step's O(N) loops at N ≤ 2048), and the calling worker takes its share of the
+/// parallel ones. Results are the same either way (every parallel sum is reduced in a fixed
+/// order). Not for work whose callbacks must run on the calling thread (Python runs signal
+/// handlers, Ctrl-C's included, on its main thread only). The first call sets up the global
+/// pool, unless something did before, with 8 MiB stacks (a main thread's usual size; rayon's
+/// default is 2 MiB).
+pub fn on_pool<R: Send>(f: impl FnOnce() -> R + Send) -> R {
+    if rayon::current_thread_index().is_some() {
+        return f();
+    }
+    static POOL: std::sync::Once = std::sync::Once::new();
+    POOL.call_once(|| {
+        // an error means the pool exists already: it is used as it is
+        let _ = rayon::ThreadPoolBuilder::new()
+            .stack_size(8 << 20)
+            .build_global();
+    });
+    rayon::scope(|_| f())
+}
+
 /// Vacuum permeability μ0 in H/m (T m / A).
 pub const MU0: f64 = 4.0e-7 * std::f64::consts::PI;
 

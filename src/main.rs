@@ -224,7 +224,9 @@ enum SweepCmd {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    match run(cli) {
+    // the command runs on a worker of the pool it computes in
+    let outcome = hoop::on_pool(|| run(cli));
+    match outcome {
         Ok(code) => code,
         Err(e) => {
             let mut msg = format!("error: {e}");

@@ -74,22 +74,29 @@ impl Mechanics {
         if self.damping == 0.0 {
             return f;
         }
-        // each quintuple's residuals in parallel, added up in order
-        let parts: Vec<([usize; 5], f64, [Vec3; 5])> = (0..n)
-            .into_par_iter()
-            .with_min_len(PAR_CHUNK)
-            .map(|i| {
-                let (idx, l) = self.quintuple(i);
-                let w = self.damping / (3.5 * l * l * l);
-                let pts = idx.map(|k| x[k]);
-                let u = idx.map(|k| v[k]);
-                (idx, w, rigid_residual(&pts, &u))
-            })
-            .collect();
-        for (idx, w, r) in parts {
+        let part = |i: usize| {
+            let (idx, l) = self.quintuple(i);
+            let w = self.damping / (3.5 * l * l * l);
+            let pts = idx.map(|k| x[k]);
+            let u = idx.map(|k| v[k]);
+            (idx, w, rigid_residual(&pts, &u))
+        };
+        let add = |(idx, w, r): ([usize; 5], f64, [Vec3; 5])| {
             for (q, ri) in idx.iter().zip(r) {
                 f[*q] += ri * w;
             }
+        };
+        // each quintuple's residuals, added up in order: in parallel from two chunks on
+        // (a single chunk goes straight into the sum, without the list of parts)
+        if n < 2 * PAR_CHUNK {
+            (0..n).map(part).for_each(add);
+        } else {
+            let parts: Vec<_> = (0..n)
+                .into_par_iter()
+                .with_min_len(PAR_CHUNK)
+                .map(part)
+                .collect();
+            parts.into_iter().for_each(add);
         }
         f
     }
