@@ -42,11 +42,13 @@ use nalgebra::Matrix3;
 pub struct Workspace {
     kkt_kick: Option<KktSolver>,
     /// `M + h/2 D` for the viscous end velocity, the blocks of `D`, and the unit segment
-    /// directions and the step (s) they were built at.
+    /// directions and the step (s) they were built at; `viscous_pending` while the blocks are
+    /// newer than the factorisation (it is made at its first use: the opening never uses it).
     viscous: Option<KktSolver>,
     viscous_blocks: Vec<(usize, usize, Matrix3<f64>)>,
     viscous_dirs: Vec<Vec3>,
     viscous_h: f64,
+    viscous_pending: bool,
     f_cons: Option<Vec<Vec3>>,
     /// Force and moment about its reference point on each rigid coil at the current state.
     b_cons: Option<Vec<Wrench>>,
@@ -634,6 +636,10 @@ impl ExpandModel {
         if (0..n).any(|j| (dirs[j] - ws.viscous_dirs[j]).norm() > 1e-3) {
             return Ok(());
         }
+        if ws.viscous_pending {
+            self.factorize_viscous(ws)?;
+            ws.viscous_pending = false;
+        }
         let w: Vec<Vec3> = (0..n).map(|i| v1[i] - vb[i]).collect();
         // with the step size of the factorisation on both sides: the stiff limit P = I holds
         let hv = ws.viscous_h;
@@ -677,16 +683,12 @@ impl ExpandModel {
         Ok(())
     }
 
-    /// Factorise `M + h/2 D` (the damping blocks `blocks`) for [`Self::viscous_end_velocity`],
-    /// and keep the blocks.
-    fn factorize_viscous(
-        &self,
-        blocks: Vec<(usize, usize, Matrix3<f64>)>,
-        h: f64,
-        ws: &mut Workspace,
-    ) -> std::result::Result<(), StepFail> {
+    /// Factorise `M + h/2 D` (the kept damping blocks and step) for
+    /// [`Self::viscous_end_velocity`].
+    fn factorize_viscous(&self, ws: &mut Workspace) -> std::result::Result<(), StepFail> {
         let size = 3 * self.mech.mass.len();
-        let done = KktSolver::factorize_kept(
+        let (blocks, h) = (&ws.viscous_blocks, ws.viscous_h);
+        KktSolver::factorize_kept(
             &mut ws.viscous,
             &mut ws.viscous_values,
             size,
@@ -694,11 +696,10 @@ impl ExpandModel {
             |t| {
                 t.reset(9 * blocks.len() + size);
                 push_mass(t, &self.mech.mass);
-                push_blocks(t, &blocks, 0.5 * h);
+                push_blocks(t, blocks, 0.5 * h);
             },
-        );
-        ws.viscous_blocks = blocks;
-        done.map_err(StepFail::Fatal)
+        )
+        .map_err(StepFail::Fatal)
     }
 
     /// One attempt of the step of length `h` from `st`, in the stages of the module doc:
@@ -993,7 +994,8 @@ impl ExpandModel {
                 )
                 .map_err(fatal)?;
                 if self.mech.damping > 0.0 {
-                    self.factorize_viscous(damping, h, ws)?;
+                    ws.viscous_blocks = damping;
+                    ws.viscous_pending = true;
                     ws.viscous_dirs = Mechanics::directions(&xp);
                     ws.viscous_h = h;
                 }
