@@ -41,13 +41,20 @@ pub use error::{HoopError, Result};
 /// (the Expand step's O(N) loops at N ≤ 2048), and the calling worker takes its share of the
 /// parallel ones. Results are the same either way (every parallel sum is reduced in a fixed
 /// order). Not for work whose callbacks must run on the calling thread (Python runs signal
-/// handlers, Ctrl-C's included, on its main thread only). The first call sets up the global
-/// pool, unless something did before, with 8 MiB stacks (a main thread's usual size; rayon's
-/// default is 2 MiB).
+/// handlers, Ctrl-C's included, on its main thread only). Sets up the pool first
+/// ([`init_pool`]).
 pub fn on_pool<R: Send>(f: impl FnOnce() -> R + Send) -> R {
     if rayon::current_thread_index().is_some() {
         return f();
     }
+    init_pool();
+    rayon::scope(|_| f())
+}
+
+/// Set up rayon's global pool, unless something did before, with 8 MiB stacks for the work
+/// [`on_pool`] moves there (a main thread's usual size; rayon's default is 2 MiB). Once per
+/// process; later calls do nothing.
+pub fn init_pool() {
     static POOL: std::sync::Once = std::sync::Once::new();
     POOL.call_once(|| {
         // an error means the pool exists already: it is used as it is
@@ -55,7 +62,6 @@ pub fn on_pool<R: Send>(f: impl FnOnce() -> R + Send) -> R {
             .stack_size(8 << 20)
             .build_global();
     });
-    rayon::scope(|_| f())
 }
 
 /// Vacuum permeability μ0 in H/m (T m / A).

@@ -20,6 +20,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
 // ------------------------------------------------------------------------------------------
@@ -55,6 +56,54 @@ fn guard<T>(f: impl FnOnce() -> T) -> PyResult<T> {
             "hoop internal error (a bug, please report): {what}"
         ))
     })
+}
+
+/// Keep `e` in `slot` unless an earlier error is there.
+fn keep_first(slot: &Mutex<Option<PyErr>>, e: PyErr) {
+    let mut g = slot.lock().unwrap_or_else(|p| p.into_inner());
+    if g.is_none() {
+        *g = Some(e);
+    }
+}
+
+/// Run `f` on a worker of rayon's pool (as `hoop::on_pool`: the run's loops of one chunk stay
+/// on that thread), while this thread, the caller's, runs Python's signal handlers every 50 ms:
+/// Python runs them on its main thread only, so Ctrl-C reaches a run only this way. A handler's
+/// exception (KeyboardInterrupt) is kept in `raised` and sets `stop`, which ends the run at its
+/// next step. Called without the GIL.
+fn on_pool_watching_signals<T: Send>(
+    stop: &AtomicBool,
+    raised: &Mutex<Option<PyErr>>,
+    f: impl FnOnce() -> T + Send,
+) -> T {
+    hoop::init_pool();
+    let done = AtomicBool::new(false);
+    let caller = std::thread::current();
+    let mut out = None;
+    rayon::in_place_scope(|scope| {
+        scope.spawn(|_| {
+            out = Some(f());
+            done.store(true, Ordering::Release);
+            caller.unpark();
+        });
+        while !done.load(Ordering::Acquire) {
+            std::thread::park_timeout(Duration::from_millis(50));
+            if done.load(Ordering::Acquire) {
+                break;
+            }
+            Python::with_gil(|py| {
+                if let Err(e) = py.check_signals() {
+                    keep_first(raised, e);
+                    stop.store(true, Ordering::Relaxed);
+                }
+            });
+        }
+    });
+    // the scope returns once the spawned job has run (a panic in it is resumed here instead)
+    match out {
+        Some(v) => v,
+        None => unreachable!("the scope ran its job"),
+    }
 }
 
 fn value_err(msg: impl Into<String>) -> PyErr {
@@ -1032,36 +1081,38 @@ fn run_scenario(
 ) -> PyResult<Py<PyRunResult>> {
     let mut reporter = Reporter::new(py, progress)?;
     let stop = AtomicBool::new(false);
-    let mut raised: Option<PyErr> = None;
+    // the first exception of a signal handler or of the progress callback
+    let raised: Mutex<Option<PyErr>> = Mutex::new(None);
     let res = {
-        let (stop, raised, reporter) = (&stop, &mut raised, &mut reporter);
+        let (stop, raised, reporter) = (&stop, &raised, &mut reporter);
         let out = out.as_deref();
         py.allow_threads(move || {
             let mut last = Instant::now();
             let mut tick = move |t: f64, t_end: f64| {
-                if last.elapsed() < Duration::from_millis(50) || raised.is_some() {
+                if last.elapsed() < Duration::from_millis(50) || stop.load(Ordering::Relaxed) {
                     return;
                 }
                 last = Instant::now();
                 Python::with_gil(|py| {
-                    // Ctrl-C (or any signal handler that raises) stops the run at its next step
-                    let r = py
-                        .check_signals()
-                        .and_then(|_| reporter.update(py, t, t_end));
-                    if let Err(e) = r {
-                        *raised = Some(e);
+                    if let Err(e) = reporter.update(py, t, t_end) {
+                        keep_first(raised, e);
                         stop.store(true, Ordering::Relaxed);
                     }
                 });
             };
-            guard(|| match out {
-                Some(dir) => hoop::run::run_with(&s.scen, &s.path, dir, &opts, stop, &mut tick)
-                    .map(|o| (o, None)),
-                None => run_memory(&s.scen, &s.path, stop, &mut tick).map(|(o, m)| (o, Some(m))),
+            on_pool_watching_signals(stop, raised, || {
+                guard(|| match out {
+                    Some(dir) => hoop::run::run_with(&s.scen, &s.path, dir, &opts, stop, &mut tick)
+                        .map(|o| (o, None)),
+                    None => {
+                        run_memory(&s.scen, &s.path, stop, &mut tick).map(|(o, m)| (o, Some(m)))
+                    }
+                })
             })
         })
     };
     reporter.close(py)?;
+    let mut raised = raised.into_inner().unwrap_or_else(|p| p.into_inner());
     let (outcome, memory) = res?.map_err(to_py)?;
     // a signal that came after the last check
     if raised.is_none() {
