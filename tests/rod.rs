@@ -259,6 +259,13 @@ fn a_tape_wound_the_easy_way_opens_from_the_half_fold_with_its_books_balanced() 
     }
 }
 
+/// A tape-like section: `EI₁ = ei` (N m²), `EI₂ = 3 EI₁`, `GJ = 0.8 EI₁`.
+fn tape_stiffness(c: &mut CoilSpec, ei: f64) {
+    c.bending_stiffness = ei;
+    c.bending_stiffness_out = Some(3.0 * ei);
+    c.torsional_stiffness = Some(0.8 * ei);
+}
+
 #[test]
 fn the_twist_viscosity_damps_the_out_of_plane_ring_down_as_hoop_modes_predicts() {
     // no other damping: the in-plane modes carry no twist and ring on; the out-of-plane n = 2
@@ -267,9 +274,7 @@ fn the_twist_viscosity_damps_the_out_of_plane_ring_down_as_hoop_modes_predicts()
     // holds to O((ω c_t/GJ)²) = 6e-4
     let ei = 4.5e-3;
     let p = problem(128, |c| {
-        c.bending_stiffness = ei;
-        c.bending_stiffness_out = Some(3.0 * ei);
-        c.torsional_stiffness = Some(0.8 * ei);
+        tape_stiffness(c, ei);
         c.natural_radius = Some(c.radius);
         c.twist_viscosity = 5e-5;
     });
@@ -420,11 +425,7 @@ fn modes_from_a_state_s_frames_keep_its_twist() {
     // sees EI₁ or EI₂, so its in-plane ω² differ by EI₂/EI₁ = 3 (the in-plane modes do not
     // twist, and a straight ring's bending prestress does not change them: ∫δκ ds = 0)
     let ei = 4.5e-3;
-    let p = problem(64, |c| {
-        c.bending_stiffness = ei;
-        c.bending_stiffness_out = Some(3.0 * ei);
-        c.torsional_stiffness = Some(0.8 * ei);
-    });
+    let p = problem(64, |c| tape_stiffness(c, ei));
     let x = deployed_circle(&p.model.mech).expect("circle");
     let easy = modes(&p.model, &x, 0.0, 16).expect("modes");
     let hard_frames = hoop::mechanics::rod::Frames::carried(&x, vec![hoop::Vec3::z(); x.len()]);

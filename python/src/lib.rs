@@ -70,12 +70,17 @@ fn keep_first(slot: &Mutex<Option<PyErr>>, e: PyErr) {
 /// on that thread), while this thread, the caller's, runs Python's signal handlers every 50 ms:
 /// Python runs them on its main thread only, so Ctrl-C reaches a run only this way. A handler's
 /// exception (KeyboardInterrupt) is kept in `raised` and sets `stop`, which ends the run at its
-/// next step. Called without the GIL.
+/// next step. Called without the GIL. On a worker already (a run started from another's
+/// progress callback) it runs here, as `hoop::on_pool` does: waiting for a job of its own pool
+/// could wait for its own thread.
 fn on_pool_watching_signals<T: Send>(
     stop: &AtomicBool,
     raised: &Mutex<Option<PyErr>>,
     f: impl FnOnce() -> T + Send,
 ) -> T {
+    if rayon::current_thread_index().is_some() {
+        return f();
+    }
     hoop::init_pool();
     let done = AtomicBool::new(false);
     let caller = std::thread::current();
